@@ -1,0 +1,11 @@
+# Every dependency comes from Debian 12's archive (see `make deps`).
+find_package(absl CONFIG REQUIRED)
+find_package(nlohmann_json 3.10 CONFIG REQUIRED)
+find_package(Threads REQUIRED)
+if(FL_BUILD_TESTS)
+  find_package(GTest CONFIG REQUIRED)
+  include(GoogleTest)
+endif()
+if(FL_BUILD_BENCH)
+  find_package(benchmark CONFIG REQUIRED)
+endif()
