@@ -1,0 +1,490 @@
+#include "core/routing/fleet_planner.h"
+
+#include <algorithm>
+#include <numeric>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "core/common/status_macros.h"
+
+namespace forklane::routing {
+namespace {
+
+constexpr double kTurnThresholdDeg = 1.0;
+
+Ticks SumOfCosts(const std::vector<Route>& routes, const std::vector<BatchItem>& items) {
+  Ticks sum = 0;
+  for (size_t i = 0; i < routes.size(); ++i) {
+    if (!routes[i].empty()) sum += routes[i].end_time() - items[i].start_time;
+  }
+  return sum;
+}
+
+}  // namespace
+
+absl::string_view PriorityRuleName(PriorityRule rule) {
+  switch (rule) {
+    case PriorityRule::kGivenOrder: return "given";
+    case PriorityRule::kLongestFirst: return "longest-first";
+    case PriorityRule::kShortestFirst: return "shortest-first";
+  }
+  return "given";
+}
+
+std::optional<PriorityRule> ParsePriorityRule(absl::string_view name) {
+  for (PriorityRule r :
+       {PriorityRule::kGivenOrder, PriorityRule::kLongestFirst, PriorityRule::kShortestFirst}) {
+    if (PriorityRuleName(r) == name) return r;
+  }
+  return std::nullopt;
+}
+
+FleetPlanner::FleetPlanner(const map::WarehouseMap& map, const map::MotionModel& motion)
+    : map_(map), motion_(motion), planner_(map, motion), table_(map.num_nodes(), map.num_arcs()) {}
+
+std::optional<OwnerId> FleetPlanner::FindForklift(absl::string_view id) const {
+  const auto it = by_id_.find(std::string(id));
+  if (it == by_id_.end()) return std::nullopt;
+  return it->second;
+}
+
+absl::Status FleetPlanner::Park(OwnerId f, map::NodeIndex node, Ticks t, std::optional<Ticks> until) {
+  Forklift& fl = forklifts_[static_cast<size_t>(f)];
+  fl.node = node;
+  fl.since = t;
+  fl.route = Route{};
+  Ticks end = until.value_or(kForever);
+  const ResourceId r = table_.NodeResource(node);
+  // Hold as long as nobody else needs the node (for good when it is free).
+  for (const Hold& h : table_.Conflicts(r, t, end, f)) end = std::min(end, h.lo - 1);
+  if (end < t) {
+    return absl::AlreadyExistsError(absl::StrCat("node '", map_.node(node).id,
+                                                 "' is held by another forklift at ",
+                                                 TicksToSeconds(t), " s"));
+  }
+  return table_.Reserve(r, t, end, f);
+}
+
+absl::StatusOr<OwnerId> FleetPlanner::AddForklift(std::string id, map::NodeIndex node, Ticks t,
+                                                  std::optional<double> heading_deg,
+                                                  std::optional<Ticks> hold_until) {
+  if (node < 0 || node >= map_.num_nodes()) {
+    return absl::InvalidArgumentError(absl::StrCat("forklift '", id, "': node index ", node,
+                                                   " is not in map '", map_.name(), "'"));
+  }
+  if (by_id_.contains(id)) {
+    return absl::AlreadyExistsError(absl::StrCat("forklift '", id, "' is already registered"));
+  }
+  const ResourceId r = table_.NodeResource(node);
+  if (!table_.Conflicts(r, t, t).empty()) {
+    return absl::AlreadyExistsError(absl::StrCat("forklift '", id, "': node '", map_.node(node).id,
+                                                 "' is held by another forklift at ",
+                                                 TicksToSeconds(t), " s"));
+  }
+  const auto f = static_cast<OwnerId>(forklifts_.size());
+  by_id_.emplace(id, f);
+  forklifts_.push_back(Forklift{std::move(id), node, t, heading_deg, {}, {}, std::nullopt});
+  FL_RETURN_IF_ERROR(Park(f, node, t, hold_until));
+  return f;
+}
+
+std::optional<double> FleetPlanner::ArrivalHeading(const Route& route, size_t step,
+                                                   std::optional<double> start_heading) const {
+  if (step == 0) return start_heading;
+  return map::HeadingDeg(map_.node(route.steps[step - 1].node), map_.node(route.steps[step].node));
+}
+
+Ticks FleetPlanner::MissionLowerBound(map::NodeIndex start, const std::vector<Stop>& stops) const {
+  Ticks total = 0;
+  map::NodeIndex from = start;
+  for (const Stop& s : stops) {
+    const uint32_t d = (*planner_.TimeToGoal(s.node))[static_cast<size_t>(from)];
+    total += (d == SippPlanner::kUnreachableTime ? kForever / 1024 : d) + s.service;
+    from = s.node;
+  }
+  return total;
+}
+
+absl::StatusOr<PlanResult> FleetPlanner::PlanMission(OwnerId forklift, std::vector<Stop> stops,
+                                                     Ticks start_time, PlannerMode mode,
+                                                     const SearchLimits& limits) {
+  if (forklift < 0 || forklift >= num_forklifts()) {
+    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift));
+  }
+  Forklift& fl = forklifts_[static_cast<size_t>(forklift)];
+  const Ticks free_from = fl.route.empty() ? fl.since : fl.route.end_time();
+  if (start_time < free_from) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("forklift '", fl.id, "' cannot start a mission at ", TicksToSeconds(start_time),
+                     " s: it is busy until ", TicksToSeconds(free_from), " s"));
+  }
+  const map::NodeIndex start = fl.route.empty() ? fl.node : fl.route.steps.back().node;
+  const std::optional<double> heading =
+      fl.route.empty() ? fl.heading_deg : ArrivalHeading(fl.route, fl.route.steps.size() - 1, fl.heading_deg);
+  if (stops.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat("forklift '", fl.id, "': a mission needs a stop"));
+  }
+
+  // Release its parked hold from the start time, then plan around the rest.
+  table_.ReleaseAfter(forklift, start_time - 1);
+  MissionRequest request{forklift, start, start_time, heading, stops, true};
+  absl::StatusOr<PlanResult> result = planner_.Plan(request, table_, mode, blockages_, limits);
+  if (result.ok() && result->outcome == PlanOutcome::kFeasible) {
+    if (mode != PlannerMode::kShortest) {
+      FL_RETURN_IF_ERROR(ReserveRoute(result->route, forklift, planner_, true, table_));
+    }
+    fl.route = result->route;
+    fl.stops = std::move(stops);
+    fl.node = result->route.steps.back().node;
+    fl.heading_deg = heading;
+    fl.since = start_time;
+    fl.failure.reset();
+    return result;
+  }
+  // Put the parked hold back: the forklift still stands where it was.
+  if (fl.route.empty()) {
+    (void)Park(forklift, start, start_time, std::nullopt);
+  } else {
+    (void)ReserveRoute(fl.route, forklift, planner_, true, table_);
+  }
+  if (result.ok()) fl.failure = result->reason;
+  return result;
+}
+
+absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>& items,
+                                                    const BatchOptions& options) {
+  for (const BatchItem& item : items) {
+    if (item.forklift < 0 || item.forklift >= num_forklifts()) {
+      return absl::NotFoundError(absl::StrCat("unknown forklift #", item.forklift));
+    }
+    const Forklift& fl = forklifts_[static_cast<size_t>(item.forklift)];
+    if (!fl.route.empty() || item.start_time < fl.since) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "forklift '", fl.id, "' must be parked and registered before its batch start time"));
+    }
+  }
+  const size_t n = items.size();
+  std::vector<size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  if (options.priority != PriorityRule::kGivenOrder) {
+    std::vector<Ticks> bound(n);
+    for (size_t i = 0; i < n; ++i) {
+      bound[i] = MissionLowerBound(forklifts_[static_cast<size_t>(items[i].forklift)].node, items[i].stops);
+    }
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+      return options.priority == PriorityRule::kLongestFirst ? bound[a] > bound[b] : bound[a] < bound[b];
+    });
+  }
+  // Where each forklift stands: kept so that every pass starts alike.
+  std::vector<map::NodeIndex> start_node(n);
+  std::vector<Ticks> since(n);
+  for (size_t i = 0; i < n; ++i) {
+    start_node[i] = forklifts_[static_cast<size_t>(items[i].forklift)].node;
+    since[i] = forklifts_[static_cast<size_t>(items[i].forklift)].since;
+  }
+  auto reset = [&]() {
+    for (size_t i = 0; i < n; ++i) {
+      Forklift& fl = forklifts_[static_cast<size_t>(items[i].forklift)];
+      table_.ReleaseAll(items[i].forklift);
+      fl.route = Route{};
+      fl.node = start_node[i];
+      fl.since = since[i];
+      // At the batch start every forklift stands on its start node.
+      (void)table_.Reserve(table_.NodeResource(start_node[i]), since[i], items[i].start_time,
+                           items[i].forklift);
+    }
+  };
+
+  BatchResult best;
+  std::vector<Route> best_routes;
+  Ticks best_cost = kForever;
+  SearchLimits limits = options.limits;
+  limits.deadline = options.deadline;
+  int64_t expansions = 0;
+  for (int pass = 0;; ++pass) {
+    reset();
+    BatchResult current;
+    current.outcomes.assign(n, PlanOutcome::kFeasible);
+    current.reasons.assign(n, "");
+    current.order = order;
+    std::vector<Route> routes(n);
+    std::vector<size_t> failed;
+    int done = 0;
+    for (size_t i : order) {
+      const BatchItem& item = items[i];
+      Forklift& fl = forklifts_[static_cast<size_t>(item.forklift)];
+      if (item.stops.empty()) {
+        table_.ReleaseAll(item.forklift);
+        (void)Park(item.forklift, fl.node, since[i], std::nullopt);
+      } else {
+        table_.ReleaseAll(item.forklift);
+        if (item.start_time > since[i]) {
+          (void)table_.Reserve(table_.NodeResource(fl.node), since[i], item.start_time - 1, item.forklift);
+        }
+        MissionRequest request{item.forklift, fl.node, item.start_time, fl.heading_deg, item.stops, true};
+        FL_ASSIGN_OR_RETURN(PlanResult r, planner_.Plan(request, table_, options.mode, blockages_, limits));
+        expansions += r.stats.expansions;
+        current.outcomes[i] = r.outcome;
+        if (r.outcome == PlanOutcome::kFeasible) {
+          if (options.mode != PlannerMode::kShortest) {
+            FL_RETURN_IF_ERROR(ReserveRoute(r.route, item.forklift, planner_, true, table_));
+          }
+          routes[i] = std::move(r.route);
+          ++current.planned;
+        } else {
+          current.reasons[i] = r.reason;
+          failed.push_back(i);
+          (void)Park(item.forklift, fl.node, item.start_time, std::nullopt);
+        }
+      }
+      if (item.stops.empty()) ++current.planned;
+      ++done;
+      if (options.progress) options.progress(done, static_cast<int>(n), pass);
+    }
+    const Ticks cost = SumOfCosts(routes, items);
+    if (best_routes.empty() || current.planned > best.planned ||
+        (current.planned == best.planned && cost < best_cost)) {
+      best = current;
+      best.restarts = pass;
+      best_routes = routes;
+      best_cost = cost;
+    }
+    if (failed.empty() || pass >= options.max_restarts || absl::Now() > options.deadline) {
+      const bool last_is_best = best.order == order && best.restarts == pass;
+      if (!last_is_best) {  // re-install the best pass
+        reset();
+        for (size_t i = 0; i < n; ++i) {
+          if (best_routes[i].empty()) continue;
+          table_.ReleaseAll(items[i].forklift);
+          if (options.mode != PlannerMode::kShortest) {
+            FL_RETURN_IF_ERROR(ReserveRoute(best_routes[i], items[i].forklift, planner_, true, table_));
+          }
+        }
+        for (size_t i = 0; i < n; ++i) {
+          if (best_routes[i].empty() && !items[i].stops.empty()) {
+            table_.ReleaseAll(items[i].forklift);
+            (void)Park(items[i].forklift, start_node[i], items[i].start_time, std::nullopt);
+          }
+        }
+      }
+      best.restarts = pass;
+      break;
+    }
+    // Promote the forklifts that failed, keep the others' relative order.
+    std::vector<size_t> next(failed);
+    for (size_t i : order) {
+      if (std::find(failed.begin(), failed.end(), i) == failed.end()) next.push_back(i);
+    }
+    order = std::move(next);
+  }
+  for (size_t i = 0; i < n; ++i) {
+    Forklift& fl = forklifts_[static_cast<size_t>(items[i].forklift)];
+    if (!best_routes[i].empty()) {
+      fl.route = std::move(best_routes[i]);
+      fl.stops = items[i].stops;
+      fl.node = fl.route.steps.back().node;
+      fl.failure.reset();
+    } else if (!items[i].stops.empty()) {
+      fl.route = Route{};
+      fl.node = start_node[i];
+      fl.failure = best.reasons[i];
+    }
+  }
+  best.expansions = expansions;
+  return best;
+}
+
+absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeIndex node, Ticks now,
+                                                  std::optional<double> heading_deg, int next_stop,
+                                                  std::optional<map::ArcIndex> faulty_arc,
+                                                  const SearchLimits& limits) {
+  if (forklift < 0 || forklift >= num_forklifts()) {
+    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift));
+  }
+  if (node < 0 || node >= map_.num_nodes()) {
+    return absl::InvalidArgumentError(absl::StrCat("node index ", node, " is not in the map"));
+  }
+  Forklift& fl = forklifts_[static_cast<size_t>(forklift)];
+  if (next_stop < 0 || static_cast<size_t>(next_stop) >= fl.stops.size() || fl.route.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat("forklift '", fl.id, "' has no stop #", next_stop,
+                                                   " left in its mission"));
+  }
+  if (faulty_arc) {
+    if (*faulty_arc < 0 || *faulty_arc >= map_.num_arcs()) {
+      return absl::InvalidArgumentError(absl::StrCat("arc index ", *faulty_arc, " is not in the map"));
+    }
+    BlockArc(*faulty_arc);
+  }
+  const Route old = fl.route;
+  const size_t num_stops = fl.stops.size();
+  ReplanReport report;
+  table_.ReleaseAll(forklift);
+
+  // `fresh` is the new route; while later sub-routes are settled, none of it
+  // is reserved, so that a sub-route replanned from a stop can start there.
+  Route fresh;
+  auto plan_leg = [&](map::NodeIndex from, Ticks t, std::optional<double> h,
+                      std::vector<Stop> stops) -> absl::StatusOr<PlanResult> {
+    MissionRequest request{forklift, from, t, h, std::move(stops), true};
+    request.park_at_end = true;
+    return planner_.Plan(request, table_, PlannerMode::kTimeWindowsManeuvers, blockages_, limits);
+  };
+  // 1. The broken sub-route, from where the forklift is now. It is planned to
+  // park at its stop; if later sub-routes follow, the park hold is replaced.
+  FL_ASSIGN_OR_RETURN(PlanResult first, plan_leg(node, now, heading_deg,
+                                                 {fl.stops[static_cast<size_t>(next_stop)]}));
+  if (first.outcome != PlanOutcome::kFeasible) {
+    (void)Park(forklift, node, now, std::nullopt);
+    fl.heading_deg = heading_deg;
+    fl.failure = first.reason;
+    report.outcome = first.outcome;
+    report.reason = first.reason;
+    return report;
+  }
+  ++report.legs_replanned;
+  fresh = first.route;
+  for (RouteStep& s : fresh.steps) {
+    if (s.stop >= 0) s.stop = next_stop;
+  }
+  fresh.leg_ends = {fresh.steps.size() - 1};
+
+  // 2. Later sub-routes: shift, check, and replan only when the shift fails.
+  for (size_t j = static_cast<size_t>(next_stop) + 1; j < num_stops; ++j) {
+    const size_t old_prev_end = old.leg_ends[j - 1];
+    const size_t old_end = old.leg_ends[j];
+    const RouteStep& new_prev = fresh.steps.back();
+    const Ticks delta = new_prev.arrive - old.steps[old_prev_end].arrive;
+    // Candidate: the stop step keeps its old stay, shifted; the body follows.
+    Route candidate = fresh;
+    candidate.steps.back().depart = old.steps[old_prev_end].depart + delta;
+    for (size_t k = old_prev_end + 1; k <= old_end; ++k) {
+      RouteStep s = old.steps[k];
+      s.arrive += delta;
+      s.depart += delta;
+      candidate.steps.push_back(s);
+    }
+    candidate.leg_ends.push_back(candidate.steps.size() - 1);
+    // Is the stay at the stop still long enough for the turns and service?
+    const Stop& stop = fl.stops[j - 1];
+    const size_t stop_step = fresh.steps.size() - 1;
+    Ticks need = stop.service;
+    const std::optional<double> in = ArrivalHeading(candidate, stop_step, heading_deg);
+    const double out = map::HeadingDeg(map_.node(candidate.steps[stop_step].node),
+                                       map_.node(candidate.steps[stop_step + 1].node));
+    if (stop.heading_deg) {
+      if (in) need += planner_.TurnTicks(*in, *stop.heading_deg);
+      need += planner_.TurnTicks(*stop.heading_deg, out);
+    } else if (in) {
+      need += planner_.TurnTicks(*in, out);
+    }
+    bool ok = candidate.steps[stop_step].depart - candidate.steps[stop_step].arrive >= need;
+    for (size_t k = stop_step; ok && k + 1 < candidate.steps.size(); ++k) {
+      const std::optional<map::ArcIndex> arc =
+          map_.FindArc(candidate.steps[k].node, candidate.steps[k + 1].node);
+      ok = arc && !blockages_.arcs.contains(*arc) && !blockages_.nodes.contains(candidate.steps[k + 1].node);
+    }
+    if (ok) {
+      // The whole route so far must fit the table; nothing of this forklift
+      // stays reserved while sub-routes are still being settled.
+      ok = ReserveRoute(candidate, forklift, planner_, true, table_).ok();
+      table_.ReleaseAll(forklift);
+    }
+    if (ok) {
+      fresh = std::move(candidate);
+      ++report.legs_shifted;
+      continue;
+    }
+    // Replan this sub-route from the previous stop, serving it again there.
+    Route head = fresh;
+    head.steps.pop_back();
+    if (!head.steps.empty()) {
+      FL_RETURN_IF_ERROR(ReserveRoute(head, forklift, planner_, false, table_));
+    }
+    std::vector<Stop> leg_stops{fl.stops[j - 1], fl.stops[j]};
+    const std::optional<double> h_in = ArrivalHeading(fresh, fresh.steps.size() - 1, heading_deg);
+    FL_ASSIGN_OR_RETURN(PlanResult again, plan_leg(new_prev.node, new_prev.arrive, h_in, leg_stops));
+    table_.ReleaseAll(forklift);
+    if (again.outcome != PlanOutcome::kFeasible) {
+      // Keep what works: the forklift finishes the current stop and parks there.
+      report.outcome = again.outcome;
+      report.reason = absl::StrCat("sub-route to stop #", j, ": ", again.reason);
+      fl.stops.resize(j);
+      break;
+    }
+    ++report.legs_replanned;
+    fresh.steps.pop_back();
+    const size_t base = fresh.steps.size();
+    for (RouteStep s : again.route.steps) {
+      if (s.stop == 0) s.stop = static_cast<int>(j - 1);
+      else if (s.stop == 1) s.stop = static_cast<int>(j);
+      fresh.steps.push_back(s);
+    }
+    fresh.leg_ends.back() = base + again.route.leg_ends[0];
+    fresh.leg_ends.push_back(base + again.route.leg_ends[1]);
+    fresh.turns += again.route.turns;
+  }
+  FL_RETURN_IF_ERROR(ReserveRoute(fresh, forklift, planner_, true, table_));
+  // Recount the turns of the whole new route.
+  fresh.turns = 0;
+  std::optional<double> h = heading_deg;
+  for (size_t k = 0; k + 1 < fresh.steps.size(); ++k) {
+    const double out = map::HeadingDeg(map_.node(fresh.steps[k].node), map_.node(fresh.steps[k + 1].node));
+    const int stop_index = fresh.steps[k].stop;
+    if (stop_index >= 0 && fl.stops[static_cast<size_t>(stop_index)].heading_deg) {
+      const double sh = *fl.stops[static_cast<size_t>(stop_index)].heading_deg;
+      if (h && map::HeadingDeltaDeg(*h, sh) > kTurnThresholdDeg) ++fresh.turns;
+      h = sh;
+    }
+    if (h && map::HeadingDeltaDeg(*h, out) > kTurnThresholdDeg) ++fresh.turns;
+    h = out;
+  }
+  report.delay = fresh.end_time() - old.end_time();
+  fl.route = std::move(fresh);
+  fl.node = fl.route.steps.back().node;
+  fl.heading_deg = heading_deg;
+  fl.since = now;
+  if (report.outcome == PlanOutcome::kFeasible) fl.failure.reset();
+  return report;
+}
+
+plan::Plan FleetPlanner::ExportPlan() const {
+  plan::Plan out;
+  out.forklifts.reserve(forklifts_.size());
+  double makespan = 0.0;
+  double soc = 0.0;
+  int turns = 0;
+  for (const Forklift& fl : forklifts_) {
+    plan::ForkliftPlan fp;
+    fp.id = fl.id;
+    fp.initial_heading_deg = fl.heading_deg;
+    fp.failure = fl.failure;
+    if (fl.route.empty()) {
+      const map::Node& node = map_.node(fl.node);
+      fp.waypoints.push_back({node.id, node.x, node.y, TicksToSeconds(fl.since),
+                              TicksToSeconds(fl.since), plan::Action::kNone, ""});
+    } else {
+      for (const RouteStep& s : fl.route.steps) {
+        const map::Node& node = map_.node(s.node);
+        plan::Waypoint w{node.id, node.x, node.y, TicksToSeconds(s.arrive), TicksToSeconds(s.depart),
+                         plan::Action::kNone, ""};
+        if (s.stop >= 0 && static_cast<size_t>(s.stop) < fl.stops.size()) {
+          const Stop& stop = fl.stops[static_cast<size_t>(s.stop)];
+          w.action = stop.action;
+          if (stop.action != plan::Action::kNone) w.station = stop.station;
+        }
+        fp.waypoints.push_back(std::move(w));
+      }
+      const double cost = TicksToSeconds(fl.route.end_time() - fl.route.steps.front().arrive);
+      soc += cost;
+      makespan = std::max(makespan, TicksToSeconds(fl.route.end_time()));
+      turns += fl.route.turns;
+    }
+    out.forklifts.push_back(std::move(fp));
+  }
+  out.metrics.sum_of_costs = soc;
+  out.metrics.makespan = makespan;
+  out.metrics.turns = turns;
+  return out;
+}
+
+}  // namespace forklane::routing

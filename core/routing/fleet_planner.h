@@ -1,0 +1,171 @@
+// -----------------------------------------------------------------------------
+// File: fleet_planner.h
+// -----------------------------------------------------------------------------
+//
+// The routing state of a whole fleet: one reservation table, the blocked arcs
+// and nodes, and every forklift's current timed route. It plans missions
+// (Vivaldini et al. 2010, Steps 2-3, via SippPlanner), plans batches of
+// missions in priority order, and replans a forklift whose sub-route broke
+// (Steps 5-6).
+//
+// Invariants between calls:
+//   * the table holds exactly the holds of the stored routes (a forklift with
+//     no mission holds its node from its registration time for good: "a
+//     forklift's last node stays reserved until its next mission");
+//   * in modes with time windows, no two forklifts' holds overlap.
+//
+// Priority rule of PlanBatch (documented in docs/planner.md): forklifts are
+// planned one after the other, each against the holds of those before it.
+// The initial order is given by BatchOptions::priority; when a forklift
+// cannot be planned, it is promoted to the front and the batch is planned
+// again from scratch (at most max_restarts times, within the deadline); the
+// pass that plans the most forklifts (then the lowest sum of costs) is kept.
+#ifndef FORKLANE_CORE_ROUTING_FLEET_PLANNER_H_
+#define FORKLANE_CORE_ROUTING_FLEET_PLANNER_H_
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+#include "core/map/motion_model.h"
+#include "core/map/warehouse_map.h"
+#include "core/plan/plan.h"
+#include "core/routing/reservation_table.h"
+#include "core/routing/route.h"
+#include "core/routing/sipp_planner.h"
+
+namespace forklane::routing {
+
+enum class PriorityRule {
+  kGivenOrder,     // as listed
+  kLongestFirst,   // longest turn-free mission time first
+  kShortestFirst,  // shortest turn-free mission time first
+};
+absl::string_view PriorityRuleName(PriorityRule rule);  // "given", "longest-first", "shortest-first"
+std::optional<PriorityRule> ParsePriorityRule(absl::string_view name);
+
+struct BatchItem {
+  OwnerId forklift = kNoOwner;
+  Ticks start_time = 0;
+  std::vector<Stop> stops;  // empty: the forklift stays where it is
+};
+
+struct BatchOptions {
+  PlannerMode mode = PlannerMode::kTimeWindowsManeuvers;
+  PriorityRule priority = PriorityRule::kGivenOrder;
+  int max_restarts = 20;
+  absl::Time deadline = absl::InfiniteFuture();
+  SearchLimits limits;  // per forklift; its deadline is replaced by `deadline`
+  // Called after each forklift is planned: (planned so far in this pass,
+  // forklifts in the batch, restarts so far).
+  std::function<void(int, int, int)> progress;
+};
+
+struct BatchResult {
+  std::vector<PlanOutcome> outcomes;  // per BatchItem, in input order
+  std::vector<std::string> reasons;   // per BatchItem: why it failed ("" if planned)
+  std::vector<size_t> order;          // the priority order of the kept pass
+  int planned = 0;
+  int restarts = 0;
+  int64_t expansions = 0;
+};
+
+struct ReplanReport {
+  PlanOutcome outcome = PlanOutcome::kFeasible;
+  std::string reason;
+  int legs_shifted = 0;    // later sub-routes kept, with their windows shifted
+  int legs_replanned = 0;  // sub-routes planned anew (the broken one included)
+  Ticks delay = 0;         // new end time minus the old one
+};
+
+class FleetPlanner {
+ public:
+  FleetPlanner(const map::WarehouseMap& map, const map::MotionModel& motion);
+
+  const map::WarehouseMap& map() const { return map_; }
+  const SippPlanner& planner() const { return planner_; }
+  const ReservationTable& table() const { return table_; }
+  int num_forklifts() const { return static_cast<int>(forklifts_.size()); }
+
+  // Registers a forklift standing at `node` from time `t`. It holds the node
+  // for good until it gets a mission, unless `hold_until` is given (then only
+  // [t, hold_until]). Errors: kAlreadyExists for a known id or a node held by
+  // another forklift then; kInvalidArgument for a node outside the map.
+  absl::StatusOr<OwnerId> AddForklift(std::string id, map::NodeIndex node, Ticks t,
+                                      std::optional<double> heading_deg,
+                                      std::optional<Ticks> hold_until = std::nullopt);
+  std::optional<OwnerId> FindForklift(absl::string_view id) const;
+  const std::string& forklift_id(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].id; }
+  const Route& route(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].route; }
+  const std::vector<Stop>& stops(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].stops; }
+
+  // Plans a mission for `forklift` from where it stands, starting no earlier
+  // than `start_time`, and reserves it. A forklift that was parked releases
+  // its hold from `start_time`. When no route is found, nothing changes and
+  // the outcome says why. Errors: kNotFound for an unknown forklift,
+  // kInvalidArgument for bad stops or a start time before its last arrival.
+  absl::StatusOr<PlanResult> PlanMission(OwnerId forklift, std::vector<Stop> stops,
+                                         Ticks start_time, PlannerMode mode,
+                                         const SearchLimits& limits = {});
+
+  // Plans many missions (see the priority rule above). Forklifts left
+  // unplanned keep standing where they are.
+  absl::StatusOr<BatchResult> PlanBatch(const std::vector<BatchItem>& items,
+                                        const BatchOptions& options);
+
+  // Steps 5-6 of the paper. `forklift` stands at `node` at time `now` with
+  // heading `heading_deg`, on its way to stop `next_stop` of its mission;
+  // `faulty_arc` (if any) is blocked first. The broken sub-route is dropped
+  // and replanned from (node, now); every later sub-route keeps its path with
+  // its windows shifted by the delay, and is checked against the table; a
+  // shifted sub-route that conflicts (or no longer fits) is replanned too.
+  // If the broken sub-route cannot be replanned, the forklift is parked at
+  // `node` and the outcome says why. Errors: kNotFound, kInvalidArgument.
+  absl::StatusOr<ReplanReport> Replan(OwnerId forklift, map::NodeIndex node, Ticks now,
+                                      std::optional<double> heading_deg, int next_stop,
+                                      std::optional<map::ArcIndex> faulty_arc,
+                                      const SearchLimits& limits = {});
+
+  // Operator closures. Planning after BlockArc avoids the arc; routes already
+  // made are not touched (Replan handles the forklifts that meet it).
+  void BlockArc(map::ArcIndex arc) { blockages_.arcs.insert(arc); }
+  void UnblockArc(map::ArcIndex arc) { blockages_.arcs.erase(arc); }
+  void BlockNode(map::NodeIndex node) { blockages_.nodes.insert(node); }
+  void UnblockNode(map::NodeIndex node) { blockages_.nodes.erase(node); }
+  const Blockages& blockages() const { return blockages_; }
+
+  // The plan of the whole fleet in the exchange format, forklifts in
+  // registration order. Forklifts whose last planning failed carry the reason.
+  plan::Plan ExportPlan() const;
+
+ private:
+  struct Forklift {
+    std::string id;
+    map::NodeIndex node;  // where it stands when it has no route
+    Ticks since;
+    std::optional<double> heading_deg;
+    std::vector<Stop> stops;
+    Route route;  // empty: parked at `node`
+    std::optional<std::string> failure;
+  };
+
+  absl::Status Park(OwnerId f, map::NodeIndex node, Ticks t, std::optional<Ticks> until);
+  std::optional<double> ArrivalHeading(const Route& route, size_t step,
+                                       std::optional<double> start_heading) const;
+  Ticks MissionLowerBound(map::NodeIndex start, const std::vector<Stop>& stops) const;
+
+  const map::WarehouseMap& map_;
+  map::MotionModel motion_;
+  SippPlanner planner_;
+  ReservationTable table_;
+  Blockages blockages_;
+  std::vector<Forklift> forklifts_;
+  absl::flat_hash_map<std::string, OwnerId> by_id_;
+};
+
+}  // namespace forklane::routing
+
+#endif  // FORKLANE_CORE_ROUTING_FLEET_PLANNER_H_

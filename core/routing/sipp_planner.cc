@@ -1,0 +1,619 @@
+#include "core/routing/sipp_planner.h"
+
+#include <algorithm>
+#include <deque>
+#include <limits>
+#include <queue>
+#include <utility>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/strings/str_cat.h"
+#include "absl/synchronization/mutex.h"
+
+namespace forklane::routing {
+namespace {
+
+using map::NodeIndex;
+
+// Heading keys of a search state: an index into moves_into(node) for the
+// direction the forklift arrived in, or one of these.
+constexpr uint8_t kHeadingStation = 253;  // the heading of the stop just served
+constexpr uint8_t kHeadingStart = 254;    // the request's start heading
+constexpr uint8_t kHeadingFree = 255;     // unconstrained (turning costs nothing)
+constexpr int kMaxInDegree = 250;
+constexpr double kTurnThresholdDeg = 1.0;  // a smaller heading change is no maneuver
+constexpr uint8_t kTerminalStage = 255;
+constexpr int kMaxStops = 250;
+
+struct Label {
+  Ticks t = 0;  // arrival (or end of service) at `node`
+  Ticks f = 0;  // t + admissible estimate of the remaining time
+  int32_t parent = -1;
+  int32_t next_in_state = -1;  // other labels of the same state
+  int32_t arc = -1;            // arc driven to get here; -1 for start/service
+  NodeIndex node = map::kNoNode;
+  uint32_t gap = 0;  // index of the safe interval of `node`
+  uint16_t turns = 0;
+  uint8_t stage = 0;  // index of the next stop to serve
+  uint8_t heading = kHeadingFree;
+  bool dead = false;  // dominated after it was queued
+};
+
+struct QueueEntry {
+  Ticks f;
+  uint32_t turns;
+  Ticks t;
+  int32_t label;
+};
+
+uint64_t StateKey(uint8_t stage, uint8_t heading, NodeIndex node, uint32_t gap) {
+  return (static_cast<uint64_t>(stage) << 56) | (static_cast<uint64_t>(heading) << 48) |
+         (static_cast<uint64_t>(static_cast<uint32_t>(node)) << 24) | gap;
+}
+
+// The safe interval (gap between holds) with index `gap` of a sorted,
+// disjoint list of holds.
+Interval Gap(absl::Span<const Hold> holds, size_t gap) {
+  const Ticks lo = gap == 0 ? 0 : holds[gap - 1].hi + 1;
+  const Ticks hi = gap == holds.size() ? kForever : holds[gap].lo - 1;
+  return {lo, hi};
+}
+
+// Index of the gap containing t, or nullopt when t lies inside a hold.
+std::optional<size_t> GapAt(const ReservationTable& table, ResourceId r, Ticks t) {
+  const size_t i = table.FirstEndingAtOrAfter(r, t);
+  absl::Span<const Hold> holds = table.holds(r);
+  if (i < holds.size() && holds[i].lo <= t) return std::nullopt;
+  return i;
+}
+
+bool IsBlocked(const Blockages& b, map::ArcIndex arc, NodeIndex to) {
+  return b.arcs.contains(arc) || b.nodes.contains(to);
+}
+
+}  // namespace
+
+absl::string_view PlannerModeName(PlannerMode mode) {
+  switch (mode) {
+    case PlannerMode::kShortest: return "shortest";
+    case PlannerMode::kTimeWindows: return "time-windows";
+    case PlannerMode::kTimeWindowsManeuvers: return "time-windows+maneuvers";
+  }
+  return "time-windows+maneuvers";
+}
+
+std::optional<PlannerMode> ParsePlannerMode(absl::string_view name) {
+  for (PlannerMode m : {PlannerMode::kShortest, PlannerMode::kTimeWindows,
+                        PlannerMode::kTimeWindowsManeuvers}) {
+    if (PlannerModeName(m) == name) return m;
+  }
+  return std::nullopt;
+}
+
+absl::string_view PlanOutcomeName(PlanOutcome outcome) {
+  switch (outcome) {
+    case PlanOutcome::kFeasible: return "feasible";
+    case PlanOutcome::kUnreachable: return "unreachable";
+    case PlanOutcome::kNoRouteInWindow: return "no_route_in_window";
+    case PlanOutcome::kGaveUp: return "gave_up";
+  }
+  return "unreachable";
+}
+
+// Travel-time tables to recently used goals. Tables are immutable once made
+// and handed out as shared pointers, so eviction never pulls one from under a
+// caller; the mutex makes one planner usable from several threads.
+struct SippPlanner::DistanceCache {
+  static constexpr size_t kBudgetBytes = size_t{512} << 20;  // at most this much in tables
+  absl::Mutex mu;
+  absl::flat_hash_map<NodeIndex, std::shared_ptr<const std::vector<uint32_t>>> tables
+      ABSL_GUARDED_BY(mu);
+  std::deque<NodeIndex> order ABSL_GUARDED_BY(mu);
+};
+
+SippPlanner::SippPlanner(const map::WarehouseMap& map, const map::MotionModel& motion)
+    : map_(map),
+      motion_(motion),
+      margin_(DurationToTicksCeil(motion.safety_margin_seconds)),
+      cache_(std::make_unique<DistanceCache>()) {
+  arc_ticks_.reserve(static_cast<size_t>(map.num_arcs()));
+  for (const map::Arc& arc : map.arcs()) {
+    const double speed = std::min(motion.max_speed_mps, arc.speed_limit.value_or(motion.max_speed_mps));
+    arc_ticks_.push_back(std::max<Ticks>(1, DurationToTicksCeil(arc.length / speed)));
+    if (arc_ticks_.back() != arc_ticks_.front()) uniform_arcs_ = false;
+  }
+  time_step_ = uniform_arcs_ && motion.turns_are_free() && !arc_ticks_.empty() ? arc_ticks_.front() : 1;
+}
+
+SippPlanner::~SippPlanner() = default;
+
+Ticks SippPlanner::TurnTicks(double from_deg, double to_deg) const {
+  if (motion_.turns_are_free()) return 0;
+  return DurationToTicksCeil(map::HeadingDeltaDeg(from_deg, to_deg) / motion_.turn_rate_dps);
+}
+
+namespace {
+
+// Backward search from `goal`: BFS when every arc takes the same time, else
+// Dijkstra. Blocked arcs and nodes are skipped.
+std::vector<uint32_t> ComputeTimeToGoal(const map::WarehouseMap& map,
+                                        const std::vector<Ticks>& arc_ticks, bool uniform,
+                                        NodeIndex goal, const Blockages& blockages) {
+  std::vector<uint32_t> dist(static_cast<size_t>(map.num_nodes()), SippPlanner::kUnreachableTime);
+  dist[static_cast<size_t>(goal)] = 0;
+  if (uniform && !arc_ticks.empty()) {
+    const auto step = static_cast<uint32_t>(arc_ticks.front());
+    std::vector<NodeIndex> queue;
+    queue.reserve(static_cast<size_t>(map.num_nodes()));
+    queue.push_back(goal);
+    for (size_t head = 0; head < queue.size(); ++head) {
+      const NodeIndex v = queue[head];
+      const uint32_t dv = dist[static_cast<size_t>(v)];
+      if (blockages.nodes.contains(v) && v != goal) continue;
+      for (const map::Move& m : map.moves_into(v)) {  // m.to: where the move starts
+        if (dist[static_cast<size_t>(m.to)] != SippPlanner::kUnreachableTime) continue;
+        if (blockages.arcs.contains(m.arc)) continue;
+        dist[static_cast<size_t>(m.to)] = dv + step;
+        queue.push_back(m.to);
+      }
+    }
+    return dist;
+  }
+  using Item = std::pair<uint32_t, NodeIndex>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
+  open.push({0, goal});
+  while (!open.empty()) {
+    const auto [d, v] = open.top();
+    open.pop();
+    if (d != dist[static_cast<size_t>(v)]) continue;
+    if (blockages.nodes.contains(v) && v != goal) continue;
+    for (const map::Move& m : map.moves_into(v)) {
+      if (blockages.arcs.contains(m.arc)) continue;
+      const uint64_t nd = static_cast<uint64_t>(d) + static_cast<uint64_t>(arc_ticks[static_cast<size_t>(m.arc)]);
+      if (nd < dist[static_cast<size_t>(m.to)]) {
+        dist[static_cast<size_t>(m.to)] = static_cast<uint32_t>(std::min<uint64_t>(nd, SippPlanner::kUnreachableTime - 1));
+        open.push({dist[static_cast<size_t>(m.to)], m.to});
+      }
+    }
+  }
+  return dist;
+}
+
+}  // namespace
+
+std::shared_ptr<const std::vector<uint32_t>> SippPlanner::TimeToGoal(NodeIndex goal) const {
+  {
+    absl::MutexLock lock(&cache_->mu);
+    auto it = cache_->tables.find(goal);
+    if (it != cache_->tables.end()) return it->second;
+  }
+  auto table = std::make_shared<const std::vector<uint32_t>>(
+      ComputeTimeToGoal(map_, arc_ticks_, uniform_arcs_, goal, Blockages{}));
+  absl::MutexLock lock(&cache_->mu);
+  const size_t capacity = std::max<size_t>(
+      16, DistanceCache::kBudgetBytes / (sizeof(uint32_t) * static_cast<size_t>(map_.num_nodes()) + 1));
+  if (cache_->tables.size() >= capacity) {
+    cache_->tables.erase(cache_->order.front());
+    cache_->order.pop_front();
+  }
+  if (cache_->tables.emplace(goal, table).second) cache_->order.push_back(goal);
+  return table;
+}
+
+bool SippPlanner::Reachable(NodeIndex from, NodeIndex to, const Blockages& blockages) const {
+  if (blockages.empty()) {
+    return (*TimeToGoal(to))[static_cast<size_t>(from)] != kUnreachableTime;
+  }
+  return ComputeTimeToGoal(map_, arc_ticks_, uniform_arcs_, to, blockages)[static_cast<size_t>(from)] !=
+         kUnreachableTime;
+}
+
+absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
+                                             const ReservationTable& table, PlannerMode mode,
+                                             const Blockages& blockages,
+                                             const SearchLimits& limits) const {
+  const int n = map_.num_nodes();
+  if (request.start < 0 || request.start >= n) {
+    return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] start node index ", request.start,
+                                                   " is not in map '", map_.name(), "'"));
+  }
+  if (request.stops.empty()) {
+    return absl::InvalidArgumentError("[SippPlanner] a mission needs at least one stop");
+  }
+  if (request.stops.size() > static_cast<size_t>(kMaxStops)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("[SippPlanner] a mission has at most ", kMaxStops, " stops"));
+  }
+  for (const Stop& stop : request.stops) {
+    if (stop.node < 0 || stop.node >= n) {
+      return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] stop node index ", stop.node,
+                                                     " is not in map '", map_.name(), "'"));
+    }
+    if (stop.service < 0) return absl::InvalidArgumentError("[SippPlanner] negative service time");
+  }
+  if (request.start_time < 0 || request.start_time >= limits.horizon) {
+    return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] start time ", request.start_time,
+                                                   " ms is outside [0, horizon)"));
+  }
+  if (n >= (1 << 24)) return absl::InvalidArgumentError("[SippPlanner] map too large");
+  if (table.num_resources() != map_.num_nodes() + map_.num_arcs()) {
+    return absl::InvalidArgumentError("[SippPlanner] reservation table does not match the map");
+  }
+
+  PlanResult result;
+  // Each stop must be reachable from the previous one.
+  NodeIndex from = request.start;
+  for (size_t s = 0; s < request.stops.size(); ++s) {
+    if (!Reachable(from, request.stops[s].node, blockages)) {
+      result.outcome = PlanOutcome::kUnreachable;
+      result.reason = absl::StrCat("node '", map_.node(request.stops[s].node).id,
+                                   "' cannot be reached from node '", map_.node(from).id, "'",
+                                   blockages.empty() ? "" : " (with the blocked arcs and nodes)");
+      return result;
+    }
+    from = request.stops[s].node;
+  }
+  if (mode == PlannerMode::kShortest) return PlanShortest(request, blockages);
+
+  const ResourceId start_r = table.NodeResource(request.start);
+  const std::optional<size_t> start_gap = GapAt(table, start_r, request.start_time);
+  if (!start_gap) {
+    result.outcome = PlanOutcome::kNoRouteInWindow;
+    result.reason = absl::StrCat("start node '", map_.node(request.start).id,
+                                 "' is held by another forklift at the start time");
+    return result;
+  }
+  const NodeIndex last_node = request.stops.back().node;
+  if (request.park_at_end) {
+    absl::Span<const Hold> last_holds = table.holds(table.NodeResource(last_node));
+    if (!last_holds.empty() && last_holds.back().hi >= kForever &&
+        last_holds.back().owner != request.forklift) {
+      result.outcome = PlanOutcome::kNoRouteInWindow;
+      result.reason = absl::StrCat("final node '", map_.node(last_node).id,
+                                   "' is held for good by another forklift (parked there)");
+      return result;
+    }
+  }
+
+  const bool count_turns = mode == PlannerMode::kTimeWindowsManeuvers;
+  // Departures happen on the time grid (see time_step()).
+  const Ticks step = time_step_;
+  const Ticks origin = request.start_time;
+  auto RoundUp = [step, origin](Ticks t) {
+    if (step <= 1) return t;
+    const Ticks rel = t - origin;
+    return origin + (rel + step - 1) / step * step;
+  };
+  const bool track_heading = count_turns || !motion_.turns_are_free();
+  const size_t num_stops = request.stops.size();
+
+  // A* potential: travel time to the next stop plus the rest of the chain.
+  std::vector<const std::vector<uint32_t>*> to_stop(num_stops);
+  std::vector<std::shared_ptr<const std::vector<uint32_t>>> owned;
+  std::vector<Ticks> suffix(num_stops + 1, 0);
+  for (size_t s = 0; s < num_stops; ++s) {
+    if (blockages.empty()) {
+      owned.push_back(TimeToGoal(request.stops[s].node));
+    } else {
+      owned.push_back(std::make_shared<const std::vector<uint32_t>>(ComputeTimeToGoal(
+          map_, arc_ticks_, uniform_arcs_, request.stops[s].node, blockages)));
+    }
+    to_stop[s] = owned.back().get();
+  }
+  for (size_t s = num_stops; s-- > 0;) {
+    suffix[s] = request.stops[s].service + suffix[s + 1];
+    if (s + 1 < num_stops) {
+      suffix[s] += (*to_stop[s + 1])[static_cast<size_t>(request.stops[s].node)];
+    }
+  }
+  auto estimate = [&](uint8_t stage, NodeIndex v) -> Ticks {
+    if (stage == kTerminalStage) return 0;
+    const uint32_t d = (*to_stop[stage])[static_cast<size_t>(v)];
+    if (d == kUnreachableTime) return kForever;
+    return static_cast<Ticks>(d) + suffix[stage];
+  };
+  auto heading_of = [&](const Label& l, double* deg) -> bool {
+    switch (l.heading) {
+      case kHeadingFree: return false;
+      case kHeadingStart: *deg = *request.start_heading_deg; return true;
+      case kHeadingStation: *deg = *request.stops[l.stage - 1].heading_deg; return true;
+      default: *deg = map_.moves_into(l.node)[l.heading].heading_deg; return true;
+    }
+  };
+
+  std::vector<Label> labels;
+  labels.reserve(4096);
+  absl::flat_hash_map<uint64_t, int32_t> states;
+  auto cmp = [count_turns](const QueueEntry& a, const QueueEntry& b) {
+    if (a.f != b.f) return a.f > b.f;
+    if (count_turns && a.turns != b.turns) return a.turns > b.turns;
+    if (a.t != b.t) return a.t < b.t;  // deeper first
+    return a.label > b.label;
+  };
+  std::priority_queue<QueueEntry, std::vector<QueueEntry>, decltype(cmp)> open(cmp);
+
+  // Adds a label unless a label of the same state dominates it.
+  auto push = [&](Label l) {
+    l.f = l.t + estimate(l.stage, l.node);
+    if (l.f >= kForever || l.t > limits.horizon) return;
+    const uint64_t key = StateKey(l.stage, l.heading, l.node, l.gap);
+    auto [it, inserted] = states.try_emplace(key, -1);
+    for (int32_t i = it->second; i >= 0; i = labels[static_cast<size_t>(i)].next_in_state) {
+      Label& other = labels[static_cast<size_t>(i)];
+      if (other.dead) continue;
+      if (other.t <= l.t && (!count_turns || other.turns <= l.turns)) return;  // dominated
+      if (l.t <= other.t && (!count_turns || l.turns <= other.turns)) other.dead = true;
+    }
+    l.next_in_state = it->second;
+    const auto index = static_cast<int32_t>(labels.size());
+    it->second = index;
+    labels.push_back(l);
+    open.push({l.f, l.turns, l.t, index});
+  };
+
+  {
+    Label start;
+    start.t = request.start_time;
+    start.node = request.start;
+    start.gap = static_cast<uint32_t>(*start_gap);
+    start.heading = !track_heading ? kHeadingFree
+                    : request.start_heading_deg ? kHeadingStart
+                                                : kHeadingFree;
+    push(start);
+  }
+
+  int32_t goal = -1;
+  int64_t expansions = 0;
+  while (!open.empty()) {
+    const QueueEntry top = open.top();
+    open.pop();
+    const Label cur = labels[static_cast<size_t>(top.label)];
+    if (cur.dead) continue;
+    if (cur.stage == kTerminalStage) {
+      goal = top.label;
+      break;
+    }
+    if (++expansions > limits.max_expansions ||
+        ((expansions & 4095) == 0 && absl::Now() > limits.deadline)) {
+      result.outcome = PlanOutcome::kGaveUp;
+      result.reason = expansions > limits.max_expansions
+                          ? absl::StrCat("expansion budget of ", limits.max_expansions, " spent")
+                          : "planning deadline passed";
+      result.stats = {expansions, static_cast<int64_t>(labels.size())};
+      return result;
+    }
+    const ResourceId vr = table.NodeResource(cur.node);
+    const Interval vgap = Gap(table.holds(vr), cur.gap);
+    const Ticks latest_departure = vgap.hi >= kForever ? kForever : vgap.hi - margin_;
+    double cur_heading = 0.0;
+    const bool has_heading = heading_of(cur, &cur_heading);
+
+    // Serve the next stop here.
+    const Stop& stop = request.stops[cur.stage];
+    if (cur.node == stop.node) {
+      Label next = cur;
+      next.parent = top.label;
+      next.arc = -1;
+      next.next_in_state = -1;
+      next.dead = false;
+      Ticks turn = 0;
+      if (stop.heading_deg && track_heading) {
+        if (has_heading) {
+          turn = TurnTicks(cur_heading, *stop.heading_deg);
+          if (map::HeadingDeltaDeg(cur_heading, *stop.heading_deg) > kTurnThresholdDeg) ++next.turns;
+        }
+        next.heading = kHeadingStation;
+      }
+      next.t = cur.t + turn + stop.service;
+      const bool last = cur.stage + 1u == num_stops;
+      const bool fits = next.t <= latest_departure && (!last || !request.park_at_end || vgap.hi >= kForever);
+      if (fits) {
+        next.stage = last ? kTerminalStage : static_cast<uint8_t>(cur.stage + 1);
+        push(next);
+      }
+    }
+
+    const auto& moves = map_.moves_from(cur.node);
+    for (size_t mi = 0; mi < moves.size(); ++mi) {
+      const map::Move& move = moves[mi];
+      if (IsBlocked(blockages, move.arc, move.to)) continue;
+      Ticks turn = 0;
+      bool turned = false;
+      if (has_heading) {
+        turn = TurnTicks(cur_heading, move.heading_deg);
+        turned = map::HeadingDeltaDeg(cur_heading, move.heading_deg) > kTurnThresholdDeg;
+      }
+      const Ticks dur = arc_ticks_[static_cast<size_t>(move.arc)];
+      Ticks depart = RoundUp(cur.t + turn);
+      if (depart > latest_departure) continue;
+      const ResourceId ur = table.NodeResource(move.to);
+      const ResourceId ar = table.ArcResource(move.arc);
+      absl::Span<const Hold> uholds = table.holds(ur);
+      absl::Span<const Hold> aholds = table.holds(ar);
+      Ticks arrive = depart + dur;
+      size_t j = table.FirstEndingAtOrAfter(ur, arrive);
+      if (j < uholds.size() && uholds[j].lo <= arrive) ++j;  // arrive falls inside hold j
+      uint8_t in_key = kHeadingFree;
+      if (track_heading) {
+        const auto& into = map_.moves_into(move.to);
+        for (size_t k = 0; k < into.size(); ++k) {
+          if (into[k].arc == move.arc && into[k].to == cur.node) {
+            in_key = static_cast<uint8_t>(k);
+            break;
+          }
+        }
+      }
+      for (; j <= uholds.size(); ++j) {
+        const Interval ugap = Gap(uholds, j);
+        if (ugap.lo > latest_departure + dur) break;
+        arrive = std::max(arrive, ugap.lo);
+        depart = RoundUp(arrive - dur);
+        arrive = depart + dur;
+        // Push the departure past every arc hold it would overlap.
+        for (size_t k = table.FirstEndingAtOrAfter(ar, depart);
+             k < aholds.size() && aholds[k].lo <= arrive - 1 + margin_;) {
+          depart = RoundUp(aholds[k].hi + 1);
+          arrive = depart + dur;
+          k = table.FirstEndingAtOrAfter(ar, depart);
+        }
+        if (depart > latest_departure) break;
+        const Ticks ugap_last = ugap.hi >= kForever ? kForever : ugap.hi - margin_;
+        if (arrive > ugap_last) continue;  // try a later safe interval of `to`
+        Label next;
+        next.t = arrive;
+        next.parent = top.label;
+        next.arc = move.arc;
+        next.node = move.to;
+        next.gap = static_cast<uint32_t>(j);
+        next.turns = static_cast<uint16_t>(cur.turns + (turned ? 1 : 0));
+        next.stage = cur.stage;
+        next.heading = in_key;
+        push(next);
+      }
+    }
+  }
+  result.stats = {expansions, static_cast<int64_t>(labels.size())};
+  if (goal < 0) {
+    result.outcome = PlanOutcome::kNoRouteInWindow;
+    result.reason = absl::StrCat("no conflict-free route to node '", map_.node(last_node).id,
+                                 "' before the horizon of ", TicksToSeconds(limits.horizon),
+                                 " s: the time windows of other forklifts close every way");
+    return result;
+  }
+
+  // Rebuild the route from the parent chain.
+  std::vector<int32_t> chain;
+  for (int32_t i = goal; i >= 0; i = labels[static_cast<size_t>(i)].parent) chain.push_back(i);
+  std::reverse(chain.begin(), chain.end());
+  Route& route = result.route;
+  for (size_t c = 0; c < chain.size(); ++c) {
+    const Label& l = labels[static_cast<size_t>(chain[c])];
+    if (c == 0) {
+      route.steps.push_back({l.node, l.t, l.t, -1});
+    } else if (l.arc >= 0) {
+      route.steps.back().depart = l.t - arc_ticks_[static_cast<size_t>(l.arc)];
+      route.steps.push_back({l.node, l.t, l.t, -1});
+    } else {  // served a stop: the stage before this label
+      const Label& prev = labels[static_cast<size_t>(l.parent)];
+      route.steps.back().stop = prev.stage;
+      route.steps.back().depart = l.t;
+      route.leg_ends.push_back(route.steps.size() - 1);
+    }
+  }
+  route.turns = labels[static_cast<size_t>(goal)].turns;
+  result.outcome = PlanOutcome::kFeasible;
+  return result;
+}
+
+absl::StatusOr<PlanResult> SippPlanner::PlanShortest(const MissionRequest& request,
+                                                     const Blockages& blockages) const {
+  PlanResult result;
+  // The path: per leg, follow the travel-time table down to the stop.
+  struct PathNode {
+    NodeIndex node;
+    map::ArcIndex arc_in;
+    int stop;
+  };
+  std::vector<PathNode> path{{request.start, -1, -1}};
+  for (size_t s = 0; s < request.stops.size(); ++s) {
+    const NodeIndex goal = request.stops[s].node;
+    const std::shared_ptr<const std::vector<uint32_t>> dist =
+        blockages.empty() ? TimeToGoal(goal)
+                          : std::make_shared<const std::vector<uint32_t>>(ComputeTimeToGoal(
+                                map_, arc_ticks_, uniform_arcs_, goal, blockages));
+    const std::vector<uint32_t>& copy = *dist;
+    NodeIndex v = path.back().node;
+    while (v != goal) {
+      const uint32_t dv = copy[static_cast<size_t>(v)];
+      bool moved = false;
+      for (const map::Move& m : map_.moves_from(v)) {
+        if (IsBlocked(blockages, m.arc, m.to)) continue;
+        const uint32_t du = copy[static_cast<size_t>(m.to)];
+        if (du != kUnreachableTime &&
+            du + static_cast<uint32_t>(arc_ticks_[static_cast<size_t>(m.arc)]) == dv) {
+          path.push_back({m.to, m.arc, -1});
+          v = m.to;
+          moved = true;
+          break;
+        }
+      }
+      if (!moved) return absl::InternalError("[SippPlanner] broken travel-time table");
+    }
+    path.back().stop = static_cast<int>(s);
+  }
+  // Time it with the motion model: turns, service, arcs.
+  Route& route = result.route;
+  std::optional<double> heading = request.start_heading_deg;
+  Ticks t = request.start_time;
+  auto turn_to = [&](double h) {
+    if (heading) {
+      t += TurnTicks(*heading, h);
+      if (map::HeadingDeltaDeg(*heading, h) > kTurnThresholdDeg) ++route.turns;
+    }
+    heading = h;
+  };
+  for (size_t k = 0; k < path.size(); ++k) {
+    RouteStep step{path[k].node, t, t, path[k].stop};
+    if (k > 0) heading = map::HeadingDeg(map_.node(path[k - 1].node), map_.node(path[k].node));
+    if (path[k].stop >= 0) {
+      const Stop& stop = request.stops[static_cast<size_t>(path[k].stop)];
+      if (stop.heading_deg) turn_to(*stop.heading_deg);
+      t += stop.service;
+      route.leg_ends.push_back(route.steps.size());
+    }
+    if (k + 1 < path.size()) {
+      turn_to(map::HeadingDeg(map_.node(path[k].node), map_.node(path[k + 1].node)));
+    }
+    step.depart = t;
+    route.steps.push_back(step);
+    if (k + 1 < path.size()) t += arc_ticks_[static_cast<size_t>(path[k + 1].arc_in)];
+  }
+  result.outcome = PlanOutcome::kFeasible;
+  return result;
+}
+
+absl::Status ReserveRoute(const Route& route, OwnerId forklift, const SippPlanner& planner,
+                          bool park, ReservationTable& table) {
+  struct Want {
+    ResourceId r;
+    Ticks lo;
+    Ticks hi;
+  };
+  std::vector<Want> wants;
+  wants.reserve(route.steps.size() * 2);
+  const map::WarehouseMap& map = planner.map();
+  const Ticks m = planner.margin();
+  for (size_t k = 0; k < route.steps.size(); ++k) {
+    const RouteStep& s = route.steps[k];
+    const bool last = k + 1 == route.steps.size();
+    wants.push_back({table.NodeResource(s.node), s.arrive,
+                     last && park ? kForever : s.depart + m});
+    if (!last) {
+      const std::optional<map::ArcIndex> arc = map.FindArc(s.node, route.steps[k + 1].node);
+      if (!arc) {
+        return absl::InvalidArgumentError(absl::StrCat("[ReserveRoute] no arc between '",
+                                                       map.node(s.node).id, "' and '",
+                                                       map.node(route.steps[k + 1].node).id, "'"));
+      }
+      const Ticks lo = s.depart;
+      const Ticks hi = route.steps[k + 1].arrive - 1 + m;
+      if (lo <= hi) wants.push_back({table.ArcResource(*arc), lo, hi});
+    }
+  }
+  for (const Want& w : wants) {
+    const std::vector<Hold> clash = table.Conflicts(w.r, w.lo, w.hi, forklift);
+    if (!clash.empty()) {
+      return absl::AlreadyExistsError(absl::StrCat(
+          "[ReserveRoute] resource ", w.r, " is held by forklift #", clash.front().owner,
+          " during [", TicksToSeconds(clash.front().lo), ", ", TicksToSeconds(clash.front().hi),
+          "] s"));
+    }
+  }
+  for (const Want& w : wants) {
+    absl::Status status = table.Reserve(w.r, w.lo, w.hi, forklift);
+    if (!status.ok()) return absl::InternalError(status.message());  // checked above
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace forklane::routing

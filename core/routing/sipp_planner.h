@@ -1,0 +1,163 @@
+// -----------------------------------------------------------------------------
+// File: sipp_planner.h
+// -----------------------------------------------------------------------------
+//
+// Single-forklift planning with time windows: the paper's Steps 2 and 3
+// (Vivaldini et al. 2010, sections II.B-II.C) done as ONE search that is
+// optimal for both criteria. It is Dijkstra's algorithm (made goal-directed
+// with an admissible, consistent A* potential: the turn-free travel time to
+// the remaining stops) over states (stage, node, heading, safe interval), the
+// state space of Safe Interval Path Planning (Phillips & Likhachev, ICRA
+// 2011). A forklift may wait inside a node's safe interval, so conflicts are
+// resolved by waiting as well as by detours (the paper's stated limitation).
+//
+// Costs, from the motion model: an arc takes length / min(max speed, speed
+// limit); a turn at a node takes |heading change| / turn rate; serving a stop
+// takes its service time after turning to the station's heading, if it fixes
+// one. The objective is lexicographic: earliest arrival at the last stop
+// first, then fewest maneuvers (heading changes). Labels are Pareto sets over
+// (arrival, turns) per state, so the fewest-turn route among the earliest ones
+// is found exactly, even where an earlier arrival with more turns must wait
+// anyway.
+//
+// Modes (the baselines, so that the gain is measured):
+//   kShortest: plain Dijkstra on travel time, ignoring the other forklifts
+//     and turning (Fig. 10-a); the path is then timed with the motion model.
+//     Its routes may conflict; nothing is read from the table.
+//   kTimeWindows: earliest arrival with time windows; ties between equally
+//     early routes are broken without regard to maneuvers.
+//   kTimeWindowsManeuvers (default): as above, then fewest maneuvers.
+//
+// Invariants of a route returned with outcome kFeasible (modes with time
+// windows): every hold it implies (node [arrive, depart + margin], arc
+// [depart, arrive - 1 + margin], last node [arrive, forever) when parking)
+// is free in the table passed in, it uses no blocked node or arc, and it is
+// physically feasible under the motion model.
+#ifndef FORKLANE_CORE_ROUTING_SIPP_PLANNER_H_
+#define FORKLANE_CORE_ROUTING_SIPP_PLANNER_H_
+
+#include <cstdint>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/container/flat_hash_set.h"
+#include "absl/status/statusor.h"
+#include "absl/time/time.h"
+#include "core/common/time.h"
+#include "core/map/motion_model.h"
+#include "core/map/warehouse_map.h"
+#include "core/routing/reservation_table.h"
+#include "core/routing/route.h"
+
+namespace forklane::routing {
+
+enum class PlannerMode { kShortest, kTimeWindows, kTimeWindowsManeuvers };
+
+// "shortest", "time-windows", "time-windows+maneuvers".
+absl::string_view PlannerModeName(PlannerMode mode);
+std::optional<PlannerMode> ParsePlannerMode(absl::string_view name);
+
+struct MissionRequest {
+  OwnerId forklift = kNoOwner;
+  map::NodeIndex start = map::kNoNode;
+  Ticks start_time = 0;
+  std::optional<double> start_heading_deg;  // absent: the first turn is free
+  std::vector<Stop> stops;                  // at least one; the last is where it parks
+  // Require that the forklift can stay at the last stop for good (it parks).
+  bool park_at_end = true;
+};
+
+// Closed arcs and nodes (operator closures, faults). Planning avoids them.
+struct Blockages {
+  absl::flat_hash_set<map::ArcIndex> arcs;
+  absl::flat_hash_set<map::NodeIndex> nodes;
+  bool empty() const { return arcs.empty() && nodes.empty(); }
+};
+
+struct SearchLimits {
+  Ticks horizon = 24 * 3600 * kTicksPerSecond;  // no arrival later than this
+  int64_t max_expansions = 20'000'000;
+  absl::Time deadline = absl::InfiniteFuture();
+};
+
+enum class PlanOutcome {
+  kFeasible,
+  kUnreachable,      // no path in the map (with the blockages) to a stop
+  kNoRouteInWindow,  // paths exist, but none fits the time windows (before the horizon)
+  kGaveUp,           // the expansion budget or the deadline ran out first
+};
+absl::string_view PlanOutcomeName(PlanOutcome outcome);
+
+struct SearchStats {
+  int64_t expansions = 0;
+  int64_t labels = 0;
+};
+
+struct PlanResult {
+  PlanOutcome outcome = PlanOutcome::kUnreachable;
+  std::string reason;  // for anything but kFeasible: why, naming nodes
+  Route route;
+  SearchStats stats;
+};
+
+class SippPlanner {
+ public:
+  // `map` must outlive the planner. The motion model must be valid.
+  SippPlanner(const map::WarehouseMap& map, const map::MotionModel& motion);
+  ~SippPlanner();
+  SippPlanner(const SippPlanner&) = delete;
+  SippPlanner& operator=(const SippPlanner&) = delete;
+
+  // Plans `request` against `table` (not modified). Errors:
+  // kInvalidArgument for a request naming nodes outside the map, no stops, a
+  // negative start time. Not finding a route is not an error: see outcome.
+  absl::StatusOr<PlanResult> Plan(const MissionRequest& request, const ReservationTable& table,
+                                  PlannerMode mode, const Blockages& blockages = {},
+                                  const SearchLimits& limits = {}) const;
+
+  // Turn-free travel time from every node to `goal` (the A* potential and the
+  // lower bound of benchmarks); kUnreachableTime where no path exists.
+  static constexpr uint32_t kUnreachableTime = UINT32_MAX;
+  // Tables are cached (bounded) and shared; safe to call from several threads.
+  std::shared_ptr<const std::vector<uint32_t>> TimeToGoal(map::NodeIndex goal) const;
+
+  // Ticks to drive `arc` (at least 1).
+  Ticks ArcTicks(map::ArcIndex arc) const { return arc_ticks_[static_cast<size_t>(arc)]; }
+  // Ticks to turn between two headings (0 when turning is free).
+  Ticks TurnTicks(double from_deg, double to_deg) const;
+
+  const map::WarehouseMap& map() const { return map_; }
+  const map::MotionModel& motion() const { return motion_; }
+  Ticks margin() const { return margin_; }
+  // Departures are planned on a grid of this many ticks from the start time:
+  // one arc's time when every arc takes the same time and turning is free
+  // (then time is discrete and a grid map gives classic MAPF), else 1 ms.
+  Ticks time_step() const { return time_step_; }
+
+ private:
+  struct DistanceCache;
+
+  absl::StatusOr<PlanResult> PlanShortest(const MissionRequest& request,
+                                          const Blockages& blockages) const;
+  bool Reachable(map::NodeIndex from, map::NodeIndex to, const Blockages& blockages) const;
+
+  const map::WarehouseMap& map_;
+  map::MotionModel motion_;
+  Ticks margin_;
+  std::vector<Ticks> arc_ticks_;
+  bool uniform_arcs_ = true;
+  Ticks time_step_ = 1;
+  std::unique_ptr<DistanceCache> cache_;
+};
+
+// Reserves every hold the route implies for `forklift` (see the invariants
+// above; the last node for good when `park` is set). All or nothing: on
+// kAlreadyExists (a conflicting hold) the table is left as it was.
+absl::Status ReserveRoute(const Route& route, OwnerId forklift, const SippPlanner& planner,
+                          bool park, ReservationTable& table);
+
+}  // namespace forklane::routing
+
+#endif  // FORKLANE_CORE_ROUTING_SIPP_PLANNER_H_
