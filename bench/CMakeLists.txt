@@ -1,1 +1,2 @@
-# (being written)
+add_executable(planner_microbench planner_microbench.cc)
+target_link_libraries(planner_microbench PRIVATE fl_routing fl_warnings benchmark::benchmark)

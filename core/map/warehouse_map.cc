@@ -1,5 +1,6 @@
 #include "core/map/warehouse_map.h"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <utility>

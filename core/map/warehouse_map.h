@@ -20,6 +20,7 @@
 #ifndef FORKLANE_CORE_MAP_WAREHOUSE_MAP_H_
 #define FORKLANE_CORE_MAP_WAREHOUSE_MAP_H_
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include "absl/strings/string_view.h"

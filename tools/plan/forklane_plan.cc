@@ -17,6 +17,8 @@
 #include <vector>
 
 #include "absl/flags/flag.h"
+#include "absl/flags/internal/program_name.h"
+#include "absl/flags/internal/usage.h"
 #include "absl/flags/parse.h"
 #include "absl/flags/usage.h"
 #include "absl/flags/usage_config.h"
@@ -290,6 +292,16 @@ int main(int argc, char** argv) {
   config.version_string = [] { return absl::StrCat("forklane-plan ", forklane::Version(), "\n"); };
   config.normalize_filename = [](absl::string_view f) { return std::string(f); };
   absl::SetFlagsUsageConfig(config);
+  absl::flags_internal::SetProgramInvocationName("forklane-plan");
+  for (int i = 1; i < argc; ++i) {
+    const absl::string_view arg = argv[i];
+    if (arg == "--help" || arg == "-help" || arg == "-h") {  // exit 0, only our own flags
+      absl::flags_internal::FlagsHelp(std::cout, "tools/plan",
+                                      absl::flags_internal::HelpFormat::kHumanReadable,
+                                      absl::ProgramUsageMessage());
+      return 0;
+    }
+  }
   absl::ParseCommandLine(argc, argv);
   return Run();
 }

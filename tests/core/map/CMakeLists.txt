@@ -1,1 +1,3 @@
-# (being written)
+fl_add_test(core_map_test
+  SOURCES warehouse_map_test.cc map_json_test.cc movingai_test.cc
+  LIBS fl_map)

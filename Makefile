@@ -1,0 +1,56 @@
+# Forklane: thin wrapper over CMake/ctest. See README.md.
+BUILD    ?= build
+JOBS     ?= 2
+TYPE     ?= Release
+MOVINGAI ?= $(abspath ../shared/benchmarks/movingai)
+PLAN     := $(BUILD)/bin/forklane-plan
+
+# Every Debian 12 package the build, the tests and the benchmarks need.
+DEB_PACKAGES := build-essential cmake ninja-build pkgconf ccache git \
+  libabsl-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev \
+  python3 time librsvg2-bin
+
+.PHONY: all deps build test bench run plan-modes clean help
+
+all: build
+
+help:
+	@echo "make deps    install the Debian packages the build needs (as root; idempotent)"
+	@echo "make build   configure and build into $(BUILD)/ (binaries in $(BUILD)/bin)"
+	@echo "make test    build and run every test (ctest)"
+	@echo "make run     plan the paper's warehouse scenario and print its summary"
+	@echo "make bench   run the planner benchmarks (MovingAI maps in $(MOVINGAI))"
+
+deps:
+	@missing=$$(for p in $(DEB_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; done); \
+	if [ -z "$$missing" ]; then echo "deps: all packages installed"; else \
+	  echo "deps: installing $$missing"; \
+	  if [ "$$(id -u)" -ne 0 ]; then echo "deps: run as root (sudo make deps)"; exit 1; fi; \
+	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; fi
+
+$(BUILD)/build.ninja:
+	cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=$(TYPE)
+
+build: $(BUILD)/build.ninja
+	cmake --build $(BUILD) -j $(JOBS)
+
+test: build
+	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+
+run: build
+	$(PLAN) --map sim/scenarios/paper-warehouse.json --tasks sim/scenarios/paper-orders.json \
+	  --out $(BUILD)/paper-plan.json --svg $(BUILD)/paper-plan.svg
+	@echo "plan: $(BUILD)/paper-plan.json  picture: $(BUILD)/paper-plan.svg"
+
+# The paper's comparison (Fig. 10): the same orders under the three planners.
+plan-modes: build
+	-$(PLAN) --map sim/scenarios/paper-warehouse.json --tasks sim/scenarios/paper-orders.json --mode shortest --list_problems=false --svg $(BUILD)/paper-shortest.svg
+	$(PLAN) --map sim/scenarios/paper-warehouse.json --tasks sim/scenarios/paper-orders.json --mode time-windows
+	$(PLAN) --map sim/scenarios/paper-warehouse.json --tasks sim/scenarios/paper-orders.json --mode time-windows+maneuvers
+
+bench: build
+	python3 bench/run_bench.py --plan $(PLAN) --movingai $(MOVINGAI) --out $(BUILD)/bench
+	$(BUILD)/bin/planner_microbench --benchmark_min_time=0.2
+
+clean:
+	rm -rf $(BUILD)
