@@ -59,13 +59,17 @@ void BM_SippSearch(benchmark::State& state) {
   request.park_at_end = false;
   const auto mode = static_cast<routing::PlannerMode>(state.range(1));
   int64_t expansions = 0;
+  int64_t labels = 0;
   for (auto _ : state) {
     auto result = planner.Plan(request, table, mode);
     expansions += result->stats.expansions;
+    labels += result->stats.labels;
     benchmark::DoNotOptimize(result);
   }
   state.counters["expansions"] = benchmark::Counter(static_cast<double>(expansions),
                                                     benchmark::Counter::kAvgIterations);
+  state.counters["labels"] = benchmark::Counter(static_cast<double>(labels),
+                                                benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(BM_SippSearch)
     ->ArgsProduct({{0, 200, 1000}, {1, 2}})

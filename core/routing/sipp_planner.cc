@@ -338,11 +338,19 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     if (l.f >= kForever || l.t > limits.horizon) return;
     const uint64_t key = StateKey(l.stage, l.heading, l.node, l.gap);
     auto [it, inserted] = states.try_emplace(key, -1);
-    for (int32_t i = it->second; i >= 0; i = labels[static_cast<size_t>(i)].next_in_state) {
-      Label& other = labels[static_cast<size_t>(i)];
-      if (other.dead) continue;
-      if (other.t <= l.t && (!count_turns || other.turns <= l.turns)) return;  // dominated
-      if (l.t <= other.t && (!count_turns || l.turns <= other.turns)) other.dead = true;
+    // Walk the state's labels, unlinking the dead ones as we go.
+    int32_t* link = &it->second;
+    while (*link >= 0) {
+      Label& other = labels[static_cast<size_t>(*link)];
+      if (!other.dead) {
+        if (other.t <= l.t && (!count_turns || other.turns <= l.turns)) return;  // dominated
+        if (l.t <= other.t && (!count_turns || l.turns <= other.turns)) other.dead = true;
+      }
+      if (other.dead) {
+        *link = other.next_in_state;
+      } else {
+        link = &other.next_in_state;
+      }
     }
     l.next_in_state = it->second;
     const auto index = static_cast<int32_t>(labels.size());
