@@ -8,7 +8,7 @@ PLAN     := $(BUILD)/bin/forklane-plan
 # Every Debian 12 package the build, the tests and the benchmarks need.
 DEB_PACKAGES := build-essential cmake ninja-build pkgconf ccache git \
   libabsl-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev \
-  python3 time librsvg2-bin
+  python3 time
 
 .PHONY: all deps build test bench run plan-modes clean help
 
