@@ -1,6 +1,7 @@
 #include "core/routing/reservation_table.h"
 
 #include <algorithm>
+#include <limits>
 
 #include "absl/strings/str_cat.h"
 
@@ -59,7 +60,9 @@ absl::Status ReservationTable::Reserve(ResourceId resource, Ticks lo, Ticks hi, 
   return absl::OkStatus();
 }
 
-void ReservationTable::ReleaseAll(OwnerId owner) { ReleaseAfter(owner, -1); }
+void ReservationTable::ReleaseAll(OwnerId owner) {
+  ReleaseAfter(owner, std::numeric_limits<Ticks>::min());
+}
 
 void ReservationTable::ReleaseAfter(OwnerId owner, Ticks t) {
   if (owner < 0 || static_cast<size_t>(owner) >= by_owner_.size()) return;
@@ -96,7 +99,8 @@ std::vector<Interval> ReservationTable::FreeIntervals(ResourceId resource, Ticks
   for (size_t i = FirstEndingAtOrAfter(resource, from); i < v.size() && v[i].lo <= to; ++i) {
     if (v[i].owner == ignore) continue;
     if (v[i].lo > cursor) free.push_back({cursor, v[i].lo - 1});
-    cursor = std::max(cursor, v[i].hi == kForever ? kForever : v[i].hi + 1);
+    if (v[i].hi >= kForever) return free;  // held for good: nothing is free after it
+    cursor = std::max(cursor, v[i].hi + 1);
     if (cursor > to) return free;
   }
   if (cursor <= to) free.push_back({cursor, to});

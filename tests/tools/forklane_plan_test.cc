@@ -157,9 +157,9 @@ TEST(ForkliftPlanCliTest, GridScenarioIsClassicMapf) {
   ASSERT_NE(scen, nullptr);
   char header[64];
   ASSERT_NE(fgets(header, sizeof header, scen), nullptr);
-  int bucket = 0, w = 0, h = 0, sx = 0, sy = 0, gx = 0, gy = 0;
+  int bucket = 0, width = 0, height = 0, sx = 0, sy = 0, gx = 0, gy = 0;
   char map_name[256];
-  ASSERT_EQ(fscanf(scen, "%d %255s %d %d %d %d %d %d", &bucket, map_name, &w, &h, &sx, &sy, &gx, &gy), 8);
+  ASSERT_EQ(fscanf(scen, "%d %255s %d %d %d %d %d %d", &bucket, map_name, &width, &height, &sx, &sy, &gx, &gy), 8);
   fclose(scen);
   EXPECT_DOUBLE_EQ(plan->forklifts[0].waypoints.front().x, sx);
   EXPECT_DOUBLE_EQ(plan->forklifts[0].waypoints.front().y, sy);

@@ -1,6 +1,5 @@
 #include "core/plan/plan_json.h"
 
-#include <chrono>
 #include <fstream>
 #include <string>
 
@@ -237,7 +236,9 @@ TEST(PlanJsonTest, WritesMetrics) {
   })"));
 }
 
-TEST(PlanJsonTest, SerializesBigPlanQuickly) {
+// Speed is measured by benchmarks, not here: this checks a fleet-sized plan is
+// written whole.
+TEST(PlanJsonTest, SerializesBigPlanWhole) {
   Plan plan;
   for (int f = 0; f < 800; ++f) {
     ForkliftPlan forklift{absl::StrCat("F", f), 0.0, {}, std::nullopt};
@@ -247,13 +248,14 @@ TEST(PlanJsonTest, SerializesBigPlanQuickly) {
     }
     plan.forklifts.push_back(std::move(forklift));
   }
-  const auto start = std::chrono::steady_clock::now();
   const std::string json = PlanToJson(plan);
-  const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start;
 
   EXPECT_THAT(json, HasSubstr(R"("node": "n799_299")"));
-  // Typically well under 0.1 s; the bound leaves room for a loaded machine.
-  EXPECT_LT(elapsed.count(), 0.5);
+  size_t waypoints = 0;
+  for (size_t at = json.find("\"node\""); at != std::string::npos; at = json.find("\"node\"", at + 1)) {
+    ++waypoints;
+  }
+  EXPECT_EQ(waypoints, 800u * 300u);
 }
 
 TEST(PlanJsonTest, ParsesPlanWithoutMetrics) {
