@@ -1,6 +1,7 @@
 #include "core/routing/fleet_planner.h"
 
 #include <algorithm>
+#include <deque>
 #include <numeric>
 #include <utility>
 
@@ -9,8 +10,6 @@
 
 namespace forklane::routing {
 namespace {
-
-constexpr double kTurnThresholdDeg = 1.0;
 
 Ticks SumOfCosts(const std::vector<Route>& routes, const std::vector<BatchItem>& items) {
   Ticks sum = 0;
@@ -48,21 +47,34 @@ std::optional<OwnerId> FleetPlanner::FindForklift(absl::string_view id) const {
   return it->second;
 }
 
+Ticks FleetPlanner::HoldWhileFree(OwnerId f, map::NodeIndex node, Ticks from, Ticks until) {
+  const ResourceId r = table_.NodeResource(node);
+  Ticks end = until;
+  for (const Hold& h : table_.Conflicts(r, from, end, f)) end = std::min(end, h.lo - 1);
+  if (end < from || !table_.Reserve(r, from, end, f).ok()) return from - 1;
+  return end;
+}
+
+std::vector<OwnerId> FleetPlanner::OthersHolding(map::NodeIndex node, Ticks from, OwnerId f) const {
+  std::vector<OwnerId> owners;
+  for (const Hold& h : table_.Conflicts(table_.NodeResource(node), from, kForever, f)) {
+    if (std::find(owners.begin(), owners.end(), h.owner) == owners.end()) owners.push_back(h.owner);
+  }
+  return owners;
+}
+
 absl::Status FleetPlanner::Park(OwnerId f, map::NodeIndex node, Ticks t, std::optional<Ticks> until) {
   Forklift& fl = forklifts_[static_cast<size_t>(f)];
   fl.node = node;
   fl.since = t;
   fl.route = Route{};
-  Ticks end = until.value_or(kForever);
-  const ResourceId r = table_.NodeResource(node);
   // Hold as long as nobody else needs the node (for good when it is free).
-  for (const Hold& h : table_.Conflicts(r, t, end, f)) end = std::min(end, h.lo - 1);
-  if (end < t) {
+  if (HoldWhileFree(f, node, t, until.value_or(kForever)) < t) {
     return absl::AlreadyExistsError(absl::StrCat("node '", map_.node(node).id,
                                                  "' is held by another forklift at ",
                                                  TicksToSeconds(t), " s"));
   }
-  return table_.Reserve(r, t, end, f);
+  return absl::OkStatus();
 }
 
 absl::StatusOr<OwnerId> FleetPlanner::AddForklift(std::string id, map::NodeIndex node, Ticks t,
@@ -209,13 +221,42 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
     current.order = order;
     std::vector<Route> routes(n);
     std::vector<size_t> failed;
+    // A forklift left standing (no mission, or not planned) holds its node
+    // for good; forklifts of this batch already routed through that node are
+    // planned again, around it.
+    absl::flat_hash_map<OwnerId, size_t> item_of;
+    for (size_t i = 0; i < n; ++i) item_of[items[i].forklift] = i;
+    std::deque<size_t> queue(order.begin(), order.end());
+    int attempts = static_cast<int>(n);
+    auto stand_still = [&](size_t i) {
+      const Ticks t = since[i];
+      const OwnerId f = items[i].forklift;
+      const map::NodeIndex at = forklifts_[static_cast<size_t>(f)].node;
+      if (options.mode != PlannerMode::kShortest) {
+        for (OwnerId other : OthersHolding(at, t, f)) {
+          const auto it = item_of.find(other);
+          if (it == item_of.end() || routes[it->second].empty()) continue;
+          const size_t j = it->second;
+          table_.ReleaseAll(other);
+          (void)table_.Reserve(table_.NodeResource(start_node[j]), since[j], items[j].start_time, other);
+          routes[j] = Route{};
+          --current.planned;
+          queue.push_back(j);
+          ++attempts;
+        }
+      }
+      table_.ReleaseAll(f);
+      (void)Park(f, at, t, std::nullopt);
+    };
     int done = 0;
-    for (size_t i : order) {
+    while (!queue.empty()) {
+      const size_t i = queue.front();
+      queue.pop_front();
       const BatchItem& item = items[i];
       Forklift& fl = forklifts_[static_cast<size_t>(item.forklift)];
       if (item.stops.empty()) {
-        table_.ReleaseAll(item.forklift);
-        (void)Park(item.forklift, fl.node, since[i], std::nullopt);
+        stand_still(i);
+        ++current.planned;
       } else {
         table_.ReleaseAll(item.forklift);
         if (item.start_time > since[i]) {
@@ -234,12 +275,11 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
         } else {
           current.reasons[i] = r.reason;
           failed.push_back(i);
-          (void)Park(item.forklift, fl.node, item.start_time, std::nullopt);
+          stand_still(i);
         }
       }
-      if (item.stops.empty()) ++current.planned;
       ++done;
-      if (options.progress) options.progress(done, static_cast<int>(n), pass);
+      if (options.progress) options.progress(done, attempts, pass);
     }
     const Ticks cost = SumOfCosts(routes, items);
     if (best_routes.empty() || current.planned > best.planned ||
@@ -305,7 +345,8 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
     return absl::InvalidArgumentError(absl::StrCat("node index ", node, " is not in the map"));
   }
   Forklift& fl = forklifts_[static_cast<size_t>(forklift)];
-  if (next_stop < 0 || static_cast<size_t>(next_stop) >= fl.stops.size() || fl.route.empty()) {
+  if (fl.route.empty() || next_stop < fl.route.first_stop ||
+      static_cast<size_t>(next_stop) >= fl.stops.size()) {
     return absl::InvalidArgumentError(absl::StrCat("forklift '", fl.id, "' has no stop #", next_stop,
                                                    " left in its mission"));
   }
@@ -323,23 +364,18 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
   // `fresh` is the new route; while later sub-routes are settled, none of it
   // is reserved, so that a sub-route replanned from a stop can start there.
   Route fresh;
+  // A sub-route ending at the mission's last stop must be able to park there.
   auto plan_leg = [&](map::NodeIndex from, Ticks t, std::optional<double> h,
-                      std::vector<Stop> stops) -> absl::StatusOr<PlanResult> {
-    MissionRequest request{forklift, from, t, h, std::move(stops), true};
-    request.park_at_end = true;
+                      std::vector<Stop> stops, bool park) -> absl::StatusOr<PlanResult> {
+    MissionRequest request{forklift, from, t, h, std::move(stops), park};
     return planner_.Plan(request, table_, PlannerMode::kTimeWindowsManeuvers, blockages_, limits);
   };
-  // 1. The broken sub-route, from where the forklift is now. It is planned to
-  // park at its stop; if later sub-routes follow, the park hold is replaced.
-  FL_ASSIGN_OR_RETURN(PlanResult first, plan_leg(node, now, heading_deg,
-                                                 {fl.stops[static_cast<size_t>(next_stop)]}));
+  // 1. The broken sub-route, from where the forklift is now.
+  FL_ASSIGN_OR_RETURN(PlanResult first,
+                      plan_leg(node, now, heading_deg, {fl.stops[static_cast<size_t>(next_stop)]},
+                               static_cast<size_t>(next_stop) + 1 == num_stops));
   if (first.outcome != PlanOutcome::kFeasible) {
-    (void)Park(forklift, node, now, std::nullopt);
-    fl.heading_deg = heading_deg;
-    fl.failure = first.reason;
-    report.outcome = first.outcome;
-    report.reason = first.reason;
-    return report;
+    return StandStill(forklift, node, now, heading_deg, first, report);
   }
   ++report.legs_replanned;
   fresh = first.route;
@@ -347,11 +383,12 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
     if (s.stop >= 0) s.stop = next_stop;
   }
   fresh.leg_ends = {fresh.steps.size() - 1};
+  fresh.first_stop = next_stop;
 
   // 2. Later sub-routes: shift, check, and replan only when the shift fails.
   for (size_t j = static_cast<size_t>(next_stop) + 1; j < num_stops; ++j) {
-    const size_t old_prev_end = old.leg_ends[j - 1];
-    const size_t old_end = old.leg_ends[j];
+    const size_t old_prev_end = old.leg_ends[j - 1 - static_cast<size_t>(old.first_stop)];
+    const size_t old_end = old.leg_ends[j - static_cast<size_t>(old.first_stop)];
     const RouteStep& new_prev = fresh.steps.back();
     const Ticks delta = new_prev.arrive - old.steps[old_prev_end].arrive;
     // Candidate: the stop step keeps its old stay, shifted; the body follows.
@@ -402,13 +439,36 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
     }
     std::vector<Stop> leg_stops{fl.stops[j - 1], fl.stops[j]};
     const std::optional<double> h_in = ArrivalHeading(fresh, fresh.steps.size() - 1, heading_deg);
-    FL_ASSIGN_OR_RETURN(PlanResult again, plan_leg(new_prev.node, new_prev.arrive, h_in, leg_stops));
+    FL_ASSIGN_OR_RETURN(PlanResult again, plan_leg(new_prev.node, new_prev.arrive, h_in, leg_stops,
+                                                   j + 1 == num_stops));
     table_.ReleaseAll(forklift);
     if (again.outcome != PlanOutcome::kFeasible) {
-      // Keep what works: the forklift finishes the current stop and parks there.
-      report.outcome = again.outcome;
-      report.reason = absl::StrCat("sub-route to stop #", j, ": ", again.reason);
-      fl.stops.resize(j);
+      // Sub-route by sub-route failed: plan the rest of the mission as one
+      // search from where the forklift is (exact, and it parks at the end);
+      // failing that, the broken sub-route alone, parking at its stop.
+      std::vector<Stop> rest(fl.stops.begin() + next_stop, fl.stops.end());
+      FL_ASSIGN_OR_RETURN(PlanResult whole, plan_leg(node, now, heading_deg, rest, true));
+      if (whole.outcome == PlanOutcome::kFeasible) {
+        fresh = std::move(whole.route);
+        report.legs_replanned = static_cast<int>(rest.size());
+        report.legs_shifted = 0;
+      } else {
+        FL_ASSIGN_OR_RETURN(PlanResult alone,
+                            plan_leg(node, now, heading_deg, {fl.stops[static_cast<size_t>(next_stop)]}, true));
+        if (alone.outcome != PlanOutcome::kFeasible) {
+          return StandStill(forklift, node, now, heading_deg, alone, report);
+        }
+        fresh = std::move(alone.route);
+        report.legs_replanned = 1;
+        report.legs_shifted = 0;
+        report.outcome = again.outcome;
+        report.reason = absl::StrCat("sub-route to stop #", j, ": ", again.reason);
+        fl.stops.resize(static_cast<size_t>(next_stop) + 1);
+      }
+      for (RouteStep& step : fresh.steps) {
+        if (step.stop >= 0) step.stop += next_stop;
+      }
+      fresh.first_stop = next_stop;
       break;
     }
     ++report.legs_replanned;
@@ -421,29 +481,41 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
     }
     fresh.leg_ends.back() = base + again.route.leg_ends[0];
     fresh.leg_ends.push_back(base + again.route.leg_ends[1]);
-    fresh.turns += again.route.turns;
   }
-  FL_RETURN_IF_ERROR(ReserveRoute(fresh, forklift, planner_, true, table_));
-  // Recount the turns of the whole new route.
-  fresh.turns = 0;
-  std::optional<double> h = heading_deg;
-  for (size_t k = 0; k + 1 < fresh.steps.size(); ++k) {
-    const double out = map::HeadingDeg(map_.node(fresh.steps[k].node), map_.node(fresh.steps[k + 1].node));
-    const int stop_index = fresh.steps[k].stop;
-    if (stop_index >= 0 && fl.stops[static_cast<size_t>(stop_index)].heading_deg) {
-      const double sh = *fl.stops[static_cast<size_t>(stop_index)].heading_deg;
-      if (h && map::HeadingDeltaDeg(*h, sh) > kTurnThresholdDeg) ++fresh.turns;
-      h = sh;
+  if (!ReserveRoute(fresh, forklift, planner_, true, table_).ok()) {
+    // The mission was cut short (a later sub-route failed) at a stop that was
+    // not planned to be parked at: hold its node as long as it is free.
+    FL_RETURN_IF_ERROR(ReserveRoute(fresh, forklift, planner_, false, table_));
+    const RouteStep& last = fresh.steps.back();
+    const Ticks until = HoldWhileFree(forklift, last.node, last.depart + planner_.margin() + 1, kForever);
+    if (until < kForever) {
+      report.reason = absl::StrCat(report.reason, "; node '", map_.node(last.node).id,
+                                   "' is free for it only until ", TicksToSeconds(until), " s");
     }
-    if (h && map::HeadingDeltaDeg(*h, out) > kTurnThresholdDeg) ++fresh.turns;
-    h = out;
   }
+  fresh.turns = CountTurns(map_, fresh, heading_deg, fl.stops);
   report.delay = fresh.end_time() - old.end_time();
   fl.route = std::move(fresh);
   fl.node = fl.route.steps.back().node;
   fl.heading_deg = heading_deg;
   fl.since = now;
   if (report.outcome == PlanOutcome::kFeasible) fl.failure.reset();
+  return report;
+}
+
+ReplanReport FleetPlanner::StandStill(OwnerId forklift, map::NodeIndex node, Ticks now,
+                                      std::optional<double> heading_deg, const PlanResult& failed,
+                                      ReplanReport report) {
+  for (OwnerId other : OthersHolding(node, now, forklift)) {
+    report.crossing_forklifts.push_back(forklifts_[static_cast<size_t>(other)].id);
+  }
+  Forklift& fl = forklifts_[static_cast<size_t>(forklift)];
+  table_.ReleaseAll(forklift);
+  (void)Park(forklift, node, now, std::nullopt);
+  fl.heading_deg = heading_deg;
+  fl.failure = failed.reason;
+  report.outcome = failed.outcome;
+  report.reason = failed.reason;
   return report;
 }
 

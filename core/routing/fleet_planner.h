@@ -15,7 +15,10 @@
 //   * in modes with time windows, no two forklifts' holds overlap.
 //
 // Priority rule of PlanBatch (documented in docs/planner.md): forklifts are
-// planned one after the other, each against the holds of those before it.
+// planned one after the other, each against the holds of those before it. A
+// forklift left standing (no mission, or no route found) holds its node for
+// good, and forklifts of the batch already routed through that node are
+// planned again, around it.
 // The initial order is given by BatchOptions::priority; when a forklift
 // cannot be planned, it is promoted to the front and the batch is planned
 // again from scratch (at most max_restarts times, within the deadline); the
@@ -59,8 +62,10 @@ struct BatchOptions {
   int max_restarts = 20;
   absl::Time deadline = absl::InfiniteFuture();
   SearchLimits limits;  // per forklift; its deadline is replaced by `deadline`
-  // Called after each forklift is planned: (planned so far in this pass,
-  // forklifts in the batch, restarts so far).
+  // Called after each planning attempt: (attempts so far in this pass,
+  // attempts known so far in this pass, restarts so far). A pass makes one
+  // attempt per forklift, plus one for each forklift planned again because
+  // another one was left standing on its way.
   std::function<void(int, int, int)> progress;
 };
 
@@ -79,6 +84,10 @@ struct ReplanReport {
   int legs_shifted = 0;    // later sub-routes kept, with their windows shifted
   int legs_replanned = 0;  // sub-routes planned anew (the broken one included)
   Ticks delay = 0;         // new end time minus the old one
+  // When the forklift is stuck where it stands: the forklifts whose routes
+  // still pass through its node later. It holds the node only until the first
+  // of them comes; the caller must replan them around it.
+  std::vector<std::string> crossing_forklifts;
 };
 
 class FleetPlanner {
@@ -121,9 +130,13 @@ class FleetPlanner {
   // `faulty_arc` (if any) is blocked first. The broken sub-route is dropped
   // and replanned from (node, now); every later sub-route keeps its path with
   // its windows shifted by the delay, and is checked against the table; a
-  // shifted sub-route that conflicts (or no longer fits) is replanned too.
-  // If the broken sub-route cannot be replanned, the forklift is parked at
-  // `node` and the outcome says why. Errors: kNotFound, kInvalidArgument.
+  // shifted sub-route that conflicts (or no longer fits) is replanned too
+  // from the previous stop. If that fails, the rest of the mission is planned
+  // as one search from (node, now); failing that, the broken sub-route alone,
+  // ending the mission at its stop (the outcome says why). If the broken
+  // sub-route cannot be replanned at all, the forklift stands at `node`, the
+  // outcome says why, and crossing_forklifts names those that must be
+  // rerouted around it. Errors: kNotFound, kInvalidArgument.
   absl::StatusOr<ReplanReport> Replan(OwnerId forklift, map::NodeIndex node, Ticks now,
                                       std::optional<double> heading_deg, int next_stop,
                                       std::optional<map::ArcIndex> faulty_arc,
@@ -152,7 +165,18 @@ class FleetPlanner {
     std::optional<std::string> failure;
   };
 
+  // Parks `f` at `node` from `t` (until `until`, default for good), holding
+  // the node as long as nobody else has it reserved.
   absl::Status Park(OwnerId f, map::NodeIndex node, Ticks t, std::optional<Ticks> until);
+  // Reserves [from, until] on `node` for `f`, cut short before the first hold
+  // of another forklift; returns the end reserved (from - 1 for none).
+  Ticks HoldWhileFree(OwnerId f, map::NodeIndex node, Ticks from, Ticks until);
+  // Replan could not move the forklift: it stands at `node` from `now`.
+  ReplanReport StandStill(OwnerId forklift, map::NodeIndex node, Ticks now,
+                          std::optional<double> heading_deg, const PlanResult& failed,
+                          ReplanReport report);
+  // Forklifts other than `f` holding `node` at some time from `from` on.
+  std::vector<OwnerId> OthersHolding(map::NodeIndex node, Ticks from, OwnerId f) const;
   std::optional<double> ArrivalHeading(const Route& route, size_t step,
                                        std::optional<double> start_heading) const;
   Ticks MissionLowerBound(map::NodeIndex start, const std::vector<Stop>& stops) const;

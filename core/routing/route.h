@@ -11,8 +11,11 @@
 //   * steps[k].arrive <= steps[k].depart < steps[k+1].arrive, and consecutive
 //     steps are joined by an arc that may be driven in that direction;
 //   * the last step is where the forklift parks; it holds that node for good;
-//   * leg_ends[i] is the index of the step at which stop i is served, in
-//     increasing order, and leg_ends.back() == steps.size() - 1.
+//   * leg_ends[i] is the index of the step at which stop first_stop + i of
+//     the mission is served, in increasing order, and leg_ends.back() ==
+//     steps.size() - 1. (A route replanned mid-mission starts where the
+//     forklift is: the stops before first_stop are behind it.) RouteStep::stop
+//     is the stop's index in the whole mission.
 #ifndef FORKLANE_CORE_ROUTING_ROUTE_H_
 #define FORKLANE_CORE_ROUTING_ROUTE_H_
 
@@ -45,6 +48,7 @@ struct RouteStep {
 struct Route {
   std::vector<RouteStep> steps;
   std::vector<size_t> leg_ends;
+  int first_stop = 0;
   int turns = 0;  // heading changes (> 1 degree), station turns included
 
   bool empty() const { return steps.empty(); }

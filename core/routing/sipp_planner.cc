@@ -17,10 +17,9 @@ using map::NodeIndex;
 
 // Heading keys of a search state: an index into moves_into(node) for the
 // direction the forklift arrived in, or one of these.
-constexpr uint8_t kHeadingStation = 253;  // the heading of the stop just served
-constexpr uint8_t kHeadingStart = 254;    // the request's start heading
-constexpr uint8_t kHeadingFree = 255;     // unconstrained (turning costs nothing)
-constexpr int kMaxInDegree = 250;
+constexpr uint16_t kHeadingStation = 0xFFFD;  // the heading of the stop just served
+constexpr uint16_t kHeadingStart = 0xFFFE;    // the request's start heading
+constexpr uint16_t kHeadingFree = 0xFFFF;     // unconstrained (turning costs nothing)
 constexpr double kTurnThresholdDeg = 1.0;  // a smaller heading change is no maneuver
 constexpr uint8_t kTerminalStage = 255;
 constexpr int kMaxStops = 250;
@@ -35,7 +34,7 @@ struct Label {
   uint32_t gap = 0;  // index of the safe interval of `node`
   uint16_t turns = 0;
   uint8_t stage = 0;  // index of the next stop to serve
-  uint8_t heading = kHeadingFree;
+  uint16_t heading = kHeadingFree;
   bool dead = false;  // dominated after it was queued
 };
 
@@ -46,9 +45,10 @@ struct QueueEntry {
   int32_t label;
 };
 
-uint64_t StateKey(uint8_t stage, uint8_t heading, NodeIndex node, uint32_t gap) {
-  return (static_cast<uint64_t>(stage) << 56) | (static_cast<uint64_t>(heading) << 48) |
-         (static_cast<uint64_t>(static_cast<uint32_t>(node)) << 24) | gap;
+using StateKey = std::pair<uint64_t, uint32_t>;
+StateKey MakeStateKey(uint8_t stage, uint16_t heading, NodeIndex node, uint32_t gap) {
+  return {(static_cast<uint64_t>(static_cast<uint32_t>(node)) << 32) | gap,
+          (static_cast<uint32_t>(stage) << 16) | heading};
 }
 
 // The safe interval (gap between holds) with index `gap` of a sorted,
@@ -121,6 +121,21 @@ SippPlanner::SippPlanner(const map::WarehouseMap& map, const map::MotionModel& m
     const double speed = std::min(motion.max_speed_mps, arc.speed_limit.value_or(motion.max_speed_mps));
     arc_ticks_.push_back(std::max<Ticks>(1, DurationToTicksCeil(arc.length / speed)));
     if (arc_ticks_.back() != arc_ticks_.front()) uniform_arcs_ = false;
+  }
+  // For every way out of a node, its index among the ways into its target:
+  // the heading key of the state it leads to.
+  in_index_.resize(static_cast<size_t>(map.num_nodes()));
+  for (NodeIndex v = 0; v < map.num_nodes(); ++v) {
+    const auto& out = map.moves_from(v);
+    if (map.moves_into(v).size() >= kHeadingStation) too_many_ways_in_ = true;
+    for (const map::Move& m : out) {
+      const auto& into = map.moves_into(m.to);
+      uint16_t index = 0;
+      for (size_t k = 0; k < into.size(); ++k) {
+        if (into[k].arc == m.arc && into[k].to == v) index = static_cast<uint16_t>(k);
+      }
+      in_index_[static_cast<size_t>(v)].push_back(index);
+    }
   }
   time_step_ = uniform_arcs_ && motion.turns_are_free() && !arc_ticks_.empty() ? arc_ticks_.front() : 1;
 }
@@ -235,12 +250,22 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] start time ", request.start_time,
                                                    " ms is outside [0, horizon)"));
   }
-  if (n >= (1 << 24)) return absl::InvalidArgumentError("[SippPlanner] map too large");
+  if (too_many_ways_in_) {
+    return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] map '", map_.name(),
+                                                   "' has a node with 65533 or more ways in"));
+  }
   if (table.num_resources() != map_.num_nodes() + map_.num_arcs()) {
     return absl::InvalidArgumentError("[SippPlanner] reservation table does not match the map");
   }
 
   PlanResult result;
+  for (const Stop& stop : request.stops) {
+    if (blockages.nodes.contains(stop.node)) {
+      result.outcome = PlanOutcome::kUnreachable;
+      result.reason = absl::StrCat("node '", map_.node(stop.node).id, "' is blocked");
+      return result;
+    }
+  }
   // Each stop must be reachable from the previous one.
   NodeIndex from = request.start;
   for (size_t s = 0; s < request.stops.size(); ++s) {
@@ -323,7 +348,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
 
   std::vector<Label> labels;
   labels.reserve(4096);
-  absl::flat_hash_map<uint64_t, int32_t> states;
+  absl::flat_hash_map<StateKey, int32_t> states;
   auto cmp = [count_turns](const QueueEntry& a, const QueueEntry& b) {
     if (a.f != b.f) return a.f > b.f;
     if (count_turns && a.turns != b.turns) return a.turns > b.turns;
@@ -336,7 +361,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
   auto push = [&](Label l) {
     l.f = l.t + estimate(l.stage, l.node);
     if (l.f >= kForever || l.t > limits.horizon) return;
-    const uint64_t key = StateKey(l.stage, l.heading, l.node, l.gap);
+    const StateKey key = MakeStateKey(l.stage, l.heading, l.node, l.gap);
     auto [it, inserted] = states.try_emplace(key, -1);
     // Walk the state's labels, unlinking the dead ones as we go.
     int32_t* link = &it->second;
@@ -441,16 +466,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
       Ticks arrive = depart + dur;
       size_t j = table.FirstEndingAtOrAfter(ur, arrive);
       if (j < uholds.size() && uholds[j].lo <= arrive) ++j;  // arrive falls inside hold j
-      uint8_t in_key = kHeadingFree;
-      if (track_heading) {
-        const auto& into = map_.moves_into(move.to);
-        for (size_t k = 0; k < into.size(); ++k) {
-          if (into[k].arc == move.arc && into[k].to == cur.node) {
-            in_key = static_cast<uint8_t>(k);
-            break;
-          }
-        }
-      }
+      const uint16_t in_key = track_heading ? in_index_[static_cast<size_t>(cur.node)][mi] : kHeadingFree;
       for (; j <= uholds.size(); ++j) {
         const Interval ugap = Gap(uholds, j);
         if (ugap.lo > latest_departure + dur) break;
@@ -508,7 +524,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
       route.leg_ends.push_back(route.steps.size() - 1);
     }
   }
-  route.turns = labels[static_cast<size_t>(goal)].turns;
+  route.turns = CountTurns(map_, route, request.start_heading_deg, request.stops);
   result.outcome = PlanOutcome::kFeasible;
   return result;
 }
@@ -554,10 +570,7 @@ absl::StatusOr<PlanResult> SippPlanner::PlanShortest(const MissionRequest& reque
   std::optional<double> heading = request.start_heading_deg;
   Ticks t = request.start_time;
   auto turn_to = [&](double h) {
-    if (heading) {
-      t += TurnTicks(*heading, h);
-      if (map::HeadingDeltaDeg(*heading, h) > kTurnThresholdDeg) ++route.turns;
-    }
+    if (heading) t += TurnTicks(*heading, h);
     heading = h;
   };
   for (size_t k = 0; k < path.size(); ++k) {
@@ -576,8 +589,31 @@ absl::StatusOr<PlanResult> SippPlanner::PlanShortest(const MissionRequest& reque
     route.steps.push_back(step);
     if (k + 1 < path.size()) t += arc_ticks_[static_cast<size_t>(path[k + 1].arc_in)];
   }
+  route.turns = CountTurns(map_, route, request.start_heading_deg, request.stops);
   result.outcome = PlanOutcome::kFeasible;
   return result;
+}
+
+int CountTurns(const map::WarehouseMap& map, const Route& route,
+               std::optional<double> start_heading_deg, const std::vector<Stop>& stops) {
+  int turns = 0;
+  std::optional<double> heading = start_heading_deg;
+  auto turn_to = [&](double h) {
+    if (heading && map::HeadingDeltaDeg(*heading, h) > kTurnThresholdDeg) ++turns;
+    heading = h;
+  };
+  for (size_t k = 0; k < route.steps.size(); ++k) {
+    const RouteStep& step = route.steps[k];
+    if (k > 0) heading = map::HeadingDeg(map.node(route.steps[k - 1].node), map.node(step.node));
+    if (step.stop >= 0 && static_cast<size_t>(step.stop) < stops.size() &&
+        stops[static_cast<size_t>(step.stop)].heading_deg) {
+      turn_to(*stops[static_cast<size_t>(step.stop)].heading_deg);
+    }
+    if (k + 1 < route.steps.size()) {
+      turn_to(map::HeadingDeg(map.node(step.node), map.node(route.steps[k + 1].node)));
+    }
+  }
+  return turns;
 }
 
 absl::Status ReserveRoute(const Route& route, OwnerId forklift, const SippPlanner& planner,

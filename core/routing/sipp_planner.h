@@ -148,9 +148,18 @@ class SippPlanner {
   Ticks margin_;
   std::vector<Ticks> arc_ticks_;
   bool uniform_arcs_ = true;
+  bool too_many_ways_in_ = false;
+  std::vector<std::vector<uint16_t>> in_index_;
   Ticks time_step_ = 1;
   std::unique_ptr<DistanceCache> cache_;
 };
+
+// Heading changes of more than 1 degree along `route`, turns to and from
+// station headings included (the rule the conflict checker applies);
+// `stops` is indexed by RouteStep::stop. Without a start heading the first
+// heading is free.
+int CountTurns(const map::WarehouseMap& map, const Route& route,
+               std::optional<double> start_heading_deg, const std::vector<Stop>& stops);
 
 // Reserves every hold the route implies for `forklift` (see the invariants
 // above; the last node for good when `park` is set). All or nothing: on

@@ -1,0 +1,312 @@
+// Optimality of SippPlanner's arrival time against brute force.
+//
+// Small random grids; one to three other forklifts are planned first and their
+// reservations fixed in the table; then one more forklift is planned. Its
+// arrival must equal the earliest arrival found by exhaustive search over
+// time-expanded states that obey the same rules, read from the reservation
+// table's holds: staying at a node needs the node free over the stay (closed
+// interval), driving an arc over [depart, arrive - 1] needs the arc free, and
+// the goal must be free from the arrival on for good (the forklift parks).
+//   * Free turns, 1 s arcs (discrete time): breadth-first search over
+//     (node, t) with t in whole seconds.
+//   * 5 deg/s (a 90-degree turn is 18 s): Dijkstra over (node, heading, t)
+//     with waits of 1 s; every reservation starts and ends on whole seconds,
+//     so every event of an optimal route does too.
+#include <algorithm>
+#include <limits>
+#include <optional>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "core/map/motion_model.h"
+#include "core/map/warehouse_map.h"
+#include "core/routing/reservation_table.h"
+#include "core/routing/sipp_planner.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/testing/map_fixtures.h"
+#include "tests/testing/status_matchers.h"
+
+namespace forklane::routing {
+namespace {
+
+using ::forklane::testing::FreeTurnMotion;
+using ::forklane::testing::GridMap;
+using ::forklane::testing::IsOk;
+using ::forklane::testing::SlowTurnMotion;
+using ::forklane::testing::TimelineOf;
+
+constexpr Ticks kSecond = 1000;
+constexpr OwnerId kTested = 0;
+
+int Uniform(std::mt19937& rng, int lo, int hi) {
+  return std::uniform_int_distribution<int>(lo, hi)(rng);
+}
+
+// No hold of anybody on `r` meets [lo, hi]: a plain scan, independent of the
+// table's own lookups.
+bool Free(const ReservationTable& table, ResourceId r, Ticks lo, Ticks hi) {
+  for (const Hold& h : table.holds(r)) {
+    if (h.lo <= hi && lo <= h.hi) return false;
+  }
+  return true;
+}
+
+// Earliest arrival at `goal` from `start` at time 0, by breadth-first search
+// over (node, t), t = 0, 1 s, 2 s, ... up to `max_seconds`.
+std::optional<Ticks> BruteForceFreeTurns(const map::WarehouseMap& m, const ReservationTable& table,
+                                         map::NodeIndex start, map::NodeIndex goal,
+                                         int max_seconds) {
+  const auto n = static_cast<size_t>(m.num_nodes());
+  std::vector<char> now(n, 0);
+  if (!Free(table, table.NodeResource(start), 0, 0)) return std::nullopt;
+  now[static_cast<size_t>(start)] = 1;
+  for (int s = 0; s <= max_seconds; ++s) {
+    const Ticks t = s * kSecond;
+    if (now[static_cast<size_t>(goal)] && Free(table, table.NodeResource(goal), t, kForever)) {
+      return t;
+    }
+    std::vector<char> next(n, 0);
+    for (map::NodeIndex v = 0; v < m.num_nodes(); ++v) {
+      if (!now[static_cast<size_t>(v)]) continue;
+      if (Free(table, table.NodeResource(v), t, t + kSecond)) next[static_cast<size_t>(v)] = 1;
+      for (const map::Move& move : m.moves_from(v)) {
+        if (Free(table, table.ArcResource(move.arc), t, t + kSecond - 1) &&
+            Free(table, table.NodeResource(move.to), t + kSecond, t + kSecond)) {
+          next[static_cast<size_t>(move.to)] = 1;
+        }
+      }
+    }
+    now = std::move(next);
+  }
+  return std::nullopt;
+}
+
+// Heading slots of the slow-turn search: the four grid directions, and "none
+// yet" (the first turn is free).
+constexpr int kNoHeading = 4;
+int HeadingSlot(double deg) {
+  const int quarter = static_cast<int>(std::lround(deg / 90.0));
+  return ((quarter % 4) + 4) % 4;  // 0: +x, 1: +y, 2: -x, 3: -y
+}
+Ticks TurnTicks(int from_slot, int to_slot) {
+  if (from_slot == kNoHeading) return 0;
+  const int quarters = std::abs(from_slot - to_slot) == 3 ? 1 : std::abs(from_slot - to_slot);
+  return quarters * 18 * kSecond;  // 90 deg at 5 deg/s
+}
+
+// Earliest arrival by Dijkstra over (node, heading, t) in whole seconds up to
+// `max_seconds`: every step (a 1 s wait, or a turn and a 1 s arc) moves time
+// forward, so states are settled in order of t.
+std::optional<Ticks> BruteForceSlowTurns(const map::WarehouseMap& m, const ReservationTable& table,
+                                         map::NodeIndex start, std::optional<double> heading,
+                                         map::NodeIndex goal, int max_seconds) {
+  const auto n = static_cast<size_t>(m.num_nodes());
+  const auto horizon = static_cast<size_t>(max_seconds) + 1;
+  // reached[s][node * 5 + slot]
+  std::vector<std::vector<char>> reached(horizon, std::vector<char>(n * 5, 0));
+  if (!Free(table, table.NodeResource(start), 0, 0)) return std::nullopt;
+  reached[0][static_cast<size_t>(start) * 5 +
+             static_cast<size_t>(heading ? HeadingSlot(*heading) : kNoHeading)] = 1;
+  for (size_t s = 0; s < horizon; ++s) {
+    const Ticks t = static_cast<Ticks>(s) * kSecond;
+    for (map::NodeIndex v = 0; v < m.num_nodes(); ++v) {
+      for (int slot = 0; slot < 5; ++slot) {
+        if (!reached[s][static_cast<size_t>(v) * 5 + static_cast<size_t>(slot)]) continue;
+        if (v == goal && Free(table, table.NodeResource(goal), t, kForever)) return t;
+        if (s + 1 < horizon && Free(table, table.NodeResource(v), t, t + kSecond)) {
+          reached[s + 1][static_cast<size_t>(v) * 5 + static_cast<size_t>(slot)] = 1;
+        }
+        for (const map::Move& move : m.moves_from(v)) {
+          const int to_slot = HeadingSlot(move.heading_deg);
+          const Ticks depart = t + TurnTicks(slot, to_slot);
+          const Ticks arrive = depart + kSecond;
+          const auto arrive_s = static_cast<size_t>(arrive / kSecond);
+          if (arrive_s >= horizon) continue;
+          if (Free(table, table.NodeResource(v), t, depart) &&
+              Free(table, table.ArcResource(move.arc), depart, arrive - 1) &&
+              Free(table, table.NodeResource(move.to), arrive, arrive)) {
+            reached[arrive_s][static_cast<size_t>(move.to) * 5 + static_cast<size_t>(to_slot)] = 1;
+          }
+        }
+      }
+    }
+  }
+  return std::nullopt;
+}
+
+struct Instance {
+  map::WarehouseMap map;
+  ReservationTable table;
+  map::NodeIndex start = map::kNoNode;
+  map::NodeIndex goal = map::kNoNode;
+  std::optional<double> heading;
+};
+
+// A 5x5..7x7 grid with ~15% blocked cells; `others` forklifts (1-3) planned
+// one after the other with free turns (discrete time) and reserved, parking
+// at their goals; then a start and a goal for the tested forklift, neither
+// used by the others' starts or goals. With `whole_seconds`, every node hold
+// [arrive, depart] is widened to [arrive, depart + 999 ms] so that a node
+// becomes free again on a whole second. Nullopt when the draw is unusable.
+std::optional<Instance> RandomInstance(uint32_t seed, bool whole_seconds) {
+  std::mt19937 rng(seed);
+  const int w = Uniform(rng, 5, 7);
+  const int h = Uniform(rng, 5, 7);
+  std::vector<std::pair<int, int>> blocked;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (Uniform(rng, 0, 99) < 15) blocked.push_back({x, y});
+    }
+  }
+  map::WarehouseMap m = GridMap(w, h, blocked);
+  if (m.num_nodes() < 10) return std::nullopt;
+  std::vector<map::NodeIndex> nodes(static_cast<size_t>(m.num_nodes()));
+  for (map::NodeIndex v = 0; v < m.num_nodes(); ++v) nodes[static_cast<size_t>(v)] = v;
+  std::shuffle(nodes.begin(), nodes.end(), rng);
+  const int others = Uniform(rng, 1, 3);
+
+  const SippPlanner discrete(m, FreeTurnMotion());
+  ReservationTable planned(m.num_nodes(), m.num_arcs());
+  for (int k = 0; k < others; ++k) {
+    MissionRequest request;
+    request.forklift = 1 + k;
+    request.start = nodes[static_cast<size_t>(2 * k)];
+    request.stops.push_back(Stop{});
+    request.stops.back().node = nodes[static_cast<size_t>(2 * k + 1)];
+    absl::StatusOr<PlanResult> result =
+        discrete.Plan(request, planned, PlannerMode::kTimeWindowsManeuvers);
+    if (!result.ok() || result->outcome != PlanOutcome::kFeasible) continue;
+    if (!ReserveRoute(result->route, request.forklift, discrete, true, planned).ok()) {
+      return std::nullopt;
+    }
+  }
+  Instance instance{std::move(m), ReservationTable(0, 0), nodes[static_cast<size_t>(2 * others)],
+                    nodes[static_cast<size_t>(2 * others + 1)], std::nullopt};
+  if (!whole_seconds) {
+    instance.table = std::move(planned);
+  } else {
+    const map::WarehouseMap& im = instance.map;
+    instance.table = ReservationTable(im.num_nodes(), im.num_arcs());
+    for (ResourceId r = 0; r < planned.num_resources(); ++r) {
+      for (const Hold& hold : planned.holds(r)) {
+        const bool node = r < im.num_nodes();
+        const Ticks hi = !node || hold.hi == kForever ? hold.hi : hold.hi + kSecond - 1;
+        if (!instance.table.Reserve(r, hold.lo, hi, hold.owner).ok()) return std::nullopt;
+      }
+    }
+    const int slot = Uniform(rng, 0, 4);
+    if (slot < 4) instance.heading = slot * 90.0;
+  }
+  return instance;
+}
+
+MissionRequest TestedRequest(const Instance& instance) {
+  MissionRequest request;
+  request.forklift = kTested;
+  request.start = instance.start;
+  request.start_heading_deg = instance.heading;
+  request.stops.push_back(Stop{});
+  request.stops.back().node = instance.goal;
+  return request;
+}
+
+TEST(OptimalityTest, DiscreteTimeArrivalMatchesBreadthFirstSearch) {
+  constexpr int kMaxSeconds = 200;
+  int compared = 0;
+  int feasible = 0;
+  int waited = 0;
+  for (uint32_t seed = 1; compared < 240 && seed < 2000; ++seed) {
+    std::optional<Instance> instance = RandomInstance(seed, /*whole_seconds=*/false);
+    if (!instance) continue;
+    SCOPED_TRACE(::testing::Message() << "seed " << seed << ", " << instance->map.name() << ", "
+                                      << instance->map.node(instance->start).id << " -> "
+                                      << instance->map.node(instance->goal).id);
+    const SippPlanner planner(instance->map, FreeTurnMotion());
+    ASSERT_EQ(planner.time_step(), kSecond);
+    const std::optional<Ticks> best = BruteForceFreeTurns(
+        instance->map, instance->table, instance->start, instance->goal, kMaxSeconds);
+    for (PlannerMode mode : {PlannerMode::kTimeWindows, PlannerMode::kTimeWindowsManeuvers}) {
+      absl::StatusOr<PlanResult> result =
+          planner.Plan(TestedRequest(*instance), instance->table, mode);
+      ASSERT_THAT(result, IsOk());
+      if (best) {
+        ASSERT_EQ(result->outcome, PlanOutcome::kFeasible)
+            << PlannerModeName(mode) << ": " << result->reason << "; brute force arrives at "
+            << *best;
+        EXPECT_EQ(result->route.end_time(), *best)
+            << PlannerModeName(mode) << ": "
+            << ::testing::PrintToString(TimelineOf(result->route, instance->map));
+      } else {
+        EXPECT_NE(result->outcome, PlanOutcome::kFeasible)
+            << PlannerModeName(mode) << ": planner arrives at " << result->route.end_time()
+            << ", brute force finds nothing within " << kMaxSeconds << " s";
+      }
+    }
+    ++compared;
+    if (best) {
+      ++feasible;
+      // Did the others' reservations matter (later than the free-road time)?
+      const Ticks free_road = static_cast<Ticks>(
+          (*planner.TimeToGoal(instance->goal))[static_cast<size_t>(instance->start)]);
+      if (*best > free_road) ++waited;
+    }
+  }
+  EXPECT_GE(compared, 200);
+  EXPECT_GE(feasible, compared / 2);
+  EXPECT_GE(waited, 20);  // enough instances where the others are in the way
+}
+
+TEST(OptimalityTest, SlowTurnArrivalMatchesDijkstraOverHeadings) {
+  constexpr int kMaxSeconds = 400;
+  const map::MotionModel motion = SlowTurnMotion();
+  ASSERT_EQ(DurationToTicksCeil(90.0 / motion.turn_rate_dps), 18 * kSecond);
+  int compared = 0;
+  int feasible = 0;
+  int constrained = 0;
+  for (uint32_t seed = 5000; compared < 120 && seed < 7000; ++seed) {
+    std::optional<Instance> instance = RandomInstance(seed, /*whole_seconds=*/true);
+    if (!instance) continue;
+    SCOPED_TRACE(::testing::Message()
+                 << "seed " << seed << ", " << instance->map.name() << ", "
+                 << instance->map.node(instance->start).id << " -> "
+                 << instance->map.node(instance->goal).id << ", start heading "
+                 << (instance->heading ? std::to_string(*instance->heading) : "none"));
+    const SippPlanner planner(instance->map, motion);
+    const std::optional<Ticks> best =
+        BruteForceSlowTurns(instance->map, instance->table, instance->start, instance->heading,
+                            instance->goal, kMaxSeconds);
+    for (PlannerMode mode : {PlannerMode::kTimeWindows, PlannerMode::kTimeWindowsManeuvers}) {
+      absl::StatusOr<PlanResult> result =
+          planner.Plan(TestedRequest(*instance), instance->table, mode);
+      ASSERT_THAT(result, IsOk());
+      if (best) {
+        ASSERT_EQ(result->outcome, PlanOutcome::kFeasible)
+            << PlannerModeName(mode) << ": " << result->reason << "; brute force arrives at "
+            << *best;
+        EXPECT_EQ(result->route.end_time(), *best)
+            << PlannerModeName(mode) << ": "
+            << ::testing::PrintToString(TimelineOf(result->route, instance->map));
+      } else {
+        EXPECT_NE(result->outcome, PlanOutcome::kFeasible)
+            << PlannerModeName(mode) << ": planner arrives at " << result->route.end_time()
+            << ", brute force finds nothing within " << kMaxSeconds << " s";
+      }
+    }
+    ++compared;
+    if (best) {
+      ++feasible;
+      const ReservationTable empty(instance->map.num_nodes(), instance->map.num_arcs());
+      const std::optional<Ticks> alone = BruteForceSlowTurns(
+          instance->map, empty, instance->start, instance->heading, instance->goal, kMaxSeconds);
+      if (alone && *best > *alone) ++constrained;
+    }
+  }
+  EXPECT_GE(compared, 100);
+  EXPECT_GE(feasible, compared / 2);
+  EXPECT_GE(constrained, 10);  // enough instances where the others are in the way
+}
+
+}  // namespace
+}  // namespace forklane::routing

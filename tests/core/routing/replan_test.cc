@@ -1,0 +1,384 @@
+// Unit tests of FleetPlanner::Replan, the paper's Steps 5-6 (Vivaldini et al.
+// 2010, sections II.E-F): the broken sub-route is replanned from where the
+// forklift stands, later sub-routes keep their paths with shifted windows
+// unless the shift conflicts, and a forklift that cannot go on is parked.
+//
+// The map is a 5x3 grid with the cells (1,1) and (3,1) blocked, a ladder of
+// three rungs (columns 0, 2 and 4):
+//
+//   x0y2 - x1y2 - x2y2 - x3y2 - x4y2(unload)
+//    |             |             |
+//   x0y1          x2y1          x4y1
+//    |             |             |
+//   x0y0 - x1y0 - x2y0 - x3y0 - x4y0
+//                (load)
+//
+// F1's mission from x0y0: load at x2y0, unload at x4y2, park at the depot
+// x0y2. Turning is free and arcs take 1 s (discrete time); loading and
+// unloading take 2 s each. Its first route is
+//   x0y0 0, x1y0 1, x2y0 [2, 4], x3y0 5, x4y0 6, x4y1 7, x4y2 [8, 10],
+//   x3y2 11, x2y2 12, x1y2 13, x0y2 14 (seconds).
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "core/check/conflict_checker.h"
+#include "core/map/motion_model.h"
+#include "core/map/warehouse_map.h"
+#include "core/routing/fleet_planner.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/testing/map_fixtures.h"
+#include "tests/testing/status_matchers.h"
+
+namespace forklane::routing {
+namespace {
+
+using ::forklane::testing::ArcOf;
+using ::forklane::testing::CheckFleet;
+using ::forklane::testing::CorridorMap;
+using ::forklane::testing::DescribeProblems;
+using ::forklane::testing::FreeTurnMotion;
+using ::forklane::testing::GridMap;
+using ::forklane::testing::IsOk;
+using ::forklane::testing::NodeOf;
+using ::forklane::testing::NodesOf;
+using ::forklane::testing::StatusIs;
+using ::forklane::testing::TimelineOf;
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+using ::testing::Optional;
+
+map::MotionModel LadderMotion() {
+  map::MotionModel motion = FreeTurnMotion();
+  motion.load_seconds = 2.0;
+  motion.unload_seconds = 2.0;
+  return motion;
+}
+
+Stop ServiceStop(const map::WarehouseMap& m, absl::string_view node, plan::Action action,
+                 absl::string_view station) {
+  Stop stop;
+  stop.node = NodeOf(m, node);
+  stop.action = action;
+  stop.station = std::string(station);
+  stop.service = action == plan::Action::kNone ? 0 : 2000;
+  return stop;
+}
+
+// True when the route drives the arc a -- b (either way).
+bool Drives(const Route& route, const map::WarehouseMap& m, absl::string_view a,
+            absl::string_view b) {
+  const std::vector<std::string> nodes = NodesOf(route, m);
+  for (size_t k = 0; k + 1 < nodes.size(); ++k) {
+    if ((nodes[k] == a && nodes[k + 1] == b) || (nodes[k] == b && nodes[k + 1] == a)) return true;
+  }
+  return false;
+}
+
+// The stop indices served along the route, in order.
+std::vector<int> ServedStops(const Route& route) {
+  std::vector<int> served;
+  for (const RouteStep& step : route.steps) {
+    if (step.stop >= 0) served.push_back(step.stop);
+  }
+  return served;
+}
+
+class LadderReplanTest : public ::testing::Test {
+ protected:
+  LadderReplanTest()
+      : m_(GridMap(5, 3, {{1, 1}, {3, 1}},
+                   {{"load1", "x2y0", map::StationKind::kLoading, std::nullopt},
+                    {"unload1", "x4y2", map::StationKind::kUnloading, std::nullopt},
+                    {"depot1", "x0y2", map::StationKind::kDepot, std::nullopt}})),
+        motion_(LadderMotion()),
+        fleet_(m_, motion_) {}
+
+  std::vector<Stop> Mission() const {
+    return {ServiceStop(m_, "x2y0", plan::Action::kLoad, "load1"),
+            ServiceStop(m_, "x4y2", plan::Action::kUnload, "unload1"),
+            ServiceStop(m_, "x0y2", plan::Action::kNone, "")};
+  }
+
+  // Registers F1 at x0y0 and plans its mission from time 0.
+  void PlanF1() {
+    absl::StatusOr<OwnerId> f = fleet_.AddForklift("F1", NodeOf(m_, "x0y0"), 0, std::nullopt);
+    ASSERT_THAT(f, IsOk());
+    f1_ = *f;
+    absl::StatusOr<PlanResult> result =
+        fleet_.PlanMission(f1_, Mission(), 0, PlannerMode::kTimeWindowsManeuvers);
+    ASSERT_THAT(result, IsOk());
+    ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+    ASSERT_THAT(
+        TimelineOf(fleet_.route(f1_), m_),
+        ElementsAre("x0y0[0,0]", "x1y0[1000,1000]", "x2y0[2000,4000]", "x3y0[5000,5000]",
+                    "x4y0[6000,6000]", "x4y1[7000,7000]", "x4y2[8000,10000]", "x3y2[11000,11000]",
+                    "x2y2[12000,12000]", "x1y2[13000,13000]", "x0y2[14000,14000]"));
+  }
+
+  void ExpectCleanPlan() {
+    const check::CheckReport report = CheckFleet(fleet_, motion_);
+    EXPECT_TRUE(report.ok()) << DescribeProblems(report);
+  }
+
+  const map::WarehouseMap m_;
+  const map::MotionModel motion_;
+  FleetPlanner fleet_;
+  OwnerId f1_ = kNoOwner;
+};
+
+// --- Errors. ---
+
+TEST_F(LadderReplanTest, ReplanRejectsUnknownForklift) {
+  EXPECT_THAT(fleet_.Replan(4, NodeOf(m_, "x0y0"), 0, std::nullopt, 0, std::nullopt),
+              StatusIs(absl::StatusCode::kNotFound, HasSubstr("#4")));
+}
+
+TEST_F(LadderReplanTest, ReplanRejectsNodeOutsideMap) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  EXPECT_THAT(fleet_.Replan(f1_, 99, 1000, std::nullopt, 0, std::nullopt),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("node index 99")));
+}
+
+TEST_F(LadderReplanTest, ReplanRejectsStopBeyondMission) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  EXPECT_THAT(fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 3, std::nullopt),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("no stop #3")));
+}
+
+TEST_F(LadderReplanTest, ReplanRejectsArcOutsideMap) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  EXPECT_THAT(fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 0, m_.num_arcs()),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr(absl::StrCat("arc index ", m_.num_arcs()))));
+  // Nothing changed.
+  EXPECT_EQ(fleet_.route(f1_).end_time(), 14000);
+}
+
+TEST_F(LadderReplanTest, ReplanRejectsForkliftWithoutMission) {
+  absl::StatusOr<OwnerId> f = fleet_.AddForklift("F9", NodeOf(m_, "x0y0"), 0, std::nullopt);
+  ASSERT_THAT(f, IsOk());
+  EXPECT_THAT(fleet_.Replan(*f, NodeOf(m_, "x0y0"), 0, std::nullopt, 0, std::nullopt),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("'F9'")));
+}
+
+// --- Replanning. ---
+
+TEST_F(LadderReplanTest, ReplanWithoutFaultKeepsTheTiming) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  absl::StatusOr<ReplanReport> report =
+      fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 0, std::nullopt);
+  ASSERT_THAT(report, IsOk());
+  EXPECT_EQ(report->outcome, PlanOutcome::kFeasible) << report->reason;
+  EXPECT_EQ(report->delay, 0);
+  EXPECT_EQ(report->legs_replanned, 1);
+  EXPECT_EQ(report->legs_shifted, 2);
+  EXPECT_THAT(
+      TimelineOf(fleet_.route(f1_), m_),
+      ElementsAre("x1y0[1000,1000]", "x2y0[2000,4000]", "x3y0[5000,5000]", "x4y0[6000,6000]",
+                  "x4y1[7000,7000]", "x4y2[8000,10000]", "x3y2[11000,11000]", "x2y2[12000,12000]",
+                  "x1y2[13000,13000]", "x0y2[14000,14000]"));
+  ExpectCleanPlan();
+}
+
+// F2 waits on the middle rung and then drives x2y0 (5 s), x3y0, x4y0, where
+// it parks at 7 s: behind F1, through F1's load station after F1 has left it.
+// A replan of F1 without any fault must keep its route: the load station is
+// free while F1 serves it, and F1 is gone before F2 comes through.
+TEST_F(LadderReplanTest, ReplanWithoutFaultIgnoresLaterTrafficThroughTheStop) {
+  absl::StatusOr<OwnerId> f2 = fleet_.AddForklift("F2", NodeOf(m_, "x2y1"), 0, std::nullopt);
+  ASSERT_THAT(f2, IsOk());
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  Stop park;
+  park.node = NodeOf(m_, "x4y0");
+  absl::StatusOr<PlanResult> f2_plan =
+      fleet_.PlanMission(*f2, {park}, 0, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(f2_plan, IsOk());
+  ASSERT_EQ(f2_plan->outcome, PlanOutcome::kFeasible) << f2_plan->reason;
+  ASSERT_THAT(TimelineOf(fleet_.route(*f2), m_),
+              ElementsAre("x2y1[0,4000]", "x2y0[5000,5000]", "x3y0[6000,6000]", "x4y0[7000,7000]"));
+  absl::StatusOr<ReplanReport> report =
+      fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 0, std::nullopt);
+  ASSERT_THAT(report, IsOk());
+  EXPECT_EQ(report->outcome, PlanOutcome::kFeasible) << report->reason;
+  EXPECT_EQ(report->delay, 0);
+  EXPECT_EQ(report->legs_shifted, 2);
+  EXPECT_THAT(
+      TimelineOf(fleet_.route(f1_), m_),
+      ElementsAre("x1y0[1000,1000]", "x2y0[2000,4000]", "x3y0[5000,5000]", "x4y0[6000,6000]",
+                  "x4y1[7000,7000]", "x4y2[8000,10000]", "x3y2[11000,11000]", "x2y2[12000,12000]",
+                  "x1y2[13000,13000]", "x0y2[14000,14000]"));
+  ExpectCleanPlan();
+}
+
+// The arc x1y0 -- x2y0 fails when F1 is at x1y0 (1 s): the way to the load
+// station is now round the left and top of the ladder and down the middle
+// rung (7 s instead of 1 s); the unloading and depot legs keep their paths,
+// 6 s later.
+TEST_F(LadderReplanTest, ReplanAvoidsFaultyArcAndShiftsLaterLegs) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  const Ticks old_end = fleet_.route(f1_).end_time();
+  const map::ArcIndex faulty = ArcOf(m_, "x1y0", "x2y0");
+  absl::StatusOr<ReplanReport> report =
+      fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 0, faulty);
+  ASSERT_THAT(report, IsOk());
+  ASSERT_EQ(report->outcome, PlanOutcome::kFeasible) << report->reason;
+  const Route& route = fleet_.route(f1_);
+  EXPECT_FALSE(Drives(route, m_, "x1y0", "x2y0"));
+  EXPECT_TRUE(fleet_.blockages().arcs.contains(faulty));
+  EXPECT_THAT(
+      TimelineOf(route, m_),
+      ElementsAre("x1y0[1000,1000]", "x0y0[2000,2000]", "x0y1[3000,3000]", "x0y2[4000,4000]",
+                  "x1y2[5000,5000]", "x2y2[6000,6000]", "x2y1[7000,7000]", "x2y0[8000,10000]",
+                  "x3y0[11000,11000]", "x4y0[12000,12000]", "x4y1[13000,13000]",
+                  "x4y2[14000,16000]", "x3y2[17000,17000]", "x2y2[18000,18000]",
+                  "x1y2[19000,19000]", "x0y2[20000,20000]"));
+  EXPECT_THAT(ServedStops(route), ElementsAre(0, 1, 2));
+  EXPECT_EQ(report->legs_replanned, 1);
+  EXPECT_EQ(report->legs_shifted, 2);
+  EXPECT_GE(report->legs_shifted, 1);
+  EXPECT_EQ(report->delay, route.end_time() - old_end);
+  EXPECT_EQ(report->delay, 6000);
+  ExpectCleanPlan();
+}
+
+TEST_F(LadderReplanTest, ReplanOnSecondLegShiftsTheLastLeg) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  const Ticks old_end = fleet_.route(f1_).end_time();
+  // At x3y0 (5 s) on the way to unload, x3y0 -- x4y0 fails: back and up the
+  // middle rung, 5 s instead of 3 s.
+  absl::StatusOr<ReplanReport> report =
+      fleet_.Replan(f1_, NodeOf(m_, "x3y0"), 5000, 0.0, 1, ArcOf(m_, "x3y0", "x4y0"));
+  ASSERT_THAT(report, IsOk());
+  ASSERT_EQ(report->outcome, PlanOutcome::kFeasible) << report->reason;
+  const Route& route = fleet_.route(f1_);
+  EXPECT_FALSE(Drives(route, m_, "x3y0", "x4y0"));
+  EXPECT_THAT(
+      TimelineOf(route, m_),
+      ElementsAre("x3y0[5000,5000]", "x2y0[6000,6000]", "x2y1[7000,7000]", "x2y2[8000,8000]",
+                  "x3y2[9000,9000]", "x4y2[10000,12000]", "x3y2[13000,13000]", "x2y2[14000,14000]",
+                  "x1y2[15000,15000]", "x0y2[16000,16000]"));
+  EXPECT_THAT(ServedStops(route), ElementsAre(1, 2));
+  EXPECT_EQ(report->legs_replanned, 1);
+  EXPECT_EQ(report->legs_shifted, 1);
+  EXPECT_EQ(report->delay, route.end_time() - old_end);
+  EXPECT_EQ(report->delay, 2000);
+  ExpectCleanPlan();
+}
+
+// F2 starts on the middle rung x2y1 and parks at x4y1 at 8 s, right after F1
+// has passed it. After the fault of the first test, F1's shifted unloading leg
+// would reach x4y1 at 13 s, where F2 now stands: that leg is planned anew
+// (up the middle rung and along the top), the depot leg is shifted again.
+TEST_F(LadderReplanTest, ReplanPlansShiftedLegAnewWhenItConflicts) {
+  absl::StatusOr<OwnerId> f2 = fleet_.AddForklift("F2", NodeOf(m_, "x2y1"), 0, std::nullopt);
+  ASSERT_THAT(f2, IsOk());
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  Stop park;
+  park.node = NodeOf(m_, "x4y1");
+  absl::StatusOr<PlanResult> f2_plan =
+      fleet_.PlanMission(*f2, {park}, 0, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(f2_plan, IsOk());
+  ASSERT_EQ(f2_plan->outcome, PlanOutcome::kFeasible) << f2_plan->reason;
+  ASSERT_THAT(TimelineOf(fleet_.route(*f2), m_),
+              ElementsAre("x2y1[0,4000]", "x2y0[5000,5000]", "x3y0[6000,6000]", "x4y0[7000,7000]",
+                          "x4y1[8000,8000]"));
+
+  const Ticks old_end = fleet_.route(f1_).end_time();
+  absl::StatusOr<ReplanReport> report =
+      fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 0, ArcOf(m_, "x1y0", "x2y0"));
+  ASSERT_THAT(report, IsOk());
+  ASSERT_EQ(report->outcome, PlanOutcome::kFeasible) << report->reason;
+  const Route& route = fleet_.route(f1_);
+  EXPECT_FALSE(Drives(route, m_, "x1y0", "x2y0"));
+  EXPECT_THAT(
+      TimelineOf(route, m_),
+      ElementsAre("x1y0[1000,1000]", "x0y0[2000,2000]", "x0y1[3000,3000]", "x0y2[4000,4000]",
+                  "x1y2[5000,5000]", "x2y2[6000,6000]", "x2y1[7000,7000]", "x2y0[8000,10000]",
+                  "x2y1[11000,11000]", "x2y2[12000,12000]", "x3y2[13000,13000]",
+                  "x4y2[14000,16000]", "x3y2[17000,17000]", "x2y2[18000,18000]",
+                  "x1y2[19000,19000]", "x0y2[20000,20000]"));
+  EXPECT_THAT(ServedStops(route), ElementsAre(0, 1, 2));
+  EXPECT_GE(report->legs_replanned, 2);
+  EXPECT_EQ(report->legs_replanned, 2);
+  EXPECT_EQ(report->legs_shifted, 1);
+  EXPECT_EQ(report->delay, route.end_time() - old_end);
+  ExpectCleanPlan();
+}
+
+// Two faults on the same sub-route, one after the other. The second replan
+// starts from a route that is itself the product of a replan (it begins at
+// stop #1): the broken unloading leg is planned anew and the depot leg, which
+// conflicts with nothing, is shifted.
+TEST_F(LadderReplanTest, ReplanTwiceOnTheSameLeg) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  absl::StatusOr<ReplanReport> first =
+      fleet_.Replan(f1_, NodeOf(m_, "x3y0"), 5000, 0.0, 1, ArcOf(m_, "x3y0", "x4y0"));
+  ASSERT_THAT(first, IsOk());
+  ASSERT_EQ(first->outcome, PlanOutcome::kFeasible) << first->reason;
+  const Ticks old_end = fleet_.route(f1_).end_time();
+  ASSERT_EQ(old_end, 16000);
+  // At x2y1 (7 s, heading north) the rung x2y1 -- x2y2 fails too: back along
+  // the bottom, up the left side and along the top.
+  absl::StatusOr<ReplanReport> second =
+      fleet_.Replan(f1_, NodeOf(m_, "x2y1"), 7000, 90.0, 1, ArcOf(m_, "x2y1", "x2y2"));
+  ASSERT_THAT(second, IsOk());
+  ASSERT_EQ(second->outcome, PlanOutcome::kFeasible) << second->reason;
+  const Route& route = fleet_.route(f1_);
+  EXPECT_THAT(TimelineOf(route, m_),
+              ElementsAre("x2y1[7000,7000]", "x2y0[8000,8000]", "x1y0[9000,9000]",
+                          "x0y0[10000,10000]", "x0y1[11000,11000]", "x0y2[12000,12000]",
+                          "x1y2[13000,13000]", "x2y2[14000,14000]", "x3y2[15000,15000]",
+                          "x4y2[16000,18000]", "x3y2[19000,19000]", "x2y2[20000,20000]",
+                          "x1y2[21000,21000]", "x0y2[22000,22000]"));
+  EXPECT_THAT(ServedStops(route), ElementsAre(1, 2));
+  EXPECT_EQ(second->legs_replanned, 1);
+  EXPECT_EQ(second->legs_shifted, 1);
+  EXPECT_EQ(second->delay, route.end_time() - old_end);
+  ExpectCleanPlan();
+}
+
+// --- Giving up. ---
+
+TEST(ReplanTest, UnreachableStopParksForkliftWhereItStands) {
+  const map::WarehouseMap m = CorridorMap(
+      {"A", "B", "C", "D"}, {{"load1", "D", map::StationKind::kLoading, std::nullopt},
+                             {"unload1", "B", map::StationKind::kUnloading, std::nullopt}});
+  const map::MotionModel motion = LadderMotion();
+  FleetPlanner fleet(m, motion);
+  absl::StatusOr<OwnerId> f = fleet.AddForklift("F1", NodeOf(m, "A"), 0, std::nullopt);
+  ASSERT_THAT(f, IsOk());
+  const std::vector<Stop> mission = {ServiceStop(m, "D", plan::Action::kLoad, "load1"),
+                                     ServiceStop(m, "B", plan::Action::kUnload, "unload1"),
+                                     ServiceStop(m, "A", plan::Action::kNone, "")};
+  absl::StatusOr<PlanResult> planned =
+      fleet.PlanMission(*f, mission, 0, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(planned, IsOk());
+  ASSERT_EQ(planned->outcome, PlanOutcome::kFeasible) << planned->reason;
+
+  // At B (1 s), on the way to D, the arc B -- C fails: D is cut off.
+  absl::StatusOr<ReplanReport> report =
+      fleet.Replan(*f, NodeOf(m, "B"), 1000, 0.0, 0, ArcOf(m, "B", "C"));
+  ASSERT_THAT(report, IsOk());
+  EXPECT_EQ(report->outcome, PlanOutcome::kUnreachable);
+  EXPECT_THAT(report->reason, HasSubstr("'D'"));
+  EXPECT_TRUE(fleet.route(*f).empty());
+  // It holds B for good from now on, and nothing else.
+  const ReservationTable& table = fleet.table();
+  const absl::Span<const Hold> b = table.holds(table.NodeResource(NodeOf(m, "B")));
+  ASSERT_EQ(b.size(), 1u);
+  EXPECT_EQ(b[0].lo, 1000);
+  EXPECT_EQ(b[0].hi, kForever);
+  EXPECT_EQ(table.total_holds(), 1u);
+  const plan::Plan plan = fleet.ExportPlan();
+  ASSERT_EQ(plan.forklifts.size(), 1u);
+  EXPECT_THAT(plan.forklifts[0].failure, Optional(HasSubstr("'D'")));
+  ASSERT_EQ(plan.forklifts[0].waypoints.size(), 1u);
+  EXPECT_EQ(plan.forklifts[0].waypoints[0].node, "B");
+  EXPECT_DOUBLE_EQ(plan.forklifts[0].waypoints[0].arrive, 1.0);
+}
+
+}  // namespace
+}  // namespace forklane::routing

@@ -1,0 +1,362 @@
+// Unit tests of ReservationTable: closed-interval holds per resource, refusal
+// of other owners' overlaps, merging of one owner's holds, releases, free
+// intervals and conflict queries; and a randomized comparison against a naive
+// list of holds.
+#include "core/routing/reservation_table.h"
+
+#include <algorithm>
+#include <cstdint>
+#include <ostream>
+#include <random>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/testing/status_matchers.h"
+
+namespace forklane::routing {
+
+bool operator==(const Hold& a, const Hold& b) {
+  return a.lo == b.lo && a.hi == b.hi && a.owner == b.owner;
+}
+bool operator==(const Interval& a, const Interval& b) { return a.lo == b.lo && a.hi == b.hi; }
+void PrintTo(const Hold& h, std::ostream* os) {
+  *os << "[" << h.lo << ", " << h.hi << "] of " << h.owner;
+}
+void PrintTo(const Interval& i, std::ostream* os) { *os << "[" << i.lo << ", " << i.hi << "]"; }
+
+namespace {
+
+using ::forklane::testing::IsOk;
+using ::forklane::testing::StatusIs;
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+using ::testing::IsEmpty;
+
+std::vector<Hold> HoldsOf(const ReservationTable& table, ResourceId r) {
+  const absl::Span<const Hold> holds = table.holds(r);
+  return {holds.begin(), holds.end()};
+}
+
+// --- Errors first. ---
+
+TEST(ReservationTableTest, RejectsUnknownResource) {
+  ReservationTable table(2, 1);  // resources 0, 1 (nodes) and 2 (the arc)
+  EXPECT_THAT(table.Reserve(3, 0, 10, 0),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("unknown resource 3")));
+  EXPECT_THAT(table.Reserve(-1, 0, 10, 0),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("unknown resource -1")));
+  EXPECT_EQ(table.total_holds(), 0u);
+}
+
+TEST(ReservationTableTest, RejectsNegativeOwner) {
+  ReservationTable table(2, 1);
+  EXPECT_THAT(table.Reserve(0, 0, 10, -1),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("negative owner")));
+  EXPECT_THAT(table.holds(0), IsEmpty());
+}
+
+TEST(ReservationTableTest, RejectsInvertedInterval) {
+  ReservationTable table(2, 1);
+  EXPECT_THAT(table.Reserve(0, 10, 9, 0),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("[10, 9]")));
+  EXPECT_THAT(table.holds(0), IsEmpty());
+}
+
+TEST(ReservationTableTest, RefusesOverlapWithAnotherOwnerAndKeepsTable) {
+  ReservationTable table(2, 1);
+  ASSERT_THAT(table.Reserve(1, 100, 200, 0), IsOk());
+  ASSERT_THAT(table.Reserve(1, 300, 400, 0), IsOk());
+  // Overlaps at the single instant 200 (closed intervals).
+  EXPECT_THAT(table.Reserve(1, 200, 250, 7),
+              StatusIs(absl::StatusCode::kAlreadyExists, HasSubstr("[100, 200] of owner 0")));
+  // Spans the gap and touches the second hold.
+  EXPECT_THAT(table.Reserve(1, 201, 300, 7),
+              StatusIs(absl::StatusCode::kAlreadyExists, HasSubstr("[300, 400] of owner 0")));
+  EXPECT_THAT(HoldsOf(table, 1), ElementsAre(Hold{100, 200, 0}, Hold{300, 400, 0}));
+  EXPECT_EQ(table.total_holds(), 2u);
+  EXPECT_THAT(table.resources_of(7), IsEmpty());
+}
+
+TEST(ReservationTableTest, RefusalLeavesSameOwnerHoldsUnmerged) {
+  ReservationTable table(2, 1);
+  ASSERT_THAT(table.Reserve(0, 0, 10, 1), IsOk());
+  ASSERT_THAT(table.Reserve(0, 20, 30, 2), IsOk());
+  // Would merge with owner 1's hold, but also overlaps owner 2's: refused whole.
+  EXPECT_THAT(table.Reserve(0, 5, 25, 1), StatusIs(absl::StatusCode::kAlreadyExists));
+  EXPECT_THAT(HoldsOf(table, 0), ElementsAre(Hold{0, 10, 1}, Hold{20, 30, 2}));
+}
+
+// --- Reserve and lookups. ---
+
+TEST(ReservationTableTest, NumbersNodesThenArcs) {
+  ReservationTable table(3, 2);
+  EXPECT_EQ(table.num_resources(), 5);
+  EXPECT_EQ(table.NodeResource(2), 2);
+  EXPECT_EQ(table.ArcResource(0), 3);
+  EXPECT_EQ(table.ArcResource(1), 4);
+}
+
+TEST(ReservationTableTest, KeepsHoldsSortedPerResource) {
+  ReservationTable table(2, 1);
+  ASSERT_THAT(table.Reserve(2, 500, 600, 1), IsOk());
+  ASSERT_THAT(table.Reserve(2, 0, 99, 0), IsOk());
+  ASSERT_THAT(table.Reserve(2, 100, 499, 2), IsOk());  // fills the gap exactly
+  EXPECT_THAT(HoldsOf(table, 2), ElementsAre(Hold{0, 99, 0}, Hold{100, 499, 2}, Hold{500, 600, 1}));
+  EXPECT_THAT(table.holds(0), IsEmpty());
+  EXPECT_EQ(table.total_holds(), 3u);
+  EXPECT_EQ(table.FirstEndingAtOrAfter(2, 99), 0u);
+  EXPECT_EQ(table.FirstEndingAtOrAfter(2, 100), 1u);
+  EXPECT_EQ(table.FirstEndingAtOrAfter(2, 601), 3u);
+}
+
+TEST(ReservationTableTest, MergesOverlappingHoldsOfSameOwner) {
+  ReservationTable table(1, 0);
+  ASSERT_THAT(table.Reserve(0, 10, 20, 3), IsOk());
+  ASSERT_THAT(table.Reserve(0, 30, 40, 3), IsOk());
+  ASSERT_THAT(table.Reserve(0, 50, 60, 4), IsOk());
+  ASSERT_THAT(table.Reserve(0, 15, 35, 3), IsOk());  // bridges the first two
+  EXPECT_THAT(HoldsOf(table, 0), ElementsAre(Hold{10, 40, 3}, Hold{50, 60, 4}));
+  EXPECT_EQ(table.total_holds(), 2u);
+}
+
+TEST(ReservationTableTest, KeepsAdjacentHoldsOfSameOwnerApart) {
+  ReservationTable table(1, 0);
+  ASSERT_THAT(table.Reserve(0, 10, 20, 3), IsOk());
+  ASSERT_THAT(table.Reserve(0, 21, 30, 3), IsOk());  // touches, does not overlap
+  EXPECT_THAT(HoldsOf(table, 0), ElementsAre(Hold{10, 20, 3}, Hold{21, 30, 3}));
+}
+
+TEST(ReservationTableTest, ReleaseAllRemovesOnlyThatOwner) {
+  ReservationTable table(2, 1);
+  ASSERT_THAT(table.Reserve(0, 0, 10, 0), IsOk());
+  ASSERT_THAT(table.Reserve(0, 20, kForever, 1), IsOk());
+  ASSERT_THAT(table.Reserve(2, 5, 8, 0), IsOk());
+  table.ReleaseAll(0);
+  EXPECT_THAT(table.holds(2), IsEmpty());
+  EXPECT_THAT(HoldsOf(table, 0), ElementsAre(Hold{20, kForever, 1}));
+  EXPECT_EQ(table.total_holds(), 1u);
+  EXPECT_THAT(table.resources_of(0), IsEmpty());
+  // The released resources are free for anybody again.
+  EXPECT_THAT(table.Reserve(0, 0, 19, 5), IsOk());
+}
+
+// Reserve accepts any lo <= hi, negative instants included; ReleaseAll must
+// still remove everything.
+TEST(ReservationTableTest, ReleaseAllRemovesHoldsBeginningBeforeZero) {
+  ReservationTable table(1, 0);
+  ASSERT_THAT(table.Reserve(0, -50, 10, 2), IsOk());
+  table.ReleaseAll(2);
+  EXPECT_THAT(HoldsOf(table, 0), IsEmpty());
+  EXPECT_EQ(table.total_holds(), 0u);
+}
+
+TEST(ReservationTableTest, ReleaseAfterDropsLaterHoldsAndCutsSpanningOnes) {
+  ReservationTable table(3, 0);
+  ASSERT_THAT(table.Reserve(0, 0, 100, 1), IsOk());         // ends before t: kept
+  ASSERT_THAT(table.Reserve(1, 100, kForever, 1), IsOk());  // spans t: cut
+  ASSERT_THAT(table.Reserve(2, 300, 400, 1), IsOk());       // after t: dropped
+  ASSERT_THAT(table.Reserve(2, 0, 50, 2), IsOk());          // another owner: untouched
+  table.ReleaseAfter(1, 200);
+  EXPECT_THAT(HoldsOf(table, 0), ElementsAre(Hold{0, 100, 1}));
+  EXPECT_THAT(HoldsOf(table, 1), ElementsAre(Hold{100, 200, 1}));
+  EXPECT_THAT(HoldsOf(table, 2), ElementsAre(Hold{0, 50, 2}));
+  EXPECT_EQ(table.total_holds(), 3u);
+  // A hold that begins exactly at t keeps the single instant t.
+  ASSERT_THAT(table.Reserve(2, 500, 600, 1), IsOk());
+  table.ReleaseAfter(1, 500);
+  EXPECT_THAT(HoldsOf(table, 2), ElementsAre(Hold{0, 50, 2}, Hold{500, 500, 1}));
+  // The cut end is free for another owner right after t.
+  EXPECT_THAT(table.Reserve(1, 201, 300, 3), IsOk());
+}
+
+TEST(ReservationTableTest, FreeIntervalsBetweenHolds) {
+  ReservationTable table(1, 0);
+  ASSERT_THAT(table.Reserve(0, 10, 19, 0), IsOk());
+  ASSERT_THAT(table.Reserve(0, 30, 39, 1), IsOk());
+  EXPECT_THAT(table.FreeIntervals(0, 0, 100),
+              ElementsAre(Interval{0, 9}, Interval{20, 29}, Interval{40, 100}));
+  EXPECT_THAT(table.FreeIntervals(0, 15, 35), ElementsAre(Interval{20, 29}));
+  EXPECT_THAT(table.FreeIntervals(0, 12, 18), IsEmpty());
+  EXPECT_THAT(table.FreeIntervals(0, 19, 19), IsEmpty());
+  EXPECT_THAT(table.FreeIntervals(0, 20, 20), ElementsAre(Interval{20, 20}));
+  // Ignoring owner 0 frees its hold.
+  EXPECT_THAT(table.FreeIntervals(0, 0, 100, 0), ElementsAre(Interval{0, 29}, Interval{40, 100}));
+  // Bad queries give nothing.
+  EXPECT_THAT(table.FreeIntervals(0, 50, 40), IsEmpty());
+  EXPECT_THAT(table.FreeIntervals(1, 0, 10), IsEmpty());
+}
+
+// A parked forklift holds its node up to and including kForever: no instant
+// of [lo, kForever] is free, even when the query reaches kForever.
+TEST(ReservationTableTest, FreeIntervalsUpToForeverExcludeParkedHold) {
+  ReservationTable table(1, 0);
+  ASSERT_THAT(table.Reserve(0, 5, kForever, 0), IsOk());
+  EXPECT_THAT(table.FreeIntervals(0, 0, kForever), ElementsAre(Interval{0, 4}));
+}
+
+TEST(ReservationTableTest, ConflictsListsOverlappingHoldsOfOthers) {
+  ReservationTable table(1, 0);
+  ASSERT_THAT(table.Reserve(0, 10, 19, 0), IsOk());
+  ASSERT_THAT(table.Reserve(0, 30, 39, 1), IsOk());
+  ASSERT_THAT(table.Reserve(0, 50, kForever, 2), IsOk());
+  EXPECT_THAT(table.Conflicts(0, 19, 30), ElementsAre(Hold{10, 19, 0}, Hold{30, 39, 1}));
+  EXPECT_THAT(table.Conflicts(0, 20, 29), IsEmpty());
+  EXPECT_THAT(table.Conflicts(0, 19, 30, 0), ElementsAre(Hold{30, 39, 1}));
+  EXPECT_THAT(table.Conflicts(0, kForever, kForever), ElementsAre(Hold{50, kForever, 2}));
+  EXPECT_THAT(table.Conflicts(3, 0, 100), IsEmpty());
+}
+
+// --- Randomized comparison with a naive list. ---
+
+// The reference: every hold in one unsorted list, every query a linear scan.
+class NaiveTable {
+ public:
+  explicit NaiveTable(int num_resources) : holds_(static_cast<size_t>(num_resources)) {}
+
+  bool Reserve(ResourceId r, Ticks lo, Ticks hi, OwnerId owner) {
+    std::vector<Hold>& v = holds_[static_cast<size_t>(r)];
+    for (const Hold& h : v) {
+      if (h.owner != owner && h.lo <= hi && lo <= h.hi) return false;
+    }
+    Hold merged{lo, hi, owner};
+    std::vector<Hold> kept;
+    for (const Hold& h : v) {
+      if (h.owner == owner && h.lo <= hi && lo <= h.hi) {
+        merged.lo = std::min(merged.lo, h.lo);
+        merged.hi = std::max(merged.hi, h.hi);
+      } else {
+        kept.push_back(h);
+      }
+    }
+    kept.push_back(merged);
+    v = std::move(kept);
+    return true;
+  }
+
+  void ReleaseAfter(OwnerId owner, Ticks t) {
+    for (std::vector<Hold>& v : holds_) {
+      std::vector<Hold> kept;
+      for (Hold h : v) {
+        if (h.owner == owner) {
+          if (h.lo > t) continue;
+          h.hi = std::min(h.hi, t);
+        }
+        kept.push_back(h);
+      }
+      v = std::move(kept);
+    }
+  }
+
+  void ReleaseAll(OwnerId owner) {
+    for (std::vector<Hold>& v : holds_) {
+      std::erase_if(v, [owner](const Hold& h) { return h.owner == owner; });
+    }
+  }
+
+  std::vector<Hold> Sorted(ResourceId r) const {
+    std::vector<Hold> v = holds_[static_cast<size_t>(r)];
+    std::sort(v.begin(), v.end(), [](const Hold& a, const Hold& b) { return a.lo < b.lo; });
+    return v;
+  }
+
+  // Instant by instant: fine for the small time range of the test.
+  std::vector<Interval> FreeIntervals(ResourceId r, Ticks from, Ticks to, OwnerId ignore) const {
+    std::vector<Interval> free;
+    for (Ticks t = from; t <= to; ++t) {
+      bool held = false;
+      for (const Hold& h : holds_[static_cast<size_t>(r)]) {
+        if (h.owner != ignore && h.lo <= t && t <= h.hi) held = true;
+      }
+      if (held) continue;
+      if (!free.empty() && free.back().hi == t - 1) {
+        free.back().hi = t;
+      } else {
+        free.push_back({t, t});
+      }
+    }
+    return free;
+  }
+
+  std::vector<Hold> Conflicts(ResourceId r, Ticks lo, Ticks hi, OwnerId ignore) const {
+    std::vector<Hold> found;
+    for (const Hold& h : Sorted(r)) {
+      if (h.owner != ignore && h.lo <= hi && lo <= h.hi) found.push_back(h);
+    }
+    return found;
+  }
+
+  size_t total() const {
+    size_t n = 0;
+    for (const std::vector<Hold>& v : holds_) n += v.size();
+    return n;
+  }
+
+ private:
+  std::vector<std::vector<Hold>> holds_;
+};
+
+TEST(ReservationTableTest, MatchesNaiveReferenceOnRandomOperations) {
+  constexpr int kNodes = 4;
+  constexpr int kArcs = 3;
+  constexpr int kResources = kNodes + kArcs;
+  constexpr Ticks kSpan = 200;
+  ReservationTable table(kNodes, kArcs);
+  NaiveTable naive(kResources);
+  std::mt19937 rng(20240611);
+  auto uniform = [&rng](int64_t lo, int64_t hi) {
+    return std::uniform_int_distribution<int64_t>(lo, hi)(rng);
+  };
+  int refused = 0;
+  int accepted = 0;
+  for (int op = 0; op < 20000; ++op) {
+    SCOPED_TRACE(::testing::Message() << "operation #" << op);
+    const auto r = static_cast<ResourceId>(uniform(0, kResources - 1));
+    const auto owner = static_cast<OwnerId>(uniform(0, 3));
+    const int64_t kind = uniform(0, 99);
+    if (kind < 70) {
+      const Ticks lo = uniform(0, kSpan);
+      const Ticks hi = uniform(0, 9) == 0 ? kForever : lo + uniform(0, 20);
+      const bool ok = naive.Reserve(r, lo, hi, owner);
+      const absl::Status status = table.Reserve(r, lo, hi, owner);
+      ASSERT_EQ(status.ok(), ok) << status << " reserving [" << lo << ", " << hi << "] on " << r
+                                 << " for " << owner;
+      if (!ok) {
+        ASSERT_EQ(status.code(), absl::StatusCode::kAlreadyExists);
+        ++refused;
+      } else {
+        ++accepted;
+      }
+    } else if (kind < 80) {
+      const Ticks t = uniform(0, kSpan);
+      naive.ReleaseAfter(owner, t);
+      table.ReleaseAfter(owner, t);
+    } else if (kind < 83) {
+      naive.ReleaseAll(owner);
+      table.ReleaseAll(owner);
+    } else if (kind < 93) {
+      const Ticks from = uniform(0, kSpan);
+      const Ticks to = from + uniform(0, 60);
+      const OwnerId ignore = uniform(0, 1) == 0 ? kNoOwner : owner;
+      ASSERT_EQ(table.FreeIntervals(r, from, to, ignore), naive.FreeIntervals(r, from, to, ignore))
+          << "free intervals of " << r << " in [" << from << ", " << to << "] ignoring " << ignore;
+    } else {
+      const Ticks lo = uniform(0, kSpan);
+      const Ticks hi = lo + uniform(0, 30);
+      const OwnerId ignore = uniform(0, 1) == 0 ? kNoOwner : owner;
+      ASSERT_EQ(table.Conflicts(r, lo, hi, ignore), naive.Conflicts(r, lo, hi, ignore));
+    }
+    // The whole table agrees after every operation.
+    for (ResourceId q = 0; q < kResources; ++q) {
+      ASSERT_EQ(HoldsOf(table, q), naive.Sorted(q)) << "holds of resource " << q;
+    }
+    ASSERT_EQ(table.total_holds(), naive.total());
+  }
+  // The mix exercised both outcomes of Reserve.
+  EXPECT_GT(refused, 1000);
+  EXPECT_GT(accepted, 1000);
+}
+
+}  // namespace
+}  // namespace forklane::routing

@@ -1,0 +1,915 @@
+// Hand-made cases for SippPlanner (Vivaldini et al. 2010, Steps 2-3, planned
+// as Safe Interval Path Planning): every case has its exact expected route,
+// written as "node[arrive,depart]" in ticks (ms). Unless a test says
+// otherwise, forklifts drive 1 m/s on 1 m arcs (1 s per arc) and turning is
+// free, so departures lie on a 1 s grid (discrete time, as in classic MAPF).
+#include "core/routing/sipp_planner.h"
+
+#include <cmath>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+#include "core/check/conflict_checker.h"
+#include "core/map/motion_model.h"
+#include "core/map/warehouse_map.h"
+#include "core/routing/fleet_planner.h"
+#include "core/routing/reservation_table.h"
+#include "core/routing/route.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/testing/map_fixtures.h"
+#include "tests/testing/status_matchers.h"
+
+namespace forklane::routing {
+namespace {
+
+using ::forklane::testing::ArcOf;
+using ::forklane::testing::CheckFleet;
+using ::forklane::testing::CorridorMap;
+using ::forklane::testing::CountTurns;
+using ::forklane::testing::DescribeProblems;
+using ::forklane::testing::FreeTurnMotion;
+using ::forklane::testing::GridMap;
+using ::forklane::testing::IsOk;
+using ::forklane::testing::MapOrDie;
+using ::forklane::testing::NodeOf;
+using ::forklane::testing::NodesOf;
+using ::forklane::testing::SlowTurnMotion;
+using ::forklane::testing::StatusIs;
+using ::forklane::testing::TimelineOf;
+using ::testing::AnyOf;
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+
+constexpr OwnerId kMe = 0;
+constexpr OwnerId kOther = 1;
+
+Stop StopAt(const map::WarehouseMap& m, absl::string_view id) {
+  Stop stop;
+  stop.node = NodeOf(m, id);
+  return stop;
+}
+
+// A mission for forklift kMe from `from` through `stops`, parking at the last.
+MissionRequest Request(const map::WarehouseMap& m, absl::string_view from,
+                       const std::vector<std::string>& stops, Ticks start_time = 0) {
+  MissionRequest request;
+  request.forklift = kMe;
+  request.start = NodeOf(m, from);
+  request.start_time = start_time;
+  for (const std::string& id : stops) request.stops.push_back(StopAt(m, id));
+  return request;
+}
+
+// Plans `request` against `table` and reserves it for `owner` (parking at
+// its end), as a higher-priority forklift.
+void PlanAndReserve(const SippPlanner& planner, MissionRequest request, OwnerId owner,
+                    ReservationTable& table) {
+  request.forklift = owner;
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(request, table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  ASSERT_THAT(ReserveRoute(result->route, owner, planner, true, table), IsOk());
+}
+
+ReservationTable TableFor(const map::WarehouseMap& m) {
+  return ReservationTable(m.num_nodes(), m.num_arcs());
+}
+
+// --- Invalid requests. ---
+
+TEST(SippPlannerTest, RejectsStartNodeOutsideMap) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  MissionRequest request = Request(m, "A", {"C"});
+  request.start = 3;
+  EXPECT_THAT(planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("start node index 3")));
+  request.start = -1;
+  EXPECT_THAT(planner.Plan(request, TableFor(m), PlannerMode::kShortest),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("start node index -1")));
+}
+
+TEST(SippPlannerTest, RejectsStopNodeOutsideMap) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  MissionRequest request = Request(m, "A", {"B"});
+  request.stops.push_back(Stop{});
+  request.stops.back().node = 17;
+  EXPECT_THAT(planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("stop node index 17")));
+}
+
+TEST(SippPlannerTest, RejectsMissionWithoutStops) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  EXPECT_THAT(planner.Plan(Request(m, "A", {}), TableFor(m), PlannerMode::kTimeWindowsManeuvers),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("at least one stop")));
+}
+
+TEST(SippPlannerTest, RejectsNegativeStartTime) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  EXPECT_THAT(
+      planner.Plan(Request(m, "A", {"C"}, -1), TableFor(m), PlannerMode::kTimeWindowsManeuvers),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("start time -1 ms")));
+}
+
+TEST(SippPlannerTest, RejectsNegativeServiceTime) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  MissionRequest request = Request(m, "A", {"C"});
+  request.stops[0].service = -5;
+  EXPECT_THAT(planner.Plan(request, TableFor(m), PlannerMode::kTimeWindows),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("negative service time")));
+}
+
+TEST(SippPlannerTest, RejectsTableOfAnotherMap) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  EXPECT_THAT(planner.Plan(Request(m, "A", {"C"}), ReservationTable(2, 1),
+                           PlannerMode::kTimeWindowsManeuvers),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("does not match the map")));
+}
+
+// --- Outcomes other than a route. ---
+
+TEST(SippPlannerTest, GoalInAnotherComponentIsUnreachable) {
+  const map::WarehouseMap m = MapOrDie(
+      "two-islands",
+      {{"A", 0, 0, map::NodeKind::kAisle},
+       {"B", 1, 0, map::NodeKind::kAisle},
+       {"C", 5, 0, map::NodeKind::kAisle},
+       {"D", 6, 0, map::NodeKind::kAisle}},
+      {{"A", "B", std::nullopt, true, std::nullopt}, {"C", "D", std::nullopt, true, std::nullopt}});
+  const SippPlanner planner(m, FreeTurnMotion());
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "A", {"B", "D"}), TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  EXPECT_EQ(result->outcome, PlanOutcome::kUnreachable);
+  EXPECT_THAT(result->reason, HasSubstr("node 'D' cannot be reached from node 'B'"));
+  EXPECT_TRUE(result->route.empty());
+}
+
+TEST(SippPlannerTest, GoalParkedByAnotherForkliftIsNoRouteInWindow) {
+  const map::WarehouseMap m = GridMap(6, 6);
+  const SippPlanner planner(m, FreeTurnMotion());
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "x5y5")), 0, kForever, kOther), IsOk());
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "x0y0", {"x5y5"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  EXPECT_EQ(result->outcome, PlanOutcome::kNoRouteInWindow);
+  EXPECT_THAT(result->reason, HasSubstr("'x5y5'"));
+  EXPECT_LT(result->stats.expansions, 100);  // refused up front, no search to the horizon
+}
+
+TEST(SippPlannerTest, GoalParkedLaterByAnotherForkliftIsNoRouteInWindow) {
+  const map::WarehouseMap m = GridMap(6, 6);
+  const SippPlanner planner(m, FreeTurnMotion());
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "x5y5")), 30000, kForever, kOther),
+              IsOk());
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "x0y0", {"x5y5"}), table, PlannerMode::kTimeWindows);
+  ASSERT_THAT(result, IsOk());
+  EXPECT_EQ(result->outcome, PlanOutcome::kNoRouteInWindow);
+  EXPECT_THAT(result->reason, HasSubstr("'x5y5'"));
+}
+
+TEST(SippPlannerTest, OnlyPathThroughParkedForkliftIsNoRouteInWindow) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C", "D"});
+  const SippPlanner planner(m, SlowTurnMotion());
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "C")), 0, kForever, kOther), IsOk());
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "A", {"D"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  EXPECT_EQ(result->outcome, PlanOutcome::kNoRouteInWindow);
+  EXPECT_THAT(result->reason, HasSubstr("'D'"));
+  EXPECT_LT(result->stats.expansions, 100);
+}
+
+TEST(SippPlannerTest, StartHeldByAnotherForkliftIsNoRouteInWindow) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "A")), 0, 5000, kOther), IsOk());
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "A", {"C"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  EXPECT_EQ(result->outcome, PlanOutcome::kNoRouteInWindow);
+  EXPECT_THAT(result->reason, HasSubstr("start node 'A'"));
+}
+
+TEST(SippPlannerTest, TinyExpansionBudgetGivesUp) {
+  const map::WarehouseMap m = GridMap(5, 5);
+  const SippPlanner planner(m, FreeTurnMotion());
+  SearchLimits limits;
+  limits.max_expansions = 2;
+  absl::StatusOr<PlanResult> result = planner.Plan(Request(m, "x0y0", {"x4y4"}), TableFor(m),
+                                                   PlannerMode::kTimeWindowsManeuvers, {}, limits);
+  ASSERT_THAT(result, IsOk());
+  EXPECT_EQ(result->outcome, PlanOutcome::kGaveUp);
+  EXPECT_THAT(result->reason, HasSubstr("expansion budget of 2"));
+  EXPECT_TRUE(result->route.empty());
+}
+
+TEST(SippPlannerTest, ArrivalAfterHorizonIsNoRouteInWindow) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C", "D"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  SearchLimits limits;
+  limits.horizon = 2500;  // the goal is 3 s away
+  absl::StatusOr<PlanResult> result = planner.Plan(Request(m, "A", {"D"}), TableFor(m),
+                                                   PlannerMode::kTimeWindowsManeuvers, {}, limits);
+  ASSERT_THAT(result, IsOk());
+  EXPECT_EQ(result->outcome, PlanOutcome::kNoRouteInWindow);
+}
+
+// --- Free roads. ---
+
+TEST(SippPlannerTest, DrivesStraightDownFreeCorridor) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  EXPECT_EQ(planner.time_step(), 1000);
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "A", {"C"}, 5000), TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m),
+              ElementsAre("A[5000,5000]", "B[6000,6000]", "C[7000,7000]"));
+  EXPECT_THAT(result->route.leg_ends, ElementsAre(2u));
+  EXPECT_EQ(result->route.steps.back().stop, 0);
+  EXPECT_EQ(result->route.turns, 0);
+  EXPECT_EQ(result->route.end_time(), 7000);
+}
+
+TEST(SippPlannerTest, ArcTimeFollowsLengthAndSpeedLimit) {
+  const map::WarehouseMap m =
+      MapOrDie("limits",
+               {{"A", 0, 0, map::NodeKind::kAisle},
+                {"B", 3, 0, map::NodeKind::kAisle},
+                {"C", 3, 2, map::NodeKind::kAisle}},
+               {{"A", "B", std::nullopt, true, std::nullopt}, {"B", "C", std::nullopt, true, 0.5}});
+  const SippPlanner planner(m, FreeTurnMotion());
+  EXPECT_EQ(planner.ArcTicks(ArcOf(m, "A", "B")), 3000);
+  EXPECT_EQ(planner.ArcTicks(ArcOf(m, "B", "C")), 4000);  // 2 m at 0.5 m/s
+  EXPECT_EQ(planner.time_step(), 1);                      // unequal arcs: continuous time
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "A", {"C"}), TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m), ElementsAre("A[0,0]", "B[3000,3000]", "C[7000,7000]"));
+}
+
+// --- Head-on in a corridor A-B-C-D-E with a pocket P off D and a bypass from
+// E back to A. The first forklift drives A -> E and parks there; the second
+// starts at E for A. It may slip into the pocket, let the first pass and
+// follow the corridor (arrival 7 s), or take the bypass.
+
+map::WarehouseMap HeadOnMap(int bypass_arcs) {
+  std::vector<map::NodeSpec> nodes = {
+      {"A", 0, 0, map::NodeKind::kAisle}, {"B", 1, 0, map::NodeKind::kAisle},
+      {"C", 2, 0, map::NodeKind::kAisle}, {"D", 3, 0, map::NodeKind::kAisle},
+      {"E", 4, 0, map::NodeKind::kAisle}, {"P", 3, 1, map::NodeKind::kAisle}};
+  std::vector<map::ArcSpec> arcs = {{"A", "B", 1.0, true, std::nullopt},
+                                    {"B", "C", 1.0, true, std::nullopt},
+                                    {"C", "D", 1.0, true, std::nullopt},
+                                    {"D", "E", 1.0, true, std::nullopt},
+                                    {"D", "P", 1.0, true, std::nullopt}};
+  std::string prev = "E";
+  for (int i = 1; i < bypass_arcs; ++i) {
+    const std::string id = absl::StrCat("Q", i);
+    nodes.push_back({id, 4.0 - 4.0 * i / bypass_arcs, -1.0, map::NodeKind::kAisle});
+    arcs.push_back({prev, id, 1.0, true, std::nullopt});  // every arc 1 m: discrete time
+    prev = id;
+  }
+  arcs.push_back({prev, "A", 1.0, true, std::nullopt});
+  return MapOrDie("head-on", std::move(nodes), std::move(arcs));
+}
+
+TEST(SippPlannerTest, HeadOnWaitsInPocketWhenBypassIsLonger) {
+  const map::WarehouseMap m = HeadOnMap(9);  // bypass: 9 s
+  const SippPlanner planner(m, FreeTurnMotion());
+  ASSERT_EQ(planner.time_step(), 1000);
+  ReservationTable table = TableFor(m);
+  PlanAndReserve(planner, Request(m, "A", {"E"}), kOther, table);
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "E", {"A"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m),
+              ElementsAre("E[0,0]", "D[1000,1000]", "P[2000,3000]", "D[4000,4000]", "C[5000,5000]",
+                          "B[6000,6000]", "A[7000,7000]"));
+  EXPECT_THAT(ReserveRoute(result->route, kMe, planner, true, table), IsOk());
+}
+
+TEST(SippPlannerTest, HeadOnTakesBypassWhenShorterThanWaiting) {
+  const map::WarehouseMap m = HeadOnMap(5);  // bypass: 5 s
+  const SippPlanner planner(m, FreeTurnMotion());
+  ReservationTable table = TableFor(m);
+  PlanAndReserve(planner, Request(m, "A", {"E"}), kOther, table);
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "E", {"A"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m),
+              ElementsAre("E[0,0]", "Q1[1000,1000]", "Q2[2000,2000]", "Q3[3000,3000]",
+                          "Q4[4000,4000]", "A[5000,5000]"));
+}
+
+TEST(SippPlannerTest, HeadOnWithoutPocketOrBypassHasNoRoute) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C", "D", "E"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  ReservationTable table = TableFor(m);
+  PlanAndReserve(planner, Request(m, "A", {"E"}), kOther, table);
+  // The arc is one resource for both directions: nobody squeezes past.
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "E", {"A"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  EXPECT_EQ(result->outcome, PlanOutcome::kNoRouteInWindow);
+}
+
+// --- Crossing at the intersection X of a plus: W2-W1-X-E1-E2 and N2-N1-X-S1-S2.
+// The first forklift crosses west to east, at X at 2 s; the second, north to
+// south, would reach X at the same instant.
+
+map::WarehouseMap PlusMap(bool with_long_spur) {
+  std::vector<map::NodeSpec> nodes = {
+      {"W2", -2, 0, map::NodeKind::kAisle},      {"W1", -1, 0, map::NodeKind::kAisle},
+      {"X", 0, 0, map::NodeKind::kIntersection}, {"E1", 1, 0, map::NodeKind::kAisle},
+      {"E2", 2, 0, map::NodeKind::kAisle},       {"N2", 0, 2, map::NodeKind::kAisle},
+      {"N1", 0, 1, map::NodeKind::kAisle},       {"S1", 0, -1, map::NodeKind::kAisle},
+      {"S2", 0, -2, map::NodeKind::kAisle}};
+  std::vector<map::ArcSpec> arcs = {{"W2", "W1", std::nullopt, true, std::nullopt},
+                                    {"W1", "X", std::nullopt, true, std::nullopt},
+                                    {"X", "E1", std::nullopt, true, std::nullopt},
+                                    {"E1", "E2", std::nullopt, true, std::nullopt},
+                                    {"N2", "N1", std::nullopt, true, std::nullopt},
+                                    {"N1", "X", std::nullopt, true, std::nullopt},
+                                    {"X", "S1", std::nullopt, true, std::nullopt},
+                                    {"S1", "S2", std::nullopt, true, std::nullopt}};
+  if (with_long_spur) {  // one arc of 1.5 m: time is no longer discrete
+    nodes.push_back({"Z", -2, 1.5, map::NodeKind::kAisle});
+    arcs.push_back({"W2", "Z", std::nullopt, true, std::nullopt});
+  }
+  return MapOrDie("plus", std::move(nodes), std::move(arcs));
+}
+
+TEST(SippPlannerTest, CrossingWaitsOneStepInDiscreteTime) {
+  const map::WarehouseMap m = PlusMap(false);
+  const SippPlanner planner(m, FreeTurnMotion());
+  ASSERT_EQ(planner.time_step(), 1000);
+  ReservationTable table = TableFor(m);
+  PlanAndReserve(planner, Request(m, "W2", {"E2"}), kOther, table);
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "N2", {"S2"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  // X is held [2000, 2000]: the next free grid instant is 3000.
+  EXPECT_THAT(TimelineOf(result->route, m), ElementsAre("N2[0,0]", "N1[1000,2000]", "X[3000,3000]",
+                                                        "S1[4000,4000]", "S2[5000,5000]"));
+}
+
+TEST(SippPlannerTest, CrossingEntersOneTickAfterInContinuousTime) {
+  const map::WarehouseMap m = PlusMap(true);
+  const SippPlanner planner(m, FreeTurnMotion());
+  ASSERT_EQ(planner.time_step(), 1);
+  ReservationTable table = TableFor(m);
+  PlanAndReserve(planner, Request(m, "W2", {"E2"}), kOther, table);
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "N2", {"S2"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  // Closed intervals: X is held at 2000 itself, so the second enters at 2001.
+  EXPECT_THAT(TimelineOf(result->route, m), ElementsAre("N2[0,0]", "N1[1000,1001]", "X[2001,2001]",
+                                                        "S1[3001,3001]", "S2[4001,4001]"));
+}
+
+TEST(SippPlannerTest, SafetyMarginDelaysEntryByMargin) {
+  const map::WarehouseMap m = PlusMap(true);
+  map::MotionModel motion = FreeTurnMotion();
+  motion.safety_margin_seconds = 1.5;
+  const SippPlanner planner(m, motion);
+  ASSERT_EQ(planner.margin(), 1500);
+  ReservationTable table = TableFor(m);
+  PlanAndReserve(planner, Request(m, "W2", {"E2"}), kOther, table);
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "N2", {"S2"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  // X is held [2000, 3500] by the first forklift.
+  EXPECT_THAT(TimelineOf(result->route, m), ElementsAre("N2[0,0]", "N1[1000,2501]", "X[3501,3501]",
+                                                        "S1[4501,4501]", "S2[5501,5501]"));
+}
+
+// --- Waiting versus detours. ---
+
+TEST(SippPlannerTest, DetoursAroundParkedForklift) {
+  const map::WarehouseMap m = GridMap(3, 2);
+  const SippPlanner planner(m, FreeTurnMotion());
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "x1y0")), 0, kForever, kOther), IsOk());
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "x0y0", {"x2y0"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m),
+              ElementsAre("x0y0[0,0]", "x0y1[1000,1000]", "x1y1[2000,2000]", "x2y1[3000,3000]",
+                          "x2y0[4000,4000]"));
+}
+
+// A(0,0) - X(1,0) - B(2,0) directly (2 s), or A - Y1 - Y2 - Y3 - B around (4 s).
+map::WarehouseMap ShortcutMap() {
+  return MapOrDie("shortcut",
+                  {{"A", 0, 0, map::NodeKind::kAisle},
+                   {"X", 1, 0, map::NodeKind::kAisle},
+                   {"B", 2, 0, map::NodeKind::kAisle},
+                   {"Y1", 0, 1, map::NodeKind::kAisle},
+                   {"Y2", 1, 1, map::NodeKind::kAisle},
+                   {"Y3", 2, 1, map::NodeKind::kAisle}},
+                  {{"A", "X", std::nullopt, true, std::nullopt},
+                   {"X", "B", std::nullopt, true, std::nullopt},
+                   {"A", "Y1", std::nullopt, true, std::nullopt},
+                   {"Y1", "Y2", std::nullopt, true, std::nullopt},
+                   {"Y2", "Y3", std::nullopt, true, std::nullopt},
+                   {"Y3", "B", std::nullopt, true, std::nullopt}});
+}
+
+TEST(SippPlannerTest, WaitsWhenWaitingBeatsDetour) {
+  const map::WarehouseMap m = ShortcutMap();
+  const SippPlanner planner(m, FreeTurnMotion());
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "X")), 0, 1500, kOther), IsOk());
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "A", {"B"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m),
+              ElementsAre("A[0,1000]", "X[2000,2000]", "B[3000,3000]"));
+}
+
+TEST(SippPlannerTest, DetoursWhenDetourBeatsWaiting) {
+  const map::WarehouseMap m = ShortcutMap();
+  const SippPlanner planner(m, FreeTurnMotion());
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "X")), 0, 5000, kOther), IsOk());
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "A", {"B"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m), ElementsAre("A[0,0]", "Y1[1000,1000]", "Y2[2000,2000]",
+                                                        "Y3[3000,3000]", "B[4000,4000]"));
+}
+
+TEST(SippPlannerTest, WaitsForArcHeldInOppositeDirection) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  ReservationTable table = TableFor(m);
+  // Another forklift is on the arc B-C (either direction) until 3 s.
+  ASSERT_THAT(table.Reserve(table.ArcResource(ArcOf(m, "B", "C")), 0, 2999, kOther), IsOk());
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "A", {"C"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m), ElementsAre("A[0,0]", "B[1000,3000]", "C[4000,4000]"));
+}
+
+// --- Maneuvers. ---
+
+TEST(SippPlannerTest, PrefersLShapeOverStaircaseOfEqualLength) {
+  const map::WarehouseMap m = GridMap(3, 3);
+  const SippPlanner planner(m, FreeTurnMotion());
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "x0y0", {"x2y2"}), TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_EQ(result->route.end_time(), 4000);
+  EXPECT_EQ(result->route.turns, 1);
+  EXPECT_EQ(CountTurns(result->route, m, std::nullopt, {StopAt(m, "x2y2")}), 1);
+  EXPECT_THAT(NodesOf(result->route, m),
+              AnyOf(ElementsAre("x0y0", "x1y0", "x2y0", "x2y1", "x2y2"),
+                    ElementsAre("x0y0", "x0y1", "x0y2", "x1y2", "x2y2")));
+}
+
+TEST(SippPlannerTest, StartHeadingPicksTheLShapeWithoutInitialTurn) {
+  const map::WarehouseMap m = GridMap(3, 3);
+  const SippPlanner planner(m, FreeTurnMotion());
+  MissionRequest request = Request(m, "x0y0", {"x2y2"});
+  request.start_heading_deg = 90.0;  // facing +y
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m),
+              ElementsAre("x0y0[0,0]", "x0y1[1000,1000]", "x0y2[2000,2000]", "x1y2[3000,3000]",
+                          "x2y2[4000,4000]"));
+  EXPECT_EQ(result->route.turns, 1);
+}
+
+// The route's turn count is documented as its heading changes, whatever the
+// mode; with free turns kTimeWindows does not track headings at all.
+TEST(SippPlannerTest, RouteTurnsCountHeadingChangesInEveryMode) {
+  const map::WarehouseMap m = GridMap(3, 3);
+  for (const map::MotionModel& motion : {FreeTurnMotion(), SlowTurnMotion()}) {
+    const SippPlanner planner(m, motion);
+    for (PlannerMode mode :
+         {PlannerMode::kShortest, PlannerMode::kTimeWindows, PlannerMode::kTimeWindowsManeuvers}) {
+      SCOPED_TRACE(::testing::Message()
+                   << PlannerModeName(mode) << ", turn rate " << motion.turn_rate_dps);
+      absl::StatusOr<PlanResult> result =
+          planner.Plan(Request(m, "x0y0", {"x2y2"}), TableFor(m), mode);
+      ASSERT_THAT(result, IsOk());
+      ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+      EXPECT_EQ(result->route.turns,
+                CountTurns(result->route, m, std::nullopt, {StopAt(m, "x2y2")}))
+          << ::testing::PrintToString(NodesOf(result->route, m));
+    }
+  }
+}
+
+// A 3x3 grid, from corner x0y0 to corner x2y2 (4 s). Another forklift holds
+// x1y0 over [1, 3.5] s and x0y1 over [1, 2.5] s, so every route waits 2 s at
+// the start and arrives at 6 s. The maneuver mode takes the only L that fits
+// (1 turn); the plain time-window mode breaks the tie without regard to turns
+// and, with the current tie-break, takes a route with 2 turns.
+TEST(SippPlannerTest, ManeuverModeTurnsLessThanTimeWindowsModeAfterWaiting) {
+  const map::WarehouseMap m = GridMap(3, 3);
+  const SippPlanner planner(m, FreeTurnMotion());
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "x1y0")), 1000, 3500, kOther), IsOk());
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "x0y1")), 1000, 2500, kOther), IsOk());
+  const std::vector<Stop> stops = {StopAt(m, "x2y2")};
+  absl::StatusOr<PlanResult> plain =
+      planner.Plan(Request(m, "x0y0", {"x2y2"}), table, PlannerMode::kTimeWindows);
+  absl::StatusOr<PlanResult> maneuvers =
+      planner.Plan(Request(m, "x0y0", {"x2y2"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(plain, IsOk());
+  ASSERT_THAT(maneuvers, IsOk());
+  ASSERT_EQ(plain->outcome, PlanOutcome::kFeasible) << plain->reason;
+  ASSERT_EQ(maneuvers->outcome, PlanOutcome::kFeasible) << maneuvers->reason;
+  EXPECT_THAT(TimelineOf(maneuvers->route, m),
+              ElementsAre("x0y0[0,2000]", "x0y1[3000,3000]", "x0y2[4000,4000]", "x1y2[5000,5000]",
+                          "x2y2[6000,6000]"));
+  EXPECT_EQ(maneuvers->route.turns, 1);
+  EXPECT_EQ(plain->route.end_time(), 6000);
+  const int plain_turns = CountTurns(plain->route, m, std::nullopt, stops);
+  EXPECT_GT(plain_turns, 1) << ::testing::PrintToString(TimelineOf(plain->route, m));
+}
+
+// L-shaped A(0,0) - B(1,0) - C(1,1) at 5 deg/s: the left turn at B is 18 s.
+map::WarehouseMap ElbowMap() {
+  return MapOrDie(
+      "elbow",
+      {{"A", 0, 0, map::NodeKind::kAisle},
+       {"B", 1, 0, map::NodeKind::kAisle},
+       {"C", 1, 1, map::NodeKind::kAisle}},
+      {{"A", "B", std::nullopt, true, std::nullopt}, {"B", "C", std::nullopt, true, std::nullopt}});
+}
+
+TEST(SippPlannerTest, NinetyDegreeTurnTakesEighteenSeconds) {
+  const map::WarehouseMap m = ElbowMap();
+  const SippPlanner planner(m, SlowTurnMotion());
+  EXPECT_EQ(planner.TurnTicks(0.0, 90.0), 18000);
+  EXPECT_EQ(planner.TurnTicks(180.0, -90.0), 18000);
+  EXPECT_EQ(planner.time_step(), 1);
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "A", {"C"}), TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m),
+              ElementsAre("A[0,0]", "B[1000,19000]", "C[20000,20000]"));
+  EXPECT_EQ(result->route.turns, 1);
+}
+
+TEST(SippPlannerTest, StartHeadingTurnCountsToo) {
+  const map::WarehouseMap m = ElbowMap();
+  const SippPlanner planner(m, SlowTurnMotion());
+  MissionRequest request = Request(m, "A", {"C"});
+  request.start_heading_deg = 90.0;  // must first turn right to face B
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m),
+              ElementsAre("A[0,18000]", "B[19000,37000]", "C[38000,38000]"));
+  EXPECT_EQ(result->route.turns, 2);
+}
+
+TEST(SippPlannerTest, StationHeadingForcesTurnsAroundService) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, SlowTurnMotion());
+  MissionRequest request = Request(m, "A", {"B", "C"});
+  request.stops[0].action = plan::Action::kLoad;
+  request.stops[0].heading_deg = 90.0;  // the rack faces +y
+  request.stops[0].service = 20000;
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  // At B: 18 s to face the rack, 20 s of loading, 18 s back to the aisle.
+  EXPECT_THAT(TimelineOf(result->route, m),
+              ElementsAre("A[0,0]", "B[1000,57000]", "C[58000,58000]"));
+  EXPECT_THAT(result->route.leg_ends, ElementsAre(1u, 2u));
+  EXPECT_EQ(result->route.turns, 2);
+}
+
+TEST(SippPlannerTest, ServiceTimeDelaysNextStopByExactlyThatTime) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C", "D"});
+  const SippPlanner planner(m, SlowTurnMotion());  // continuous time
+  MissionRequest request = Request(m, "A", {"B", "D"});
+  absl::StatusOr<PlanResult> quick =
+      planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  request.stops[0].service = 7500;
+  absl::StatusOr<PlanResult> served =
+      planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(quick, IsOk());
+  ASSERT_THAT(served, IsOk());
+  ASSERT_EQ(quick->outcome, PlanOutcome::kFeasible) << quick->reason;
+  ASSERT_EQ(served->outcome, PlanOutcome::kFeasible) << served->reason;
+  EXPECT_EQ(quick->route.end_time(), 3000);
+  EXPECT_EQ(served->route.end_time(), 3000 + 7500);
+  EXPECT_THAT(TimelineOf(served->route, m),
+              ElementsAre("A[0,0]", "B[1000,8500]", "C[9500,9500]", "D[10500,10500]"));
+}
+
+TEST(SippPlannerTest, ServiceTimeOnTimeGridDelaysNextStopByExactlyThatTime) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C", "D"});
+  const SippPlanner planner(m, FreeTurnMotion());  // 1 s grid
+  MissionRequest request = Request(m, "A", {"B", "D"});
+  request.stops[0].service = 3000;
+  absl::StatusOr<PlanResult> served =
+      planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(served, IsOk());
+  ASSERT_EQ(served->outcome, PlanOutcome::kFeasible) << served->reason;
+  EXPECT_EQ(served->route.end_time(), 3000 + 3000);
+}
+
+TEST(SippPlannerTest, StopAtTheStartIsServedBeforeLeaving) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  MissionRequest request = Request(m, "A", {"A", "C"});
+  request.stops[0].service = 4000;
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m),
+              ElementsAre("A[0,4000]", "B[5000,5000]", "C[6000,6000]"));
+  EXPECT_THAT(result->route.leg_ends, ElementsAre(0u, 2u));
+  EXPECT_EQ(result->route.steps[0].stop, 0);
+}
+
+// A hub H with 300 spokes around it: H has 300 ways in. The heading the
+// forklift arrives with must be known whichever spoke it comes from.
+TEST(SippPlannerTest, HubWithManyWaysInKeepsArrivalHeading) {
+  constexpr int kSpokes = 300;
+  std::vector<map::NodeSpec> nodes = {{"H", 0, 0, map::NodeKind::kIntersection}};
+  std::vector<map::ArcSpec> arcs;
+  for (int i = 0; i < kSpokes; ++i) {
+    const double angle = 2.0 * 3.14159265358979323846 * i / kSpokes;
+    nodes.push_back(
+        {absl::StrCat("s", i), std::cos(angle), std::sin(angle), map::NodeKind::kAisle});
+    arcs.push_back({absl::StrCat("s", i), "H", 1.0, true, std::nullopt});
+  }
+  const map::WarehouseMap m = MapOrDie("hub", std::move(nodes), std::move(arcs));
+  const SippPlanner planner(m, SlowTurnMotion());
+  // From the last spoke, leave a quarter turn to the left (75 spokes further
+  // round than straight on).
+  const std::string from = absl::StrCat("s", kSpokes - 1);
+  const std::string to = absl::StrCat("s", (kSpokes - 1 + kSpokes / 2 + kSpokes / 4) % kSpokes);
+  const Ticks turn = planner.TurnTicks(map::HeadingDeg(m.node(NodeOf(m, from)), m.node(0)),
+                                       map::HeadingDeg(m.node(0), m.node(NodeOf(m, to))));
+  ASSERT_NEAR(static_cast<double>(turn), 18000.0, 1.0);
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, from, {to}), TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  ASSERT_EQ(result->route.steps.size(), 3u);
+  EXPECT_EQ(result->route.steps[1].depart - result->route.steps[1].arrive, turn)
+      << ::testing::PrintToString(TimelineOf(result->route, m));
+  EXPECT_EQ(result->route.end_time(), 1000 + turn + 1000);
+}
+
+// --- Blockages. ---
+
+TEST(SippPlannerTest, BlockedArcIsAvoided) {
+  const map::WarehouseMap m = GridMap(2, 2);
+  const SippPlanner planner(m, FreeTurnMotion());
+  Blockages blocked;
+  blocked.arcs.insert(ArcOf(m, "x0y0", "x1y0"));
+  absl::StatusOr<PlanResult> result = planner.Plan(Request(m, "x0y0", {"x1y0"}), TableFor(m),
+                                                   PlannerMode::kTimeWindowsManeuvers, blocked);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m),
+              ElementsAre("x0y0[0,0]", "x0y1[1000,1000]", "x1y1[2000,2000]", "x1y0[3000,3000]"));
+}
+
+TEST(SippPlannerTest, BlockedNodeIsAvoided) {
+  const map::WarehouseMap m = GridMap(3, 2);
+  const SippPlanner planner(m, FreeTurnMotion());
+  Blockages blocked;
+  blocked.nodes.insert(NodeOf(m, "x1y0"));
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "x0y0", {"x2y0"}), TableFor(m), PlannerMode::kTimeWindows, blocked);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(NodesOf(result->route, m), ElementsAre("x0y0", "x0y1", "x1y1", "x2y1", "x2y0"));
+}
+
+TEST(SippPlannerTest, BlockingTheOnlyWayIsUnreachable) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  Blockages blocked;
+  blocked.arcs.insert(ArcOf(m, "B", "C"));
+  for (PlannerMode mode : {PlannerMode::kShortest, PlannerMode::kTimeWindowsManeuvers}) {
+    absl::StatusOr<PlanResult> result =
+        planner.Plan(Request(m, "A", {"C"}), TableFor(m), mode, blocked);
+    ASSERT_THAT(result, IsOk());
+    EXPECT_EQ(result->outcome, PlanOutcome::kUnreachable) << PlannerModeName(mode);
+    EXPECT_THAT(result->reason, HasSubstr("node 'C' cannot be reached from node 'A'"));
+    EXPECT_THAT(result->reason, HasSubstr("blocked"));
+  }
+}
+
+TEST(SippPlannerTest, BlockedGoalNodeIsUnreachable) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  Blockages blocked;
+  blocked.nodes.insert(NodeOf(m, "C"));
+  absl::StatusOr<PlanResult> result = planner.Plan(Request(m, "A", {"C"}), TableFor(m),
+                                                   PlannerMode::kTimeWindowsManeuvers, blocked);
+  ASSERT_THAT(result, IsOk());
+  EXPECT_EQ(result->outcome, PlanOutcome::kUnreachable) << result->reason;
+  EXPECT_THAT(result->reason, HasSubstr("'C'"));
+}
+
+// --- The kShortest baseline. ---
+
+TEST(SippPlannerTest, ShortestModeDrivesThroughOthersHolds) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "B")), 0, kForever, kOther), IsOk());
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(Request(m, "A", {"C"}), table, PlannerMode::kShortest);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m), ElementsAre("A[0,0]", "B[1000,1000]", "C[2000,2000]"));
+  EXPECT_THAT(result->route.leg_ends, ElementsAre(2u));
+}
+
+TEST(SippPlannerTest, ShortestModeTimesIncludeTurnsAndService) {
+  const map::WarehouseMap m = ElbowMap();
+  const SippPlanner planner(m, SlowTurnMotion());
+  MissionRequest request = Request(m, "A", {"B", "C"});
+  request.stops[0].service = 5000;
+  request.stops[0].heading_deg = 180.0;
+  absl::StatusOr<PlanResult> result = planner.Plan(request, TableFor(m), PlannerMode::kShortest);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  // At B: 36 s to face 180, 5 s of service, 18 s to face C (90).
+  EXPECT_THAT(TimelineOf(result->route, m),
+              ElementsAre("A[0,0]", "B[1000,60000]", "C[61000,61000]"));
+  EXPECT_THAT(result->route.leg_ends, ElementsAre(1u, 2u));
+  EXPECT_EQ(result->route.turns, 2);
+}
+
+// --- A whole mission: start -> load -> unload -> depot. ---
+//
+//   S(0,0) - L(1,0) - M(2,0) - U(3,0)      load at L facing +y (the rack),
+//                     |                    unload at U (any heading),
+//                     Dp(2,1)              park at the depot Dp.
+map::WarehouseMap MissionMap() {
+  return MapOrDie("mission",
+                  {{"S", 0, 0, map::NodeKind::kAisle},
+                   {"L", 1, 0, map::NodeKind::kShelf},
+                   {"M", 2, 0, map::NodeKind::kIntersection},
+                   {"U", 3, 0, map::NodeKind::kUnloading},
+                   {"Dp", 2, 1, map::NodeKind::kDepot}},
+                  {{"S", "L", std::nullopt, true, std::nullopt},
+                   {"L", "M", std::nullopt, true, std::nullopt},
+                   {"M", "U", std::nullopt, true, std::nullopt},
+                   {"M", "Dp", std::nullopt, true, std::nullopt}},
+                  {{"load1", "L", map::StationKind::kLoading, 90.0},
+                   {"unload1", "U", map::StationKind::kUnloading, std::nullopt},
+                   {"depot1", "Dp", map::StationKind::kDepot, std::nullopt}});
+}
+
+map::MotionModel MissionMotion() {
+  map::MotionModel motion = SlowTurnMotion();
+  motion.load_seconds = 20.0;
+  motion.unload_seconds = 10.0;
+  return motion;
+}
+
+std::vector<Stop> MissionStops(const map::WarehouseMap& m) {
+  Stop load = StopAt(m, "L");
+  load.action = plan::Action::kLoad;
+  load.station = "load1";
+  load.service = 20000;
+  load.heading_deg = 90.0;
+  Stop unload = StopAt(m, "U");
+  unload.action = plan::Action::kUnload;
+  unload.station = "unload1";
+  unload.service = 10000;
+  return {load, unload, StopAt(m, "Dp")};
+}
+
+TEST(SippPlannerTest, MultiStopMissionServesEveryStopInOrder) {
+  const map::WarehouseMap m = MissionMap();
+  const SippPlanner planner(m, MissionMotion());
+  MissionRequest request = Request(m, "S", {});
+  request.stops = MissionStops(m);
+  request.start_heading_deg = 0.0;
+  absl::StatusOr<PlanResult> result =
+      planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  const Route& route = result->route;
+  // L: turn to the rack 18 s + load 20 s + turn back 18 s. U: unload 10 s +
+  // U-turn 36 s. M: turn from west to north 18 s.
+  EXPECT_THAT(TimelineOf(route, m),
+              ElementsAre("S[0,0]", "L[1000,57000]", "M[58000,58000]", "U[59000,105000]",
+                          "M[106000,124000]", "Dp[125000,125000]"));
+  EXPECT_THAT(route.leg_ends, ElementsAre(1u, 3u, 5u));
+  std::vector<int> stop_of_step;
+  for (const RouteStep& step : route.steps) stop_of_step.push_back(step.stop);
+  EXPECT_THAT(stop_of_step, ElementsAre(-1, 0, -1, 1, -1, 2));
+  EXPECT_EQ(route.turns, 4);
+  EXPECT_EQ(CountTurns(route, m, 0.0, request.stops), 4);
+}
+
+TEST(SippPlannerTest, MultiStopMissionPassesTheChecker) {
+  const map::WarehouseMap m = MissionMap();
+  const map::MotionModel motion = MissionMotion();
+  FleetPlanner fleet(m, motion);
+  absl::StatusOr<OwnerId> f = fleet.AddForklift("F1", NodeOf(m, "S"), 0, 0.0);
+  ASSERT_THAT(f, IsOk());
+  absl::StatusOr<PlanResult> result =
+      fleet.PlanMission(*f, MissionStops(m), 0, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_EQ(result->route.end_time(), 125000);
+  const check::CheckReport report = CheckFleet(fleet, motion);
+  EXPECT_TRUE(report.ok()) << DescribeProblems(report);
+  EXPECT_EQ(report.turns, 4);
+  const plan::Plan plan = fleet.ExportPlan();
+  ASSERT_EQ(plan.forklifts.size(), 1u);
+  ASSERT_EQ(plan.forklifts[0].waypoints.size(), 6u);
+  EXPECT_EQ(plan.forklifts[0].waypoints[1].action, plan::Action::kLoad);
+  EXPECT_EQ(plan.forklifts[0].waypoints[1].station, "load1");
+  EXPECT_EQ(plan.forklifts[0].waypoints[3].action, plan::Action::kUnload);
+  EXPECT_DOUBLE_EQ(plan.forklifts[0].waypoints[5].arrive, 125.0);
+}
+
+// --- ReserveRoute. ---
+
+TEST(ReserveRouteTest, ReservesNodeAndArcHoldsAndParks) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  map::MotionModel motion = FreeTurnMotion();
+  motion.safety_margin_seconds = 0.25;
+  const SippPlanner planner(m, motion);
+  Route route;
+  route.steps = {{NodeOf(m, "A"), 0, 500, -1},
+                 {NodeOf(m, "B"), 1500, 1500, -1},
+                 {NodeOf(m, "C"), 2500, 2500, 0}};
+  route.leg_ends = {2};
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(ReserveRoute(route, kMe, planner, true, table), IsOk());
+  auto only = [&](ResourceId r) { return table.holds(r).size() == 1 ? table.holds(r)[0] : Hold{}; };
+  const Hold a = only(table.NodeResource(NodeOf(m, "A")));
+  EXPECT_EQ(std::make_pair(a.lo, a.hi), std::make_pair(Ticks{0}, Ticks{750}));
+  const Hold ab = only(table.ArcResource(ArcOf(m, "A", "B")));
+  EXPECT_EQ(std::make_pair(ab.lo, ab.hi), std::make_pair(Ticks{500}, Ticks{1749}));
+  const Hold b = only(table.NodeResource(NodeOf(m, "B")));
+  EXPECT_EQ(std::make_pair(b.lo, b.hi), std::make_pair(Ticks{1500}, Ticks{1750}));
+  const Hold c = only(table.NodeResource(NodeOf(m, "C")));
+  EXPECT_EQ(std::make_pair(c.lo, c.hi), std::make_pair(Ticks{2500}, kForever));
+  EXPECT_EQ(c.owner, kMe);
+}
+
+TEST(ReserveRouteTest, ConflictLeavesTableUnchanged) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  Route route;
+  route.steps = {{NodeOf(m, "A"), 0, 0, -1},
+                 {NodeOf(m, "B"), 1000, 1000, -1},
+                 {NodeOf(m, "C"), 2000, 2000, 0}};
+  route.leg_ends = {2};
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "C")), 5000, 6000, kOther), IsOk());
+  EXPECT_THAT(ReserveRoute(route, kMe, planner, true, table),
+              StatusIs(absl::StatusCode::kAlreadyExists, HasSubstr("forklift #1")));
+  EXPECT_EQ(table.total_holds(), 1u);
+  // Without parking the route fits.
+  EXPECT_THAT(ReserveRoute(route, kMe, planner, false, table), IsOk());
+}
+
+}  // namespace
+}  // namespace forklane::routing
