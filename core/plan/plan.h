@@ -47,7 +47,7 @@ struct ForkliftPlan {
 };
 
 struct PlanMetrics {
-  double sum_of_costs = 0.0;      // seconds: sum of arrival times at final nodes
+  double sum_of_costs = 0.0;      // seconds: sum of (final arrival - first waypoint time)
   double makespan = 0.0;          // seconds: latest arrival at a final node
   int turns = 0;                  // heading changes over all forklifts
   double planning_seconds = 0.0;  // wall time spent planning

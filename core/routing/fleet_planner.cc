@@ -55,6 +55,37 @@ Ticks FleetPlanner::HoldWhileFree(OwnerId f, map::NodeIndex node, Ticks from, Ti
   return end;
 }
 
+std::vector<OwnerId> FleetPlanner::Blockers(OwnerId f, map::NodeIndex start, Ticks t,
+                                            const std::vector<Stop>& stops) const {
+  std::vector<OwnerId> found = OthersHolding(start, t, f);
+  auto add = [&](OwnerId o) {
+    if (o != f && std::find(found.begin(), found.end(), o) == found.end()) found.push_back(o);
+  };
+  // Along the turn-free shortest path: whoever parks on it for good, and
+  // whoever ever holds one of the stops.
+  map::NodeIndex v = start;
+  for (const Stop& stop : stops) {
+    for (const Hold& h : table_.Conflicts(table_.NodeResource(stop.node), t, kForever, f)) add(h.owner);
+    const std::shared_ptr<const std::vector<uint32_t>> dist = planner_.TimeToGoal(stop.node);
+    while (v != stop.node && (*dist)[static_cast<size_t>(v)] != SippPlanner::kUnreachableTime) {
+      map::NodeIndex next = v;
+      for (const map::Move& m : map_.moves_from(v)) {
+        const uint32_t du = (*dist)[static_cast<size_t>(m.to)];
+        if (du != SippPlanner::kUnreachableTime &&
+            du + static_cast<uint32_t>(planner_.ArcTicks(m.arc)) == (*dist)[static_cast<size_t>(v)]) {
+          next = m.to;
+          break;
+        }
+      }
+      if (next == v) break;
+      v = next;
+      absl::Span<const Hold> holds = table_.holds(table_.NodeResource(v));
+      if (!holds.empty() && holds.back().hi >= kForever) add(holds.back().owner);
+    }
+  }
+  return found;
+}
+
 std::vector<OwnerId> FleetPlanner::OthersHolding(map::NodeIndex node, Ticks from, OwnerId f) const {
   std::vector<OwnerId> owners;
   for (const Hold& h : table_.Conflicts(table_.NodeResource(node), from, kForever, f)) {
@@ -228,6 +259,17 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
     for (size_t i = 0; i < n; ++i) item_of[items[i].forklift] = i;
     std::deque<size_t> queue(order.begin(), order.end());
     int attempts = static_cast<int>(n);
+    std::vector<bool> repaired(n, false);
+    // Takes a planned forklift's route out; it is planned again later.
+    auto evict = [&](size_t j) {
+      const OwnerId other = items[j].forklift;
+      table_.ReleaseAll(other);
+      (void)table_.Reserve(table_.NodeResource(start_node[j]), since[j], items[j].start_time, other);
+      routes[j] = Route{};
+      --current.planned;
+      queue.push_back(j);
+      ++attempts;
+    };
     auto stand_still = [&](size_t i) {
       const Ticks t = since[i];
       const OwnerId f = items[i].forklift;
@@ -235,14 +277,7 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
       if (options.mode != PlannerMode::kShortest) {
         for (OwnerId other : OthersHolding(at, t, f)) {
           const auto it = item_of.find(other);
-          if (it == item_of.end() || routes[it->second].empty()) continue;
-          const size_t j = it->second;
-          table_.ReleaseAll(other);
-          (void)table_.Reserve(table_.NodeResource(start_node[j]), since[j], items[j].start_time, other);
-          routes[j] = Route{};
-          --current.planned;
-          queue.push_back(j);
-          ++attempts;
+          if (it != item_of.end() && !routes[it->second].empty()) evict(it->second);
         }
       }
       table_.ReleaseAll(f);
@@ -272,6 +307,16 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
           }
           routes[i] = std::move(r.route);
           ++current.planned;
+        } else if (options.local_repair && options.mode != PlannerMode::kShortest && !repaired[i]) {
+          // Local repair, once per forklift and pass: take the forklifts in its
+          // way out, plan it next, and plan them again after it.
+          repaired[i] = true;
+          for (OwnerId other : Blockers(item.forklift, fl.node, item.start_time, item.stops)) {
+            const auto it = item_of.find(other);
+            if (it != item_of.end() && !routes[it->second].empty()) evict(it->second);
+          }
+          queue.push_front(i);
+          ++attempts;
         } else {
           current.reasons[i] = r.reason;
           failed.push_back(i);

@@ -18,7 +18,10 @@
 // planned one after the other, each against the holds of those before it. A
 // forklift left standing (no mission, or no route found) holds its node for
 // good, and forklifts of the batch already routed through that node are
-// planned again, around it.
+// planned again, around it. Before a forklift is given up in a pass, it gets
+// one local repair: the forklifts in its way (holding its start or a stop, or
+// parked on its shortest path) are taken out, it is planned next, and they
+// are planned again after it.
 // The initial order is given by BatchOptions::priority; when a forklift
 // cannot be planned, it is promoted to the front and the batch is planned
 // again from scratch (at most max_restarts times, within the deadline); the
@@ -60,6 +63,8 @@ struct BatchOptions {
   PlannerMode mode = PlannerMode::kTimeWindowsManeuvers;
   PriorityRule priority = PriorityRule::kGivenOrder;
   int max_restarts = 20;
+  // One local repair per forklift and pass before it is given up (see above).
+  bool local_repair = true;
   absl::Time deadline = absl::InfiniteFuture();
   SearchLimits limits;  // per forklift; its deadline is replaced by `deadline`
   // Called after each planning attempt: (attempts so far in this pass,
@@ -175,6 +180,11 @@ class FleetPlanner {
   ReplanReport StandStill(OwnerId forklift, map::NodeIndex node, Ticks now,
                           std::optional<double> heading_deg, const PlanResult& failed,
                           ReplanReport report);
+  // Forklifts likely in the way of `f`'s mission: those holding its start
+  // node or a stop from `t` on, and those parked for good on its turn-free
+  // shortest path.
+  std::vector<OwnerId> Blockers(OwnerId f, map::NodeIndex start, Ticks t,
+                                const std::vector<Stop>& stops) const;
   // Forklifts other than `f` holding `node` at some time from `from` on.
   std::vector<OwnerId> OthersHolding(map::NodeIndex node, Ticks from, OwnerId f) const;
   std::optional<double> ArrivalHeading(const Route& route, size_t step,

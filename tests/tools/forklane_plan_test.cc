@@ -139,7 +139,8 @@ TEST(ForkliftPlanCliTest, PaperScenarioManeuversModeTurnsLess) {
 
 TEST(ForkliftPlanCliTest, GridScenarioIsClassicMapf) {
   const std::string out = TempPath("grid.json");
-  const CliRun run = Plan(kGrid + " --agents 100 --turn_rate inf --out " + out);
+  // Flag names take hyphens as well as underscores (--turn-rate).
+  const CliRun run = Plan(kGrid + " --agents 100 --turn-rate inf --out " + out);
   ASSERT_EQ(run.exit_code, 0) << run.out;
   const auto s = Summary(run.out);
   EXPECT_EQ(s.at("planned"), "100");

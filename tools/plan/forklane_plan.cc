@@ -53,6 +53,8 @@ ABSL_FLAG(double, unload_time, 20.0, "Time to unload a pallet, s");
 ABSL_FLAG(double, margin, 0.0, "Safety margin: a node or arc stays held this long after use, s");
 ABSL_FLAG(double, time_limit, 60.0, "Planning deadline, s of wall time");
 ABSL_FLAG(int, max_restarts, 20, "Re-plannings with failed forklifts promoted to the front");
+ABSL_FLAG(bool, local_repair, true,
+          "Before giving a forklift up, re-plan it first with the forklifts in its way planned after it");
 ABSL_FLAG(double, horizon, 86400.0, "No forklift may arrive later than this, s");
 ABSL_FLAG(std::string, out, "", "Write the plan as JSON to this file");
 ABSL_FLAG(std::string, svg, "", "Write a picture of the plan (SVG) to this file");
@@ -202,6 +204,7 @@ int Run() {
     options.priority = *rule;
   }
   options.max_restarts = absl::GetFlag(FLAGS_max_restarts);
+  options.local_repair = absl::GetFlag(FLAGS_local_repair);
   const absl::Time started = absl::Now();
   options.deadline = started + absl::Seconds(time_limit);
   options.limits.horizon = forklane::DurationToTicksCeil(absl::GetFlag(FLAGS_horizon));
@@ -293,6 +296,23 @@ int main(int argc, char** argv) {
   config.normalize_filename = [](absl::string_view f) { return std::string(f); };
   absl::SetFlagsUsageConfig(config);
   absl::flags_internal::SetProgramInvocationName("forklane-plan");
+  // Accept --turn-rate as well as --turn_rate: flag names take '-' for '_'.
+  std::vector<std::string> normalized(argv, argv + argc);
+  for (size_t i = 1; i < normalized.size(); ++i) {
+    std::string& arg = normalized[i];
+    if (arg == "--") break;
+    if (arg.size() > 2 && arg[0] == '-') {
+      const size_t begin = arg[1] == '-' ? 2 : 1;
+      const size_t end = std::min(arg.find('='), arg.size());
+      for (size_t k = begin; k < end; ++k) {
+        if (arg[k] == '-') arg[k] = '_';
+      }
+    }
+  }
+  std::vector<char*> args;
+  for (std::string& arg : normalized) args.push_back(arg.data());
+  argc = static_cast<int>(args.size());
+  argv = args.data();
   for (int i = 1; i < argc; ++i) {
     const absl::string_view arg = argv[i];
     if (arg == "--help" || arg == "-help" || arg == "-h") {  // exit 0, only our own flags

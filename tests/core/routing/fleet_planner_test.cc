@@ -339,7 +339,7 @@ struct PocketBatch {
                     {"B", "P", std::nullopt, true, std::nullopt}})),
         fleet(m, FreeTurnMotion()) {}
 
-  absl::StatusOr<BatchResult> Plan(PriorityRule rule, int max_restarts) {
+  absl::StatusOr<BatchResult> Plan(PriorityRule rule, int max_restarts, bool local_repair = false) {
     absl::StatusOr<OwnerId> f0 = fleet.AddForklift("F0", NodeOf(m, "A"), 0, std::nullopt);
     absl::StatusOr<OwnerId> f1 = fleet.AddForklift("F1", NodeOf(m, "C"), 0, std::nullopt);
     if (!f0.ok()) return f0.status();
@@ -347,6 +347,7 @@ struct PocketBatch {
     BatchOptions options;
     options.priority = rule;
     options.max_restarts = max_restarts;
+    options.local_repair = local_repair;
     return fleet.PlanBatch({{*f0, 0, {StopAt(m, "E")}}, {*f1, 0, {StopAt(m, "P")}}}, options);
   }
 
@@ -374,6 +375,25 @@ TEST(FleetPlannerTest, PlanBatchPromotesFailedForkliftAndRestarts) {
   EXPECT_EQ(report.conflicts(), 0);
 }
 
+// F1 fails behind F0 (given order); the local repair takes F0 out (it drives
+// through F1's start), plans F1 first, then F0 again: no restart needed.
+TEST(FleetPlannerTest, PlanBatchLocalRepairAvoidsARestart) {
+  PocketBatch batch;
+  absl::StatusOr<BatchResult> result = batch.Plan(PriorityRule::kGivenOrder, 0, true);
+  ASSERT_THAT(result, IsOk());
+  EXPECT_EQ(result->planned, 2);
+  EXPECT_EQ(result->restarts, 0);
+  EXPECT_THAT(result->outcomes, ElementsAre(PlanOutcome::kFeasible, PlanOutcome::kFeasible));
+  const map::WarehouseMap& m = batch.m;
+  EXPECT_THAT(TimelineOf(batch.fleet.route(1), m),
+              ElementsAre("C[0,0]", "B[1000,1000]", "P[2000,2000]"));
+  EXPECT_THAT(
+      TimelineOf(batch.fleet.route(0), m),
+      ElementsAre("A[0,1000]", "B[2000,2000]", "C[3000,3000]", "D[4000,4000]", "E[5000,5000]"));
+  const check::CheckReport report = CheckFleet(batch.fleet, FreeTurnMotion());
+  EXPECT_TRUE(report.ok()) << DescribeProblems(report);
+}
+
 TEST(FleetPlannerTest, PlanBatchReportsProgressOfEveryPass) {
   PocketBatch batch;
   std::vector<std::string> calls;
@@ -382,6 +402,7 @@ TEST(FleetPlannerTest, PlanBatchReportsProgressOfEveryPass) {
   ASSERT_THAT(f0, IsOk());
   ASSERT_THAT(f1, IsOk());
   BatchOptions options;
+  options.local_repair = false;
   options.progress = [&calls](int done, int total, int restarts) {
     calls.push_back(absl::StrCat(done, "/", total, "@", restarts));
   };
