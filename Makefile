@@ -25,7 +25,7 @@ deps:
 	@missing=$$(for p in $(DEB_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; done); \
 	if [ -z "$$missing" ]; then echo "deps: all packages installed"; else \
 	  echo "deps: installing $$missing"; \
-	  if [ "$$(id -u)" -ne 0 ]; then echo "deps: run as root (sudo make deps)"; exit 1; fi; \
+	  if [ "$$(id -u)" -ne 0 ]; then echo "deps: run as root (su -c 'make deps', or sudo make deps)"; exit 1; fi; \
 	  apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $$missing; fi
 
 $(BUILD)/build.ninja:
