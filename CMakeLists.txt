@@ -13,6 +13,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
 option(FL_BUILD_TESTS "Build the tests" ON)
 option(FL_BUILD_BENCH "Build the benchmarks" ON)
+option(FL_BUILD_SERVICES "Build the gRPC services" ON)
 
 find_program(FL_CCACHE ccache)
 if(FL_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
@@ -23,6 +24,10 @@ include(cmake/ForklaneOptions.cmake)
 include(cmake/ForklaneDeps.cmake)
 
 add_subdirectory(core)
+if(FL_BUILD_SERVICES)
+  add_subdirectory(proto)
+  add_subdirectory(services)
+endif()
 add_subdirectory(tools)
 if(FL_BUILD_TESTS)
   enable_testing()

@@ -17,19 +17,14 @@
 #include <vector>
 
 #include "absl/flags/flag.h"
-#include "absl/flags/internal/program_name.h"
-#include "absl/flags/internal/usage.h"
-#include "absl/flags/parse.h"
-#include "absl/flags/usage.h"
-#include "absl/flags/usage_config.h"
 #include "absl/status/status.h"
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "core/check/conflict_checker.h"
+#include "core/common/cli.h"
 #include "core/common/status_macros.h"
-#include "core/common/version.h"
 #include "core/map/map_json.h"
 #include "core/map/movingai.h"
 #include "core/plan/plan_json.h"
@@ -284,44 +279,14 @@ int Run() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  absl::SetProgramUsageMessage(
+  forklane::cli::ParseFlags(
+      argc, argv, "forklane-plan",
       "plans conflict-free timed routes for a fleet of forklifts.\n\n"
       "  forklane-plan --map MAP.json --tasks TASKS.json [--out plan.json] [--svg plan.svg]\n"
-      "  forklane-plan --map GRID.map --scen GRID.scen --agents N --turn_rate inf\n\n"
+      "  forklane-plan --map GRID.map --scen GRID.scen --agents N --turn-rate inf\n\n"
       "Prints: forklifts planned sum_of_costs makespan turns conflicts planning_seconds ...\n"
       "Exit status: 0 complete and conflict-free, 1 bad input, 2 some forklifts not planned,\n"
-      "3 the conflict checker found problems.");
-  absl::FlagsUsageConfig config;
-  config.version_string = [] { return absl::StrCat("forklane-plan ", forklane::Version(), "\n"); };
-  config.normalize_filename = [](absl::string_view f) { return std::string(f); };
-  absl::SetFlagsUsageConfig(config);
-  absl::flags_internal::SetProgramInvocationName("forklane-plan");
-  // Accept --turn-rate as well as --turn_rate: flag names take '-' for '_'.
-  std::vector<std::string> normalized(argv, argv + argc);
-  for (size_t i = 1; i < normalized.size(); ++i) {
-    std::string& arg = normalized[i];
-    if (arg == "--") break;
-    if (arg.size() > 2 && arg[0] == '-') {
-      const size_t begin = arg[1] == '-' ? 2 : 1;
-      const size_t end = std::min(arg.find('='), arg.size());
-      for (size_t k = begin; k < end; ++k) {
-        if (arg[k] == '-') arg[k] = '_';
-      }
-    }
-  }
-  std::vector<char*> args;
-  for (std::string& arg : normalized) args.push_back(arg.data());
-  argc = static_cast<int>(args.size());
-  argv = args.data();
-  for (int i = 1; i < argc; ++i) {
-    const absl::string_view arg = argv[i];
-    if (arg == "--help" || arg == "-help" || arg == "-h") {  // exit 0, only our own flags
-      absl::flags_internal::FlagsHelp(std::cout, "tools/plan",
-                                      absl::flags_internal::HelpFormat::kHumanReadable,
-                                      absl::ProgramUsageMessage());
-      return 0;
-    }
-  }
-  absl::ParseCommandLine(argc, argv);
+      "3 the conflict checker found problems.",
+      "tools/plan");
   return Run();
 }

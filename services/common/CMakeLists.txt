@@ -1,0 +1,11 @@
+add_library(fl_service_common STATIC
+  grpc_status.cc
+  logging.cc
+  metrics.cc
+  server_runner.cc
+)
+target_link_libraries(fl_service_common
+  PUBLIC fl_common gRPC::grpc++ gRPC::grpc++_reflection prometheus-cpp::core
+         spdlog::spdlog absl::time PkgConfig::HTTPLIB
+  PRIVATE fl_warnings)
+add_library(forklane::service_common ALIAS fl_service_common)

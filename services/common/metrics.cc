@@ -1,0 +1,108 @@
+#include "services/common/metrics.h"
+
+#include <exception>
+
+#include "absl/strings/numbers.h"
+#include "absl/strings/str_cat.h"
+#include "core/common/version.h"
+#include "httplib.h"
+#include "prometheus/text_serializer.h"
+
+namespace forklane::services {
+
+absl::string_view StatusCodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK: return "OK";
+    case grpc::StatusCode::CANCELLED: return "CANCELLED";
+    case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
+    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
+    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
+    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
+    case grpc::StatusCode::ABORTED: return "ABORTED";
+    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
+    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
+    case grpc::StatusCode::INTERNAL: return "INTERNAL";
+    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
+    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
+    default: return "UNKNOWN";
+  }
+}
+
+Metrics::Metrics(std::string service)
+    : service_(std::move(service)), registry_(std::make_shared<prometheus::Registry>()) {
+  handled_ = &prometheus::BuildCounter()
+                  .Name("forklane_rpc_server_handled_total")
+                  .Help("RPCs completed by the server, by method and status code.")
+                  .Register(*registry_);
+  handling_ = &prometheus::BuildHistogram()
+                   .Name("forklane_rpc_server_handling_seconds")
+                   .Help("Time to handle an RPC, by method.")
+                   .Register(*registry_);
+  prometheus::BuildGauge()
+      .Name("forklane_build_info")
+      .Help("Always 1; labels name the service and its version.")
+      .Register(*registry_)
+      .Add({{"service", service_}, {"version", Version()}})
+      .Set(1);
+}
+
+struct Metrics::HttpServer {
+  httplib::Server server;
+  std::thread thread;
+};
+
+Metrics::~Metrics() {
+  if (http_) {
+    http_->server.stop();
+    if (http_->thread.joinable()) http_->thread.join();
+  }
+}
+
+absl::Status Metrics::Expose(const std::string& address) {
+  const size_t colon = address.rfind(':');
+  int port = -1;
+  if (colon == std::string::npos || !absl::SimpleAtoi(address.substr(colon + 1), &port) || port < 0 ||
+      port > 65535) {
+    return absl::InvalidArgumentError(absl::StrCat("metrics: bad listen address '", address,
+                                                   "' (expected host:port)"));
+  }
+  std::string host = address.substr(0, colon);
+  if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
+  auto http = std::make_unique<HttpServer>();
+  std::weak_ptr<prometheus::Registry> registry = registry_;
+  http->server.Get("/metrics", [registry](const httplib::Request&, httplib::Response& res) {
+    std::shared_ptr<prometheus::Registry> r = registry.lock();
+    if (!r) {
+      res.status = 503;
+      return;
+    }
+    res.set_content(prometheus::TextSerializer().Serialize(r->Collect()),
+                    "text/plain; version=0.0.4; charset=utf-8");
+  });
+  port_ = port == 0 ? http->server.bind_to_any_port(host) : (http->server.bind_to_port(host, port) ? port : -1);
+  if (port_ <= 0) {
+    port_ = 0;
+    return absl::UnavailableError(absl::StrCat("metrics: cannot listen on ", address));
+  }
+  http->thread = std::thread([server = &http->server] { server->listen_after_bind(); });
+  http_ = std::move(http);
+  return absl::OkStatus();
+}
+
+void Metrics::RecordRpc(absl::string_view method, grpc::StatusCode code, double seconds) {
+  const std::string m(method);
+  handled_->Add({{"service", service_}, {"method", m}, {"code", std::string(StatusCodeName(code))}})
+      .Increment();
+  handling_
+      ->Add({{"service", service_}, {"method", m}},
+            prometheus::Histogram::BucketBoundaries{0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
+                                                    0.1, 0.25, 0.5, 1, 2.5, 5, 10})
+      .Observe(seconds);
+}
+
+}  // namespace forklane::services

@@ -1,0 +1,61 @@
+// Server reflection of the real forklane-routing binary (so that grpcurl and
+// similar tools work): a separate process, because the reflection client's
+// generated code and the server's reflection library may not share one.
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "gmock/gmock.h"
+#include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
+#include "grpcpp/create_channel.h"
+#include "gtest/gtest.h"
+
+extern char** environ;
+
+namespace {
+
+TEST(RoutingReflectionTest, ListsTheRoutingAndHealthServices) {
+  const int port = 40000 + static_cast<int>(getpid() % 20000);
+  const std::string listen = absl::StrCat("127.0.0.1:", port);
+  std::vector<std::string> args = {FL_ROUTING_BINARY, "--map",
+                                   std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json",
+                                   "--listen", listen, "--metrics_listen", "127.0.0.1:0",
+                                   "--log_level", "warn"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ), 0);
+  auto channel = grpc::CreateChannel(listen, grpc::InsecureChannelCredentials());
+  const bool connected =
+      channel->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  std::vector<std::string> names;
+  if (connected) {
+    auto stub = grpc::reflection::v1alpha::ServerReflection::NewStub(channel);
+    grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    auto stream = stub->ServerReflectionInfo(&ctx);
+    grpc::reflection::v1alpha::ServerReflectionRequest req;
+    req.set_list_services("");
+    stream->Write(req);
+    stream->WritesDone();
+    grpc::reflection::v1alpha::ServerReflectionResponse resp;
+    while (stream->Read(&resp)) {
+      for (const auto& s : resp.list_services_response().service()) names.push_back(s.name());
+    }
+    (void)stream->Finish();
+  }
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(connected) << "forklane-routing did not listen on " << listen;
+  EXPECT_THAT(names, ::testing::IsSupersetOf({"forklane.routing.v1.Routing", "grpc.health.v1.Health"}));
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+}
+
+}  // namespace

@@ -1,0 +1,359 @@
+// The routing service over a real gRPC channel on loopback: health,
+// reflection, every RPC's good path and documented errors, concurrent
+// planning checked by the independent conflict checker, the /metrics
+// endpoint (values and promtool's lint), and the binary's graceful shutdown.
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <atomic>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "core/check/conflict_checker.h"
+#include "core/map/map_json.h"
+#include "gmock/gmock.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "grpcpp/create_channel.h"
+#include "gtest/gtest.h"
+#include "httplib.h"
+#include "services/common/metrics.h"
+#include "services/common/server_runner.h"
+#include "services/routing/routing_service.h"
+
+extern char** environ;
+
+namespace forklane::services::routing {
+namespace {
+
+using ::testing::HasSubstr;
+namespace v1 = ::forklane::routing::v1;
+namespace cv1 = ::forklane::common::v1;
+
+class RoutingServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    absl::StatusOr<map::WarehouseMap> m =
+        map::LoadMapJson(std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json");
+    ASSERT_TRUE(m.ok()) << m.status();
+    map_ = std::make_unique<map::WarehouseMap>(std::move(*m));
+    metrics_ = std::make_unique<Metrics>("routing");
+    ASSERT_TRUE(metrics_->Expose("127.0.0.1:0").ok());
+    service_ = std::make_unique<RoutingService>(*map_, motion_, *metrics_);
+    absl::StatusOr<std::unique_ptr<ServerRunner>> server =
+        ServerRunner::Start({"127.0.0.1:0", {"forklane.routing.v1.Routing"}}, {service_.get()});
+    ASSERT_TRUE(server.ok()) << server.status();
+    server_ = std::move(*server);
+    server_->SetServing(true);
+    channel_ = grpc::CreateChannel(server_->target(), grpc::InsecureChannelCredentials());
+    stub_ = v1::Routing::NewStub(channel_);
+  }
+  void TearDown() override {
+    stub_.reset();
+    channel_.reset();
+    if (server_) server_->Shutdown(absl::Seconds(1));
+  }
+
+  std::unique_ptr<grpc::ClientContext> Ctx() {
+    auto ctx = std::make_unique<grpc::ClientContext>();
+    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    return ctx;
+  }
+  grpc::Status Register(const std::string& id, const std::string& node, double t = 0) {
+    v1::RegisterForkliftRequest req;
+    req.set_forklift_id(id);
+    req.set_node(node);
+    req.set_time_s(t);
+    v1::RegisterForkliftResponse resp;
+    return stub_->RegisterForklift(Ctx().get(), req, &resp);
+  }
+  v1::PlanMissionRequest Mission(const std::string& id, std::vector<std::string> stations,
+                                 v1::PlannerMode mode = v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS) {
+    v1::PlanMissionRequest req;
+    req.set_forklift_id(id);
+    req.set_mode(mode);
+    for (const std::string& s : stations) req.add_stops()->set_station(s);
+    return req;
+  }
+  std::string Scrape() {
+    httplib::Client client("127.0.0.1", metrics_->port());
+    httplib::Result res = client.Get("/metrics");
+    return res && res->status == 200 ? res->body : "";
+  }
+
+  map::MotionModel motion_;
+  std::unique_ptr<map::WarehouseMap> map_;
+  std::unique_ptr<Metrics> metrics_;
+  std::unique_ptr<RoutingService> service_;
+  std::unique_ptr<ServerRunner> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::Routing::Stub> stub_;
+};
+
+TEST_F(RoutingServiceTest, HealthReportsServingForServerAndService) {
+  auto health = grpc::health::v1::Health::NewStub(channel_);
+  for (const std::string name : {"", "forklane.routing.v1.Routing"}) {
+    grpc::health::v1::HealthCheckRequest req;
+    req.set_service(name);
+    grpc::health::v1::HealthCheckResponse resp;
+    ASSERT_TRUE(health->Check(Ctx().get(), req, &resp).ok()) << name;
+    EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING) << name;
+  }
+  server_->SetServing(false);
+  grpc::health::v1::HealthCheckRequest req;
+  grpc::health::v1::HealthCheckResponse resp;
+  ASSERT_TRUE(health->Check(Ctx().get(), req, &resp).ok());
+  EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::NOT_SERVING);
+}
+
+TEST_F(RoutingServiceTest, GetMapReturnsTheWholeMap) {
+  v1::GetMapResponse resp;
+  ASSERT_TRUE(stub_->GetMap(Ctx().get(), v1::GetMapRequest(), &resp).ok());
+  EXPECT_EQ(resp.map().name(), "paper-warehouse");
+  EXPECT_EQ(resp.map().nodes_size(), map_->num_nodes());
+  EXPECT_EQ(resp.map().arcs_size(), map_->num_arcs());
+  EXPECT_EQ(resp.map().stations_size(), static_cast<int>(map_->stations().size()));
+  for (const cv1::Station& s : resp.map().stations()) EXPECT_NE(s.kind(), cv1::STATION_KIND_UNSPECIFIED);
+}
+
+TEST_F(RoutingServiceTest, PlansAMissionFromWhereTheForkliftStands) {
+  ASSERT_TRUE(Register("F1", "D1").ok());
+  v1::PlanMissionResponse resp;
+  ASSERT_TRUE(stub_->PlanMission(Ctx().get(), Mission("F1", {"A-01", "dock-1", "depot-1"}), &resp).ok());
+  ASSERT_EQ(resp.outcome(), v1::PLAN_OUTCOME_FEASIBLE) << resp.reason();
+  ASSERT_GE(resp.route().waypoints_size(), 3);
+  EXPECT_EQ(resp.route().waypoints(0).node(), "D1");
+  EXPECT_EQ(resp.route().leg_ends_size(), 3);
+  const cv1::Waypoint& load = resp.route().waypoints(resp.route().leg_ends(0));
+  EXPECT_EQ(load.action(), cv1::ACTION_LOAD);
+  EXPECT_EQ(load.station(), "A-01");
+  EXPECT_GE(load.depart_s() - load.arrive_s(), motion_.load_seconds);
+  // The same route is served by GetRoute, and its reservations are listed.
+  v1::GetRouteRequest get;
+  get.set_forklift_id("F1");
+  v1::GetRouteResponse route;
+  ASSERT_TRUE(stub_->GetRoute(Ctx().get(), get, &route).ok());
+  EXPECT_EQ(route.route().waypoints_size(), resp.route().waypoints_size());
+  v1::ListReservationsRequest list;
+  list.set_forklift_id("F1");
+  v1::ListReservationsResponse holds;
+  ASSERT_TRUE(stub_->ListReservations(Ctx().get(), list, &holds).ok());
+  EXPECT_GE(holds.reservations_size(), resp.route().waypoints_size());
+}
+
+TEST_F(RoutingServiceTest, DocumentedErrors) {
+  ASSERT_TRUE(Register("F1", "D1").ok());
+  v1::PlanMissionResponse plan;
+  EXPECT_EQ(stub_->PlanMission(Ctx().get(), Mission("nobody", {"A-01"}), &plan).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(stub_->PlanMission(Ctx().get(), Mission("F1", {"A-01"}, v1::PLANNER_MODE_UNSPECIFIED), &plan)
+                .error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  const grpc::Status unknown_station = stub_->PlanMission(Ctx().get(), Mission("F1", {"Z-99"}), &plan);
+  EXPECT_EQ(unknown_station.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(unknown_station.error_message(), HasSubstr("Z-99"));
+  EXPECT_EQ(stub_->PlanMission(Ctx().get(), Mission("F1", {}), &plan).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  v1::PlanMissionRequest empty_stop = Mission("F1", {"A-01"});
+  empty_stop.add_stops();
+  EXPECT_EQ(stub_->PlanMission(Ctx().get(), empty_stop, &plan).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  v1::PlanMissionRequest negative = Mission("F1", {"A-01"});
+  negative.set_start_time_s(-5);
+  EXPECT_EQ(stub_->PlanMission(Ctx().get(), negative, &plan).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(Register("F1", "D2").error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  EXPECT_EQ(Register("F2", "D1").error_code(), grpc::StatusCode::ALREADY_EXISTS);  // node taken
+  EXPECT_EQ(Register("F3", "nowhere").error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(Register("", "D3").error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  // Busy: a second mission may not start before the first one ends.
+  ASSERT_TRUE(stub_->PlanMission(Ctx().get(), Mission("F1", {"A-01"}), &plan).ok());
+  ASSERT_EQ(plan.outcome(), v1::PLAN_OUTCOME_FEASIBLE);
+  EXPECT_EQ(stub_->PlanMission(Ctx().get(), Mission("F1", {"B-01"}), &plan).error_code(),
+            grpc::StatusCode::FAILED_PRECONDITION);
+  v1::CloseArcRequest close;
+  close.mutable_arc()->set_from("D1");
+  close.mutable_arc()->set_to("D6");
+  v1::CloseArcResponse closed;
+  EXPECT_EQ(stub_->CloseArc(Ctx().get(), close, &closed).error_code(), grpc::StatusCode::NOT_FOUND);
+  v1::ListReservationsRequest list;
+  list.set_from_s(10);
+  list.set_to_s(5);
+  v1::ListReservationsResponse holds;
+  EXPECT_EQ(stub_->ListReservations(Ctx().get(), list, &holds).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  v1::ReleaseForkliftRequest release;
+  release.set_forklift_id("ghost");
+  v1::ReleaseForkliftResponse released;
+  EXPECT_EQ(stub_->ReleaseForklift(Ctx().get(), release, &released).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_F(RoutingServiceTest, ClosedArcIsAvoidedAndReopenedArcUsedAgain) {
+  ASSERT_TRUE(Register("F1", "D1").ok());
+  v1::PlanMissionResponse first;
+  ASSERT_TRUE(stub_->PlanMission(Ctx().get(), Mission("F1", {"A-01"}), &first).ok());
+  ASSERT_EQ(first.outcome(), v1::PLAN_OUTCOME_FEASIBLE);
+  ASSERT_GE(first.route().waypoints_size(), 2);
+  // Close the first arc it drove, take it out, and plan again from the depot.
+  v1::CloseArcRequest close;
+  close.mutable_arc()->set_from(first.route().waypoints(0).node());
+  close.mutable_arc()->set_to(first.route().waypoints(1).node());
+  v1::CloseArcResponse closed;
+  ASSERT_TRUE(stub_->CloseArc(Ctx().get(), close, &closed).ok());
+  v1::ReleaseForkliftRequest release;
+  release.set_forklift_id("F1");
+  v1::ReleaseForkliftResponse released;
+  ASSERT_TRUE(stub_->ReleaseForklift(Ctx().get(), release, &released).ok());
+  ASSERT_TRUE(Register("F1", "D1").ok());
+  v1::PlanMissionResponse blocked;
+  ASSERT_TRUE(stub_->PlanMission(Ctx().get(), Mission("F1", {"A-01"}), &blocked).ok());
+  // The depot has one way out: closing it makes the shelf unreachable.
+  EXPECT_EQ(blocked.outcome(), v1::PLAN_OUTCOME_UNREACHABLE) << blocked.reason();
+  v1::OpenArcRequest open;
+  *open.mutable_arc() = close.arc();
+  v1::OpenArcResponse opened;
+  ASSERT_TRUE(stub_->OpenArc(Ctx().get(), open, &opened).ok());
+  v1::PlanMissionResponse again;
+  ASSERT_TRUE(stub_->PlanMission(Ctx().get(), Mission("F1", {"A-01"}), &again).ok());
+  EXPECT_EQ(again.outcome(), v1::PLAN_OUTCOME_FEASIBLE);
+  EXPECT_EQ(again.route().waypoints(1).node(), first.route().waypoints(1).node());
+}
+
+TEST_F(RoutingServiceTest, TravelTimesAreTurnFreeShortestTimes) {
+  v1::TravelTimesRequest req;
+  req.add_from("D1");
+  req.add_from("D2");
+  req.add_to("D1");
+  v1::TravelTimesResponse resp;
+  ASSERT_TRUE(stub_->TravelTimes(Ctx().get(), req, &resp).ok());
+  ASSERT_EQ(resp.seconds_size(), 2);
+  EXPECT_EQ(resp.seconds(0), 0.0);
+  EXPECT_GT(resp.seconds(1), 0.0);
+  req.add_to("nowhere");
+  EXPECT_EQ(stub_->TravelTimes(Ctx().get(), req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+// Many clients plan at once: six forklifts, one client thread each, every
+// thread planning four missions back to back (load, unload, back to the
+// depot, as in Fig. 3). The reservations never overlap,
+// as the independent checker confirms on all the missions' routes together.
+TEST_F(RoutingServiceTest, ConcurrentPlanningNeverOverlaps) {
+  std::vector<std::string> loads, unloads;
+  for (const map::Station& s : map_->stations()) {
+    if (s.kind == map::StationKind::kLoading) loads.push_back(s.id);
+    if (s.kind == map::StationKind::kUnloading) unloads.push_back(s.id);
+  }
+  constexpr int kForklifts = 6;
+  constexpr int kMissions = 4;
+  std::vector<plan::ForkliftPlan> plans(kForklifts);
+  std::vector<int> feasible(kForklifts, 0);
+  std::vector<std::thread> threads;
+  for (int f = 0; f < kForklifts; ++f) {
+    threads.emplace_back([&, f] {
+      const std::string id = absl::StrCat("F", f + 1);
+      if (!Register(id, absl::StrCat("D", f + 1)).ok()) return;
+      plans[static_cast<size_t>(f)].id = id;
+      double start = 0.0;
+      for (int k = 0; k < kMissions; ++k) {
+        v1::PlanMissionRequest req =
+            Mission(id, {loads[static_cast<size_t>(f * 5 + k * 3) % loads.size()],
+                         unloads[static_cast<size_t>(f + k) % unloads.size()], absl::StrCat("depot-", f + 1)});
+        req.set_start_time_s(start);
+        v1::PlanMissionResponse resp;
+        if (!stub_->PlanMission(Ctx().get(), req, &resp).ok() ||
+            resp.outcome() != v1::PLAN_OUTCOME_FEASIBLE) {
+          return;
+        }
+        ++feasible[static_cast<size_t>(f)];
+        std::vector<plan::Waypoint>& out = plans[static_cast<size_t>(f)].waypoints;
+        for (int w = 0; w < resp.route().waypoints_size(); ++w) {
+          const cv1::Waypoint& in = resp.route().waypoints(w);
+          plan::Waypoint p{in.node(), in.x(), in.y(), in.arrive_s(), in.depart_s(), plan::Action::kNone, in.station()};
+          if (in.action() == cv1::ACTION_LOAD) p.action = plan::Action::kLoad;
+          if (in.action() == cv1::ACTION_UNLOAD) p.action = plan::Action::kUnload;
+          if (w == 0 && !out.empty()) {
+            out.back().depart = p.depart;  // the forklift waited there between missions
+            continue;
+          }
+          out.push_back(p);
+        }
+        start = resp.route().waypoints(resp.route().waypoints_size() - 1).depart_s();
+      }
+    });
+  }
+  for (std::thread& th : threads) th.join();
+  plan::Plan plan;
+  for (int f = 0; f < kForklifts; ++f) {
+    EXPECT_EQ(feasible[static_cast<size_t>(f)], kMissions) << "F" << f + 1;
+    plan.forklifts.push_back(plans[static_cast<size_t>(f)]);
+  }
+  const check::CheckReport report = check::CheckPlan(*map_, motion_, plan);
+  EXPECT_TRUE(report.ok()) << (report.problems.empty() ? "" : report.problems.front().message);
+}
+
+TEST_F(RoutingServiceTest, MetricsCountWhatHappenedAndPassPromtool) {
+  ASSERT_TRUE(Register("F1", "D1").ok());
+  v1::PlanMissionResponse resp;
+  ASSERT_TRUE(stub_->PlanMission(Ctx().get(), Mission("F1", {"A-01"}), &resp).ok());
+  EXPECT_EQ(stub_->PlanMission(Ctx().get(), Mission("ghost", {"A-01"}), &resp).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+  const std::string text = Scrape();
+  ASSERT_FALSE(text.empty());
+  EXPECT_THAT(text, HasSubstr(
+      R"(forklane_rpc_server_handled_total{code="OK",method="PlanMission",service="routing"} 1)"));
+  EXPECT_THAT(text, HasSubstr(
+      R"(forklane_rpc_server_handled_total{code="NOT_FOUND",method="PlanMission",service="routing"} 1)"));
+  EXPECT_THAT(text, HasSubstr(R"(forklane_routing_plans_total{outcome="feasible"} 1)"));
+  EXPECT_THAT(text, HasSubstr("forklane_routing_forklifts 1"));
+  EXPECT_THAT(text, HasSubstr(R"(forklane_build_info{service="routing",version=")"));
+  // promtool's lint of the exposition (naming conventions, types, help).
+  const std::string path = ::testing::TempDir() + "/routing_metrics.txt";
+  FILE* f = fopen(path.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  fputs(text.c_str(), f);
+  fclose(f);
+  const std::string cmd = absl::StrCat(FL_PROMTOOL, " check metrics < ", path, " 2>&1");
+  FILE* pipe = popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char buf[512];
+  std::string out;
+  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
+  EXPECT_EQ(pclose(pipe), 0) << out;
+}
+
+// The real binary: serves, then exits 0 on SIGTERM.
+TEST(RoutingBinaryTest, StopsGracefullyOnSigterm) {
+  const std::string map = std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json";
+  std::vector<std::string> args = {FL_ROUTING_BINARY, "--map", map, "--listen", "127.0.0.1:0",
+                                   "--metrics_listen", "127.0.0.1:0", "--log_level", "warn"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ), 0);
+  absl::SleepFor(absl::Milliseconds(500));
+  ASSERT_EQ(kill(pid, SIGTERM), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+}
+
+TEST(RoutingBinaryTest, MissingMapIsAnError) {
+  const std::string cmd = absl::StrCat(FL_ROUTING_BINARY, " --listen 127.0.0.1:0 2>&1");
+  FILE* pipe = popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char buf[512];
+  std::string out;
+  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
+  const int status = pclose(pipe);
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_THAT(out, HasSubstr("--map is required"));
+}
+
+}  // namespace
+}  // namespace forklane::services::routing
