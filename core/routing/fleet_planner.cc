@@ -115,7 +115,8 @@ absl::StatusOr<OwnerId> FleetPlanner::AddForklift(std::string id, map::NodeIndex
     return absl::InvalidArgumentError(absl::StrCat("forklift '", id, "': node index ", node,
                                                    " is not in map '", map_.name(), "'"));
   }
-  if (by_id_.contains(id)) {
+  const auto known = by_id_.find(id);
+  if (known != by_id_.end() && !forklifts_[static_cast<size_t>(known->second)].retired) {
     return absl::AlreadyExistsError(absl::StrCat("forklift '", id, "' is already registered"));
   }
   const ResourceId r = table_.NodeResource(node);
@@ -124,11 +125,29 @@ absl::StatusOr<OwnerId> FleetPlanner::AddForklift(std::string id, map::NodeIndex
                                                  "' is held by another forklift at ",
                                                  TicksToSeconds(t), " s"));
   }
-  const auto f = static_cast<OwnerId>(forklifts_.size());
-  by_id_.emplace(id, f);
-  forklifts_.push_back(Forklift{std::move(id), node, t, heading_deg, {}, {}, std::nullopt});
+  OwnerId f = 0;
+  if (known != by_id_.end()) {  // back in service
+    f = known->second;
+    forklifts_[static_cast<size_t>(f)] = Forklift{std::move(id), node, t, heading_deg, {}, {}, std::nullopt};
+  } else {
+    f = static_cast<OwnerId>(forklifts_.size());
+    by_id_.emplace(id, f);
+    forklifts_.push_back(Forklift{std::move(id), node, t, heading_deg, {}, {}, std::nullopt});
+  }
   FL_RETURN_IF_ERROR(Park(f, node, t, hold_until));
   return f;
+}
+
+absl::Status FleetPlanner::Retire(OwnerId forklift) {
+  if (forklift < 0 || forklift >= num_forklifts()) {
+    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift));
+  }
+  Forklift& fl = forklifts_[static_cast<size_t>(forklift)];
+  table_.ReleaseAll(forklift);
+  fl.route = Route{};
+  fl.stops.clear();
+  fl.retired = true;
+  return absl::OkStatus();
 }
 
 std::optional<double> FleetPlanner::ArrivalHeading(const Route& route, size_t step,
@@ -155,6 +174,9 @@ absl::StatusOr<PlanResult> FleetPlanner::PlanMission(OwnerId forklift, std::vect
     return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift));
   }
   Forklift& fl = forklifts_[static_cast<size_t>(forklift)];
+  if (fl.retired) {
+    return absl::FailedPreconditionError(absl::StrCat("forklift '", fl.id, "' is out of service"));
+  }
   const Ticks free_from = fl.route.empty() ? fl.since : fl.route.end_time();
   if (start_time < free_from) {
     return absl::InvalidArgumentError(
@@ -390,6 +412,9 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
     return absl::InvalidArgumentError(absl::StrCat("node index ", node, " is not in the map"));
   }
   Forklift& fl = forklifts_[static_cast<size_t>(forklift)];
+  if (fl.retired) {
+    return absl::FailedPreconditionError(absl::StrCat("forklift '", fl.id, "' is out of service"));
+  }
   if (fl.route.empty() || next_stop < fl.route.first_stop ||
       static_cast<size_t>(next_stop) >= fl.stops.size()) {
     return absl::InvalidArgumentError(absl::StrCat("forklift '", fl.id, "' has no stop #", next_stop,
@@ -571,6 +596,7 @@ plan::Plan FleetPlanner::ExportPlan() const {
   double soc = 0.0;
   int turns = 0;
   for (const Forklift& fl : forklifts_) {
+    if (fl.retired) continue;
     plan::ForkliftPlan fp;
     fp.id = fl.id;
     fp.initial_heading_deg = fl.heading_deg;

@@ -106,12 +106,19 @@ class FleetPlanner {
 
   // Registers a forklift standing at `node` from time `t`. It holds the node
   // for good until it gets a mission, unless `hold_until` is given (then only
-  // [t, hold_until]). Errors: kAlreadyExists for a known id or a node held by
-  // another forklift then; kInvalidArgument for a node outside the map.
+  // [t, hold_until]). A retired forklift's id may be registered again.
+  // Errors: kAlreadyExists for an id in service or a node held by another
+  // forklift then; kInvalidArgument for a node outside the map.
   absl::StatusOr<OwnerId> AddForklift(std::string id, map::NodeIndex node, Ticks t,
                                       std::optional<double> heading_deg,
                                       std::optional<Ticks> hold_until = std::nullopt);
   std::optional<OwnerId> FindForklift(absl::string_view id) const;
+
+  // Takes a forklift out of service: its reservations are released and it no
+  // longer appears in plans. Registering the id again brings it back.
+  // kNotFound for an unknown forklift.
+  absl::Status Retire(OwnerId forklift);
+  bool retired(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].retired; }
   const std::string& forklift_id(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].id; }
   const Route& route(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].route; }
   const std::vector<Stop>& stops(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].stops; }
@@ -168,6 +175,7 @@ class FleetPlanner {
     std::vector<Stop> stops;
     Route route;  // empty: parked at `node`
     std::optional<std::string> failure;
+    bool retired = false;
   };
 
   // Parks `f` at `node` from `t` (until `until`, default for good), holding
