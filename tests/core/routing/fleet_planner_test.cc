@@ -115,6 +115,29 @@ TEST(FleetPlannerTest, AddForkliftHoldsItsNodeForGoodOrUntilGivenTime) {
   EXPECT_THAT(fleet.AddForklift("F3", NodeOf(m, "C"), 4001, std::nullopt), IsOk());
 }
 
+TEST(FleetPlannerTest, RetiredForkliftHoldsNothingAndMayComeBack) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  FleetPlanner fleet(m, FreeTurnMotion());
+  absl::StatusOr<OwnerId> f1 = fleet.AddForklift("F1", NodeOf(m, "A"), 0, std::nullopt);
+  ASSERT_THAT(f1, IsOk());
+  ASSERT_THAT(fleet.PlanMission(*f1, {StopAt(m, "C")}, 0, PlannerMode::kTimeWindowsManeuvers), IsOk());
+  EXPECT_GT(fleet.table().total_holds(), 0u);
+  ASSERT_THAT(fleet.Retire(*f1), IsOk());
+  EXPECT_EQ(fleet.table().total_holds(), 0u);
+  EXPECT_TRUE(fleet.retired(*f1));
+  EXPECT_TRUE(fleet.ExportPlan().forklifts.empty());
+  EXPECT_THAT(fleet.PlanMission(*f1, {StopAt(m, "B")}, 0, PlannerMode::kTimeWindowsManeuvers),
+              StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("out of service")));
+  EXPECT_THAT(fleet.Retire(7), StatusIs(absl::StatusCode::kNotFound));
+  // Registering the id again brings it back, where it now stands.
+  absl::StatusOr<OwnerId> again = fleet.AddForklift("F1", NodeOf(m, "B"), 10000, std::nullopt);
+  ASSERT_THAT(again, IsOk());
+  EXPECT_EQ(*again, *f1);
+  EXPECT_FALSE(fleet.retired(*f1));
+  EXPECT_EQ(fleet.ExportPlan().forklifts.size(), 1u);
+  EXPECT_EQ(fleet.table().holds(fleet.table().NodeResource(NodeOf(m, "B"))).size(), 1u);
+}
+
 // --- PlanMission. ---
 
 TEST(FleetPlannerTest, PlanMissionRejectsUnknownForklift) {
