@@ -14,13 +14,15 @@
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "grpcpp/create_channel.h"
 #include "gtest/gtest.h"
+#include "tests/testing/free_port.h"
 
 extern char** environ;
 
 namespace {
 
 TEST(RoutingReflectionTest, ListsTheRoutingAndHealthServices) {
-  const int port = 40000 + static_cast<int>(getpid() % 20000);
+  const int port = forklane::testing::FreePort();
+  ASSERT_GT(port, 0);
   const std::string listen = absl::StrCat("127.0.0.1:", port);
   std::vector<std::string> args = {FL_ROUTING_BINARY, "--map",
                                    std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json",
