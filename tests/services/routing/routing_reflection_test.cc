@@ -27,7 +27,9 @@ TEST(RoutingReflectionTest, ListsTheRoutingAndHealthServices) {
   std::vector<std::string> args = {FL_ROUTING_BINARY, "--map",
                                    std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json",
                                    "--listen", listen, "--metrics_listen", "127.0.0.1:0",
-                                   "--log_level", "warn"};
+                                   // The reflection stream is still draining when SIGTERM
+                                   // comes; a short drain keeps the test quick.
+                                   "--log_level", "warn", "--drain_seconds", "0.5"};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
@@ -45,11 +47,12 @@ TEST(RoutingReflectionTest, ListsTheRoutingAndHealthServices) {
     grpc::reflection::v1alpha::ServerReflectionRequest req;
     req.set_list_services("");
     stream->Write(req);
-    stream->WritesDone();
     grpc::reflection::v1alpha::ServerReflectionResponse resp;
-    while (stream->Read(&resp)) {
+    if (stream->Read(&resp)) {  // one answer per request
       for (const auto& s : resp.list_services_response().service()) names.push_back(s.name());
     }
+    stream->WritesDone();
+    ctx.TryCancel();
     (void)stream->Finish();
   }
   kill(pid, SIGTERM);

@@ -1,0 +1,13 @@
+# Task allocation core: orders and their lifecycle, fleet sizing, assignment
+# (docs/allocation.md). Independent of core/routing: travel times come in as a
+# function.
+add_library(fl_allocation STATIC
+  order.cc
+  fleet_sizing.cc
+  allocator.cc
+)
+target_link_libraries(fl_allocation
+  PUBLIC fl_map fl_common absl::flat_hash_map absl::flat_hash_set absl::status
+         absl::statusor absl::strings
+  PRIVATE fl_warnings)
+add_library(forklane::allocation ALIAS fl_allocation)

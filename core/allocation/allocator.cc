@@ -1,0 +1,192 @@
+#include "core/allocation/allocator.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <utility>
+
+#include "absl/container/flat_hash_set.h"
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
+
+namespace forklane::allocation {
+
+std::vector<int> SolveAssignment(const std::vector<std::vector<double>>& cost) {
+  const size_t rows = cost.size();
+  const size_t cols = rows == 0 ? 0 : cost[0].size();
+  const size_t n = std::max(rows, cols);
+  if (n == 0 || cols == 0) return std::vector<int>(rows, -1);
+
+  // Forbidden entries cost `big`: more than any assignment of real costs, so
+  // one forbidden pair fewer always beats any saving on real costs.
+  double real_total = 0.0;
+  for (const std::vector<double>& row : cost) {
+    for (double c : row) {
+      if (c != kForbidden) real_total += c;
+    }
+  }
+  const double big = 2.0 * real_total + 1.0;
+  // Square matrix, 1-based as in the classical formulation; dummies cost 0.
+  auto a = [&](size_t i, size_t j) -> double {
+    if (i > rows || j > cols) return 0.0;
+    const double c = cost[i - 1][j - 1];
+    return c == kForbidden ? big : c;
+  };
+
+  // Potentials u (rows) and v (columns) keep every reduced cost
+  // a(i, j) - u[i] - v[j] >= 0; p[j] is the row matched to column j (0: none),
+  // and way[j] the previous column on the shortest augmenting path. Each row
+  // is added by a Dijkstra-like search over reduced costs: O(n^2) per row.
+  constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::vector<double> u(n + 1, 0.0), v(n + 1, 0.0);
+  std::vector<size_t> p(n + 1, 0), way(n + 1, 0);
+  for (size_t i = 1; i <= n; ++i) {
+    p[0] = i;
+    size_t j0 = 0;
+    std::vector<double> min_to(n + 1, kInf);
+    std::vector<bool> used(n + 1, false);
+    do {
+      used[j0] = true;
+      const size_t i0 = p[j0];
+      double delta = kInf;
+      size_t j1 = 0;
+      for (size_t j = 1; j <= n; ++j) {
+        if (used[j]) continue;
+        const double reduced = a(i0, j) - u[i0] - v[j];
+        if (reduced < min_to[j]) {
+          min_to[j] = reduced;
+          way[j] = j0;
+        }
+        if (min_to[j] < delta) {
+          delta = min_to[j];
+          j1 = j;
+        }
+      }
+      for (size_t j = 0; j <= n; ++j) {
+        if (used[j]) {
+          u[p[j]] += delta;
+          v[j] -= delta;
+        } else {
+          min_to[j] -= delta;
+        }
+      }
+      j0 = j1;
+    } while (p[j0] != 0);
+    // Augment along the path back to column 0.
+    do {
+      const size_t j1 = way[j0];
+      p[j0] = p[j1];
+      j0 = j1;
+    } while (j0 != 0);
+  }
+
+  std::vector<int> column_of(rows, -1);
+  for (size_t j = 1; j <= cols; ++j) {
+    const size_t i = p[j];
+    if (i >= 1 && i <= rows && cost[i - 1][j - 1] != kForbidden) {
+      column_of[i - 1] = static_cast<int>(j - 1);
+    }
+  }
+  return column_of;
+}
+
+absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,
+                                    const std::vector<IdleForklift>& forklifts,
+                                    const map::WarehouseMap& map, const TravelTimeFn& travel,
+                                    const AllocationParams& params) {
+  if (!Reachable(params.service.load_s) || !Reachable(params.service.unload_s) ||
+      !Reachable(params.lateness_weight)) {
+    return absl::InvalidArgumentError(absl::StrCat(
+        "allocation: load ", params.service.load_s, " s, unload ", params.service.unload_s,
+        " s and lateness_weight ", params.lateness_weight, " must be finite and >= 0"));
+  }
+  absl::flat_hash_set<std::string> forklift_ids;
+  for (const IdleForklift& forklift : forklifts) {
+    if (!forklift_ids.insert(forklift.id).second) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("allocation: forklift '", forklift.id, "' is listed twice"));
+    }
+    if (forklift.node < 0 || forklift.node >= map.num_nodes()) {
+      return absl::InvalidArgumentError(absl::StrCat("allocation: forklift '", forklift.id,
+                                                     "': node ", forklift.node,
+                                                     " is not a node of map '", map.name(),
+                                                     "'"));
+    }
+  }
+
+  absl::flat_hash_set<std::string> order_ids;
+  std::vector<std::vector<double>> cost;
+  for (const Order& order : orders) {
+    if (!order_ids.insert(order.id).second) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("allocation: order '", order.id, "' is listed twice"));
+    }
+    const map::Station* pickup = map.FindStation(order.pickup_station);
+    const map::Station* dropoff = map.FindStation(order.dropoff_station);
+    if (pickup == nullptr || dropoff == nullptr) {
+      return absl::NotFoundError(absl::StrCat(
+          "allocation: order '", order.id, "': station '",
+          pickup == nullptr ? order.pickup_station : order.dropoff_station,
+          "' is not a station of map '", map.name(), "'"));
+    }
+    if (order.pallets < 1) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("allocation: order '", order.id, "': pallets ", order.pallets, " < 1"));
+    }
+    const double service_s =
+        ServiceSeconds(pickup->node, dropoff->node, order.pallets, travel, params.service);
+    if (service_s < 0.0) {
+      return absl::InvalidArgumentError(absl::StrCat(
+          "allocation: order '", order.id, "': no route between pickup '", order.pickup_station,
+          "' and dropoff '", order.dropoff_station, "'"));
+    }
+    std::vector<double>& row = cost.emplace_back();
+    for (const IdleForklift& forklift : forklifts) {
+      const double approach_s = travel(forklift.node, pickup->node);
+      if (!Reachable(approach_s)) {
+        row.push_back(kForbidden);
+        continue;
+      }
+      double lateness_s = 0.0;
+      if (order.due_time.has_value()) {
+        const double finish_s = approach_s + service_s;
+        lateness_s = std::max(0.0, finish_s - TicksToSeconds(*order.due_time - params.now));
+      }
+      row.push_back(approach_s + params.lateness_weight * lateness_s);
+    }
+  }
+
+  const std::vector<int> column_of = SolveAssignment(cost);
+  Allocation allocation;
+  for (size_t i = 0; i < orders.size(); ++i) {
+    if (column_of[i] < 0) {
+      allocation.unassigned_orders.push_back(orders[i].id);
+      continue;
+    }
+    const size_t f = static_cast<size_t>(column_of[i]);
+    allocation.assignments.push_back({orders[i].id, forklifts[f].id, cost[i][f]});
+  }
+  return allocation;
+}
+
+absl::string_view StopKindName(StopKind kind) {
+  switch (kind) {
+    case StopKind::kLoad: return "load";
+    case StopKind::kUnload: return "unload";
+    case StopKind::kDepot: return "depot";
+  }
+  return "unknown";
+}
+
+std::vector<Stop> SplitIntoStops(const Order& order, absl::string_view depot_station,
+                                 bool return_to_depot) {
+  std::vector<Stop> stops;
+  for (int trip = 0; trip < order.pallets; ++trip) {
+    stops.push_back({order.pickup_station, StopKind::kLoad});
+    stops.push_back({order.dropoff_station, StopKind::kUnload});
+  }
+  if (return_to_depot) stops.push_back({std::string(depot_station), StopKind::kDepot});
+  return stops;
+}
+
+}  // namespace forklane::allocation

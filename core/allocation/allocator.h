@@ -1,0 +1,113 @@
+// -----------------------------------------------------------------------------
+// File: allocator.h
+// -----------------------------------------------------------------------------
+//
+// Assignment of queued orders to idle forklifts, and the split of an order into
+// the sub-routes a forklift drives (Vivaldini et al. 2010, section III, Step 1
+// and Fig. 3).
+//
+// Assignment (Allocate): one round pairs queued orders with idle forklifts so
+// that every order gets at most one forklift ("one task cannot be attributed
+// to several robotic forklifts") and every forklift at most one new order. The
+// pairs minimize the total cost
+//   cost(order, forklift) = approach + lateness_weight * max(0, finish - due)
+// where approach is the travel time from the forklift's node to the order's
+// pickup, finish = now + approach + the order's service time
+// (ServiceSeconds in fleet_sizing.h) and the second term is present only for
+// orders with a due time. A pair whose approach is unreachable is never
+// assigned. The optimum is found with the Hungarian algorithm
+// (SolveAssignment).
+//
+// Split (SplitIntoStops): current position -> load -> unload, once per pallet
+// trip, then the depot when the forklift is to return there (idle, shift end,
+// low battery). The routing service plans each leg as a sub-route.
+//
+// This file does not depend on core/routing: travel times come in as a
+// function.
+#ifndef FORKLANE_CORE_ALLOCATION_ALLOCATOR_H_
+#define FORKLANE_CORE_ALLOCATION_ALLOCATOR_H_
+
+#include <limits>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "core/allocation/fleet_sizing.h"
+#include "core/allocation/order.h"
+#include "core/common/time.h"
+#include "core/map/warehouse_map.h"
+
+namespace forklane::allocation {
+
+// Marks a forbidden pair in a SolveAssignment cost matrix.
+inline constexpr double kForbidden = std::numeric_limits<double>::infinity();
+
+// Minimum-cost assignment of rows to columns (Hungarian algorithm with row and
+// column potentials, Kuhn-Munkres in the O(n^3) shortest-augmenting-path form;
+// n = max(rows, columns)). `cost` is rows x columns with finite entries >= 0
+// or kForbidden; a rectangular matrix is padded to a square one with zero-cost
+// dummy rows or columns. Among all assignments it first maximizes the number
+// of non-forbidden pairs and then minimizes their total cost (forbidden
+// entries are replaced by a constant larger than any total of real costs).
+// Returns, for each row, its column or -1 (unassigned or only forbidden).
+// Precondition: all rows have the same length.
+std::vector<int> SolveAssignment(const std::vector<std::vector<double>>& cost);
+
+struct IdleForklift {
+  std::string id;
+  map::NodeIndex node = map::kNoNode;  // where it stands now
+};
+
+struct AllocationParams {
+  ServiceTimes service;
+  // Cost seconds per second of expected lateness.
+  double lateness_weight = 10.0;
+  Ticks now = 0;
+};
+
+struct Assignment {
+  std::string order_id;
+  std::string forklift_id;
+  double cost_s = 0.0;  // the pair's cost (see the file comment)
+
+  friend bool operator==(const Assignment&, const Assignment&) = default;
+};
+
+struct Allocation {
+  std::vector<Assignment> assignments;       // in the order of `orders`
+  std::vector<std::string> unassigned_orders;  // in the order of `orders`
+};
+
+// One assignment round (see the file comment) for `orders` (the queued ones)
+// and `forklifts` (the idle ones). Errors: kNotFound for an order station not
+// on the map; kInvalidArgument for a duplicate order or forklift id, a
+// forklift node outside the map, negative or non-finite service times or
+// lateness weight, pallets < 1, or an order whose dropoff is unreachable from
+// its pickup.
+absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,
+                                    const std::vector<IdleForklift>& forklifts,
+                                    const map::WarehouseMap& map, const TravelTimeFn& travel,
+                                    const AllocationParams& params);
+
+enum class StopKind { kLoad, kUnload, kDepot };
+
+// "load", "unload", "depot".
+absl::string_view StopKindName(StopKind kind);
+
+struct Stop {
+  std::string station;
+  StopKind kind = StopKind::kLoad;
+
+  friend bool operator==(const Stop&, const Stop&) = default;
+};
+
+// The stops of `order` in driving order (Fig. 3): (pickup, load),
+// (dropoff, unload) once per pallet, then (depot_station, depot) when
+// `return_to_depot`.
+std::vector<Stop> SplitIntoStops(const Order& order, absl::string_view depot_station,
+                                 bool return_to_depot);
+
+}  // namespace forklane::allocation
+
+#endif  // FORKLANE_CORE_ALLOCATION_ALLOCATOR_H_

@@ -1,0 +1,5 @@
+fl_add_test(core_fleet_test
+  SOURCES
+    clock_test.cc
+    progress_monitor_test.cc
+  LIBS fl_fleet)
