@@ -9,7 +9,7 @@ PLAN     := $(BUILD)/bin/forklane-plan
 DEB_PACKAGES := build-essential cmake ninja-build pkgconf ccache git \
   libabsl-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev \
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto \
-  libspdlog-dev prometheus-cpp-dev libcpp-httplib-dev prometheus \
+  libspdlog-dev prometheus-cpp-dev libcpp-httplib-dev libsqlite3-dev prometheus \
   python3 time
 
 .PHONY: all deps build test bench run plan-modes clean help

@@ -3,6 +3,7 @@
 set(FL_PROTO_FILES
   forklane/common/v1/warehouse.proto
   forklane/routing/v1/routing_service.proto
+  forklane/allocation/v1/allocation_service.proto
   forklane/fleet/v1/fleet_monitor_service.proto
 )
 # The standard protos live outside the source tree (Debian's grpc-proto), where

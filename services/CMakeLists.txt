@@ -1,2 +1,4 @@
 add_subdirectory(common)
 add_subdirectory(routing)
+add_subdirectory(allocation)
+add_subdirectory(fleet_monitor)

@@ -1,0 +1,364 @@
+#include "services/allocation/allocation_service.h"
+
+#include <cstdint>
+#include <utility>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
+#include "absl/strings/ascii.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/strip.h"
+#include "core/allocation/allocator.h"
+#include "core/common/status_macros.h"
+#include "services/common/grpc_status.h"
+
+namespace forklane::services::allocation {
+namespace {
+
+using ::forklane::allocation::Order;
+using ::forklane::allocation::OrderBook;
+using ::forklane::allocation::OrderRecord;
+using ::forklane::allocation::OrderState;
+using ::forklane::allocation::OrderStateName;
+
+constexpr OrderState kAllStates[] = {OrderState::kQueued, OrderState::kAssigned, OrderState::kInProgress,
+                                     OrderState::kDone,   OrderState::kFailed,   OrderState::kCancelled};
+
+// "queued", "assigned", "in_progress", ...: the state label of the gauge.
+std::string StateLabel(OrderState state) {
+  return absl::AsciiStrToLower(absl::StripPrefix(OrderStateName(state), "ORDER_STATE_"));
+}
+
+bool Unfinished(const OrderRecord& r) {
+  return r.state == OrderState::kAssigned || r.state == OrderState::kInProgress;
+}
+
+absl::StatusOr<map::NodeIndex> NodeFromProto(const map::WarehouseMap& map, const std::string& id,
+                                             absl::string_view field) {
+  if (id.empty()) return absl::InvalidArgumentError(absl::StrCat(field, ": required"));
+  const std::optional<map::NodeIndex> n = map.FindNode(id);
+  if (!n) return absl::NotFoundError(absl::StrCat(field, ": unknown node '", id, "'"));
+  return *n;
+}
+
+}  // namespace
+
+AllocationService::AllocationService(const map::WarehouseMap& map, const map::MotionModel& motion,
+                                     OrderStore& store, Metrics& metrics)
+    : map_(map),
+      times_{motion.load_seconds, motion.unload_seconds},
+      planner_(map, motion),
+      store_(store),
+      metrics_(metrics) {
+  prometheus::Registry& r = metrics.registry();
+  submitted_ = &prometheus::BuildCounter()
+                    .Name("forklane_allocation_orders_submitted_total")
+                    .Help("Orders created by SubmitOrder (idempotent retries are not counted).")
+                    .Register(r)
+                    .Add({});
+  orders_ = &prometheus::BuildGauge()
+                 .Name("forklane_allocation_orders")
+                 .Help("Orders known to the allocator, by state.")
+                 .Register(r);
+  assignments_ = &prometheus::BuildCounter()
+                      .Name("forklane_allocation_assignments_total")
+                      .Help("Orders assigned to a forklift by AssignOrders.")
+                      .Register(r)
+                      .Add({});
+  completed_ = &prometheus::BuildCounter()
+                    .Name("forklane_allocation_orders_completed_total")
+                    .Help("Orders that reached the done state.")
+                    .Register(r)
+                    .Add({});
+  for (OrderState s : kAllStates) orders_->Add({{"state", StateLabel(s)}});
+}
+
+absl::StatusOr<std::unique_ptr<AllocationService>> AllocationService::Create(const map::WarehouseMap& map,
+                                                                            const map::MotionModel& motion,
+                                                                            OrderStore& store,
+                                                                            Metrics& metrics) {
+  std::unique_ptr<AllocationService> service(new AllocationService(map, motion, store, metrics));
+  FL_RETURN_IF_ERROR(service->Restore());
+  return service;
+}
+
+absl::Status AllocationService::Restore() {
+  FL_ASSIGN_OR_RETURN(std::vector<StoredOrder> stored, store_.Load());
+  absl::MutexLock lock(&mu_);
+  for (const StoredOrder& s : stored) {
+    const std::string where = absl::StrCat(store_.path(), ": order '", s.order.id, "'");
+    absl::StatusOr<std::string> id = book_.Submit(s.order);
+    if (!id.ok() || *id != s.order.id) {
+      return absl::DataLossError(absl::StrCat(where, ": cannot be restored: ",
+                                              id.ok() ? "duplicate content" : id.status().message()));
+    }
+    for (size_t i = 1; i < s.events.size(); ++i) {
+      const StoredEvent& e = s.events[i];
+      const absl::Status moved = book_.Transition(
+          s.order.id, e.state, e.time, e.state == OrderState::kAssigned ? e.forklift : std::nullopt);
+      if (!moved.ok()) return absl::DataLossError(absl::StrCat(where, ": event ", i, ": ", moved.message()));
+    }
+    const OrderRecord r = *book_.Get(s.order.id);
+    if (r.state != s.state || r.forklift != s.forklift) {
+      return absl::DataLossError(absl::StrCat(where, ": stored state ", OrderStateName(s.state),
+                                              " disagrees with its events (", OrderStateName(r.state), ")"));
+    }
+  }
+  next_number_ = static_cast<int>(stored.size()) + 1;
+  UpdateGauges();
+  return absl::OkStatus();
+}
+
+double AllocationService::Travel(map::NodeIndex from, map::NodeIndex to) const {
+  const uint32_t t = (*planner_.TimeToGoal(to))[static_cast<size_t>(from)];
+  return t == ::forklane::routing::SippPlanner::kUnreachableTime ? -1.0 : TicksToSeconds(t);
+}
+
+absl::Status AllocationService::ApplyMoves(const std::vector<Move>& moves, Ticks time) {
+  OrderBook next = book_;
+  std::vector<StateChange> changes;
+  int done = 0;
+  for (const Move& m : moves) {
+    FL_RETURN_IF_ERROR(next.Transition(m.order_id, m.to, time, m.forklift));
+    FL_ASSIGN_OR_RETURN(OrderRecord r, next.Get(m.order_id));
+    changes.push_back({m.order_id, {r.state, time, r.forklift}});
+    done += m.to == OrderState::kDone ? 1 : 0;
+  }
+  FL_RETURN_IF_ERROR(store_.Apply(changes));
+  book_ = std::move(next);
+  completed_->Increment(done);
+  UpdateGauges();
+  return absl::OkStatus();
+}
+
+void AllocationService::UpdateGauges() {
+  absl::flat_hash_map<OrderState, int> counts;
+  for (const OrderRecord& r : book_.List()) ++counts[r.state];
+  for (OrderState s : kAllStates) orders_->Add({{"state", StateLabel(s)}}).Set(counts[s]);
+}
+
+grpc::Status AllocationService::SubmitOrder(Ctx*, const allocation_v1::SubmitOrderRequest* request,
+                                            allocation_v1::SubmitOrderResponse* response) {
+  RpcScope rpc(metrics_, "SubmitOrder");
+  if (request->request_id().empty()) {
+    return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("request_id: required")));
+  }
+  absl::StatusOr<Ticks> now = TimeFromProto(request->time_s(), "time_s");
+  if (!now.ok()) return rpc.Done(ToGrpcStatus(now.status()));
+  absl::MutexLock lock(&mu_);
+  absl::StatusOr<Order> order = OrderFromFields(
+      absl::StrCat("o-", next_number_), request->request_id(), request->pickup_station(),
+      request->dropoff_station(), request->pallets(),
+      request->has_due_time_s() ? std::optional<double>(request->due_time_s()) : std::nullopt, *now, "");
+  if (!order.ok()) return rpc.Done(ToGrpcStatus(order.status()));
+  // Validated under the client's request_id, so that the messages name what
+  // the client sent rather than an id that was never given out.
+  Order named = *order;
+  named.id = request->request_id();
+  if (absl::Status valid = ValidateOrder(named, map_); !valid.ok()) return rpc.Done(ToGrpcStatus(valid));
+  OrderBook next = book_;
+  absl::StatusOr<std::string> id = next.Submit(*order);
+  if (!id.ok()) return rpc.Done(ToGrpcStatus(id.status()));
+  if (*id == order->id) {  // new, not a retry
+    if (absl::Status stored = store_.Insert(*order); !stored.ok()) return rpc.Done(ToGrpcStatus(stored));
+    book_ = std::move(next);
+    ++next_number_;
+    submitted_->Increment();
+    UpdateGauges();
+  }
+  OrderToProto(*book_.Get(*id), response->mutable_order());
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status AllocationService::GetOrder(Ctx*, const allocation_v1::GetOrderRequest* request,
+                                         allocation_v1::GetOrderResponse* response) {
+  RpcScope rpc(metrics_, "GetOrder");
+  if (request->id().empty()) return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("id: required")));
+  absl::ReaderMutexLock lock(&mu_);
+  absl::StatusOr<OrderRecord> r = book_.Get(request->id());
+  if (!r.ok()) return rpc.Done(ToGrpcStatus(r.status()));
+  OrderToProto(*r, response->mutable_order());
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status AllocationService::ListOrders(Ctx*, const allocation_v1::ListOrdersRequest* request,
+                                           allocation_v1::ListOrdersResponse* response) {
+  RpcScope rpc(metrics_, "ListOrders");
+  std::optional<OrderState> only;
+  if (request->has_state()) {
+    absl::StatusOr<OrderState> s = StateFromProto(request->state());
+    if (!s.ok()) return rpc.Done(ToGrpcStatus(s.status()));
+    only = *s;
+  }
+  absl::ReaderMutexLock lock(&mu_);
+  for (const OrderRecord& r : book_.List()) {
+    if (!only || r.state == *only) OrderToProto(r, response->add_orders());
+  }
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status AllocationService::CancelOrder(Ctx*, const allocation_v1::CancelOrderRequest* request,
+                                            allocation_v1::CancelOrderResponse* response) {
+  RpcScope rpc(metrics_, "CancelOrder");
+  if (request->id().empty()) return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("id: required")));
+  absl::StatusOr<Ticks> t = TimeFromProto(request->time_s(), "time_s");
+  if (!t.ok()) return rpc.Done(ToGrpcStatus(t.status()));
+  absl::MutexLock lock(&mu_);
+  if (absl::Status s = ApplyMoves({{request->id(), OrderState::kCancelled, std::nullopt}}, *t); !s.ok()) {
+    return rpc.Done(ToGrpcStatus(s));
+  }
+  OrderToProto(*book_.Get(request->id()), response->mutable_order());
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status AllocationService::SizeFleet(Ctx*, const allocation_v1::SizeFleetRequest* request,
+                                          allocation_v1::SizeFleetResponse* response) {
+  RpcScope rpc(metrics_, "SizeFleet");
+  absl::StatusOr<Ticks> now = TimeFromProto(request->now_s(), "now_s");
+  if (!now.ok()) return rpc.Done(ToGrpcStatus(now.status()));
+  std::vector<map::NodeIndex> starts;
+  for (int i = 0; i < request->forklift_nodes_size(); ++i) {
+    absl::StatusOr<map::NodeIndex> n =
+        NodeFromProto(map_, request->forklift_nodes(i), absl::StrCat("forklift_nodes[", i, "]"));
+    if (!n.ok()) return rpc.Done(ToGrpcStatus(n.status()));
+    starts.push_back(*n);
+  }
+  std::vector<Order> orders;
+  for (int i = 0; i < request->items_size(); ++i) {
+    const allocation_v1::OrderItem& item = request->items(i);
+    const std::string name = absl::StrCat("items[", i, "]");
+    absl::StatusOr<Order> order = OrderFromFields(
+        name, name, item.pickup_station(), item.dropoff_station(), item.pallets(),
+        item.has_due_time_s() ? std::optional<double>(item.due_time_s()) : std::nullopt, *now,
+        absl::StrCat(name, "."));
+    if (!order.ok()) return rpc.Done(ToGrpcStatus(order.status()));
+    if (absl::Status valid = ValidateOrder(*order, map_); !valid.ok()) return rpc.Done(ToGrpcStatus(valid));
+    orders.push_back(std::move(*order));
+  }
+  absl::ReaderMutexLock lock(&mu_);
+  if (orders.empty()) {
+    for (const OrderRecord& r : book_.List()) {
+      if (r.state == OrderState::kQueued) orders.push_back(r.order);
+    }
+  }
+  absl::StatusOr<::forklane::allocation::FleetSizing> sizing = ::forklane::allocation::SizeFleet(
+      orders, map_, starts, [this](map::NodeIndex a, map::NodeIndex b) { return Travel(a, b); }, times_, *now);
+  if (!sizing.ok()) return rpc.Done(ToGrpcStatus(sizing.status()));
+  response->set_forklifts_needed(sizing->forklifts_needed);
+  response->set_feasible(sizing->feasible);
+  for (const std::string& id : sizing->late_orders) response->add_late_orders(id);
+  response->set_makespan_s(sizing->makespan_s);
+  response->set_method(sizing->method);
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status AllocationService::AssignOrders(Ctx*, const allocation_v1::AssignOrdersRequest* request,
+                                             allocation_v1::AssignOrdersResponse* response) {
+  RpcScope rpc(metrics_, "AssignOrders");
+  absl::StatusOr<Ticks> now = TimeFromProto(request->now_s(), "now_s");
+  if (!now.ok()) return rpc.Done(ToGrpcStatus(now.status()));
+  std::vector<::forklane::allocation::IdleForklift> forklifts;
+  absl::flat_hash_set<std::string> ids;
+  for (int i = 0; i < request->forklifts_size(); ++i) {
+    const allocation_v1::IdleForklift& f = request->forklifts(i);
+    const std::string field = absl::StrCat("forklifts[", i, "]");
+    if (f.forklift_id().empty()) {
+      return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError(absl::StrCat(field, ".forklift_id: required"))));
+    }
+    absl::StatusOr<map::NodeIndex> n = NodeFromProto(map_, f.node(), absl::StrCat(field, ".node"));
+    if (!n.ok()) return rpc.Done(ToGrpcStatus(n.status()));
+    forklifts.push_back({f.forklift_id(), *n});
+    ids.insert(f.forklift_id());
+  }
+  absl::MutexLock lock(&mu_);
+  std::vector<Order> queued;
+  for (const OrderRecord& r : book_.List()) {
+    if (Unfinished(r) && ids.contains(*r.forklift)) {
+      return rpc.Done(ToGrpcStatus(absl::FailedPreconditionError(absl::StrCat(
+          "forklift '", *r.forklift, "' is not idle: it holds order '", r.order.id, "' (",
+          OrderStateName(r.state), ")"))));
+    }
+    if (r.state == OrderState::kQueued) queued.push_back(r.order);
+  }
+  ::forklane::allocation::AllocationParams params;
+  params.service = times_;
+  params.now = *now;
+  absl::StatusOr<::forklane::allocation::Allocation> allocation = ::forklane::allocation::Allocate(
+      queued, forklifts, map_, [this](map::NodeIndex a, map::NodeIndex b) { return Travel(a, b); }, params);
+  if (!allocation.ok()) return rpc.Done(ToGrpcStatus(allocation.status()));
+  std::vector<Move> moves;
+  for (const ::forklane::allocation::Assignment& a : allocation->assignments) {
+    moves.push_back({a.order_id, OrderState::kAssigned, a.forklift_id});
+  }
+  if (absl::Status s = ApplyMoves(moves, *now); !s.ok()) return rpc.Done(ToGrpcStatus(s));
+  assignments_->Increment(static_cast<double>(moves.size()));
+  for (const ::forklane::allocation::Assignment& a : allocation->assignments) {
+    allocation_v1::Assignment* out = response->add_assignments();
+    out->set_order_id(a.order_id);
+    out->set_forklift_id(a.forklift_id);
+    out->set_cost_s(a.cost_s);
+    // No depot return yet: the fleet monitor decides when a forklift goes home.
+    for (const ::forklane::allocation::Stop& stop :
+         ::forklane::allocation::SplitIntoStops(book_.Get(a.order_id)->order, "", false)) {
+      allocation_v1::Stop* s = out->add_stops();
+      s->set_station(stop.station);
+      s->set_kind(StopKindToProto(stop.kind));
+    }
+  }
+  for (const std::string& id : allocation->unassigned_orders) response->add_unassigned_orders(id);
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status AllocationService::ReportOrderState(Ctx*, const allocation_v1::ReportOrderStateRequest* request,
+                                                 allocation_v1::ReportOrderStateResponse* response) {
+  RpcScope rpc(metrics_, "ReportOrderState");
+  if (request->order_id().empty()) {
+    return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("order_id: required")));
+  }
+  if (request->forklift_id().empty()) {
+    return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("forklift_id: required")));
+  }
+  absl::StatusOr<OrderState> to = StateFromProto(request->state());
+  if (!to.ok()) return rpc.Done(ToGrpcStatus(to.status()));
+  if (*to == OrderState::kAssigned || *to == OrderState::kCancelled) {
+    return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError(
+        absl::StrCat("state: ", OrderStateName(*to), " cannot be reported (use AssignOrders / CancelOrder)"))));
+  }
+  absl::StatusOr<Ticks> t = TimeFromProto(request->time_s(), "time_s");
+  if (!t.ok()) return rpc.Done(ToGrpcStatus(t.status()));
+  absl::MutexLock lock(&mu_);
+  absl::StatusOr<OrderRecord> r = book_.Get(request->order_id());
+  if (!r.ok()) return rpc.Done(ToGrpcStatus(r.status()));
+  if (r->forklift != request->forklift_id()) {
+    return rpc.Done(ToGrpcStatus(absl::FailedPreconditionError(
+        absl::StrCat("order '", request->order_id(), "' (", OrderStateName(r->state), ") is not held by forklift '",
+                     request->forklift_id(), "'", r->forklift ? absl::StrCat(" but by '", *r->forklift, "'") : ""))));
+  }
+  if (absl::Status s = ApplyMoves({{request->order_id(), *to, std::nullopt}}, *t); !s.ok()) {
+    return rpc.Done(ToGrpcStatus(s));
+  }
+  OrderToProto(*book_.Get(request->order_id()), response->mutable_order());
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status AllocationService::ReleaseForklift(Ctx*, const allocation_v1::ReleaseForkliftRequest* request,
+                                                allocation_v1::ReleaseForkliftResponse* response) {
+  RpcScope rpc(metrics_, "ReleaseForklift");
+  if (request->forklift_id().empty()) {
+    return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("forklift_id: required")));
+  }
+  absl::StatusOr<Ticks> t = TimeFromProto(request->time_s(), "time_s");
+  if (!t.ok()) return rpc.Done(ToGrpcStatus(t.status()));
+  absl::MutexLock lock(&mu_);
+  std::vector<Move> moves;
+  for (const OrderRecord& r : book_.List()) {
+    if (Unfinished(r) && *r.forklift == request->forklift_id()) {
+      moves.push_back({r.order.id, OrderState::kQueued, std::nullopt});
+    }
+  }
+  if (absl::Status s = ApplyMoves(moves, *t); !s.ok()) return rpc.Done(ToGrpcStatus(s));
+  for (const Move& m : moves) response->add_requeued_orders(m.order_id);
+  return rpc.Done(grpc::Status::OK);
+}
+
+}  // namespace forklane::services::allocation

@@ -1,0 +1,75 @@
+// forklane-allocation: the task-allocation service. Loads the warehouse map
+// and every stored order, serves forklane.allocation.v1.TaskAllocation over
+// gRPC (with health and reflection) and Prometheus metrics over HTTP, and
+// stops gracefully on SIGTERM/SIGINT.
+#include <iostream>
+#include <string>
+
+#include "absl/flags/flag.h"
+#include "core/common/cli.h"
+#include "core/map/map_json.h"
+#include "services/allocation/allocation_service.h"
+#include "services/allocation/order_store.h"
+#include "services/common/logging.h"
+#include "services/common/metrics.h"
+#include "services/common/server_runner.h"
+#include "spdlog/spdlog.h"
+
+ABSL_FLAG(std::string, listen, "0.0.0.0:50053", "gRPC listen address, host:port");
+ABSL_FLAG(std::string, metrics_listen, "0.0.0.0:9103", "Prometheus /metrics listen address, host:port");
+ABSL_FLAG(std::string, map, "", "Warehouse map: JSON (docs/map-format.md) or a MovingAI .map grid");
+ABSL_FLAG(std::string, db, "forklane-orders.db", "SQLite database of the orders (':memory:' keeps none)");
+ABSL_FLAG(double, load_time, 20.0, "Time to load a pallet, s");
+ABSL_FLAG(double, unload_time, 20.0, "Time to unload a pallet, s");
+ABSL_FLAG(double, speed, 1.0, "Forklifts' maximum speed, m/s");
+ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
+ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
+
+namespace {
+
+int Fail(const absl::Status& status) {
+  std::cerr << "forklane-allocation: " << status.message() << "\n";
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  forklane::services::BlockTerminationSignals();
+  forklane::cli::ParseFlags(argc, argv, "forklane-allocation",
+                            "the task-allocation service: owns the orders, sizes the fleet and assigns\n"
+                            "queued orders to idle forklifts.\n\n"
+                            "  forklane-allocation --map sim/scenarios/paper-warehouse.json --db orders.db",
+                            "services/allocation");
+  if (absl::Status s = forklane::services::InitLogging("allocation", absl::GetFlag(FLAGS_log_level)); !s.ok()) {
+    return Fail(s);
+  }
+  if (absl::GetFlag(FLAGS_map).empty()) return Fail(absl::InvalidArgumentError("--map is required (see --help)"));
+  forklane::map::MotionModel motion;
+  motion.max_speed_mps = absl::GetFlag(FLAGS_speed);
+  motion.load_seconds = absl::GetFlag(FLAGS_load_time);
+  motion.unload_seconds = absl::GetFlag(FLAGS_unload_time);
+  if (absl::Status s = motion.Validate(); !s.ok()) return Fail(s);
+  absl::StatusOr<forklane::map::WarehouseMap> warehouse = forklane::map::LoadMapFile(absl::GetFlag(FLAGS_map));
+  if (!warehouse.ok()) return Fail(warehouse.status());
+  absl::StatusOr<std::unique_ptr<forklane::services::allocation::OrderStore>> store =
+      forklane::services::allocation::OrderStore::Open(absl::GetFlag(FLAGS_db));
+  if (!store.ok()) return Fail(store.status());
+
+  forklane::services::Metrics metrics("allocation");
+  if (absl::Status s = metrics.Expose(absl::GetFlag(FLAGS_metrics_listen)); !s.ok()) return Fail(s);
+  absl::StatusOr<std::unique_ptr<forklane::services::allocation::AllocationService>> service =
+      forklane::services::allocation::AllocationService::Create(*warehouse, motion, **store, metrics);
+  if (!service.ok()) return Fail(service.status());
+  absl::StatusOr<std::unique_ptr<forklane::services::ServerRunner>> server = forklane::services::ServerRunner::Start(
+      {absl::GetFlag(FLAGS_listen), {"forklane.allocation.v1.TaskAllocation"}}, {service->get()});
+  if (!server.ok()) return Fail(server.status());
+  (*server)->SetServing(true);
+  spdlog::info("serving map={} db={} grpc_port={} metrics_port={}", warehouse->name(), (*store)->path(),
+               (*server)->port(), metrics.port());
+  const int signal = forklane::services::WaitForTerminationSignal();
+  spdlog::info("shutting down signal={}", signal);
+  (*server)->Shutdown(absl::Seconds(absl::GetFlag(FLAGS_drain_seconds)));
+  spdlog::info("stopped");
+  return 0;
+}

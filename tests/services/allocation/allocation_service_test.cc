@@ -1,0 +1,616 @@
+// The task-allocation service over a real gRPC channel on loopback: health,
+// orders (submit, idempotent retries, every documented error, the lifecycle
+// as reported by the fleet monitor, cancel), fleet sizing against the core,
+// assignment rounds, releasing a forklift, persistence across a restart, the
+// /metrics endpoint (values and promtool's lint) and the binary's exit codes.
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <memory>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "core/allocation/fleet_sizing.h"
+#include "core/map/map_json.h"
+#include "core/routing/sipp_planner.h"
+#include "gmock/gmock.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "grpcpp/create_channel.h"
+#include "gtest/gtest.h"
+#include "httplib.h"
+#include "services/allocation/allocation_service.h"
+#include "services/allocation/order_store.h"
+#include "services/common/metrics.h"
+#include "services/common/server_runner.h"
+
+extern char** environ;
+
+namespace forklane::services::allocation {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+namespace v1 = ::forklane::allocation::v1;
+
+class AllocationServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    absl::StatusOr<map::WarehouseMap> m =
+        map::LoadMapJson(std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json");
+    ASSERT_TRUE(m.ok()) << m.status();
+    map_ = std::make_unique<map::WarehouseMap>(std::move(*m));
+    Start(":memory:");
+  }
+  void TearDown() override { Stop(); }
+
+  // Opens the store at `path` and serves a fresh service on it.
+  void Start(const std::string& path) {
+    absl::StatusOr<std::unique_ptr<OrderStore>> store = OrderStore::Open(path);
+    ASSERT_TRUE(store.ok()) << store.status();
+    store_ = std::move(*store);
+    metrics_ = std::make_unique<Metrics>("allocation");
+    ASSERT_TRUE(metrics_->Expose("127.0.0.1:0").ok());
+    absl::StatusOr<std::unique_ptr<AllocationService>> service =
+        AllocationService::Create(*map_, motion_, *store_, *metrics_);
+    ASSERT_TRUE(service.ok()) << service.status();
+    service_ = std::move(*service);
+    absl::StatusOr<std::unique_ptr<ServerRunner>> server =
+        ServerRunner::Start({"127.0.0.1:0", {"forklane.allocation.v1.TaskAllocation"}}, {service_.get()});
+    ASSERT_TRUE(server.ok()) << server.status();
+    server_ = std::move(*server);
+    server_->SetServing(true);
+    channel_ = grpc::CreateChannel(server_->target(), grpc::InsecureChannelCredentials());
+    stub_ = v1::TaskAllocation::NewStub(channel_);
+  }
+  void Stop() {
+    stub_.reset();
+    channel_.reset();
+    if (server_) server_->Shutdown(absl::Seconds(1));
+    server_.reset();
+    service_.reset();
+    metrics_.reset();
+    store_.reset();
+  }
+
+  std::unique_ptr<grpc::ClientContext> Ctx() {
+    auto ctx = std::make_unique<grpc::ClientContext>();
+    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    return ctx;
+  }
+  static v1::SubmitOrderRequest Request(const std::string& request_id, const std::string& pickup = "A-01",
+                                        const std::string& dropoff = "dock-1", int pallets = 1) {
+    v1::SubmitOrderRequest req;
+    req.set_request_id(request_id);
+    req.set_pickup_station(pickup);
+    req.set_dropoff_station(dropoff);
+    req.set_pallets(pallets);
+    return req;
+  }
+  grpc::Status Submit(const v1::SubmitOrderRequest& req, v1::Order* order = nullptr) {
+    v1::SubmitOrderResponse resp;
+    grpc::Status status = stub_->SubmitOrder(Ctx().get(), req, &resp);
+    if (order != nullptr) *order = resp.order();
+    return status;
+  }
+  std::vector<v1::Order> List() {
+    v1::ListOrdersResponse resp;
+    EXPECT_TRUE(stub_->ListOrders(Ctx().get(), v1::ListOrdersRequest(), &resp).ok());
+    return {resp.orders().begin(), resp.orders().end()};
+  }
+  v1::Order Get(const std::string& id) {
+    v1::GetOrderRequest req;
+    req.set_id(id);
+    v1::GetOrderResponse resp;
+    EXPECT_TRUE(stub_->GetOrder(Ctx().get(), req, &resp).ok()) << id;
+    return resp.order();
+  }
+  grpc::Status Assign(const std::vector<std::pair<std::string, std::string>>& forklifts,
+                      v1::AssignOrdersResponse* resp, double now = 0) {
+    v1::AssignOrdersRequest req;
+    for (const auto& [id, node] : forklifts) {
+      v1::IdleForklift* f = req.add_forklifts();
+      f->set_forklift_id(id);
+      f->set_node(node);
+    }
+    req.set_now_s(now);
+    return stub_->AssignOrders(Ctx().get(), req, resp);
+  }
+  grpc::Status Report(const std::string& order, v1::OrderState state, const std::string& forklift,
+                      double t = 0) {
+    v1::ReportOrderStateRequest req;
+    req.set_order_id(order);
+    req.set_state(state);
+    req.set_forklift_id(forklift);
+    req.set_time_s(t);
+    v1::ReportOrderStateResponse resp;
+    return stub_->ReportOrderState(Ctx().get(), req, &resp);
+  }
+  std::string Scrape() {
+    httplib::Client client("127.0.0.1", metrics_->port());
+    httplib::Result res = client.Get("/metrics");
+    return res && res->status == 200 ? res->body : "";
+  }
+
+  map::MotionModel motion_;
+  std::unique_ptr<map::WarehouseMap> map_;
+  std::unique_ptr<OrderStore> store_;
+  std::unique_ptr<Metrics> metrics_;
+  std::unique_ptr<AllocationService> service_;
+  std::unique_ptr<ServerRunner> server_;
+  std::shared_ptr<grpc::Channel> channel_;
+  std::unique_ptr<v1::TaskAllocation::Stub> stub_;
+};
+
+TEST_F(AllocationServiceTest, HealthReportsServingForServerAndService) {
+  auto health = grpc::health::v1::Health::NewStub(channel_);
+  for (const std::string name : {"", "forklane.allocation.v1.TaskAllocation"}) {
+    grpc::health::v1::HealthCheckRequest req;
+    req.set_service(name);
+    grpc::health::v1::HealthCheckResponse resp;
+    ASSERT_TRUE(health->Check(Ctx().get(), req, &resp).ok()) << name;
+    EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING) << name;
+  }
+}
+
+TEST_F(AllocationServiceTest, SubmittedOrdersAreQueuedAndListed) {
+  v1::SubmitOrderRequest req = Request("r-1", "A-01", "dock-1", 0);
+  req.set_due_time_s(600);
+  req.set_time_s(12.5);
+  v1::Order order;
+  ASSERT_TRUE(Submit(req, &order).ok());
+  EXPECT_EQ(order.id(), "o-1");
+  EXPECT_EQ(order.state(), v1::ORDER_STATE_QUEUED);
+  EXPECT_EQ(order.pallets(), 1);  // 0 means 1
+  EXPECT_TRUE(order.has_due_time_s());
+  EXPECT_DOUBLE_EQ(order.due_time_s(), 600);
+  EXPECT_DOUBLE_EQ(order.created_s(), 12.5);
+  ASSERT_EQ(order.history_size(), 1);
+  EXPECT_EQ(order.history(0).state(), v1::ORDER_STATE_QUEUED);
+  ASSERT_TRUE(Submit(Request("r-2", "B-03", "dock-2", 3)).ok());
+  EXPECT_EQ(Get("o-1").DebugString(), order.DebugString());
+  EXPECT_FALSE(Get("o-2").has_due_time_s());
+  const std::vector<v1::Order> all = List();
+  ASSERT_EQ(all.size(), 2u);
+  EXPECT_EQ(all[0].id(), "o-1");
+  EXPECT_EQ(all[1].id(), "o-2");
+  EXPECT_EQ(all[1].pallets(), 3);
+}
+
+TEST_F(AllocationServiceTest, IdempotentRetryReturnsTheSameOrderAndAddsNone) {
+  v1::Order first, again;
+  ASSERT_TRUE(Submit(Request("r-1"), &first).ok());
+  v1::SubmitOrderRequest retry = Request("r-1");
+  retry.set_time_s(30);  // a retry comes later; still the same request
+  ASSERT_TRUE(Submit(retry, &again).ok());
+  EXPECT_EQ(again.id(), first.id());
+  EXPECT_DOUBLE_EQ(again.created_s(), first.created_s());
+  EXPECT_EQ(List().size(), 1u);
+  v1::Order next;
+  ASSERT_TRUE(Submit(Request("r-2"), &next).ok());
+  EXPECT_EQ(next.id(), "o-2");
+}
+
+TEST_F(AllocationServiceTest, ConflictingRetryIsAlreadyExists) {
+  ASSERT_TRUE(Submit(Request("r-1", "A-01", "dock-1", 1)).ok());
+  const grpc::Status status = Submit(Request("r-1", "A-01", "dock-1", 2));
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  EXPECT_THAT(status.error_message(), HasSubstr("r-1"));
+  EXPECT_EQ(List().size(), 1u);
+}
+
+TEST_F(AllocationServiceTest, InvalidSubmissionsStoreNothing) {
+  struct Case {
+    v1::SubmitOrderRequest req;
+    grpc::StatusCode code;
+    std::string names;
+  };
+  v1::SubmitOrderRequest negative_due = Request("r-6");
+  negative_due.set_due_time_s(-1);
+  v1::SubmitOrderRequest negative_time = Request("r-7");
+  negative_time.set_time_s(-3);
+  const std::vector<Case> cases = {
+      {Request("r-1", "Z-99"), grpc::StatusCode::NOT_FOUND, "Z-99"},
+      {Request("r-2", "A-01", "dock-9"), grpc::StatusCode::NOT_FOUND, "dock-9"},
+      {Request("r-3", "dock-1", "dock-2"), grpc::StatusCode::INVALID_ARGUMENT, "dock-1"},
+      {Request("r-4", "A-01", "B-01"), grpc::StatusCode::INVALID_ARGUMENT, "B-01"},
+      {Request("r-5", "A-01", "dock-1", 101), grpc::StatusCode::INVALID_ARGUMENT, "101"},
+      {negative_due, grpc::StatusCode::INVALID_ARGUMENT, "due_time_s"},
+      {negative_time, grpc::StatusCode::INVALID_ARGUMENT, "time_s"},
+      {Request(""), grpc::StatusCode::INVALID_ARGUMENT, "request_id"},
+  };
+  for (const Case& c : cases) {
+    const grpc::Status status = Submit(c.req);
+    EXPECT_EQ(status.error_code(), c.code) << c.req.ShortDebugString();
+    EXPECT_THAT(status.error_message(), HasSubstr(c.names)) << c.req.ShortDebugString();
+    EXPECT_THAT(status.error_message(), ::testing::Not(HasSubstr("o-1"))) << "names an id never given out";
+  }
+  EXPECT_TRUE(List().empty());
+  v1::Order first;
+  ASSERT_TRUE(Submit(Request("r-8"), &first).ok());
+  EXPECT_EQ(first.id(), "o-1");  // failed submissions used no id
+}
+
+TEST_F(AllocationServiceTest, GetAndListErrors) {
+  v1::GetOrderRequest get;
+  v1::GetOrderResponse got;
+  EXPECT_EQ(stub_->GetOrder(Ctx().get(), get, &got).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  get.set_id("o-42");
+  const grpc::Status missing = stub_->GetOrder(Ctx().get(), get, &got);
+  EXPECT_EQ(missing.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(missing.error_message(), HasSubstr("o-42"));
+  v1::ListOrdersRequest list;
+  list.set_state(v1::ORDER_STATE_UNSPECIFIED);
+  v1::ListOrdersResponse listed;
+  EXPECT_EQ(stub_->ListOrders(Ctx().get(), list, &listed).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_F(AllocationServiceTest, ListFiltersByState) {
+  ASSERT_TRUE(Submit(Request("r-1")).ok());
+  ASSERT_TRUE(Submit(Request("r-2")).ok());
+  v1::CancelOrderRequest cancel;
+  cancel.set_id("o-1");
+  v1::CancelOrderResponse cancelled;
+  ASSERT_TRUE(stub_->CancelOrder(Ctx().get(), cancel, &cancelled).ok());
+  v1::ListOrdersRequest list;
+  list.set_state(v1::ORDER_STATE_QUEUED);
+  v1::ListOrdersResponse queued;
+  ASSERT_TRUE(stub_->ListOrders(Ctx().get(), list, &queued).ok());
+  ASSERT_EQ(queued.orders_size(), 1);
+  EXPECT_EQ(queued.orders(0).id(), "o-2");
+}
+
+TEST_F(AllocationServiceTest, CancelsAQueuedOrderButNotAFinalOne) {
+  ASSERT_TRUE(Submit(Request("r-1")).ok());
+  v1::CancelOrderRequest cancel;
+  cancel.set_id("o-1");
+  cancel.set_time_s(5);
+  v1::CancelOrderResponse resp;
+  ASSERT_TRUE(stub_->CancelOrder(Ctx().get(), cancel, &resp).ok());
+  EXPECT_EQ(resp.order().state(), v1::ORDER_STATE_CANCELLED);
+  EXPECT_EQ(Get("o-1").state(), v1::ORDER_STATE_CANCELLED);
+  const grpc::Status again = stub_->CancelOrder(Ctx().get(), cancel, &resp);
+  EXPECT_EQ(again.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(again.error_message(), HasSubstr("ORDER_STATE_CANCELLED"));
+  cancel.set_id("o-9");
+  EXPECT_EQ(stub_->CancelOrder(Ctx().get(), cancel, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_F(AllocationServiceTest, ReportedStatesFollowTheLifecycle) {
+  ASSERT_TRUE(Submit(Request("r-1")).ok());
+  v1::AssignOrdersResponse assigned;
+  ASSERT_TRUE(Assign({{"F1", "D1"}}, &assigned, 1).ok());
+  ASSERT_EQ(assigned.assignments_size(), 1);
+  ASSERT_TRUE(Report("o-1", v1::ORDER_STATE_IN_PROGRESS, "F1", 2).ok());
+  ASSERT_TRUE(Report("o-1", v1::ORDER_STATE_DONE, "F1", 90).ok());
+  const v1::Order done = Get("o-1");
+  EXPECT_EQ(done.state(), v1::ORDER_STATE_DONE);
+  EXPECT_EQ(done.forklift_id(), "F1");
+  std::vector<v1::OrderState> states;
+  for (const v1::OrderEvent& e : done.history()) states.push_back(e.state());
+  EXPECT_THAT(states, ElementsAre(v1::ORDER_STATE_QUEUED, v1::ORDER_STATE_ASSIGNED, v1::ORDER_STATE_IN_PROGRESS,
+                                  v1::ORDER_STATE_DONE));
+  EXPECT_DOUBLE_EQ(done.history(3).time_s(), 90);
+}
+
+TEST_F(AllocationServiceTest, IllegalReportsAreRefused) {
+  ASSERT_TRUE(Submit(Request("r-1")).ok());
+  ASSERT_TRUE(Submit(Request("r-2")).ok());
+  const grpc::Status unassigned = Report("o-2", v1::ORDER_STATE_DONE, "F1");
+  EXPECT_EQ(unassigned.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(unassigned.error_message(), HasSubstr("o-2"));
+  v1::AssignOrdersResponse assigned;
+  ASSERT_TRUE(Assign({{"F1", "D1"}}, &assigned, 10).ok());
+  ASSERT_EQ(assigned.assignments_size(), 1);
+  const std::string order = assigned.assignments(0).order_id();
+  // Assigned -> done skips in_progress.
+  const grpc::Status skipped = Report(order, v1::ORDER_STATE_DONE, "F1", 20);
+  EXPECT_EQ(skipped.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(skipped.error_message(), HasSubstr("ORDER_STATE_ASSIGNED"));
+  const grpc::Status other = Report(order, v1::ORDER_STATE_IN_PROGRESS, "F2", 20);
+  EXPECT_EQ(other.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(other.error_message(), HasSubstr("F2"));
+  EXPECT_EQ(Report(order, v1::ORDER_STATE_IN_PROGRESS, "F1", 5).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);  // earlier than the assignment
+  EXPECT_EQ(Report(order, v1::ORDER_STATE_ASSIGNED, "F1", 20).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(Report(order, v1::ORDER_STATE_CANCELLED, "F1", 20).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(Report(order, v1::ORDER_STATE_UNSPECIFIED, "F1", 20).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(Report(order, v1::ORDER_STATE_IN_PROGRESS, "", 20).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(Report("o-77", v1::ORDER_STATE_IN_PROGRESS, "F1", 20).error_code(), grpc::StatusCode::NOT_FOUND);
+  ASSERT_TRUE(Report(order, v1::ORDER_STATE_IN_PROGRESS, "F1", 20).ok());
+  ASSERT_TRUE(Report(order, v1::ORDER_STATE_FAILED, "F1", 30).ok());
+  const grpc::Status final_state = Report(order, v1::ORDER_STATE_QUEUED, "F1", 40);
+  EXPECT_EQ(final_state.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(final_state.error_message(), HasSubstr("ORDER_STATE_FAILED"));
+  EXPECT_EQ(Get(order).state(), v1::ORDER_STATE_FAILED);
+}
+
+// The orders of the paper's scenario style: shelves to docks, some with due
+// times, sized for six forklifts at the depots.
+v1::SizeFleetRequest PaperSizing() {
+  v1::SizeFleetRequest req;
+  const std::vector<std::tuple<std::string, std::string, int, double>> items = {
+      {"A-01", "dock-1", 1, 120}, {"B-04", "dock-2", 2, 200}, {"C-08", "dock-3", 1, 120},
+      {"D-02", "dock-1", 1, 150}, {"A-07", "dock-2", 1, 0},   {"C-03", "dock-3", 3, 300}};
+  for (const auto& [pickup, dropoff, pallets, due] : items) {
+    v1::OrderItem* item = req.add_items();
+    item->set_pickup_station(pickup);
+    item->set_dropoff_station(dropoff);
+    item->set_pallets(pallets);
+    if (due > 0) item->set_due_time_s(due);
+  }
+  for (const char* depot : {"D1", "D2", "D3", "D4", "D5", "D6"}) req.add_forklift_nodes(depot);
+  return req;
+}
+
+TEST_F(AllocationServiceTest, SizeFleetAgreesWithTheCoreOnThePaperMap) {
+  const v1::SizeFleetRequest req = PaperSizing();
+  v1::SizeFleetResponse resp;
+  ASSERT_TRUE(stub_->SizeFleet(Ctx().get(), req, &resp).ok());
+  // The same question asked of the core directly, with the routing core's
+  // turn-free travel times.
+  routing::SippPlanner planner(*map_, motion_);
+  const ::forklane::allocation::TravelTimeFn travel = [&](map::NodeIndex a, map::NodeIndex b) {
+    const uint32_t t = (*planner.TimeToGoal(b))[static_cast<size_t>(a)];
+    return t == routing::SippPlanner::kUnreachableTime ? -1.0 : TicksToSeconds(t);
+  };
+  std::vector<::forklane::allocation::Order> orders;
+  for (int i = 0; i < req.items_size(); ++i) {
+    ::forklane::allocation::Order o;
+    o.id = o.request_id = absl::StrCat("items[", i, "]");
+    o.pickup_station = req.items(i).pickup_station();
+    o.dropoff_station = req.items(i).dropoff_station();
+    o.pallets = req.items(i).pallets();
+    if (req.items(i).has_due_time_s()) o.due_time = SecondsToTicks(req.items(i).due_time_s());
+    orders.push_back(o);
+  }
+  std::vector<map::NodeIndex> starts;
+  for (const std::string& n : req.forklift_nodes()) starts.push_back(*map_->FindNode(n));
+  absl::StatusOr<::forklane::allocation::FleetSizing> core = ::forklane::allocation::SizeFleet(
+      orders, *map_, starts, travel, {motion_.load_seconds, motion_.unload_seconds}, 0);
+  ASSERT_TRUE(core.ok()) << core.status();
+  EXPECT_EQ(resp.forklifts_needed(), core->forklifts_needed);
+  EXPECT_GE(resp.forklifts_needed(), 2);  // the due times need more than one forklift
+  EXPECT_EQ(resp.feasible(), core->feasible);
+  EXPECT_THAT(std::vector<std::string>(resp.late_orders().begin(), resp.late_orders().end()),
+              ::testing::ContainerEq(core->late_orders));
+  EXPECT_DOUBLE_EQ(resp.makespan_s(), core->makespan_s);
+  EXPECT_EQ(resp.method(), core->method);
+  EXPECT_GT(resp.makespan_s(), 0);
+}
+
+TEST_F(AllocationServiceTest, SizeFleetWithoutItemsSizesTheQueuedOrders) {
+  const v1::SizeFleetRequest items = PaperSizing();
+  for (int i = 0; i < items.items_size(); ++i) {
+    v1::SubmitOrderRequest req = Request(absl::StrCat("r-", i), items.items(i).pickup_station(),
+                                         items.items(i).dropoff_station(), items.items(i).pallets());
+    if (items.items(i).has_due_time_s()) req.set_due_time_s(items.items(i).due_time_s());
+    ASSERT_TRUE(Submit(req).ok());
+  }
+  v1::SizeFleetResponse from_items, from_queue;
+  ASSERT_TRUE(stub_->SizeFleet(Ctx().get(), items, &from_items).ok());
+  v1::SizeFleetRequest queued;
+  queued.mutable_forklift_nodes()->CopyFrom(items.forklift_nodes());
+  ASSERT_TRUE(stub_->SizeFleet(Ctx().get(), queued, &from_queue).ok());
+  EXPECT_EQ(from_queue.forklifts_needed(), from_items.forklifts_needed());
+  EXPECT_DOUBLE_EQ(from_queue.makespan_s(), from_items.makespan_s());
+  EXPECT_EQ(from_queue.feasible(), from_items.feasible());
+}
+
+TEST_F(AllocationServiceTest, SizeFleetErrors) {
+  v1::SizeFleetRequest no_forklifts = PaperSizing();
+  no_forklifts.clear_forklift_nodes();
+  v1::SizeFleetResponse resp;
+  EXPECT_EQ(stub_->SizeFleet(Ctx().get(), no_forklifts, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  v1::SizeFleetRequest bad_node = PaperSizing();
+  bad_node.set_forklift_nodes(2, "X9");
+  const grpc::Status node = stub_->SizeFleet(Ctx().get(), bad_node, &resp);
+  EXPECT_EQ(node.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(node.error_message(), HasSubstr("forklift_nodes[2]"));
+  v1::SizeFleetRequest bad_station = PaperSizing();
+  bad_station.mutable_items(1)->set_pickup_station("Q-01");
+  const grpc::Status station = stub_->SizeFleet(Ctx().get(), bad_station, &resp);
+  EXPECT_EQ(station.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(station.error_message(), HasSubstr("Q-01"));
+  v1::SizeFleetRequest bad_due = PaperSizing();
+  bad_due.mutable_items(3)->set_due_time_s(-2);
+  const grpc::Status due = stub_->SizeFleet(Ctx().get(), bad_due, &resp);
+  EXPECT_EQ(due.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(due.error_message(), HasSubstr("items[3].due_time_s"));
+}
+
+TEST_F(AllocationServiceTest, AssignsEachOrderToExactlyOneForklift) {
+  ASSERT_TRUE(Submit(Request("r-1", "A-01", "dock-1", 2)).ok());
+  ASSERT_TRUE(Submit(Request("r-2", "B-05", "dock-2")).ok());
+  ASSERT_TRUE(Submit(Request("r-3", "C-02", "dock-3")).ok());
+  ASSERT_TRUE(Submit(Request("r-4", "D-08", "dock-1")).ok());
+  v1::AssignOrdersResponse resp;
+  ASSERT_TRUE(Assign({{"F1", "D1"}, {"F2", "D3"}, {"F3", "D6"}}, &resp).ok());
+  ASSERT_EQ(resp.assignments_size(), 3);
+  ASSERT_EQ(resp.unassigned_orders_size(), 1);
+  std::set<std::string> orders, forklifts;
+  for (const v1::Assignment& a : resp.assignments()) {
+    orders.insert(a.order_id());
+    forklifts.insert(a.forklift_id());
+    const v1::Order stored = Get(a.order_id());
+    EXPECT_EQ(stored.state(), v1::ORDER_STATE_ASSIGNED);
+    EXPECT_EQ(stored.forklift_id(), a.forklift_id());
+    EXPECT_EQ(a.stops_size(), 2 * stored.pallets());
+    EXPECT_EQ(a.stops(0).station(), stored.pickup_station());
+    EXPECT_EQ(a.stops(0).kind(), v1::STOP_KIND_LOAD);
+    EXPECT_EQ(a.stops(1).station(), stored.dropoff_station());
+    EXPECT_EQ(a.stops(1).kind(), v1::STOP_KIND_UNLOAD);
+  }
+  EXPECT_EQ(orders.size(), 3u);
+  EXPECT_EQ(forklifts.size(), 3u);
+  EXPECT_EQ(orders.count(resp.unassigned_orders(0)), 0u);
+  EXPECT_EQ(Get(resp.unassigned_orders(0)).state(), v1::ORDER_STATE_QUEUED);
+  // A forklift that holds an order is not idle.
+  const grpc::Status busy = Assign({{"F2", "D3"}}, &resp);
+  EXPECT_EQ(busy.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_THAT(busy.error_message(), HasSubstr("F2"));
+  // The last order goes to a new forklift; then nothing is left.
+  v1::AssignOrdersResponse last;
+  ASSERT_TRUE(Assign({{"F4", "D2"}}, &last).ok());
+  ASSERT_EQ(last.assignments_size(), 1);
+  EXPECT_EQ(last.assignments(0).order_id(), resp.unassigned_orders(0));
+}
+
+TEST_F(AllocationServiceTest, AssignOrdersErrors) {
+  ASSERT_TRUE(Submit(Request("r-1")).ok());
+  v1::AssignOrdersResponse resp;
+  const grpc::Status node = Assign({{"F1", "nowhere"}}, &resp);
+  EXPECT_EQ(node.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(node.error_message(), HasSubstr("nowhere"));
+  const grpc::Status no_id = Assign({{"", "D1"}}, &resp);
+  EXPECT_EQ(no_id.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(no_id.error_message(), HasSubstr("forklifts[0].forklift_id"));
+  EXPECT_EQ(Assign({{"F1", "D1"}, {"F1", "D2"}}, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(Get("o-1").state(), v1::ORDER_STATE_QUEUED);
+}
+
+TEST_F(AllocationServiceTest, ReleasingAForkliftRequeuesItsUnfinishedOrders) {
+  ASSERT_TRUE(Submit(Request("r-1", "A-01", "dock-1")).ok());
+  ASSERT_TRUE(Submit(Request("r-2", "D-08", "dock-3")).ok());
+  v1::AssignOrdersResponse assigned;
+  ASSERT_TRUE(Assign({{"F1", "D1"}, {"F2", "D6"}}, &assigned).ok());
+  ASSERT_EQ(assigned.assignments_size(), 2);
+  const std::string f1_order = assigned.assignments(0).forklift_id() == "F1" ? assigned.assignments(0).order_id()
+                                                                             : assigned.assignments(1).order_id();
+  const std::string f2_order = f1_order == "o-1" ? "o-2" : "o-1";
+  ASSERT_TRUE(Report(f1_order, v1::ORDER_STATE_IN_PROGRESS, "F1", 3).ok());
+  v1::ReleaseForkliftRequest release;
+  release.set_forklift_id("F1");
+  release.set_time_s(4);
+  v1::ReleaseForkliftResponse released;
+  ASSERT_TRUE(stub_->ReleaseForklift(Ctx().get(), release, &released).ok());
+  EXPECT_THAT(std::vector<std::string>(released.requeued_orders().begin(), released.requeued_orders().end()),
+              ElementsAre(f1_order));
+  const v1::Order requeued = Get(f1_order);
+  EXPECT_EQ(requeued.state(), v1::ORDER_STATE_QUEUED);
+  EXPECT_EQ(requeued.forklift_id(), "");
+  EXPECT_EQ(Get(f2_order).state(), v1::ORDER_STATE_ASSIGNED);
+  // Releasing it again requeues nothing; an empty id is refused.
+  ASSERT_TRUE(stub_->ReleaseForklift(Ctx().get(), release, &released).ok());
+  EXPECT_EQ(released.requeued_orders_size(), 0);
+  release.set_forklift_id("");
+  EXPECT_EQ(stub_->ReleaseForklift(Ctx().get(), release, &released).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_F(AllocationServiceTest, OrdersSurviveARestartOnTheSameDatabase) {
+  const std::string path = ::testing::TempDir() + "/allocation_restart_" + std::to_string(getpid()) + ".db";
+  for (const char* suffix : {"", "-wal", "-shm"}) unlink((path + suffix).c_str());
+  Stop();
+  Start(path);
+  ASSERT_TRUE(Submit(Request("r-1", "A-01", "dock-1", 2)).ok());
+  ASSERT_TRUE(Submit(Request("r-2", "B-02", "dock-2")).ok());
+  ASSERT_TRUE(Submit(Request("r-3", "C-02", "dock-3")).ok());
+  v1::AssignOrdersResponse assigned;
+  ASSERT_TRUE(Assign({{"F1", "D1"}}, &assigned, 1).ok());
+  ASSERT_EQ(assigned.assignments_size(), 1);
+  ASSERT_TRUE(Report(assigned.assignments(0).order_id(), v1::ORDER_STATE_IN_PROGRESS, "F1", 2).ok());
+  v1::CancelOrderRequest cancel;
+  cancel.set_id(assigned.unassigned_orders(0));
+  v1::CancelOrderResponse cancelled;
+  ASSERT_TRUE(stub_->CancelOrder(Ctx().get(), cancel, &cancelled).ok());
+  std::vector<std::string> before;
+  for (const v1::Order& o : List()) before.push_back(o.DebugString());
+  Stop();
+  Start(path);
+  std::vector<std::string> after;
+  for (const v1::Order& o : List()) after.push_back(o.DebugString());
+  EXPECT_EQ(after, before);
+  ASSERT_EQ(after.size(), 3u);
+  // The id sequence continues, and retries are still recognized.
+  v1::Order fourth, retry;
+  ASSERT_TRUE(Submit(Request("r-4"), &fourth).ok());
+  EXPECT_EQ(fourth.id(), "o-4");
+  ASSERT_TRUE(Submit(Request("r-2", "B-02", "dock-2"), &retry).ok());
+  EXPECT_EQ(retry.id(), "o-2");
+  Stop();
+  for (const char* suffix : {"", "-wal", "-shm"}) unlink((path + suffix).c_str());
+}
+
+TEST_F(AllocationServiceTest, MetricsCountWhatHappenedAndPassPromtool) {
+  ASSERT_TRUE(Submit(Request("r-1")).ok());
+  ASSERT_TRUE(Submit(Request("r-1")).ok());  // a retry: not a new submission
+  ASSERT_TRUE(Submit(Request("r-2", "B-01", "dock-2")).ok());
+  ASSERT_TRUE(Submit(Request("r-3", "C-01", "dock-3")).ok());
+  EXPECT_EQ(Submit(Request("r-4", "Z-99")).error_code(), grpc::StatusCode::NOT_FOUND);
+  v1::AssignOrdersResponse assigned;
+  ASSERT_TRUE(Assign({{"F1", "D1"}, {"F2", "D2"}}, &assigned).ok());
+  ASSERT_EQ(assigned.assignments_size(), 2);
+  const std::string done = assigned.assignments(0).order_id();
+  ASSERT_TRUE(Report(done, v1::ORDER_STATE_IN_PROGRESS, "F1", 1).ok());
+  ASSERT_TRUE(Report(done, v1::ORDER_STATE_DONE, "F1", 2).ok());
+  const std::string text = Scrape();
+  ASSERT_FALSE(text.empty());
+  EXPECT_THAT(text, HasSubstr("forklane_allocation_orders_submitted_total 3\n"));
+  EXPECT_THAT(text, HasSubstr("forklane_allocation_assignments_total 2\n"));
+  EXPECT_THAT(text, HasSubstr("forklane_allocation_orders_completed_total 1\n"));
+  EXPECT_THAT(text, HasSubstr(R"(forklane_allocation_orders{state="queued"} 1)"));
+  EXPECT_THAT(text, HasSubstr(R"(forklane_allocation_orders{state="assigned"} 1)"));
+  EXPECT_THAT(text, HasSubstr(R"(forklane_allocation_orders{state="done"} 1)"));
+  EXPECT_THAT(text, HasSubstr(R"(forklane_allocation_orders{state="cancelled"} 0)"));
+  EXPECT_THAT(text, HasSubstr(
+      R"(forklane_rpc_server_handled_total{code="OK",method="SubmitOrder",service="allocation"} 4)"));
+  EXPECT_THAT(text, HasSubstr(
+      R"(forklane_rpc_server_handled_total{code="NOT_FOUND",method="SubmitOrder",service="allocation"} 1)"));
+  // promtool's lint of the exposition (naming conventions, types, help).
+  const std::string path = ::testing::TempDir() + "/allocation_metrics_" + std::to_string(getpid()) + ".txt";
+  FILE* f = fopen(path.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  fputs(text.c_str(), f);
+  fclose(f);
+  const std::string cmd = absl::StrCat(FL_PROMTOOL, " check metrics < ", path, " 2>&1");
+  FILE* pipe = popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char buf[512];
+  std::string out;
+  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
+  EXPECT_EQ(pclose(pipe), 0) << out;
+  unlink(path.c_str());
+}
+
+// The real binary: serves, then exits 0 on SIGTERM.
+TEST(AllocationBinaryTest, StopsGracefullyOnSigterm) {
+  const std::string map = std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json";
+  const std::string db = ::testing::TempDir() + "/allocation_binary_" + std::to_string(getpid()) + ".db";
+  std::vector<std::string> args = {FL_ALLOCATION_BINARY, "--map", map, "--db", db, "--listen", "127.0.0.1:0",
+                                   "--metrics_listen", "127.0.0.1:0", "--log_level", "warn"};
+  std::vector<char*> argv;
+  for (std::string& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  ASSERT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ), 0);
+  absl::SleepFor(absl::Milliseconds(500));
+  ASSERT_EQ(kill(pid, SIGTERM), 0);
+  int status = 0;
+  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
+  EXPECT_EQ(WEXITSTATUS(status), 0);
+  EXPECT_EQ(access(db.c_str(), F_OK), 0) << "the database was not created";
+  for (const char* suffix : {"", "-wal", "-shm"}) unlink((db + suffix).c_str());
+}
+
+TEST(AllocationBinaryTest, MissingMapIsAnError) {
+  const std::string cmd = absl::StrCat(FL_ALLOCATION_BINARY, " --listen 127.0.0.1:0 --db :memory: 2>&1");
+  FILE* pipe = popen(cmd.c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char buf[512];
+  std::string out;
+  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
+  const int status = pclose(pipe);
+  EXPECT_EQ(WEXITSTATUS(status), 1);
+  EXPECT_THAT(out, HasSubstr("--map is required"));
+}
+
+}  // namespace
+}  // namespace forklane::services::allocation
