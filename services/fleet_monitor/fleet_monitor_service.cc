@@ -1,0 +1,363 @@
+#include "services/fleet_monitor/fleet_monitor_service.h"
+
+#include <chrono>
+
+#include "absl/strings/str_cat.h"
+#include "core/common/time.h"
+#include "services/common/grpc_status.h"
+#include "services/fleet_monitor/convert.h"
+#include "spdlog/spdlog.h"
+
+namespace forklane::services::fleet_monitor {
+namespace {
+
+namespace routing_v1 = ::forklane::routing::v1;
+
+constexpr size_t kEventsKept = 1024;
+
+fleet_v1::ForkliftState StateToProto(fleet::ForkliftState state) {
+  switch (state) {
+    case fleet::ForkliftState::kIdle: return fleet_v1::FORKLIFT_STATE_IDLE;
+    case fleet::ForkliftState::kMoving: return fleet_v1::FORKLIFT_STATE_MOVING;
+    case fleet::ForkliftState::kRerouting: return fleet_v1::FORKLIFT_STATE_REROUTING;
+    case fleet::ForkliftState::kOutOfService: return fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE;
+  }
+  return fleet_v1::FORKLIFT_STATE_UNSPECIFIED;
+}
+
+std::unique_ptr<grpc::ClientContext> CallContext() {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  return ctx;
+}
+
+}  // namespace
+
+FleetMonitorService::FleetMonitorService(const map::WarehouseMap& map, const fleet::Clock& clock,
+                                         fleet::MonitorConfig config, Metrics& metrics,
+                                         std::shared_ptr<routing_v1::Routing::StubInterface> routing)
+    : map_(map), clock_(clock), metrics_(metrics), routing_(std::move(routing)), monitor_(map, config) {
+  prometheus::Registry& r = metrics.registry();
+  forklifts_ = &prometheus::BuildGauge()
+                    .Name("forklane_fleet_forklifts")
+                    .Help("Forklifts known to the fleet monitor, by state.")
+                    .Register(r);
+  for (auto s : {fleet::ForkliftState::kIdle, fleet::ForkliftState::kMoving, fleet::ForkliftState::kRerouting,
+                 fleet::ForkliftState::kOutOfService}) {
+    forklifts_->Add({{"state", std::string(fleet::ForkliftStateName(s))}});
+  }
+  reroutes_ = &prometheus::BuildCounter()
+                   .Name("forklane_fleet_reroutes_total")
+                   .Help("Status 1 decisions: a forklift late, blocked or facing an obstacle was replanned.")
+                   .Register(r)
+                   .Add({});
+  alerts_ = &prometheus::BuildCounter()
+                 .Name("forklane_fleet_alerts_total")
+                 .Help("Status 2 decisions: operator alerts, the forklift taken out of service.")
+                 .Register(r)
+                 .Add({});
+  reports_ = &prometheus::BuildCounter()
+                  .Name("forklane_fleet_progress_reports_total")
+                  .Help("Progress reports received from forklifts.")
+                  .Register(r)
+                  .Add({});
+}
+
+FleetMonitorService::~FleetMonitorService() { Stop(); }
+
+void FleetMonitorService::Stop() {
+  {
+    absl::MutexLock lock(&events_mu_);
+    stopped_ = true;
+  }
+  absl::MutexLock lock(&mu_);
+  for (auto& [id, session] : sessions_) session->context->TryCancel();
+}
+
+void FleetMonitorService::UpdateGauges() {
+  absl::flat_hash_map<std::string, int> counts;
+  for (const fleet::ForkliftSnapshot& s : monitor_.Snapshot()) ++counts[std::string(fleet::ForkliftStateName(s.state))];
+  for (auto s : {fleet::ForkliftState::kIdle, fleet::ForkliftState::kMoving, fleet::ForkliftState::kRerouting,
+                 fleet::ForkliftState::kOutOfService}) {
+    const std::string name(fleet::ForkliftStateName(s));
+    forklifts_->Add({{"state", name}}).Set(counts[name]);
+  }
+}
+
+fleet_v1::ForkliftStatus FleetMonitorService::StatusOf(const fleet::ForkliftSnapshot& s) const {
+  fleet_v1::ForkliftStatus status;
+  status.set_forklift_id(s.id);
+  status.set_state(StateToProto(s.state));
+  if (s.position) {
+    status.mutable_pose()->set_x(s.position->x);
+    status.mutable_pose()->set_y(s.position->y);
+  }
+  status.set_last_report_s(TicksToSeconds(s.last_seen));
+  status.set_lateness_s(s.lateness_s);
+  const auto session = sessions_.find(s.id);
+  if (session != sessions_.end()) *status.mutable_route() = session->second->route;
+  return status;
+}
+
+void FleetMonitorService::Publish(fleet_v1::FleetEvent event) {
+  absl::MutexLock lock(&events_mu_);
+  events_.push_back(std::move(event));
+  if (events_.size() > kEventsKept) events_.pop_front();
+  ++events_published_;
+}
+
+absl::Status FleetMonitorService::SendRoute(const std::string& id, const common_v1::Route& route) {
+  std::shared_ptr<Session> session;
+  {
+    absl::MutexLock lock(&mu_);
+    const auto it = sessions_.find(id);
+    if (it == sessions_.end()) return absl::NotFoundError(absl::StrCat("forklift '", id, "' is not connected"));
+    session = it->second;
+    session->route = route;
+  }
+  fleet_v1::MonitorMessage message;
+  *message.mutable_route() = route;
+  absl::MutexLock lock(&session->write_mu);
+  if (!session->stream->Write(message)) {
+    return absl::UnavailableError(absl::StrCat("forklift '", id, "': its stream is closed"));
+  }
+  return absl::OkStatus();
+}
+
+void FleetMonitorService::Act(const std::string& id, const fleet::Decision& decision) {
+  fleet_v1::FleetEvent event;
+  event.set_time_s(TicksToSeconds(clock_.Now()));
+  event.set_forklift_id(id);
+  switch (decision.status) {
+    case fleet::TaskStatus::kOk:
+      return;
+    case fleet::TaskStatus::kDone: {
+      absl::ReaderMutexLock lock(&mu_);
+      for (const fleet::ForkliftSnapshot& s : monitor_.Snapshot()) {
+        if (s.id == id) *event.mutable_status() = StatusOf(s);
+      }
+      break;
+    }
+    case fleet::TaskStatus::kReroute: {
+      reroutes_->Increment();
+      spdlog::info("reroute forklift={} reason=\"{}\"", id, decision.reason);
+      if (routing_ == nullptr) break;
+      routing_v1::ReplanRequest request;
+      request.set_forklift_id(id);
+      request.set_node(map_.node(decision.replan_from).id);
+      request.set_time_s(TicksToSeconds(clock_.Now()));
+      request.set_has_heading(decision.heading_deg.has_value());
+      request.set_heading_deg(decision.heading_deg.value_or(0.0));
+      request.set_next_stop(decision.next_stop);
+      if (decision.faulty_arc) {
+        const map::Arc& arc = map_.arc(*decision.faulty_arc);
+        request.mutable_faulty_arc()->set_from(map_.node(arc.from).id);
+        request.mutable_faulty_arc()->set_to(map_.node(arc.to).id);
+      }
+      routing_v1::ReplanResponse response;
+      const grpc::Status s = routing_->Replan(CallContext().get(), request, &response);
+      if (s.ok() && response.outcome() == routing_v1::PLAN_OUTCOME_FEASIBLE) {
+        absl::StatusOr<routing::Route> route = RouteFromProto(map_, response.route());
+        if (route.ok()) {
+          absl::MutexLock lock(&mu_);
+          (void)monitor_.AssignRoute(id, *route);
+        }
+        (void)SendRoute(id, response.route());
+        absl::ReaderMutexLock lock(&mu_);
+        for (const fleet::ForkliftSnapshot& snap : monitor_.Snapshot()) {
+          if (snap.id == id) *event.mutable_status() = StatusOf(snap);
+        }
+        break;
+      }
+      // Routing could not move it: the operator must.
+      event.set_alert(absl::StrCat("forklift ", id, " cannot be rerouted (",
+                                   s.ok() ? response.reason() : s.error_message(), "): ", decision.reason));
+      alerts_->Increment();
+      break;
+    }
+    case fleet::TaskStatus::kOperator: {
+      alerts_->Increment();
+      spdlog::warn("operator alert forklift={} reason=\"{}\"", id, decision.reason);
+      event.set_alert(absl::StrCat("forklift ", id, " out of service: ", decision.reason));
+      if (routing_ != nullptr) {
+        routing_v1::ReleaseForkliftRequest release;
+        release.set_forklift_id(id);
+        routing_v1::ReleaseForkliftResponse released;
+        (void)routing_->ReleaseForklift(CallContext().get(), release, &released);
+      }
+      break;
+    }
+  }
+  {
+    absl::MutexLock lock(&mu_);
+    UpdateGauges();
+  }
+  Publish(std::move(event));
+}
+
+absl::Status FleetMonitorService::Handle(const std::string& id, const fleet_v1::Progress& progress) {
+  fleet::ProgressReport report;
+  report.time = progress.time_s() > 0 ? SecondsToTicks(progress.time_s()) : clock_.Now();
+  report.x = progress.pose().x();
+  report.y = progress.pose().y();
+  if (!progress.reached_node().empty()) {
+    const std::optional<map::NodeIndex> node = map_.FindNode(progress.reached_node());
+    if (!node) return absl::NotFoundError(absl::StrCat("reached_node '", progress.reached_node(), "' is not in the map"));
+    report.reached_node = *node;
+  }
+  switch (progress.problem()) {
+    case fleet_v1::PROBLEM_EXCEEDED_TIME: report.problem = fleet::Problem::kExceededTime; break;
+    case fleet_v1::PROBLEM_BLOCKED_ARC: {
+      report.problem = fleet::Problem::kBlockedArc;
+      const std::optional<map::NodeIndex> a = map_.FindNode(progress.blocked_arc().from());
+      const std::optional<map::NodeIndex> b = map_.FindNode(progress.blocked_arc().to());
+      if (!a || !b) return absl::NotFoundError("blocked_arc: unknown node");
+      report.arc_from = *a;
+      report.arc_to = *b;
+      break;
+    }
+    case fleet_v1::PROBLEM_OBSTACLE: report.problem = fleet::Problem::kObstacle; break;
+    case fleet_v1::PROBLEM_FAULT: report.problem = fleet::Problem::kFault; break;
+    default: break;
+  }
+  report.mission_done = progress.route_done();
+  reports_->Increment();
+  absl::StatusOr<fleet::Decision> decision;
+  {
+    absl::MutexLock lock(&mu_);
+    decision = monitor_.Report(id, report);
+  }
+  if (!decision.ok()) return decision.status();
+  spdlog::debug("decision forklift={} status={} reason=\"{}\"", id,
+                std::string(fleet::TaskStatusName(decision->status)), decision->reason);
+  Act(id, *decision);
+  return absl::OkStatus();
+}
+
+grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* stream) {
+  RpcScope rpc(metrics_, "Connect");
+  fleet_v1::ForkliftMessage first;
+  if (!stream->Read(&first) || !first.has_hello() || first.hello().forklift_id().empty()) {
+    return rpc.Done(ToGrpcStatus(
+        absl::InvalidArgumentError("the first message of a stream must be a Hello naming the forklift")));
+  }
+  const std::string id = first.hello().forklift_id();
+  const std::optional<map::NodeIndex> node = map_.FindNode(first.hello().node());
+  if (!node) {
+    return rpc.Done(ToGrpcStatus(absl::NotFoundError(
+        absl::StrCat("hello.node: node '", first.hello().node(), "' is not in map '", map_.name(), "'"))));
+  }
+  auto session = std::make_shared<Session>();
+  session->stream = stream;
+  session->context = context;
+  {
+    absl::MutexLock lock(&mu_);
+    if (sessions_.contains(id)) {
+      return rpc.Done(ToGrpcStatus(absl::AlreadyExistsError(absl::StrCat("forklift '", id, "' is already connected"))));
+    }
+    absl::Status registered = monitor_.Register(id, clock_.Now());
+    if (registered.code() == absl::StatusCode::kAlreadyExists) {  // back after a lost link
+      (void)monitor_.Remove(id);
+      registered = monitor_.Register(id, clock_.Now());
+    }
+    if (!registered.ok()) return rpc.Done(ToGrpcStatus(registered));
+    sessions_[id] = session;
+    UpdateGauges();
+  }
+  if (routing_ != nullptr) {
+    routing_v1::RegisterForkliftRequest request;
+    request.set_forklift_id(id);
+    request.set_node(first.hello().node());
+    request.set_time_s(TicksToSeconds(clock_.Now()));
+    request.set_has_heading(true);
+    request.set_heading_deg(first.hello().pose().heading_deg());
+    routing_v1::RegisterForkliftResponse response;
+    const grpc::Status s = routing_->RegisterForklift(CallContext().get(), request, &response);
+    if (!s.ok() && s.error_code() != grpc::StatusCode::ALREADY_EXISTS) {
+      spdlog::warn("routing registration failed forklift={} code={} message=\"{}\"", id, s.error_code(),
+                   s.error_message());
+    }
+  }
+  spdlog::info("forklift connected forklift={} node={}", id, first.hello().node());
+  fleet_v1::ForkliftMessage message;
+  while (stream->Read(&message)) {
+    if (!message.has_progress()) continue;
+    if (absl::Status s = Handle(id, message.progress()); !s.ok()) {
+      spdlog::debug("progress rejected forklift={} error=\"{}\"", id, std::string(s.message()));
+    }
+  }
+  {
+    absl::MutexLock lock(&mu_);
+    const auto it = sessions_.find(id);
+    if (it != sessions_.end() && it->second == session) sessions_.erase(it);
+  }
+  spdlog::info("forklift disconnected forklift={}", id);
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status FleetMonitorService::Dispatch(grpc::ServerContext*, const fleet_v1::DispatchRequest* request,
+                                           fleet_v1::DispatchResponse*) {
+  RpcScope rpc(metrics_, "Dispatch");
+  const std::string& id = request->route().forklift_id();
+  if (id.empty()) return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("route.forklift_id: required")));
+  absl::StatusOr<routing::Route> route = RouteFromProto(map_, request->route());
+  if (!route.ok()) return rpc.Done(ToGrpcStatus(route.status()));
+  {
+    absl::MutexLock lock(&mu_);
+    if (!sessions_.contains(id)) {
+      return rpc.Done(ToGrpcStatus(absl::NotFoundError(absl::StrCat("forklift '", id, "' is not connected"))));
+    }
+    if (absl::Status s = monitor_.AssignRoute(id, *route); !s.ok()) return rpc.Done(ToGrpcStatus(s));
+    UpdateGauges();
+  }
+  return rpc.Done(ToGrpcStatus(SendRoute(id, request->route())));
+}
+
+grpc::Status FleetMonitorService::ListForklifts(grpc::ServerContext*, const fleet_v1::ListForkliftsRequest*,
+                                                fleet_v1::ListForkliftsResponse* response) {
+  RpcScope rpc(metrics_, "ListForklifts");
+  absl::ReaderMutexLock lock(&mu_);
+  for (const fleet::ForkliftSnapshot& s : monitor_.Snapshot()) *response->add_forklifts() = StatusOf(s);
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status FleetMonitorService::WatchFleet(grpc::ServerContext* context, const fleet_v1::WatchFleetRequest*,
+                                             grpc::ServerWriter<fleet_v1::FleetEvent>* writer) {
+  RpcScope rpc(metrics_, "WatchFleet");
+  int64_t seen = 0;
+  {
+    absl::MutexLock lock(&events_mu_);
+    seen = events_published_;
+  }
+  while (!context->IsCancelled()) {
+    std::vector<fleet_v1::FleetEvent> batch;
+    {
+      absl::MutexLock lock(&events_mu_);
+      auto ready = [this, seen]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(events_mu_) {
+        return stopped_ || events_published_ > seen;
+      };
+      events_mu_.AwaitWithTimeout(absl::Condition(&ready), absl::Milliseconds(200));
+      if (stopped_) break;
+      const int64_t first_kept = events_published_ - static_cast<int64_t>(events_.size());
+      for (int64_t i = std::max(seen, first_kept); i < events_published_; ++i) {
+        batch.push_back(events_[static_cast<size_t>(i - first_kept)]);
+      }
+      seen = events_published_;
+    }
+    for (const fleet_v1::FleetEvent& e : batch) {
+      if (!writer->Write(e)) return rpc.Done(grpc::Status::OK);
+    }
+  }
+  return rpc.Done(grpc::Status::OK);
+}
+
+void FleetMonitorService::CheckSilence() {
+  std::vector<fleet::ForkliftDecision> silent;
+  {
+    absl::MutexLock lock(&mu_);
+    silent = monitor_.CheckSilence(clock_.Now());
+  }
+  for (const fleet::ForkliftDecision& d : silent) Act(d.forklift, d.decision);
+}
+
+}  // namespace forklane::services::fleet_monitor

@@ -1,0 +1,96 @@
+// The fleet monitor service (forklane.fleet.v1.FleetMonitor, proto/forklane/
+// fleet/v1/fleet_monitor_service.proto): one bidirectional stream per
+// forklift; progress goes into the core's ProgressMonitor, whose decisions
+// (the paper's status 0/1/2) the service acts on: status 1 asks routing to
+// replan (Steps 5-6) and sends the new route down the stream; status 2 takes
+// the forklift out of service and raises an operator alert. State changes and
+// alerts fan out to WatchFleet subscribers.
+//
+// Metrics: forklane_fleet_forklifts{state} (gauge),
+// forklane_fleet_reroutes_total, forklane_fleet_alerts_total,
+// forklane_fleet_progress_reports_total.
+#ifndef FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_
+#define FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_
+
+#include <deque>
+#include <memory>
+#include <string>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/synchronization/mutex.h"
+#include "core/fleet/clock.h"
+#include "core/fleet/progress_monitor.h"
+#include "core/map/warehouse_map.h"
+#include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
+#include "forklane/routing/v1/routing_service.grpc.pb.h"
+#include "services/common/metrics.h"
+
+namespace forklane::services::fleet_monitor {
+
+namespace fleet_v1 = ::forklane::fleet::v1;
+namespace common_v1 = ::forklane::common::v1;
+
+class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
+ public:
+  // `routing` may be null (then status 1 is reported but no route replanned).
+  // `map`, `clock` and `metrics` must outlive the service.
+  FleetMonitorService(const map::WarehouseMap& map, const fleet::Clock& clock,
+                      fleet::MonitorConfig config, Metrics& metrics,
+                      std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing);
+  ~FleetMonitorService() override;
+
+  grpc::Status Connect(grpc::ServerContext* context,
+                       grpc::ServerReaderWriter<fleet_v1::MonitorMessage, fleet_v1::ForkliftMessage>* stream)
+      override;
+  grpc::Status Dispatch(grpc::ServerContext* context, const fleet_v1::DispatchRequest* request,
+                        fleet_v1::DispatchResponse* response) override;
+  grpc::Status ListForklifts(grpc::ServerContext* context, const fleet_v1::ListForkliftsRequest* request,
+                             fleet_v1::ListForkliftsResponse* response) override;
+  grpc::Status WatchFleet(grpc::ServerContext* context, const fleet_v1::WatchFleetRequest* request,
+                          grpc::ServerWriter<fleet_v1::FleetEvent>* writer) override;
+
+  // Takes silent forklifts out of service (status 2); call it periodically.
+  void CheckSilence();
+  // Ends every stream (Connect and WatchFleet) so that a shutdown can drain.
+  void Stop();
+
+ private:
+  using Stream = grpc::ServerReaderWriter<fleet_v1::MonitorMessage, fleet_v1::ForkliftMessage>;
+  struct Session {
+    Stream* stream = nullptr;
+    grpc::ServerContext* context = nullptr;
+    absl::Mutex write_mu;
+    common_v1::Route route;  // the last route sent
+  };
+
+  absl::Status Handle(const std::string& id, const fleet_v1::Progress& progress);
+  void Act(const std::string& id, const fleet::Decision& decision) ABSL_LOCKS_EXCLUDED(mu_);
+  absl::Status SendRoute(const std::string& id, const common_v1::Route& route) ABSL_LOCKS_EXCLUDED(mu_);
+  void Publish(fleet_v1::FleetEvent event) ABSL_LOCKS_EXCLUDED(events_mu_);
+  fleet_v1::ForkliftStatus StatusOf(const fleet::ForkliftSnapshot& snapshot) const
+      ABSL_SHARED_LOCKS_REQUIRED(mu_);
+  void UpdateGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+
+  const map::WarehouseMap& map_;
+  const fleet::Clock& clock_;
+  Metrics& metrics_;
+  std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing_;
+
+  mutable absl::Mutex mu_;
+  fleet::ProgressMonitor monitor_ ABSL_GUARDED_BY(mu_);
+  absl::flat_hash_map<std::string, std::shared_ptr<Session>> sessions_ ABSL_GUARDED_BY(mu_);
+
+  absl::Mutex events_mu_;
+  std::deque<fleet_v1::FleetEvent> events_ ABSL_GUARDED_BY(events_mu_);  // recent, bounded
+  int64_t events_published_ ABSL_GUARDED_BY(events_mu_) = 0;
+  bool stopped_ ABSL_GUARDED_BY(events_mu_) = false;
+
+  prometheus::Family<prometheus::Gauge>* forklifts_;
+  prometheus::Counter* reroutes_;
+  prometheus::Counter* alerts_;
+  prometheus::Counter* reports_;
+};
+
+}  // namespace forklane::services::fleet_monitor
+
+#endif  // FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_

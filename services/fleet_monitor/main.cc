@@ -1,0 +1,95 @@
+// forklane-fleet-monitor: the fleet monitor service. One bidirectional stream
+// per forklift; compares progress with the planned time windows; reroutes
+// (status 1, through the routing service) or takes a forklift out of service
+// (status 2); streams fleet events. Stops gracefully on SIGTERM/SIGINT.
+#include <atomic>
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include "absl/flags/flag.h"
+#include "absl/strings/str_cat.h"
+#include "core/common/cli.h"
+#include "core/fleet/clock.h"
+#include "core/map/map_json.h"
+#include "grpcpp/create_channel.h"
+#include "services/common/logging.h"
+#include "services/common/metrics.h"
+#include "services/common/server_runner.h"
+#include "services/fleet_monitor/fleet_monitor_service.h"
+#include "spdlog/spdlog.h"
+
+ABSL_FLAG(std::string, listen, "0.0.0.0:50054", "gRPC listen address, host:port");
+ABSL_FLAG(std::string, metrics_listen, "0.0.0.0:9104", "Prometheus /metrics listen address, host:port");
+ABSL_FLAG(std::string, map, "", "Warehouse map: JSON (docs/map-format.md) or a MovingAI .map grid");
+ABSL_FLAG(std::string, routing, "", "Routing service address, host:port (empty: no rerouting)");
+ABSL_FLAG(double, time_scale, 1.0, "Warehouse seconds per wall-clock second");
+ABSL_FLAG(double, lateness_tolerance, 5.0, "Warehouse seconds a forklift may be late before a reroute");
+ABSL_FLAG(double, silence_timeout, 10.0, "Warehouse seconds of silence before status 2");
+ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
+ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
+
+namespace {
+
+int Fail(const absl::Status& status) {
+  std::cerr << "forklane-fleet-monitor: " << status.message() << "\n";
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace svc = forklane::services;
+  svc::BlockTerminationSignals();
+  forklane::cli::ParseFlags(argc, argv, "forklane-fleet-monitor",
+                            "the fleet monitor: watches every forklift against its time windows.\n\n"
+                            "  forklane-fleet-monitor --map sim/scenarios/paper-warehouse.json --routing 127.0.0.1:50052",
+                            "services/fleet_monitor");
+  if (absl::Status s = svc::InitLogging("fleet", absl::GetFlag(FLAGS_log_level)); !s.ok()) return Fail(s);
+  if (absl::GetFlag(FLAGS_map).empty()) return Fail(absl::InvalidArgumentError("--map is required (see --help)"));
+  absl::StatusOr<forklane::map::WarehouseMap> warehouse = forklane::map::LoadMapFile(absl::GetFlag(FLAGS_map));
+  if (!warehouse.ok()) return Fail(warehouse.status());
+  absl::StatusOr<forklane::fleet::ScaledSystemClock> clock =
+      forklane::fleet::ScaledSystemClock::Create(absl::GetFlag(FLAGS_time_scale));
+  if (!clock.ok()) return Fail(absl::InvalidArgumentError(absl::StrCat("--time_scale: ", clock.status().message())));
+  forklane::fleet::MonitorConfig config;
+  if (!(absl::GetFlag(FLAGS_lateness_tolerance) >= 0) || !(absl::GetFlag(FLAGS_silence_timeout) > 0)) {
+    return Fail(absl::InvalidArgumentError("--lateness_tolerance must be >= 0 and --silence_timeout > 0"));
+  }
+  config.lateness_tolerance = forklane::DurationToTicksCeil(absl::GetFlag(FLAGS_lateness_tolerance));
+  config.silence_timeout = forklane::DurationToTicksCeil(absl::GetFlag(FLAGS_silence_timeout));
+
+  std::shared_ptr<forklane::routing::v1::Routing::StubInterface> routing;
+  if (!absl::GetFlag(FLAGS_routing).empty()) {
+    grpc::ChannelArguments args;
+    args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 10000);
+    args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 5000);
+    routing = forklane::routing::v1::Routing::NewStub(grpc::CreateCustomChannel(
+        absl::GetFlag(FLAGS_routing), grpc::InsecureChannelCredentials(), args));
+  }
+  svc::Metrics metrics("fleet_monitor");
+  if (absl::Status s = metrics.Expose(absl::GetFlag(FLAGS_metrics_listen)); !s.ok()) return Fail(s);
+  svc::fleet_monitor::FleetMonitorService service(*warehouse, *clock, config, metrics, routing);
+  absl::StatusOr<std::unique_ptr<svc::ServerRunner>> server =
+      svc::ServerRunner::Start({absl::GetFlag(FLAGS_listen), {"forklane.fleet.v1.FleetMonitor"}}, {&service});
+  if (!server.ok()) return Fail(server.status());
+  (*server)->SetServing(true);
+  spdlog::info("serving map={} grpc_port={} metrics_port={} routing={}", warehouse->name(), (*server)->port(),
+               metrics.port(), absl::GetFlag(FLAGS_routing).empty() ? "none" : absl::GetFlag(FLAGS_routing));
+  std::atomic<bool> running{true};
+  std::thread silence([&] {
+    while (running.load()) {
+      service.CheckSilence();
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+  });
+  const int signal = svc::WaitForTerminationSignal();
+  spdlog::info("shutting down signal={}", signal);
+  running = false;
+  silence.join();
+  (*server)->SetServing(false);
+  service.Stop();
+  (*server)->Shutdown(absl::Seconds(absl::GetFlag(FLAGS_drain_seconds)));
+  spdlog::info("stopped");
+  return 0;
+}

@@ -1,0 +1,292 @@
+// The fleet monitor over real gRPC on loopback, wired to a real routing
+// service: forklift streams, dispatch, status 1 (a late forklift is replanned
+// by routing and gets its new route down the stream), status 2 (a fault or
+// silence raises an alert and takes the forklift out), fleet events, metrics.
+#include <sys/wait.h>
+
+#include <cstdio>
+#include <memory>
+#include <string>
+
+#include "absl/strings/str_cat.h"
+#include "absl/synchronization/notification.h"
+#include "core/map/map_json.h"
+#include "gmock/gmock.h"
+#include "grpcpp/create_channel.h"
+#include "gtest/gtest.h"
+#include "httplib.h"
+#include "services/common/metrics.h"
+#include "services/common/server_runner.h"
+#include "services/fleet_monitor/fleet_monitor_service.h"
+#include "services/routing/routing_service.h"
+#include "tests/testing/fake_clock.h"
+
+namespace forklane::services::fleet_monitor {
+namespace {
+
+using ::testing::HasSubstr;
+namespace routing_v1 = ::forklane::routing::v1;
+
+class FleetMonitorServiceTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    absl::StatusOr<map::WarehouseMap> m =
+        map::LoadMapJson(std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json");
+    ASSERT_TRUE(m.ok()) << m.status();
+    map_ = std::make_unique<map::WarehouseMap>(std::move(*m));
+    routing_metrics_ = std::make_unique<Metrics>("routing");
+    routing_service_ = std::make_unique<routing::RoutingService>(*map_, map::MotionModel{}, *routing_metrics_);
+    auto routing_server = ServerRunner::Start({"127.0.0.1:0", {}}, {routing_service_.get()});
+    ASSERT_TRUE(routing_server.ok());
+    routing_server_ = std::move(*routing_server);
+    routing_server_->SetServing(true);
+    routing_ = routing_v1::Routing::NewStub(
+        grpc::CreateChannel(routing_server_->target(), grpc::InsecureChannelCredentials()));
+
+    metrics_ = std::make_unique<Metrics>("fleet_monitor");
+    ASSERT_TRUE(metrics_->Expose("127.0.0.1:0").ok());
+    fleet::MonitorConfig config;
+    config.lateness_tolerance = 5 * kTicksPerSecond;
+    config.silence_timeout = 10 * kTicksPerSecond;
+    std::shared_ptr<routing_v1::Routing::StubInterface> peer = routing_v1::Routing::NewStub(
+        grpc::CreateChannel(routing_server_->target(), grpc::InsecureChannelCredentials()));
+    service_ = std::make_unique<FleetMonitorService>(*map_, clock_, config, *metrics_, peer);
+    auto server = ServerRunner::Start({"127.0.0.1:0", {"forklane.fleet.v1.FleetMonitor"}}, {service_.get()});
+    ASSERT_TRUE(server.ok());
+    server_ = std::move(*server);
+    server_->SetServing(true);
+    stub_ = fleet_v1::FleetMonitor::NewStub(grpc::CreateChannel(server_->target(), grpc::InsecureChannelCredentials()));
+  }
+  void TearDown() override {
+    if (service_) service_->Stop();
+    if (server_) server_->Shutdown(absl::Seconds(1));
+    if (routing_server_) routing_server_->Shutdown(absl::Seconds(1));
+  }
+
+  static std::unique_ptr<grpc::ClientContext> Ctx() {
+    auto ctx = std::make_unique<grpc::ClientContext>();
+    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    return ctx;
+  }
+
+  // A simulated forklift's end of the stream.
+  struct Link {
+    std::unique_ptr<grpc::ClientContext> ctx;
+    std::unique_ptr<grpc::ClientReaderWriter<fleet_v1::ForkliftMessage, fleet_v1::MonitorMessage>> stream;
+  };
+  Link Connect(const std::string& id, const std::string& node) {
+    Link link;
+    link.ctx = Ctx();
+    link.stream = stub_->Connect(link.ctx.get());
+    fleet_v1::ForkliftMessage hello;
+    hello.mutable_hello()->set_forklift_id(id);
+    hello.mutable_hello()->set_node(node);
+    link.stream->Write(hello);
+    return link;
+  }
+  // Waits until the monitor lists `id` and routing knows it (the monitor
+  // registers a connecting forklift with routing).
+  bool WaitListed(const std::string& id) {
+    for (int i = 0; i < 100; ++i) {
+      fleet_v1::ListForkliftsResponse resp;
+      bool listed = false;
+      if (stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &resp).ok()) {
+        for (const auto& f : resp.forklifts()) listed = listed || f.forklift_id() == id;
+      }
+      routing_v1::GetRouteRequest get;
+      get.set_forklift_id(id);
+      routing_v1::GetRouteResponse route;
+      if (listed && routing_->GetRoute(Ctx().get(), get, &route).ok()) return true;
+      absl::SleepFor(absl::Milliseconds(20));
+    }
+    return false;
+  }
+  routing_v1::PlanMissionResponse PlanMission(const std::string& id, std::vector<std::string> stations) {
+    routing_v1::PlanMissionRequest req;
+    req.set_forklift_id(id);
+    req.set_mode(routing_v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS);
+    req.set_start_time_s(TicksToSeconds(clock_.Now()));  // it registered now
+    for (const std::string& s : stations) req.add_stops()->set_station(s);
+    routing_v1::PlanMissionResponse resp;
+    EXPECT_TRUE(routing_->PlanMission(Ctx().get(), req, &resp).ok());
+    return resp;
+  }
+  void Progress(Link& link, double time_s, const std::string& reached, fleet_v1::Problem problem = fleet_v1::PROBLEM_NONE) {
+    fleet_v1::ForkliftMessage m;
+    m.mutable_progress()->set_time_s(time_s);
+    m.mutable_progress()->set_reached_node(reached);
+    m.mutable_progress()->set_problem(problem);
+    const std::optional<map::NodeIndex> n = map_->FindNode(reached);
+    if (n) {
+      m.mutable_progress()->mutable_pose()->set_x(map_->node(*n).x);
+      m.mutable_progress()->mutable_pose()->set_y(map_->node(*n).y);
+    }
+    ASSERT_TRUE(link.stream->Write(m));
+  }
+  std::string Scrape() {
+    httplib::Client client("127.0.0.1", metrics_->port());
+    httplib::Result res = client.Get("/metrics");
+    return res && res->status == 200 ? res->body : "";
+  }
+
+  testing::FakeClock clock_{1000};
+  std::unique_ptr<map::WarehouseMap> map_;
+  std::unique_ptr<Metrics> routing_metrics_;
+  std::unique_ptr<routing::RoutingService> routing_service_;
+  std::unique_ptr<ServerRunner> routing_server_;
+  std::unique_ptr<routing_v1::Routing::Stub> routing_;
+  std::unique_ptr<Metrics> metrics_;
+  std::unique_ptr<FleetMonitorService> service_;
+  std::unique_ptr<ServerRunner> server_;
+  std::unique_ptr<fleet_v1::FleetMonitor::Stub> stub_;
+};
+
+TEST_F(FleetMonitorServiceTest, StreamMustStartWithHello) {
+  auto ctx = Ctx();
+  auto stream = stub_->Connect(ctx.get());
+  fleet_v1::ForkliftMessage m;
+  m.mutable_progress()->set_time_s(1);
+  stream->Write(m);
+  stream->WritesDone();
+  EXPECT_EQ(stream->Finish().error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+}
+
+TEST_F(FleetMonitorServiceTest, UnknownNodeAndDuplicateConnectionAreRefused) {
+  Link bad = Connect("F9", "nowhere");
+  bad.stream->WritesDone();
+  EXPECT_EQ(bad.stream->Finish().error_code(), grpc::StatusCode::NOT_FOUND);
+  Link first = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  Link second = Connect("F1", "D2");
+  second.stream->WritesDone();
+  EXPECT_EQ(second.stream->Finish().error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  first.stream->WritesDone();
+  EXPECT_TRUE(first.stream->Finish().ok());
+}
+
+TEST_F(FleetMonitorServiceTest, DispatchedRouteGoesDownTheStream) {
+  Link link = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));  // registered with routing too
+  routing_v1::PlanMissionResponse plan = PlanMission("F1", {"A-01", "depot-1"});
+  ASSERT_EQ(plan.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE) << plan.reason();
+  fleet_v1::DispatchRequest dispatch;
+  *dispatch.mutable_route() = plan.route();
+  fleet_v1::DispatchResponse dispatched;
+  ASSERT_TRUE(stub_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
+  fleet_v1::MonitorMessage got;
+  ASSERT_TRUE(link.stream->Read(&got));
+  ASSERT_TRUE(got.has_route());
+  EXPECT_EQ(got.route().waypoints_size(), plan.route().waypoints_size());
+  // Unknown forklift: NOT_FOUND.
+  dispatch.mutable_route()->set_forklift_id("ghost");
+  EXPECT_EQ(stub_->Dispatch(Ctx().get(), dispatch, &dispatched).error_code(), grpc::StatusCode::NOT_FOUND);
+  link.stream->WritesDone();
+  EXPECT_TRUE(link.stream->Finish().ok());
+}
+
+// Status 1: late beyond the tolerance, the forklift is replanned by routing
+// and the new route comes down its stream; the event is published.
+TEST_F(FleetMonitorServiceTest, LateForkliftIsReroutedThroughRouting) {
+  auto watch_ctx = Ctx();
+  auto watch = stub_->WatchFleet(watch_ctx.get(), fleet_v1::WatchFleetRequest());
+  Link link = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  routing_v1::PlanMissionResponse plan = PlanMission("F1", {"A-01", "depot-1"});
+  ASSERT_EQ(plan.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE);
+  fleet_v1::DispatchRequest dispatch;
+  *dispatch.mutable_route() = plan.route();
+  fleet_v1::DispatchResponse dispatched;
+  ASSERT_TRUE(stub_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
+  fleet_v1::MonitorMessage first;
+  ASSERT_TRUE(link.stream->Read(&first));
+  // It has not reached the next node long after it should have (it names no
+  // node: D1 is also where its route ends, so naming it would mean "done").
+  const double due = plan.route().waypoints(1).arrive_s();
+  clock_.AdvanceSeconds(due + 30);
+  Progress(link, due + 30, "");
+  fleet_v1::MonitorMessage rerouted;
+  ASSERT_TRUE(link.stream->Read(&rerouted));
+  ASSERT_TRUE(rerouted.has_route());
+  ASSERT_GE(rerouted.route().waypoints_size(), 2);
+  EXPECT_EQ(rerouted.route().waypoints(0).node(), "D1");
+  EXPECT_GE(rerouted.route().waypoints(1).arrive_s(), due + 30);
+  fleet_v1::FleetEvent event;
+  ASSERT_TRUE(watch->Read(&event));
+  EXPECT_EQ(event.forklift_id(), "F1");
+  EXPECT_TRUE(event.has_status());
+  EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_reroutes_total 1"));
+  watch_ctx->TryCancel();
+  link.stream->WritesDone();
+  EXPECT_TRUE(link.stream->Finish().ok());
+}
+
+// Status 2: a fault calls the operator; the forklift is out of service in the
+// monitor and in routing.
+TEST_F(FleetMonitorServiceTest, FaultRaisesAnAlertAndTakesTheForkliftOut) {
+  auto watch_ctx = Ctx();
+  auto watch = stub_->WatchFleet(watch_ctx.get(), fleet_v1::WatchFleetRequest());
+  Link link = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  Progress(link, 2.0, "D1", fleet_v1::PROBLEM_FAULT);
+  fleet_v1::FleetEvent event;
+  ASSERT_TRUE(watch->Read(&event));
+  EXPECT_THAT(event.alert(), HasSubstr("F1 out of service"));
+  fleet_v1::ListForkliftsResponse list;
+  ASSERT_TRUE(stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
+  ASSERT_EQ(list.forklifts_size(), 1);
+  EXPECT_EQ(list.forklifts(0).state(), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
+  routing_v1::GetRouteRequest get;
+  get.set_forklift_id("F1");
+  routing_v1::GetRouteResponse route;
+  EXPECT_EQ(routing_->GetRoute(Ctx().get(), get, &route).error_code(), grpc::StatusCode::NOT_FOUND);
+  const std::string metrics = Scrape();
+  EXPECT_THAT(metrics, HasSubstr("forklane_fleet_alerts_total 1"));
+  EXPECT_THAT(metrics, HasSubstr(R"(forklane_fleet_forklifts{state="out_of_service"} 1)"));
+  watch_ctx->TryCancel();
+  link.stream->WritesDone();
+  EXPECT_TRUE(link.stream->Finish().ok());
+}
+
+TEST_F(FleetMonitorServiceTest, SilentForkliftIsTakenOutOnce) {
+  Link link = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  clock_.AdvanceSeconds(11);
+  service_->CheckSilence();
+  service_->CheckSilence();
+  EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_alerts_total 1"));
+  link.stream->WritesDone();
+  EXPECT_TRUE(link.stream->Finish().ok());
+}
+
+TEST_F(FleetMonitorServiceTest, MetricsPassPromtool) {
+  Link link = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  const std::string text = Scrape();
+  ASSERT_THAT(text, HasSubstr(R"(forklane_fleet_forklifts{state="idle"} 1)"));
+  const std::string path = ::testing::TempDir() + "/fleet_metrics.txt";
+  FILE* f = fopen(path.c_str(), "w");
+  ASSERT_NE(f, nullptr);
+  fputs(text.c_str(), f);
+  fclose(f);
+  FILE* pipe = popen(absl::StrCat(FL_PROMTOOL, " check metrics < ", path, " 2>&1").c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char buf[512];
+  std::string out;
+  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
+  EXPECT_EQ(pclose(pipe), 0) << out;
+  link.stream->WritesDone();
+  EXPECT_TRUE(link.stream->Finish().ok());
+}
+
+TEST(FleetMonitorBinaryTest, MissingMapIsAnError) {
+  FILE* pipe = popen(absl::StrCat(FL_FLEET_MONITOR_BINARY, " --listen 127.0.0.1:0 2>&1").c_str(), "r");
+  ASSERT_NE(pipe, nullptr);
+  char buf[512];
+  std::string out;
+  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
+  EXPECT_EQ(WEXITSTATUS(pclose(pipe)), 1);
+  EXPECT_THAT(out, HasSubstr("--map is required"));
+}
+
+}  // namespace
+}  // namespace forklane::services::fleet_monitor
