@@ -24,6 +24,7 @@ include(cmake/ForklaneOptions.cmake)
 include(cmake/ForklaneDeps.cmake)
 
 add_subdirectory(core)
+add_subdirectory(sim)
 if(FL_BUILD_SERVICES)
   add_subdirectory(proto)
   add_subdirectory(services)

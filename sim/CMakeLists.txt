@@ -1,0 +1,6 @@
+# The forklift simulator's algorithms (no gRPC).
+add_library(fl_sim STATIC
+  route_follower.cc
+)
+target_link_libraries(fl_sim PUBLIC fl_routing fl_map fl_common PRIVATE fl_warnings)
+add_library(forklane::sim ALIAS fl_sim)

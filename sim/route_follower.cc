@@ -1,0 +1,45 @@
+#include "sim/route_follower.h"
+
+#include <algorithm>
+
+namespace forklane::sim {
+
+RouteFollower::RouteFollower(const map::WarehouseMap& map, map::NodeIndex node, double heading_deg)
+    : map_(map), standing_{map.node(node).x, map.node(node).y, heading_deg} {}
+
+void RouteFollower::SetRoute(routing::Route route, Ticks now) {
+  standing_ = At(now).pose;
+  route_ = std::move(route);
+}
+
+FollowState RouteFollower::At(Ticks t) const {
+  FollowState state;
+  state.pose = standing_;
+  const std::vector<routing::RouteStep>& steps = route_.steps;
+  if (steps.empty() || t < steps.front().arrive) return state;
+  // The last step whose arrival is at or before t.
+  const auto it = std::upper_bound(steps.begin(), steps.end(), t,
+                                   [](Ticks time, const routing::RouteStep& s) { return time < s.arrive; });
+  const auto k = static_cast<size_t>(it - steps.begin()) - 1;
+  state.reached_step = static_cast<int>(k);
+  const map::Node& here = map_.node(steps[k].node);
+  state.pose.x = here.x;
+  state.pose.y = here.y;
+  // Heading: the arc it came in on, the one it leaves on once it departs.
+  if (k > 0) state.pose.heading_deg = map::HeadingDeg(map_.node(steps[k - 1].node), here);
+  if (k + 1 == steps.size()) {
+    state.done = true;
+    return state;
+  }
+  const map::Node& next = map_.node(steps[k + 1].node);
+  if (t >= steps[k].depart) {  // on the arc to the next node
+    const Ticks span = steps[k + 1].arrive - steps[k].depart;
+    const double f = span > 0 ? static_cast<double>(t - steps[k].depart) / static_cast<double>(span) : 1.0;
+    state.pose.x = here.x + f * (next.x - here.x);
+    state.pose.y = here.y + f * (next.y - here.y);
+    state.pose.heading_deg = map::HeadingDeg(here, next);
+  }
+  return state;
+}
+
+}  // namespace forklane::sim

@@ -1,0 +1,64 @@
+// -----------------------------------------------------------------------------
+// File: route_follower.h
+// -----------------------------------------------------------------------------
+//
+// The first, ideal forklift of the simulator: it follows its timed route
+// exactly at the planned times (the router's time windows, Vivaldini et al.
+// 2010 Fig. 11), standing at each node during [arrive, depart] and driving
+// each arc at constant speed between depart and the next arrive. Turning
+// happens at the node: the heading changes from the incoming to the outgoing
+// direction during the stay. The on-board stack with kinematics, sensors and
+// localization replaces it in a later version.
+//
+// Invariants: At(t) is continuous in position over the route, equals node k's
+// position during [arrive_k, depart_k], and the route's last node after its
+// last arrival.
+#ifndef FORKLANE_SIM_ROUTE_FOLLOWER_H_
+#define FORKLANE_SIM_ROUTE_FOLLOWER_H_
+
+#include <optional>
+
+#include "core/common/time.h"
+#include "core/map/warehouse_map.h"
+#include "core/routing/route.h"
+
+namespace forklane::sim {
+
+struct Pose {
+  double x = 0.0;            // metres
+  double y = 0.0;            // metres
+  double heading_deg = 0.0;  // counter-clockwise from +x
+};
+
+struct FollowState {
+  Pose pose;
+  // Index of the last route step whose node the forklift has reached (-1
+  // before the first arrival).
+  int reached_step = -1;
+  bool done = false;  // at the last node, after its arrival
+};
+
+class RouteFollower {
+ public:
+  // Stands at `node` with `heading_deg` until it gets a route. `map` must
+  // outlive the follower.
+  RouteFollower(const map::WarehouseMap& map, map::NodeIndex node, double heading_deg);
+
+  // Follows `route` from now on (replacing any earlier one). An empty route
+  // leaves it standing where it is.
+  void SetRoute(routing::Route route, Ticks now);
+  const routing::Route& route() const { return route_; }
+
+  // Where the forklift is at time `t` (t must not go backwards between calls
+  // for reached_step to be meaningful).
+  FollowState At(Ticks t) const;
+
+ private:
+  const map::WarehouseMap& map_;
+  Pose standing_;
+  routing::Route route_;
+};
+
+}  // namespace forklane::sim
+
+#endif  // FORKLANE_SIM_ROUTE_FOLLOWER_H_

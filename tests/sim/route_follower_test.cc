@@ -1,0 +1,61 @@
+#include "sim/route_follower.h"
+
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/testing/map_fixtures.h"
+
+namespace forklane::sim {
+namespace {
+
+// A - B - C along x, 1 m apart; route: A [0,2] s, B [3,5] s, C at 7 s.
+class RouteFollowerTest : public ::testing::Test {
+ protected:
+  RouteFollowerTest() : map_(testing::CorridorMap({"A", "B", "C"})), follower_(map_, 0, 90.0) {
+    routing::Route route;
+    route.steps = {{0, 0, 2000, -1}, {1, 3000, 5000, -1}, {2, 7000, 7000, 0}};
+    route.leg_ends = {2};
+    follower_.SetRoute(route, 0);
+  }
+  map::WarehouseMap map_;
+  RouteFollower follower_;
+};
+
+TEST_F(RouteFollowerTest, StandsAtANodeDuringItsStay) {
+  const FollowState s = follower_.At(1000);
+  EXPECT_DOUBLE_EQ(s.pose.x, 0.0);
+  EXPECT_EQ(s.reached_step, 0);
+  EXPECT_FALSE(s.done);
+  EXPECT_DOUBLE_EQ(s.pose.heading_deg, 90.0);  // still as it started
+  EXPECT_DOUBLE_EQ(follower_.At(4000).pose.x, 1.0);
+  EXPECT_EQ(follower_.At(4000).reached_step, 1);
+}
+
+TEST_F(RouteFollowerTest, DrivesArcsAtConstantSpeed) {
+  const FollowState s = follower_.At(2500);  // half way from A (2 s) to B (3 s)
+  EXPECT_DOUBLE_EQ(s.pose.x, 0.5);
+  EXPECT_DOUBLE_EQ(s.pose.heading_deg, 0.0);
+  EXPECT_EQ(s.reached_step, 0);
+  EXPECT_DOUBLE_EQ(follower_.At(5500).pose.x, 1.25);  // a quarter of B -> C
+}
+
+TEST_F(RouteFollowerTest, IsDoneAtTheLastNode) {
+  const FollowState s = follower_.At(7000);
+  EXPECT_TRUE(s.done);
+  EXPECT_EQ(s.reached_step, 2);
+  EXPECT_DOUBLE_EQ(s.pose.x, 2.0);
+  EXPECT_TRUE(follower_.At(100000).done);
+}
+
+TEST_F(RouteFollowerTest, NewRouteStartsFromWhereItIs) {
+  routing::Route back;
+  back.steps = {{1, 9000, 9000, -1}, {0, 10000, 10000, 0}};
+  back.leg_ends = {1};
+  follower_.SetRoute(back, 8000);  // it stood at C until 8 s
+  const FollowState before = follower_.At(8500);
+  EXPECT_DOUBLE_EQ(before.pose.x, 2.0);
+  EXPECT_EQ(before.reached_step, -1);
+  EXPECT_DOUBLE_EQ(follower_.At(9500).pose.x, 0.5);
+}
+
+}  // namespace
+}  // namespace forklane::sim
