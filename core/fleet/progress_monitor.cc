@@ -135,7 +135,9 @@ absl::Status ProgressMonitor::CheckReport(absl::string_view forklift, const Fork
 void ProgressMonitor::Advance(Forklift& f, const ProgressReport& report) const {
   const std::vector<routing::RouteStep>& steps = f.route.steps;
   size_t target = f.reached;
-  if (report.reached_node) {
+  // Naming the node it already stands on is no progress (a route that comes
+  // back to its start, as to a depot, must not jump to its end).
+  if (report.reached_node && *report.reached_node != steps[f.reached].node) {
     for (size_t k = f.reached + 1; k < steps.size(); ++k) {
       if (steps[k].node == *report.reached_node) {
         target = k;

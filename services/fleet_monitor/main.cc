@@ -16,6 +16,7 @@
 #include "services/common/logging.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
+#include "services/common/warehouse_clock.h"
 #include "services/fleet_monitor/fleet_monitor_service.h"
 #include "spdlog/spdlog.h"
 
@@ -24,6 +25,8 @@ ABSL_FLAG(std::string, metrics_listen, "0.0.0.0:9104", "Prometheus /metrics list
 ABSL_FLAG(std::string, map, "", "Warehouse map: JSON (docs/map-format.md) or a MovingAI .map grid");
 ABSL_FLAG(std::string, routing, "", "Routing service address, host:port (empty: no rerouting)");
 ABSL_FLAG(double, time_scale, 1.0, "Warehouse seconds per wall-clock second");
+ABSL_FLAG(double, clock_epoch, 0.0,
+          "Unix time at which the warehouse clock read 0 (shared by all processes); 0: now");
 ABSL_FLAG(double, lateness_tolerance, 5.0, "Warehouse seconds a forklift may be late before a reroute");
 ABSL_FLAG(double, silence_timeout, 10.0, "Warehouse seconds of silence before status 2");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
@@ -50,8 +53,8 @@ int main(int argc, char** argv) {
   absl::StatusOr<forklane::map::WarehouseMap> warehouse = forklane::map::LoadMapFile(absl::GetFlag(FLAGS_map));
   if (!warehouse.ok()) return Fail(warehouse.status());
   absl::StatusOr<forklane::fleet::ScaledSystemClock> clock =
-      forklane::fleet::ScaledSystemClock::Create(absl::GetFlag(FLAGS_time_scale));
-  if (!clock.ok()) return Fail(absl::InvalidArgumentError(absl::StrCat("--time_scale: ", clock.status().message())));
+      svc::MakeWarehouseClock(absl::GetFlag(FLAGS_time_scale), absl::GetFlag(FLAGS_clock_epoch));
+  if (!clock.ok()) return Fail(clock.status());
   forklane::fleet::MonitorConfig config;
   if (!(absl::GetFlag(FLAGS_lateness_tolerance) >= 0) || !(absl::GetFlag(FLAGS_silence_timeout) > 0)) {
     return Fail(absl::InvalidArgumentError("--lateness_tolerance must be >= 0 and --silence_timeout > 0"));

@@ -280,6 +280,20 @@ TEST_F(ProgressMonitorTest, SkippingAheadIsAccepted) {
   EXPECT_THAT(d.heading_deg, Optional(0.0));
 }
 
+// Regression (found with the forklift simulator): a route that comes back to
+// its start, as a mission does to its depot, must not jump to its end when the
+// forklift names the node it is standing on.
+TEST_F(ProgressMonitorTest, NamingTheNodeItStandsOnIsNoProgress) {
+  routing::Route round_trip;
+  round_trip.steps = {{kA, 0, 2 * kS, -1}, {kB, 12 * kS, 12 * kS, 0}, {kA, 22 * kS, 22 * kS, 1}};
+  round_trip.leg_ends = {1, 2};
+  ASSERT_THAT(monitor_.AssignRoute("F1", round_trip), IsOk());
+  EXPECT_EQ(SendAt(1, 0, 0, kA).status, TaskStatus::kOk);
+  EXPECT_EQ(SnapshotOf("F1").next_step, 1);
+  EXPECT_EQ(SendAt(12, 10, 0, kB).status, TaskStatus::kOk);
+  EXPECT_EQ(SendAt(22, 0, 0, kA).status, TaskStatus::kDone);
+}
+
 TEST_F(ProgressMonitorTest, StandingWithinToleranceOfTheNextNodeReachesIt) {
   EXPECT_EQ(SendAt(10, 10.4, 0.2).status, TaskStatus::kOk);
   EXPECT_EQ(SnapshotOf("F1").next_step, 2);

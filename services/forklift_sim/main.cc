@@ -1,0 +1,74 @@
+// forklane-forklift: one simulated forklift (first version: it follows its
+// routes exactly at the planned times). Connects to the fleet monitor, reports
+// progress, and stops cleanly on SIGTERM/SIGINT.
+#include <iostream>
+#include <string>
+#include <thread>
+
+#include "absl/flags/flag.h"
+#include "absl/strings/str_cat.h"
+#include "core/common/cli.h"
+#include "core/map/map_json.h"
+#include "services/common/logging.h"
+#include "services/common/server_runner.h"
+#include "services/common/warehouse_clock.h"
+#include "services/forklift_sim/forklift_agent.h"
+#include "spdlog/spdlog.h"
+
+ABSL_FLAG(std::string, id, "", "This forklift's id (unique in the fleet)");
+ABSL_FLAG(std::string, fleet, "127.0.0.1:50054", "Fleet monitor address, host:port");
+ABSL_FLAG(std::string, map, "", "Warehouse map: JSON (docs/map-format.md) or a MovingAI .map grid");
+ABSL_FLAG(std::string, node, "", "Node where the forklift stands at start");
+ABSL_FLAG(double, heading, 0.0, "Its heading there, degrees counter-clockwise from +x");
+ABSL_FLAG(double, time_scale, 1.0, "Warehouse seconds per wall-clock second");
+ABSL_FLAG(double, clock_epoch, 0.0, "Unix time at which the warehouse clock read 0; 0: now");
+ABSL_FLAG(double, report_hz, 10.0, "Progress reports per wall-clock second");
+ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
+
+namespace {
+
+int Fail(const absl::Status& status) {
+  std::cerr << "forklane-forklift: " << status.message() << "\n";
+  return 1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  namespace svc = forklane::services;
+  svc::BlockTerminationSignals();
+  forklane::cli::ParseFlags(argc, argv, "forklane-forklift",
+                            "one simulated forklift, linked to the fleet monitor.\n\n"
+                            "  forklane-forklift --id F1 --node D1 --map sim/scenarios/paper-warehouse.json "
+                            "--fleet 127.0.0.1:50054",
+                            "services/forklift_sim");
+  if (absl::Status s = svc::InitLogging("forklift", absl::GetFlag(FLAGS_log_level)); !s.ok()) return Fail(s);
+  if (absl::GetFlag(FLAGS_id).empty()) return Fail(absl::InvalidArgumentError("--id is required"));
+  if (absl::GetFlag(FLAGS_map).empty()) return Fail(absl::InvalidArgumentError("--map is required"));
+  absl::StatusOr<forklane::map::WarehouseMap> warehouse = forklane::map::LoadMapFile(absl::GetFlag(FLAGS_map));
+  if (!warehouse.ok()) return Fail(warehouse.status());
+  const std::optional<forklane::map::NodeIndex> node = warehouse->FindNode(absl::GetFlag(FLAGS_node));
+  if (!node) {
+    return Fail(absl::NotFoundError(absl::StrCat("--node: node '", absl::GetFlag(FLAGS_node), "' is not in map '",
+                                                 warehouse->name(), "'")));
+  }
+  if (!(absl::GetFlag(FLAGS_report_hz) > 0.0) || absl::GetFlag(FLAGS_report_hz) > 1000.0) {
+    return Fail(absl::InvalidArgumentError("--report_hz must be in (0, 1000]"));
+  }
+  absl::StatusOr<forklane::fleet::ScaledSystemClock> clock =
+      svc::MakeWarehouseClock(absl::GetFlag(FLAGS_time_scale), absl::GetFlag(FLAGS_clock_epoch));
+  if (!clock.ok()) return Fail(clock.status());
+  svc::forklift_sim::AgentConfig config;
+  config.id = absl::GetFlag(FLAGS_id);
+  config.fleet_address = absl::GetFlag(FLAGS_fleet);
+  config.start = *node;
+  config.heading_deg = absl::GetFlag(FLAGS_heading);
+  config.report_period = absl::Seconds(1.0 / absl::GetFlag(FLAGS_report_hz));
+  svc::forklift_sim::ForkliftAgent agent(*warehouse, *clock, config);
+  std::thread run([&agent] { agent.Run(); });
+  const int signal = svc::WaitForTerminationSignal();
+  spdlog::info("stopping signal={}", signal);
+  agent.Stop();
+  run.join();
+  return 0;
+}

@@ -1,0 +1,176 @@
+// The simulated forklift binary against a real fleet monitor and a real
+// routing service on loopback, all on one warehouse clock at 20x: it follows a
+// dispatched mission to the end (status 0, done, never rerouted), and when it
+// is killed the monitor notices the silence and raises the alert (status 2).
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/time/clock.h"
+#include "core/map/map_json.h"
+#include "gmock/gmock.h"
+#include "grpcpp/create_channel.h"
+#include "gtest/gtest.h"
+#include "services/common/metrics.h"
+#include "services/common/server_runner.h"
+#include "services/common/warehouse_clock.h"
+#include "services/fleet_monitor/fleet_monitor_service.h"
+#include "services/routing/routing_service.h"
+#include "prometheus/text_serializer.h"
+#include "absl/strings/str_format.h"
+
+extern char** environ;
+
+namespace forklane::services {
+namespace {
+
+namespace fleet_v1 = ::forklane::fleet::v1;
+namespace routing_v1 = ::forklane::routing::v1;
+constexpr double kScale = 20.0;
+
+std::unique_ptr<grpc::ClientContext> Ctx(int seconds = 10) {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(seconds));
+  return ctx;
+}
+
+class ForkliftSimTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    epoch_ = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count() - 1.0;
+    absl::StatusOr<fleet::ScaledSystemClock> clock = MakeWarehouseClock(kScale, epoch_);
+    ASSERT_TRUE(clock.ok()) << clock.status();
+    clock_ = std::make_unique<fleet::ScaledSystemClock>(*clock);
+    absl::StatusOr<map::WarehouseMap> m =
+        map::LoadMapJson(std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json");
+    ASSERT_TRUE(m.ok());
+    map_ = std::make_unique<map::WarehouseMap>(std::move(*m));
+    routing_metrics_ = std::make_unique<Metrics>("routing");
+    routing_service_ = std::make_unique<routing::RoutingService>(*map_, map::MotionModel{}, *routing_metrics_);
+    auto rs = ServerRunner::Start({"127.0.0.1:0", {}}, {routing_service_.get()});
+    ASSERT_TRUE(rs.ok());
+    routing_server_ = std::move(*rs);
+    routing_ = routing_v1::Routing::NewStub(grpc::CreateChannel(routing_server_->target(), grpc::InsecureChannelCredentials()));
+    fleet_metrics_ = std::make_unique<Metrics>("fleet_monitor");
+    fleet::MonitorConfig config;  // 5 s lateness tolerance, 10 s silence (warehouse time)
+    std::shared_ptr<routing_v1::Routing::StubInterface> peer =
+        routing_v1::Routing::NewStub(grpc::CreateChannel(routing_server_->target(), grpc::InsecureChannelCredentials()));
+    fleet_service_ = std::make_unique<fleet_monitor::FleetMonitorService>(*map_, *clock_, config, *fleet_metrics_, peer);
+    auto fs = ServerRunner::Start({"127.0.0.1:0", {}}, {fleet_service_.get()});
+    ASSERT_TRUE(fs.ok());
+    fleet_server_ = std::move(*fs);
+    fleet_ = fleet_v1::FleetMonitor::NewStub(grpc::CreateChannel(fleet_server_->target(), grpc::InsecureChannelCredentials()));
+  }
+  void TearDown() override {
+    StopForklift(SIGTERM);
+    if (fleet_service_) fleet_service_->Stop();
+    if (fleet_server_) fleet_server_->Shutdown(absl::Seconds(1));
+    if (routing_server_) routing_server_->Shutdown(absl::Seconds(1));
+  }
+
+  void StartForklift(const std::string& id, const std::string& node) {
+    std::vector<std::string> args = {FL_FORKLIFT_BINARY, "--id", id, "--node", node, "--map",
+                                     std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json",
+                                     "--fleet", fleet_server_->target(), "--time_scale", absl::StrCat(kScale),
+                                     "--clock_epoch", absl::StrFormat("%.6f", epoch_), "--report_hz", "20",
+                                     "--log_level", "warn"};
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    ASSERT_EQ(posix_spawn(&pid_, argv[0], nullptr, nullptr, argv.data(), environ), 0);
+  }
+  int StopForklift(int sig) {
+    if (pid_ <= 0) return -1;
+    kill(pid_, sig);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    pid_ = 0;
+    return status;
+  }
+  // Waits (wall time) until the monitor lists `id` in `state`.
+  bool WaitState(const std::string& id, fleet_v1::ForkliftState state, absl::Duration limit) {
+    const absl::Time end = absl::Now() + limit;
+    while (absl::Now() < end) {
+      fleet_v1::ListForkliftsResponse list;
+      if (fleet_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok()) {
+        for (const auto& f : list.forklifts()) {
+          if (f.forklift_id() == id && f.state() == state) return true;
+        }
+      }
+      absl::SleepFor(absl::Milliseconds(25));
+    }
+    return false;
+  }
+
+  double epoch_ = 0;
+  pid_t pid_ = 0;
+  std::unique_ptr<fleet::ScaledSystemClock> clock_;
+  std::unique_ptr<map::WarehouseMap> map_;
+  std::unique_ptr<Metrics> routing_metrics_;
+  std::unique_ptr<routing::RoutingService> routing_service_;
+  std::unique_ptr<ServerRunner> routing_server_;
+  std::unique_ptr<routing_v1::Routing::Stub> routing_;
+  std::unique_ptr<Metrics> fleet_metrics_;
+  std::unique_ptr<fleet_monitor::FleetMonitorService> fleet_service_;
+  std::unique_ptr<ServerRunner> fleet_server_;
+  std::unique_ptr<fleet_v1::FleetMonitor::Stub> fleet_;
+};
+
+TEST_F(ForkliftSimTest, FollowsADispatchedMissionToTheEndOnTime) {
+  StartForklift("F1", "D1");
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  routing_v1::PlanMissionRequest req;
+  req.set_forklift_id("F1");
+  req.set_mode(routing_v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS);
+  req.set_start_time_s(TicksToSeconds(clock_->Now()) + 2.0);
+  req.add_stops()->set_station("A-01");
+  req.add_stops()->set_station("depot-1");
+  routing_v1::PlanMissionResponse plan;
+  ASSERT_TRUE(routing_->PlanMission(Ctx().get(), req, &plan).ok());
+  ASSERT_EQ(plan.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE) << plan.reason();
+  fleet_v1::DispatchRequest dispatch;
+  *dispatch.mutable_route() = plan.route();
+  fleet_v1::DispatchResponse dispatched;
+  ASSERT_TRUE(fleet_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_MOVING, absl::Seconds(5)));
+  // The mission takes this long in warehouse time; at 20x, a twentieth.
+  const double mission_s = plan.route().waypoints(plan.route().waypoints_size() - 1).arrive_s() - req.start_time_s();
+  EXPECT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(mission_s / kScale + 5)))
+      << "the mission did not finish";
+  const std::string metrics = prometheus::TextSerializer().Serialize(fleet_metrics_->registry().Collect());
+  EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_reroutes_total 0"));
+  EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_alerts_total 0"));
+  const int status = StopForklift(SIGTERM);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+}
+
+TEST_F(ForkliftSimTest, KilledForkliftIsTakenOutOfServiceWithAnAlert) {
+  auto watch_ctx = Ctx(30);
+  auto watch = fleet_->WatchFleet(watch_ctx.get(), fleet_v1::WatchFleetRequest());
+  StartForklift("F1", "D1");
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  StopForklift(SIGKILL);
+  // 10 s of warehouse silence is half a second at 20x; the check runs on demand here.
+  const absl::Time end = absl::Now() + absl::Seconds(5);
+  bool out = false;
+  while (!out && absl::Now() < end) {
+    fleet_service_->CheckSilence();
+    out = WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE, absl::Milliseconds(100));
+  }
+  ASSERT_TRUE(out);
+  fleet_v1::FleetEvent event;
+  bool alerted = false;
+  while (!alerted && watch->Read(&event)) alerted = !event.alert().empty();
+  EXPECT_TRUE(alerted);
+  EXPECT_THAT(event.alert(), ::testing::HasSubstr("F1"));
+  watch_ctx->TryCancel();
+}
+
+}  // namespace
+}  // namespace forklane::services
