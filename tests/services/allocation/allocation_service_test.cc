@@ -23,6 +23,8 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/create_channel.h"
 #include "gtest/gtest.h"
+#include "tests/testing/free_port.h"
+#include "tests/testing/wait_serving.h"
 #include "httplib.h"
 #include "services/allocation/allocation_service.h"
 #include "services/allocation/order_store.h"
@@ -582,15 +584,16 @@ TEST_F(AllocationServiceTest, MetricsCountWhatHappenedAndPassPromtool) {
 // The real binary: serves, then exits 0 on SIGTERM.
 TEST(AllocationBinaryTest, StopsGracefullyOnSigterm) {
   const std::string map = std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json";
+  const std::string listen = absl::StrCat("127.0.0.1:", forklane::testing::FreePort());
   const std::string db = ::testing::TempDir() + "/allocation_binary_" + std::to_string(getpid()) + ".db";
-  std::vector<std::string> args = {FL_ALLOCATION_BINARY, "--map", map, "--db", db, "--listen", "127.0.0.1:0",
+  std::vector<std::string> args = {FL_ALLOCATION_BINARY, "--map", map, "--db", db, "--listen", listen,
                                    "--metrics_listen", "127.0.0.1:0", "--log_level", "warn"};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid = 0;
   ASSERT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ), 0);
-  absl::SleepFor(absl::Milliseconds(500));
+  EXPECT_TRUE(forklane::testing::WaitServing(listen)) << "the server did not come up on " << listen;
   ASSERT_EQ(kill(pid, SIGTERM), 0);
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);

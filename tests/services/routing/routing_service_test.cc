@@ -22,6 +22,8 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/create_channel.h"
 #include "gtest/gtest.h"
+#include "tests/testing/free_port.h"
+#include "tests/testing/wait_serving.h"
 #include "httplib.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
@@ -328,14 +330,15 @@ TEST_F(RoutingServiceTest, MetricsCountWhatHappenedAndPassPromtool) {
 // The real binary: serves, then exits 0 on SIGTERM.
 TEST(RoutingBinaryTest, StopsGracefullyOnSigterm) {
   const std::string map = std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json";
-  std::vector<std::string> args = {FL_ROUTING_BINARY, "--map", map, "--listen", "127.0.0.1:0",
+  const std::string listen = absl::StrCat("127.0.0.1:", forklane::testing::FreePort());
+  std::vector<std::string> args = {FL_ROUTING_BINARY, "--map", map, "--listen", listen,
                                    "--metrics_listen", "127.0.0.1:0", "--log_level", "warn"};
   std::vector<char*> argv;
   for (std::string& a : args) argv.push_back(a.data());
   argv.push_back(nullptr);
   pid_t pid = 0;
   ASSERT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ), 0);
-  absl::SleepFor(absl::Milliseconds(500));
+  EXPECT_TRUE(forklane::testing::WaitServing(listen)) << "the server did not come up on " << listen;
   ASSERT_EQ(kill(pid, SIGTERM), 0);
   int status = 0;
   ASSERT_EQ(waitpid(pid, &status, 0), pid);
