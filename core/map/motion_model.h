@@ -12,7 +12,10 @@
 #include <limits>
 
 #include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/string_view.h"
 
 namespace forklane::map {
 
@@ -54,6 +57,19 @@ struct MotionModel {
 
   bool turns_are_free() const { return std::isinf(turn_rate_dps); }
 };
+
+// Parses a turn rate as given on a command line: a number > 0 (deg/s), or
+// "inf" / "infinity" (turning takes no time). kInvalidArgument otherwise; the
+// caller prefixes the message with the flag or field it came from.
+inline absl::StatusOr<double> ParseTurnRate(absl::string_view text) {
+  if (text == "inf" || text == "infinity") return std::numeric_limits<double>::infinity();
+  double v = 0.0;
+  if (!absl::SimpleAtod(text, &v) || !(v > 0.0)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("expected a turn rate > 0 (deg/s) or 'inf', got '", text, "'"));
+  }
+  return v;
+}
 
 }  // namespace forklane::map
 

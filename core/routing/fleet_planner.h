@@ -162,6 +162,12 @@ class FleetPlanner {
   void UnblockNode(map::NodeIndex node) { blockages_.nodes.erase(node); }
   const Blockages& blockages() const { return blockages_; }
 
+  // Turn-free travel time of a mission from `start` through `stops`, service
+  // included: the lower bound of its completion time (the priority rules sort
+  // by it; benchmarks add it up). An unreachable leg counts as a very long
+  // time (kForever / 1024), so such missions sort as the longest.
+  Ticks MissionLowerBound(map::NodeIndex start, const std::vector<Stop>& stops) const;
+
   // The plan of the whole fleet in the exchange format, forklifts in
   // registration order. Forklifts whose last planning failed carry the reason.
   plan::Plan ExportPlan() const;
@@ -197,7 +203,6 @@ class FleetPlanner {
   std::vector<OwnerId> OthersHolding(map::NodeIndex node, Ticks from, OwnerId f) const;
   std::optional<double> ArrivalHeading(const Route& route, size_t step,
                                        std::optional<double> start_heading) const;
-  Ticks MissionLowerBound(map::NodeIndex start, const std::vector<Stop>& stops) const;
 
   const map::WarehouseMap& map_;
   map::MotionModel motion_;

@@ -215,12 +215,11 @@ std::shared_ptr<const std::vector<uint32_t>> SippPlanner::TimeToGoal(NodeIndex g
   return table;
 }
 
-bool SippPlanner::Reachable(NodeIndex from, NodeIndex to, const Blockages& blockages) const {
-  if (blockages.empty()) {
-    return (*TimeToGoal(to))[static_cast<size_t>(from)] != kUnreachableTime;
-  }
-  return ComputeTimeToGoal(map_, arc_ticks_, uniform_arcs_, to, blockages)[static_cast<size_t>(from)] !=
-         kUnreachableTime;
+std::shared_ptr<const std::vector<uint32_t>> SippPlanner::TimeToGoal(NodeIndex goal,
+                                                                      const Blockages& blockages) const {
+  if (blockages.empty()) return TimeToGoal(goal);
+  return std::make_shared<const std::vector<uint32_t>>(
+      ComputeTimeToGoal(map_, arc_ticks_, uniform_arcs_, goal, blockages));
 }
 
 absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
@@ -266,10 +265,14 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
       return result;
     }
   }
-  // Each stop must be reachable from the previous one.
+  // Travel times to every stop (the A* potential), which also tell whether
+  // each stop can be reached from the previous one.
+  const size_t num_stops = request.stops.size();
+  std::vector<std::shared_ptr<const std::vector<uint32_t>>> to_stop;
+  for (size_t s = 0; s < num_stops; ++s) to_stop.push_back(TimeToGoal(request.stops[s].node, blockages));
   NodeIndex from = request.start;
-  for (size_t s = 0; s < request.stops.size(); ++s) {
-    if (!Reachable(from, request.stops[s].node, blockages)) {
+  for (size_t s = 0; s < num_stops; ++s) {
+    if ((*to_stop[s])[static_cast<size_t>(from)] == kUnreachableTime) {
       result.outcome = PlanOutcome::kUnreachable;
       result.reason = absl::StrCat("node '", map_.node(request.stops[s].node).id,
                                    "' cannot be reached from node '", map_.node(from).id, "'",
@@ -278,7 +281,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     }
     from = request.stops[s].node;
   }
-  if (mode == PlannerMode::kShortest) return PlanShortest(request, blockages);
+  if (mode == PlannerMode::kShortest) return PlanShortest(request, blockages, to_stop);
 
   const ResourceId start_r = table.NodeResource(request.start);
   const std::optional<size_t> start_gap = GapAt(table, start_r, request.start_time);
@@ -310,21 +313,9 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     return origin + (rel + step - 1) / step * step;
   };
   const bool track_heading = count_turns || !motion_.turns_are_free();
-  const size_t num_stops = request.stops.size();
 
   // A* potential: travel time to the next stop plus the rest of the chain.
-  std::vector<const std::vector<uint32_t>*> to_stop(num_stops);
-  std::vector<std::shared_ptr<const std::vector<uint32_t>>> owned;
   std::vector<Ticks> suffix(num_stops + 1, 0);
-  for (size_t s = 0; s < num_stops; ++s) {
-    if (blockages.empty()) {
-      owned.push_back(TimeToGoal(request.stops[s].node));
-    } else {
-      owned.push_back(std::make_shared<const std::vector<uint32_t>>(ComputeTimeToGoal(
-          map_, arc_ticks_, uniform_arcs_, request.stops[s].node, blockages)));
-    }
-    to_stop[s] = owned.back().get();
-  }
   for (size_t s = num_stops; s-- > 0;) {
     suffix[s] = request.stops[s].service + suffix[s + 1];
     if (s + 1 < num_stops) {
@@ -529,8 +520,9 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
   return result;
 }
 
-absl::StatusOr<PlanResult> SippPlanner::PlanShortest(const MissionRequest& request,
-                                                     const Blockages& blockages) const {
+absl::StatusOr<PlanResult> SippPlanner::PlanShortest(
+    const MissionRequest& request, const Blockages& blockages,
+    const std::vector<std::shared_ptr<const std::vector<uint32_t>>>& to_stop) const {
   PlanResult result;
   // The path: per leg, follow the travel-time table down to the stop.
   struct PathNode {
@@ -541,18 +533,14 @@ absl::StatusOr<PlanResult> SippPlanner::PlanShortest(const MissionRequest& reque
   std::vector<PathNode> path{{request.start, -1, -1}};
   for (size_t s = 0; s < request.stops.size(); ++s) {
     const NodeIndex goal = request.stops[s].node;
-    const std::shared_ptr<const std::vector<uint32_t>> dist =
-        blockages.empty() ? TimeToGoal(goal)
-                          : std::make_shared<const std::vector<uint32_t>>(ComputeTimeToGoal(
-                                map_, arc_ticks_, uniform_arcs_, goal, blockages));
-    const std::vector<uint32_t>& copy = *dist;
+    const std::vector<uint32_t>& dist = *to_stop[s];
     NodeIndex v = path.back().node;
     while (v != goal) {
-      const uint32_t dv = copy[static_cast<size_t>(v)];
+      const uint32_t dv = dist[static_cast<size_t>(v)];
       bool moved = false;
       for (const map::Move& m : map_.moves_from(v)) {
         if (IsBlocked(blockages, m.arc, m.to)) continue;
-        const uint32_t du = copy[static_cast<size_t>(m.to)];
+        const uint32_t du = dist[static_cast<size_t>(m.to)];
         if (du != kUnreachableTime &&
             du + static_cast<uint32_t>(arc_ticks_[static_cast<size_t>(m.arc)]) == dv) {
           path.push_back({m.to, m.arc, -1});

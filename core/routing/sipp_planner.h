@@ -139,9 +139,12 @@ class SippPlanner {
  private:
   struct DistanceCache;
 
-  absl::StatusOr<PlanResult> PlanShortest(const MissionRequest& request,
-                                          const Blockages& blockages) const;
-  bool Reachable(map::NodeIndex from, map::NodeIndex to, const Blockages& blockages) const;
+  absl::StatusOr<PlanResult> PlanShortest(
+      const MissionRequest& request, const Blockages& blockages,
+      const std::vector<std::shared_ptr<const std::vector<uint32_t>>>& to_stop) const;
+  // As TimeToGoal, avoiding `blockages` (computed afresh when there are any).
+  std::shared_ptr<const std::vector<uint32_t>> TimeToGoal(map::NodeIndex goal,
+                                                          const Blockages& blockages) const;
 
   const map::WarehouseMap& map_;
   map::MotionModel motion_;

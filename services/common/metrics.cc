@@ -10,27 +10,9 @@
 
 namespace forklane::services {
 
-absl::string_view StatusCodeName(grpc::StatusCode code) {
-  switch (code) {
-    case grpc::StatusCode::OK: return "OK";
-    case grpc::StatusCode::CANCELLED: return "CANCELLED";
-    case grpc::StatusCode::UNKNOWN: return "UNKNOWN";
-    case grpc::StatusCode::INVALID_ARGUMENT: return "INVALID_ARGUMENT";
-    case grpc::StatusCode::DEADLINE_EXCEEDED: return "DEADLINE_EXCEEDED";
-    case grpc::StatusCode::NOT_FOUND: return "NOT_FOUND";
-    case grpc::StatusCode::ALREADY_EXISTS: return "ALREADY_EXISTS";
-    case grpc::StatusCode::PERMISSION_DENIED: return "PERMISSION_DENIED";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED: return "RESOURCE_EXHAUSTED";
-    case grpc::StatusCode::FAILED_PRECONDITION: return "FAILED_PRECONDITION";
-    case grpc::StatusCode::ABORTED: return "ABORTED";
-    case grpc::StatusCode::OUT_OF_RANGE: return "OUT_OF_RANGE";
-    case grpc::StatusCode::UNIMPLEMENTED: return "UNIMPLEMENTED";
-    case grpc::StatusCode::INTERNAL: return "INTERNAL";
-    case grpc::StatusCode::UNAVAILABLE: return "UNAVAILABLE";
-    case grpc::StatusCode::DATA_LOSS: return "DATA_LOSS";
-    case grpc::StatusCode::UNAUTHENTICATED: return "UNAUTHENTICATED";
-    default: return "UNKNOWN";
-  }
+std::string StatusCodeName(grpc::StatusCode code) {
+  // absl::StatusCode and grpc::StatusCode share google.rpc.Code's numbering.
+  return absl::StatusCodeToString(static_cast<absl::StatusCode>(code));
 }
 
 Metrics::Metrics(std::string service)
@@ -96,7 +78,7 @@ absl::Status Metrics::Expose(const std::string& address) {
 
 void Metrics::RecordRpc(absl::string_view method, grpc::StatusCode code, double seconds) {
   const std::string m(method);
-  handled_->Add({{"service", service_}, {"method", m}, {"code", std::string(StatusCodeName(code))}})
+  handled_->Add({{"service", service_}, {"method", m}, {"code", StatusCodeName(code)}})
       .Increment();
   handling_
       ->Add({{"service", service_}, {"method", m}},

@@ -74,7 +74,7 @@ class RpcScope {
 
 // The name of a status code as Prometheus labels and logs show it ("OK",
 // "NOT_FOUND", ...).
-absl::string_view StatusCodeName(grpc::StatusCode code);
+std::string StatusCodeName(grpc::StatusCode code);
 
 }  // namespace forklane::services
 

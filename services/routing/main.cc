@@ -6,7 +6,6 @@
 #include <string>
 
 #include "absl/flags/flag.h"
-#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "core/common/cli.h"
 #include "core/map/map_json.h"
@@ -48,12 +47,11 @@ int main(int argc, char** argv) {
   if (absl::GetFlag(FLAGS_map).empty()) return Fail(absl::InvalidArgumentError("--map is required (see --help)"));
   forklane::map::MotionModel motion;
   motion.max_speed_mps = absl::GetFlag(FLAGS_speed);
-  const std::string turn = absl::GetFlag(FLAGS_turn_rate);
-  if (turn == "inf") {
-    motion.turn_rate_dps = std::numeric_limits<double>::infinity();
-  } else if (!absl::SimpleAtod(turn, &motion.turn_rate_dps)) {
-    return Fail(absl::InvalidArgumentError(absl::StrCat("--turn_rate: expected a number or 'inf', got '", turn, "'")));
+  absl::StatusOr<double> turn_rate = forklane::map::ParseTurnRate(absl::GetFlag(FLAGS_turn_rate));
+  if (!turn_rate.ok()) {
+    return Fail(absl::InvalidArgumentError(absl::StrCat("--turn_rate: ", turn_rate.status().message())));
   }
+  motion.turn_rate_dps = *turn_rate;
   motion.load_seconds = absl::GetFlag(FLAGS_load_time);
   motion.unload_seconds = absl::GetFlag(FLAGS_unload_time);
   motion.safety_margin_seconds = absl::GetFlag(FLAGS_margin);

@@ -63,18 +63,9 @@ namespace map = forklane::map;
 namespace plan = forklane::plan;
 namespace routing = forklane::routing;
 
-absl::StatusOr<double> ParseTurnRate(const std::string& text) {
-  if (text == "inf" || text == "infinity") return std::numeric_limits<double>::infinity();
-  double v = 0.0;
-  if (!absl::SimpleAtod(text, &v) || !(v > 0.0)) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("--turn_rate: expected a number > 0 or 'inf', got '", text, "'"));
-  }
-  return v;
-}
-
 struct Loaded {
   std::vector<routing::BatchItem> items;
+  std::vector<map::NodeIndex> starts;  // where each item's forklift starts
   routing::PriorityRule default_priority = routing::PriorityRule::kGivenOrder;
 };
 
@@ -103,6 +94,7 @@ absl::StatusOr<Loaded> AddScenario(const map::WarehouseMap& warehouse, routing::
     routing::Stop stop;
     stop.node = goal;
     loaded.items.push_back({*f, 0, {stop}});
+    loaded.starts.push_back(start);
   }
   return loaded;
 }
@@ -113,9 +105,9 @@ absl::StatusOr<Loaded> AddTasks(const map::WarehouseMap& warehouse, routing::Fle
   Loaded loaded;
   for (const plan::ForkliftTasks& fl : file.forklifts) {
     const Ticks release = forklane::SecondsToTicks(fl.release);
-    FL_ASSIGN_OR_RETURN(routing::OwnerId f,
-                        fleet.AddForklift(fl.id, *warehouse.FindNode(fl.start_node), release,
-                                          fl.heading_deg, release));
+    const map::NodeIndex start = *warehouse.FindNode(fl.start_node);
+    FL_ASSIGN_OR_RETURN(routing::OwnerId f, fleet.AddForklift(fl.id, start, release, fl.heading_deg, release));
+    loaded.starts.push_back(start);
     std::vector<routing::Stop> stops;
     auto station_stop = [&](const std::string& id, plan::Action action) {
       const map::Station* st = warehouse.FindStation(id);
@@ -167,8 +159,8 @@ int Run() {
   }
   map::MotionModel motion;
   motion.max_speed_mps = absl::GetFlag(FLAGS_speed);
-  absl::StatusOr<double> turn_rate = ParseTurnRate(absl::GetFlag(FLAGS_turn_rate));
-  if (!turn_rate.ok()) return fail(turn_rate.status());
+  absl::StatusOr<double> turn_rate = map::ParseTurnRate(absl::GetFlag(FLAGS_turn_rate));
+  if (!turn_rate.ok()) return fail(absl::InvalidArgumentError(absl::StrCat("--turn_rate: ", turn_rate.status().message())));
   motion.turn_rate_dps = *turn_rate;
   motion.load_seconds = absl::GetFlag(FLAGS_load_time);
   motion.unload_seconds = absl::GetFlag(FLAGS_unload_time);
@@ -223,14 +215,8 @@ int Run() {
   result.metrics.turns = report.turns;
 
   double lower_bound = 0.0;
-  for (const routing::BatchItem& item : loaded->items) {
-    map::NodeIndex from = fleet.route(item.forklift).empty()
-                              ? *warehouse->FindNode(result.forklifts[static_cast<size_t>(item.forklift)].waypoints.front().node)
-                              : fleet.route(item.forklift).steps.front().node;
-    for (const routing::Stop& s : item.stops) {
-      lower_bound += forklane::TicksToSeconds((*fleet.planner().TimeToGoal(s.node))[static_cast<size_t>(from)] + s.service);
-      from = s.node;
-    }
+  for (size_t i = 0; i < loaded->items.size(); ++i) {
+    lower_bound += forklane::TicksToSeconds(fleet.MissionLowerBound(loaded->starts[i], loaded->items[i].stops));
   }
   if (!absl::GetFlag(FLAGS_out).empty()) {
     if (absl::Status s = WriteFile(absl::GetFlag(FLAGS_out), plan::PlanToJson(result)); !s.ok()) return fail(s);
