@@ -1,5 +1,4 @@
 add_library(fl_fleet_monitor_service STATIC
-  convert.cc
   fleet_monitor_service.cc
 )
 target_link_libraries(fl_fleet_monitor_service

@@ -5,7 +5,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/common/time.h"
 #include "services/common/grpc_status.h"
-#include "services/fleet_monitor/convert.h"
+#include "services/common/route_proto.h"
 #include "spdlog/spdlog.h"
 
 namespace forklane::services::fleet_monitor {

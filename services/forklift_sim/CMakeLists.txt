@@ -1,6 +1,6 @@
 add_library(fl_forklift_sim STATIC forklift_agent.cc)
 target_link_libraries(fl_forklift_sim
-  PUBLIC fl_proto fl_sim fl_fleet fl_service_common fl_fleet_monitor_service
+  PUBLIC fl_proto fl_sim fl_fleet fl_service_common
   PRIVATE fl_warnings)
 
 add_executable(forklane-forklift main.cc)

@@ -3,7 +3,7 @@
 #include <thread>
 
 #include "grpcpp/create_channel.h"
-#include "services/fleet_monitor/convert.h"
+#include "services/common/route_proto.h"
 #include "spdlog/spdlog.h"
 
 namespace forklane::services::forklift_sim {
@@ -73,7 +73,7 @@ void ForkliftAgent::Session() {
     while (stream->Read(&message)) {
       absl::MutexLock lock(&mu_);
       if (message.has_route()) {
-        absl::StatusOr<routing::Route> route = fleet_monitor::RouteFromProto(map_, message.route());
+        absl::StatusOr<routing::Route> route = RouteFromProto(map_, message.route());
         if (!route.ok()) {
           spdlog::warn("bad route forklift={} error=\"{}\"", config_.id, std::string(route.status().message()));
           continue;

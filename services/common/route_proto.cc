@@ -1,9 +1,9 @@
-#include "services/fleet_monitor/convert.h"
+#include "services/common/route_proto.h"
 
 #include "absl/strings/str_cat.h"
 #include "core/common/time.h"
 
-namespace forklane::services::fleet_monitor {
+namespace forklane::services {
 
 absl::StatusOr<routing::Route> RouteFromProto(const map::WarehouseMap& map,
                                               const ::forklane::common::v1::Route& route) {
@@ -34,4 +34,4 @@ absl::StatusOr<routing::Route> RouteFromProto(const map::WarehouseMap& map,
   return out;
 }
 
-}  // namespace forklane::services::fleet_monitor
+}  // namespace forklane::services
