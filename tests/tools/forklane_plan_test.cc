@@ -15,28 +15,17 @@
 #include "core/plan/plan_json.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/testing/process.h"
 
 namespace forklane {
 namespace {
 
 using ::testing::HasSubstr;
 
-struct CliRun {
-  int exit_code = -1;
-  std::string out;  // stdout and stderr
-};
+using CliRun = ::forklane::testing::CommandResult;
 
 CliRun Plan(const std::string& args) {
-  const std::string cmd = std::string(FL_PLAN_BINARY) + " " + args + " 2>&1";
-  CliRun run;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  if (pipe == nullptr) return run;
-  char buf[4096];
-  size_t n = 0;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) run.out.append(buf, n);
-  const int status = pclose(pipe);
-  run.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return run;
+  return ::forklane::testing::RunCommand(std::string(FL_PLAN_BINARY) + " " + args);
 }
 
 std::map<std::string, std::string> Summary(const std::string& out) {
@@ -60,55 +49,55 @@ std::string TempPath(const std::string& name) {
 
 TEST(ForkliftPlanCliTest, HelpAndVersion) {
   const CliRun help = Plan("--help");
-  EXPECT_EQ(help.exit_code, 0) << help.out;
-  EXPECT_THAT(help.out, HasSubstr("--map"));
-  EXPECT_THAT(help.out, HasSubstr("--scen"));
+  EXPECT_EQ(help.exit_code, 0) << help.output;
+  EXPECT_THAT(help.output, HasSubstr("--map"));
+  EXPECT_THAT(help.output, HasSubstr("--scen"));
   const CliRun version = Plan("--version");
   EXPECT_EQ(version.exit_code, 0);
-  EXPECT_THAT(version.out, HasSubstr("forklane-plan 0."));
+  EXPECT_THAT(version.output, HasSubstr("forklane-plan 0."));
 }
 
 TEST(ForkliftPlanCliTest, MissingMapIsAnError) {
   const CliRun run = Plan("--tasks x.json");
   EXPECT_EQ(run.exit_code, 1);
-  EXPECT_THAT(run.out, HasSubstr("--map is required"));
+  EXPECT_THAT(run.output, HasSubstr("--map is required"));
 }
 
 TEST(ForkliftPlanCliTest, UnknownModeIsNamed) {
   const CliRun run = Plan(kPaper + " --mode fastest");
   EXPECT_EQ(run.exit_code, 1);
-  EXPECT_THAT(run.out, HasSubstr("unknown planner 'fastest'"));
+  EXPECT_THAT(run.output, HasSubstr("unknown planner 'fastest'"));
 }
 
 TEST(ForkliftPlanCliTest, BadTurnRateIsNamed) {
   const CliRun run = Plan(kPaper + " --turn_rate fast");
   EXPECT_EQ(run.exit_code, 1);
-  EXPECT_THAT(run.out, HasSubstr("--turn_rate"));
+  EXPECT_THAT(run.output, HasSubstr("--turn_rate"));
 }
 
 TEST(ForkliftPlanCliTest, NegativeSpeedIsNamed) {
   const CliRun run = Plan(kPaper + " --speed=-1");
   EXPECT_EQ(run.exit_code, 1);
-  EXPECT_THAT(run.out, HasSubstr("max speed"));
+  EXPECT_THAT(run.output, HasSubstr("max speed"));
 }
 
 TEST(ForkliftPlanCliTest, MissingMapFileNamesThePath) {
   const CliRun run = Plan("--map /nonexistent/w.json --tasks t.json");
   EXPECT_EQ(run.exit_code, 1);
-  EXPECT_THAT(run.out, HasSubstr("/nonexistent/w.json"));
+  EXPECT_THAT(run.output, HasSubstr("/nonexistent/w.json"));
 }
 
 TEST(ForkliftPlanCliTest, TooManyAgentsIsAnError) {
   const CliRun run = Plan(kGrid + " --agents 5000");
   EXPECT_EQ(run.exit_code, 1);
-  EXPECT_THAT(run.out, HasSubstr("has only 409 agents"));
+  EXPECT_THAT(run.output, HasSubstr("has only 409 agents"));
 }
 
 TEST(ForkliftPlanCliTest, PaperScenarioDefaultModeIsCompleteAndConflictFree) {
   const std::string out = TempPath("paper.json");
   const CliRun run = Plan(kPaper + " --out " + out);
-  ASSERT_EQ(run.exit_code, 0) << run.out;
-  const auto s = Summary(run.out);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto s = Summary(run.output);
   EXPECT_EQ(s.at("forklifts"), "6");
   EXPECT_EQ(s.at("planned"), "6");
   EXPECT_EQ(s.at("conflicts"), "0");
@@ -125,24 +114,24 @@ TEST(ForkliftPlanCliTest, PaperScenarioDefaultModeIsCompleteAndConflictFree) {
 
 TEST(ForkliftPlanCliTest, PaperScenarioShortestModeCollides) {
   const CliRun run = Plan(kPaper + " --mode shortest");
-  EXPECT_EQ(run.exit_code, 3) << run.out;
-  EXPECT_GT(std::stoi(Summary(run.out).at("conflicts")), 0);
+  EXPECT_EQ(run.exit_code, 3) << run.output;
+  EXPECT_GT(std::stoi(Summary(run.output).at("conflicts")), 0);
 }
 
 TEST(ForkliftPlanCliTest, PaperScenarioManeuversModeTurnsLess) {
   const CliRun tw = Plan(kPaper + " --mode time-windows");
   const CliRun twm = Plan(kPaper);
-  ASSERT_EQ(tw.exit_code, 0) << tw.out;
-  ASSERT_EQ(twm.exit_code, 0) << twm.out;
-  EXPECT_LT(std::stoi(Summary(twm.out).at("turns")), std::stoi(Summary(tw.out).at("turns")));
+  ASSERT_EQ(tw.exit_code, 0) << tw.output;
+  ASSERT_EQ(twm.exit_code, 0) << twm.output;
+  EXPECT_LT(std::stoi(Summary(twm.output).at("turns")), std::stoi(Summary(tw.output).at("turns")));
 }
 
 TEST(ForkliftPlanCliTest, GridScenarioIsClassicMapf) {
   const std::string out = TempPath("grid.json");
   // Flag names take hyphens as well as underscores (--turn-rate).
   const CliRun run = Plan(kGrid + " --agents 100 --turn-rate inf --out " + out);
-  ASSERT_EQ(run.exit_code, 0) << run.out;
-  const auto s = Summary(run.out);
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  const auto s = Summary(run.output);
   EXPECT_EQ(s.at("planned"), "100");
   EXPECT_EQ(s.at("conflicts"), "0");
   EXPECT_GE(std::stod(s.at("sum_of_costs")), std::stod(s.at("lower_bound")));

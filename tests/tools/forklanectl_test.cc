@@ -1,6 +1,5 @@
 // forklanectl health against the real forklane-routing binary.
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 
 #include <cstdio>
@@ -12,53 +11,30 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/testing/free_port.h"
+#include "tests/testing/process.h"
 
-extern char** environ;
 
 namespace {
 
-struct Output {
-  int exit_code = -1;
-  std::string text;
-};
+using Output = ::forklane::testing::CommandResult;
 
 Output Ctl(const std::string& args) {
-  Output out;
-  FILE* pipe = popen((std::string(FL_FORKLANECTL) + " " + args + " 2>&1").c_str(), "r");
-  if (pipe == nullptr) return out;
-  char buf[512];
-  while (fgets(buf, sizeof buf, pipe) != nullptr) out.text += buf;
-  const int status = pclose(pipe);
-  out.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
+  return ::forklane::testing::RunCommand(std::string(FL_FORKLANECTL) + " " + args);
 }
 
 // Starts forklane-routing on a free port; stops it (SIGTERM) on destruction.
 class RoutingProcess {
  public:
-  RoutingProcess() : addr_(absl::StrCat("127.0.0.1:", forklane::testing::FreePort())) {
-    std::vector<std::string> args = {FL_ROUTING_BINARY, "--map",
-                                     std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json",
-                                     "--listen", addr_, "--metrics_listen", "127.0.0.1:0",
-                                     "--log_level", "warn"};
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    if (posix_spawn(&pid_, argv[0], nullptr, nullptr, argv.data(), environ) != 0) pid_ = 0;
-  }
-  ~RoutingProcess() {
-    if (pid_ > 0) {
-      kill(pid_, SIGTERM);
-      int status = 0;
-      waitpid(pid_, &status, 0);
-    }
-  }
+  RoutingProcess()
+      : addr_(absl::StrCat("127.0.0.1:", forklane::testing::FreePort())),
+        process_({FL_ROUTING_BINARY, "--map", std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json",
+                  "--listen", addr_, "--metrics_listen", "127.0.0.1:0", "--log_level", "warn"}) {}
   const std::string& addr() const { return addr_; }
-  bool started() const { return pid_ > 0; }
+  bool started() const { return process_.started(); }
 
  private:
   std::string addr_;
-  pid_t pid_ = 0;
+  forklane::testing::ChildProcess process_;
 };
 
 TEST(ForklanectlTest, HealthIsServingOnceTheServerIsUp) {
@@ -70,25 +46,25 @@ TEST(ForklanectlTest, HealthIsServingOnceTheServerIsUp) {
     if (out.exit_code == 0) break;
     absl::SleepFor(absl::Milliseconds(100));
   }
-  EXPECT_EQ(out.exit_code, 0) << out.text;
-  EXPECT_THAT(out.text, ::testing::HasSubstr("SERVING"));
+  EXPECT_EQ(out.exit_code, 0) << out.output;
+  EXPECT_THAT(out.output, ::testing::HasSubstr("SERVING"));
   const Output named = Ctl("health --addr " + routing.addr() + " --service forklane.routing.v1.Routing");
-  EXPECT_EQ(named.exit_code, 0) << named.text;
+  EXPECT_EQ(named.exit_code, 0) << named.output;
   const Output unknown = Ctl("health --addr " + routing.addr() + " --service no.such.Service");
-  EXPECT_EQ(unknown.exit_code, 1) << unknown.text;
-  EXPECT_THAT(unknown.text, ::testing::HasSubstr("code 5"));  // NOT_FOUND
+  EXPECT_EQ(unknown.exit_code, 1) << unknown.output;
+  EXPECT_THAT(unknown.output, ::testing::HasSubstr("code 5"));  // NOT_FOUND
 }
 
 TEST(ForklanectlTest, NoServerIsAnError) {
   const Output out = Ctl(absl::StrCat("health --timeout 300ms --addr 127.0.0.1:", forklane::testing::FreePort()));
-  EXPECT_EQ(out.exit_code, 1) << out.text;
-  EXPECT_THAT(out.text, ::testing::HasSubstr("health check of 127.0.0.1:"));
+  EXPECT_EQ(out.exit_code, 1) << out.output;
+  EXPECT_THAT(out.output, ::testing::HasSubstr("health check of 127.0.0.1:"));
 }
 
 TEST(ForklanectlTest, UnknownCommandIsAnError) {
   const Output out = Ctl("launch");
   EXPECT_EQ(out.exit_code, 1);
-  EXPECT_THAT(out.text, ::testing::HasSubstr("unknown command 'launch'"));
+  EXPECT_THAT(out.output, ::testing::HasSubstr("unknown command 'launch'"));
   EXPECT_EQ(Ctl("--version").exit_code, 0);
   EXPECT_EQ(Ctl("--help").exit_code, 0);
 }

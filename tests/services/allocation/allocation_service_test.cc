@@ -4,7 +4,6 @@
 // assignment rounds, releasing a forklift, persistence across a restart, the
 // /metrics endpoint (values and promtool's lint) and the binary's exit codes.
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -23,15 +22,15 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/create_channel.h"
 #include "gtest/gtest.h"
-#include "tests/testing/free_port.h"
-#include "tests/testing/wait_serving.h"
-#include "httplib.h"
 #include "services/allocation/allocation_service.h"
 #include "services/allocation/order_store.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
+#include "tests/testing/free_port.h"
+#include "tests/testing/metrics_check.h"
+#include "tests/testing/process.h"
+#include "tests/testing/wait_serving.h"
 
-extern char** environ;
 
 namespace forklane::services::allocation {
 namespace {
@@ -133,11 +132,7 @@ class AllocationServiceTest : public ::testing::Test {
     v1::ReportOrderStateResponse resp;
     return stub_->ReportOrderState(Ctx().get(), req, &resp);
   }
-  std::string Scrape() {
-    httplib::Client client("127.0.0.1", metrics_->port());
-    httplib::Result res = client.Get("/metrics");
-    return res && res->status == 200 ? res->body : "";
-  }
+  std::string Scrape() { return forklane::testing::ScrapeMetrics(metrics_->port()); }
 
   map::MotionModel motion_;
   std::unique_ptr<map::WarehouseMap> map_;
@@ -567,17 +562,8 @@ TEST_F(AllocationServiceTest, MetricsCountWhatHappenedAndPassPromtool) {
       R"(forklane_rpc_server_handled_total{code="NOT_FOUND",method="SubmitOrder",service="allocation"} 1)"));
   // promtool's lint of the exposition (naming conventions, types, help).
   const std::string path = ::testing::TempDir() + "/allocation_metrics_" + std::to_string(getpid()) + ".txt";
-  FILE* f = fopen(path.c_str(), "w");
-  ASSERT_NE(f, nullptr);
-  fputs(text.c_str(), f);
-  fclose(f);
-  const std::string cmd = absl::StrCat(FL_PROMTOOL, " check metrics < ", path, " 2>&1");
-  FILE* pipe = popen(cmd.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  char buf[512];
-  std::string out;
-  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
-  EXPECT_EQ(pclose(pipe), 0) << out;
+  const forklane::testing::CommandResult lint = forklane::testing::PromtoolCheckMetrics(FL_PROMTOOL, text, path);
+  EXPECT_EQ(lint.exit_code, 0) << lint.output;
   unlink(path.c_str());
 }
 
@@ -588,15 +574,10 @@ TEST(AllocationBinaryTest, StopsGracefullyOnSigterm) {
   const std::string db = ::testing::TempDir() + "/allocation_binary_" + std::to_string(getpid()) + ".db";
   std::vector<std::string> args = {FL_ALLOCATION_BINARY, "--map", map, "--db", db, "--listen", listen,
                                    "--metrics_listen", "127.0.0.1:0", "--log_level", "warn"};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ), 0);
+  forklane::testing::ChildProcess server(args);
+  ASSERT_TRUE(server.started());
   EXPECT_TRUE(forklane::testing::WaitServing(listen)) << "the server did not come up on " << listen;
-  ASSERT_EQ(kill(pid, SIGTERM), 0);
-  int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  const int status = server.Stop(SIGTERM);
   ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
   EXPECT_EQ(WEXITSTATUS(status), 0);
   EXPECT_EQ(access(db.c_str(), F_OK), 0) << "the database was not created";
@@ -604,15 +585,10 @@ TEST(AllocationBinaryTest, StopsGracefullyOnSigterm) {
 }
 
 TEST(AllocationBinaryTest, MissingMapIsAnError) {
-  const std::string cmd = absl::StrCat(FL_ALLOCATION_BINARY, " --listen 127.0.0.1:0 --db :memory: 2>&1");
-  FILE* pipe = popen(cmd.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  char buf[512];
-  std::string out;
-  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
-  const int status = pclose(pipe);
-  EXPECT_EQ(WEXITSTATUS(status), 1);
-  EXPECT_THAT(out, HasSubstr("--map is required"));
+  const forklane::testing::CommandResult run = forklane::testing::RunCommand(
+      absl::StrCat(FL_ALLOCATION_BINARY, " --listen 127.0.0.1:0 --db :memory:"));
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_THAT(run.output, HasSubstr("--map is required"));
 }
 
 }  // namespace

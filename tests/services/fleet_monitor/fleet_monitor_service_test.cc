@@ -14,12 +14,13 @@
 #include "gmock/gmock.h"
 #include "grpcpp/create_channel.h"
 #include "gtest/gtest.h"
-#include "httplib.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
 #include "services/fleet_monitor/fleet_monitor_service.h"
 #include "services/routing/routing_service.h"
 #include "tests/testing/fake_clock.h"
+#include "tests/testing/metrics_check.h"
+#include "tests/testing/process.h"
 
 namespace forklane::services::fleet_monitor {
 namespace {
@@ -123,11 +124,7 @@ class FleetMonitorServiceTest : public ::testing::Test {
     }
     ASSERT_TRUE(link.stream->Write(m));
   }
-  std::string Scrape() {
-    httplib::Client client("127.0.0.1", metrics_->port());
-    httplib::Result res = client.Get("/metrics");
-    return res && res->status == 200 ? res->body : "";
-  }
+  std::string Scrape() { return forklane::testing::ScrapeMetrics(metrics_->port()); }
 
   testing::FakeClock clock_{1000};
   std::unique_ptr<map::WarehouseMap> map_;
@@ -263,29 +260,18 @@ TEST_F(FleetMonitorServiceTest, MetricsPassPromtool) {
   ASSERT_TRUE(WaitListed("F1"));
   const std::string text = Scrape();
   ASSERT_THAT(text, HasSubstr(R"(forklane_fleet_forklifts{state="idle"} 1)"));
-  const std::string path = ::testing::TempDir() + "/fleet_metrics.txt";
-  FILE* f = fopen(path.c_str(), "w");
-  ASSERT_NE(f, nullptr);
-  fputs(text.c_str(), f);
-  fclose(f);
-  FILE* pipe = popen(absl::StrCat(FL_PROMTOOL, " check metrics < ", path, " 2>&1").c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  char buf[512];
-  std::string out;
-  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
-  EXPECT_EQ(pclose(pipe), 0) << out;
+  const forklane::testing::CommandResult lint = forklane::testing::PromtoolCheckMetrics(
+      FL_PROMTOOL, text, ::testing::TempDir() + "/fleet_metrics.txt");
+  EXPECT_EQ(lint.exit_code, 0) << lint.output;
   link.stream->WritesDone();
   EXPECT_TRUE(link.stream->Finish().ok());
 }
 
 TEST(FleetMonitorBinaryTest, MissingMapIsAnError) {
-  FILE* pipe = popen(absl::StrCat(FL_FLEET_MONITOR_BINARY, " --listen 127.0.0.1:0 2>&1").c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  char buf[512];
-  std::string out;
-  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
-  EXPECT_EQ(WEXITSTATUS(pclose(pipe)), 1);
-  EXPECT_THAT(out, HasSubstr("--map is required"));
+  const forklane::testing::CommandResult run =
+      forklane::testing::RunCommand(absl::StrCat(FL_FLEET_MONITOR_BINARY, " --listen 127.0.0.1:0"));
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_THAT(run.output, HasSubstr("--map is required"));
 }
 
 }  // namespace

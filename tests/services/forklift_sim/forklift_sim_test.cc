@@ -3,7 +3,6 @@
 // dispatched mission to the end (status 0, done, never rerouted), and when it
 // is killed the monitor notices the silence and raises the alert (status 2).
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 
 #include <chrono>
@@ -12,20 +11,19 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
 #include "core/map/map_json.h"
 #include "gmock/gmock.h"
 #include "grpcpp/create_channel.h"
 #include "gtest/gtest.h"
+#include "prometheus/text_serializer.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
 #include "services/common/warehouse_clock.h"
 #include "services/fleet_monitor/fleet_monitor_service.h"
 #include "services/routing/routing_service.h"
-#include "prometheus/text_serializer.h"
-#include "absl/strings/str_format.h"
-
-extern char** environ;
+#include "tests/testing/process.h"
 
 namespace forklane::services {
 namespace {
@@ -80,19 +78,10 @@ class ForkliftSimTest : public ::testing::Test {
                                      "--fleet", fleet_server_->target(), "--time_scale", absl::StrCat(kScale),
                                      "--clock_epoch", absl::StrFormat("%.6f", epoch_), "--report_hz", "20",
                                      "--log_level", "warn"};
-    std::vector<char*> argv;
-    for (std::string& a : args) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    ASSERT_EQ(posix_spawn(&pid_, argv[0], nullptr, nullptr, argv.data(), environ), 0);
+    forklift_ = std::make_unique<forklane::testing::ChildProcess>(args);
+    ASSERT_TRUE(forklift_->started());
   }
-  int StopForklift(int sig) {
-    if (pid_ <= 0) return -1;
-    kill(pid_, sig);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = 0;
-    return status;
-  }
+  int StopForklift(int sig) { return forklift_ ? forklift_->Stop(sig) : -1; }
   // Waits (wall time) until the monitor lists `id` in `state`.
   bool WaitState(const std::string& id, fleet_v1::ForkliftState state, absl::Duration limit) {
     const absl::Time end = absl::Now() + limit;
@@ -109,7 +98,7 @@ class ForkliftSimTest : public ::testing::Test {
   }
 
   double epoch_ = 0;
-  pid_t pid_ = 0;
+  std::unique_ptr<forklane::testing::ChildProcess> forklift_;
   std::unique_ptr<fleet::ScaledSystemClock> clock_;
   std::unique_ptr<map::WarehouseMap> map_;
   std::unique_ptr<Metrics> routing_metrics_;

@@ -2,7 +2,6 @@
 // similar tools work): a separate process, because the reflection client's
 // generated code and the server's reflection library may not share one.
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 
 #include <string>
@@ -15,8 +14,7 @@
 #include "grpcpp/create_channel.h"
 #include "gtest/gtest.h"
 #include "tests/testing/free_port.h"
-
-extern char** environ;
+#include "tests/testing/process.h"
 
 namespace {
 
@@ -30,11 +28,8 @@ TEST(RoutingReflectionTest, ListsTheRoutingAndHealthServices) {
                                    // The reflection stream is still draining when SIGTERM
                                    // comes; a short drain keeps the test quick.
                                    "--log_level", "warn", "--drain_seconds", "0.5"};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ), 0);
+  forklane::testing::ChildProcess routing(args);
+  ASSERT_TRUE(routing.started());
   auto channel = grpc::CreateChannel(listen, grpc::InsecureChannelCredentials());
   const bool connected =
       channel->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(10));
@@ -55,9 +50,7 @@ TEST(RoutingReflectionTest, ListsTheRoutingAndHealthServices) {
     ctx.TryCancel();
     (void)stream->Finish();
   }
-  kill(pid, SIGTERM);
-  int status = 0;
-  waitpid(pid, &status, 0);
+  const int status = routing.Stop(SIGTERM);
   ASSERT_TRUE(connected) << "forklane-routing did not listen on " << listen;
   EXPECT_THAT(names, ::testing::IsSupersetOf({"forklane.routing.v1.Routing", "grpc.health.v1.Health"}));
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);

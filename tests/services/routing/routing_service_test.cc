@@ -3,7 +3,6 @@
 // planning checked by the independent conflict checker, the /metrics
 // endpoint (values and promtool's lint), and the binary's graceful shutdown.
 #include <signal.h>
-#include <spawn.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -22,14 +21,14 @@
 #include "grpc/health/v1/health.grpc.pb.h"
 #include "grpcpp/create_channel.h"
 #include "gtest/gtest.h"
-#include "tests/testing/free_port.h"
-#include "tests/testing/wait_serving.h"
-#include "httplib.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
 #include "services/routing/routing_service.h"
+#include "tests/testing/free_port.h"
+#include "tests/testing/metrics_check.h"
+#include "tests/testing/process.h"
+#include "tests/testing/wait_serving.h"
 
-extern char** environ;
 
 namespace forklane::services::routing {
 namespace {
@@ -83,11 +82,7 @@ class RoutingServiceTest : public ::testing::Test {
     for (const std::string& s : stations) req.add_stops()->set_station(s);
     return req;
   }
-  std::string Scrape() {
-    httplib::Client client("127.0.0.1", metrics_->port());
-    httplib::Result res = client.Get("/metrics");
-    return res && res->status == 200 ? res->body : "";
-  }
+  std::string Scrape() { return forklane::testing::ScrapeMetrics(metrics_->port()); }
 
   map::MotionModel motion_;
   std::unique_ptr<map::WarehouseMap> map_;
@@ -313,18 +308,9 @@ TEST_F(RoutingServiceTest, MetricsCountWhatHappenedAndPassPromtool) {
   EXPECT_THAT(text, HasSubstr("forklane_routing_forklifts 1"));
   EXPECT_THAT(text, HasSubstr(R"(forklane_build_info{service="routing",version=")"));
   // promtool's lint of the exposition (naming conventions, types, help).
-  const std::string path = ::testing::TempDir() + "/routing_metrics.txt";
-  FILE* f = fopen(path.c_str(), "w");
-  ASSERT_NE(f, nullptr);
-  fputs(text.c_str(), f);
-  fclose(f);
-  const std::string cmd = absl::StrCat(FL_PROMTOOL, " check metrics < ", path, " 2>&1");
-  FILE* pipe = popen(cmd.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  char buf[512];
-  std::string out;
-  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
-  EXPECT_EQ(pclose(pipe), 0) << out;
+  const forklane::testing::CommandResult lint = forklane::testing::PromtoolCheckMetrics(
+      FL_PROMTOOL, text, ::testing::TempDir() + "/routing_metrics.txt");
+  EXPECT_EQ(lint.exit_code, 0) << lint.output;
 }
 
 // The real binary: serves, then exits 0 on SIGTERM.
@@ -333,29 +319,19 @@ TEST(RoutingBinaryTest, StopsGracefullyOnSigterm) {
   const std::string listen = absl::StrCat("127.0.0.1:", forklane::testing::FreePort());
   std::vector<std::string> args = {FL_ROUTING_BINARY, "--map", map, "--listen", listen,
                                    "--metrics_listen", "127.0.0.1:0", "--log_level", "warn"};
-  std::vector<char*> argv;
-  for (std::string& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  pid_t pid = 0;
-  ASSERT_EQ(posix_spawn(&pid, argv[0], nullptr, nullptr, argv.data(), environ), 0);
+  forklane::testing::ChildProcess routing(args);
+  ASSERT_TRUE(routing.started());
   EXPECT_TRUE(forklane::testing::WaitServing(listen)) << "the server did not come up on " << listen;
-  ASSERT_EQ(kill(pid, SIGTERM), 0);
-  int status = 0;
-  ASSERT_EQ(waitpid(pid, &status, 0), pid);
+  const int status = routing.Stop(SIGTERM);
   ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
   EXPECT_EQ(WEXITSTATUS(status), 0);
 }
 
 TEST(RoutingBinaryTest, MissingMapIsAnError) {
-  const std::string cmd = absl::StrCat(FL_ROUTING_BINARY, " --listen 127.0.0.1:0 2>&1");
-  FILE* pipe = popen(cmd.c_str(), "r");
-  ASSERT_NE(pipe, nullptr);
-  char buf[512];
-  std::string out;
-  while (fgets(buf, sizeof buf, pipe) != nullptr) out += buf;
-  const int status = pclose(pipe);
-  EXPECT_EQ(WEXITSTATUS(status), 1);
-  EXPECT_THAT(out, HasSubstr("--map is required"));
+  const forklane::testing::CommandResult run =
+      forklane::testing::RunCommand(absl::StrCat(FL_ROUTING_BINARY, " --listen 127.0.0.1:0"));
+  EXPECT_EQ(run.exit_code, 1);
+  EXPECT_THAT(run.output, HasSubstr("--map is required"));
 }
 
 }  // namespace
