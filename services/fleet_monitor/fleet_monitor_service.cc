@@ -141,7 +141,12 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
     case fleet::TaskStatus::kReroute: {
       reroutes_->Increment();
       spdlog::info("reroute forklift={} reason=\"{}\"", id, decision.reason);
-      if (routing_ == nullptr) break;
+      if (routing_ == nullptr) {
+        event.set_alert(absl::StrCat("forklift ", id, " needs a new route, but no routing service is configured: ",
+                                     decision.reason));
+        alerts_->Increment();
+        break;
+      }
       routing_v1::ReplanRequest request;
       request.set_forklift_id(id);
       request.set_node(map_.node(decision.replan_from).id);
