@@ -83,8 +83,10 @@ class ForkliftChecker {
     for (size_t k = 0; k < n; ++k) {
       if (!nodes_[k]) continue;
       const bool last = k + 1 == n;
+      const Ticks parked_until =
+          forklift_.removed_at ? std::max(arrive_[k], SecondsToTicks(*forklift_.removed_at)) : kForever;
       node_holds->push_back(
-          Hold{*nodes_[k], forklift_index_, arrive_[k], last ? kForever : depart_[k] + margin_});
+          Hold{*nodes_[k], forklift_index_, arrive_[k], last ? parked_until : depart_[k] + margin_});
       CheckStay(k);
     }
   }

@@ -11,7 +11,8 @@
 // Semantics: a forklift holds waypoint k's node during the closed interval
 // [arrive, depart] and the arc to waypoint k+1 during the open interval
 // (depart, next arrive). It holds its last waypoint's node from its arrival on
-// for good (it stays parked there), whatever `depart` says.
+// for good (it stays parked there), whatever `depart` says, unless it was
+// removed from the floor (`removed_at`).
 #ifndef FORKLANE_CORE_PLAN_PLAN_H_
 #define FORKLANE_CORE_PLAN_PLAN_H_
 
@@ -44,6 +45,10 @@ struct ForkliftPlan {
   // Set when the planner could not plan this forklift: the reason. Such a
   // forklift has at most its start waypoint.
   std::optional<std::string> failure;
+  // Set when the forklift left the floor at this time, seconds (an executed
+  // trajectory of a forklift taken out of service and removed): its last
+  // node is held from its arrival until then instead of for good.
+  std::optional<double> removed_at = std::nullopt;
 };
 
 struct PlanMetrics {

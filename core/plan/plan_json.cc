@@ -133,6 +133,10 @@ void AppendForklift(const ForkliftPlan& f, std::string& out) {
     out += ",\n      \"failure\": ";
     AppendString(*f.failure, out);
   }
+  if (f.removed_at) {
+    out += ",\n      \"removed_at\": ";
+    AppendNumber(*f.removed_at, kTimeDecimals, out);
+  }
   if (f.waypoints.empty()) {
     out += ",\n      \"waypoints\": []\n    }";
     return;
@@ -189,11 +193,12 @@ absl::StatusOr<Waypoint> ReadWaypoint(const nlohmann::json& value, const std::st
 absl::StatusOr<ForkliftPlan> ReadForklift(const nlohmann::json& value, const std::string& source,
                                           const std::string& path) {
   FL_ASSIGN_OR_RETURN(json::ObjectReader reader, json::ObjectReader::Make(value, source, path));
-  FL_RETURN_IF_ERROR(reader.CheckKeys({"id", "initial_heading_deg", "failure", "waypoints"}));
+  FL_RETURN_IF_ERROR(reader.CheckKeys({"id", "initial_heading_deg", "failure", "removed_at", "waypoints"}));
   ForkliftPlan f;
   FL_ASSIGN_OR_RETURN(f.id, reader.String("id"));
   FL_ASSIGN_OR_RETURN(f.initial_heading_deg, reader.OptionalNumber("initial_heading_deg"));
   FL_ASSIGN_OR_RETURN(f.failure, reader.OptionalString("failure"));
+  FL_ASSIGN_OR_RETURN(f.removed_at, reader.OptionalNumber("removed_at"));
   FL_ASSIGN_OR_RETURN(const nlohmann::json* waypoints, reader.Array("waypoints"));
   f.waypoints.reserve(waypoints->size());
   for (size_t k = 0; k < waypoints->size(); ++k) {
@@ -206,6 +211,12 @@ absl::StatusOr<ForkliftPlan> ReadForklift(const nlohmann::json& value, const std
           f.waypoints.back().depart, " s"));
     }
     f.waypoints.push_back(std::move(w));
+  }
+  if (f.removed_at && (f.waypoints.empty() || *f.removed_at < f.waypoints.back().arrive)) {
+    return reader.Error("removed_at", f.waypoints.empty()
+                                          ? std::string("needs at least one waypoint")
+                                          : absl::StrCat("is ", *f.removed_at, " s, before the arrival at the last waypoint (",
+                                                         f.waypoints.back().arrive, " s)"));
   }
   return f;
 }

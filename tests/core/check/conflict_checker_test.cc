@@ -312,6 +312,18 @@ TEST(ConflictCheckerTest, LastWaypointIsHeldWhateverItsDepartSays) {
               ElementsAre(ProblemIs(ProblemKind::kNodeOverlap, "A", "B", "n1")));
 }
 
+TEST(ConflictCheckerTest, RemovedForkliftHoldsItsLastNodeOnlyUntilRemoved) {
+  const WarehouseMap map = LineMap(3);
+  Plan plan = MakePlan({Forklift("A", {Wp("n0", 0, 0), Wp("n1", 1, 2)}),
+                        Forklift("B", {Wp("n2", 0, 9), Wp("n1", 10, 10)})});
+  plan.forklifts[0].removed_at = 9.5;  // taken off the floor before B arrives
+  EXPECT_THAT(CheckPlan(map, Classic(), plan).problems, IsEmpty());
+
+  plan.forklifts[0].removed_at = 10.0;  // still there when B arrives
+  EXPECT_THAT(CheckPlan(map, Classic(), plan).problems,
+              ElementsAre(ProblemIs(ProblemKind::kNodeOverlap, "A", "B", "n1")));
+}
+
 TEST(ConflictCheckerTest, SafetyMarginExtendsNodeHold) {
   const WarehouseMap map = LineMap(3);
   MotionModel motion = Classic();

@@ -15,6 +15,7 @@ namespace {
 
 using ::forklane::testing::IsOk;
 using ::forklane::testing::StatusIs;
+using ::testing::AllOf;
 using ::testing::HasSubstr;
 using ::testing::Not;
 using ::testing::Optional;
@@ -51,6 +52,7 @@ Plan FullPlan() {
                                         {At("d2", -5, 2, 0, 0)},
                                         std::string("no route from 'd2' to station 'A02'")});
   plan.forklifts.push_back(ForkliftPlan{"F3", -45.5, {}, std::string("start node unknown")});
+  plan.forklifts.push_back(ForkliftPlan{"F4", std::nullopt, {At("d3", -5, 4, 0, 0)}, std::nullopt, 42.5});
   plan.metrics = {70.125, 70.125, 3, 0.012345};
   return plan;
 }
@@ -74,6 +76,7 @@ void ExpectPlansEqual(const Plan& actual, const Plan& expected) {
     EXPECT_EQ(a.id, e.id);
     EXPECT_EQ(a.initial_heading_deg, e.initial_heading_deg);
     EXPECT_EQ(a.failure, e.failure);
+    EXPECT_EQ(a.removed_at, e.removed_at);
     ASSERT_EQ(a.waypoints.size(), e.waypoints.size());
     for (size_t k = 0; k < e.waypoints.size(); ++k) {
       SCOPED_TRACE(absl::StrCat("waypoint ", k));
@@ -135,6 +138,13 @@ TEST(PlanJsonTest, RoundTripsEveryField) {
 
   ASSERT_THAT(parsed, IsOk());
   ExpectPlansEqual(*parsed, plan);
+}
+
+TEST(PlanJsonTest, RejectsRemovalBeforeTheLastArrival) {
+  EXPECT_THAT(Parse(R"({"forklifts": [{"id": "F1", "removed_at": 4, "waypoints": [
+                  {"node": "a", "x": 0, "y": 0, "arrive": 5, "depart": 5}]}]})"),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       AllOf(HasSubstr("forklifts[0].removed_at"), HasSubstr("before the arrival"))));
 }
 
 TEST(PlanJsonTest, WritesIntegralNumbersAsIntegers) {
