@@ -10,6 +10,7 @@ RouteFollower::RouteFollower(const map::WarehouseMap& map, map::NodeIndex node, 
 void RouteFollower::SetRoute(routing::Route route, Ticks now) {
   standing_ = At(now).pose;
   route_ = std::move(route);
+  next_event_ = 0;
 }
 
 FollowState RouteFollower::At(Ticks t) const {
@@ -28,7 +29,7 @@ FollowState RouteFollower::At(Ticks t) const {
   // Heading: the arc it came in on, the one it leaves on once it departs.
   if (k > 0) state.pose.heading_deg = map::HeadingDeg(map_.node(steps[k - 1].node), here);
   if (k + 1 == steps.size()) {
-    state.done = true;
+    state.done = t >= steps[k].depart;  // its service there is over
     return state;
   }
   const map::Node& next = map_.node(steps[k + 1].node);
@@ -40,6 +41,21 @@ FollowState RouteFollower::At(Ticks t) const {
     state.pose.heading_deg = map::HeadingDeg(here, next);
   }
   return state;
+}
+
+std::vector<NodeEvent> RouteFollower::TakeEvents(Ticks t) {
+  std::vector<NodeEvent> events;
+  const std::vector<routing::RouteStep>& steps = route_.steps;
+  while (next_event_ < 2 * steps.size()) {
+    const routing::RouteStep& step = steps[next_event_ / 2];
+    const bool departure = next_event_ % 2 == 1;
+    if (departure && next_event_ / 2 + 1 == steps.size()) break;  // parked at the last node
+    const Ticks when = departure ? step.depart : step.arrive;
+    if (when > t) break;
+    events.push_back({step.node, departure, when});
+    ++next_event_;
+  }
+  return events;
 }
 
 }  // namespace forklane::sim

@@ -17,6 +17,7 @@
 #define FORKLANE_SIM_ROUTE_FOLLOWER_H_
 
 #include <optional>
+#include <vector>
 
 #include "core/common/time.h"
 #include "core/map/warehouse_map.h"
@@ -35,7 +36,16 @@ struct FollowState {
   // Index of the last route step whose node the forklift has reached (-1
   // before the first arrival).
   int reached_step = -1;
-  bool done = false;  // at the last node, after its arrival
+  bool done = false;  // at the last node, after its planned departure (service over)
+};
+
+// The forklift arrived at or departed from a node of its route.
+struct NodeEvent {
+  map::NodeIndex node = map::kNoNode;
+  bool departed = false;  // false: arrived
+  Ticks time = 0;
+
+  friend bool operator==(const NodeEvent&, const NodeEvent&) = default;
 };
 
 class RouteFollower {
@@ -53,10 +63,17 @@ class RouteFollower {
   // for reached_step to be meaningful).
   FollowState At(Ticks t) const;
 
+  // The arrivals and departures of the route at or before `t` that no
+  // earlier call returned, in the order they happened, at their exact times
+  // (an ideal forklift keeps the planned ones). The last node is never
+  // departed. A new route starts over with the arrival at its first node.
+  std::vector<NodeEvent> TakeEvents(Ticks t);
+
  private:
   const map::WarehouseMap& map_;
   Pose standing_;
   routing::Route route_;
+  size_t next_event_ = 0;  // 2k: arrival at step k, 2k + 1: departure from it
 };
 
 }  // namespace forklane::sim

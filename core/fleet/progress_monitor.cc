@@ -203,13 +203,16 @@ absl::StatusOr<Decision> ProgressMonitor::Report(absl::string_view forklift,
   if (f.route.empty()) return Simple(TaskStatus::kOk, "idle");
 
   Advance(f, report);
-  if (report.mission_done || f.reached + 1 == f.route.steps.size()) {
+  const bool at_last = f.reached + 1 == f.route.steps.size();
+  // At the last step the task is done once its service (the unload) is over.
+  if (report.mission_done || (at_last && report.time >= f.route.steps.back().depart)) {
     const std::string& last = map_.node(f.route.steps[f.reached].node).id;
     f.route = {};
     f.reached = 0;
     f.state = ForkliftState::kIdle;
     return Simple(TaskStatus::kDone, absl::StrCat("mission finished at node ", last));
   }
+  if (at_last) return Simple(TaskStatus::kOk, "serving the last stop");
   if (f.state == ForkliftState::kRerouting) return Simple(TaskStatus::kOk, "reroute requested");
 
   const routing::RouteStep& from = f.route.steps[f.reached];

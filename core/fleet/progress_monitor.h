@@ -25,7 +25,9 @@
 //     accepted); a node that is behind or not on the rest of the route is
 //     ignored. A report without a node, standing within the position
 //     tolerance of the next step's node, reaches that step;
-//   * mission_done, or the last step reached -> kDone; the forklift is idle;
+//   * mission_done, or the last step reached and the report at or after its
+//     planned departure (its service, e.g. the unload, is over) -> kDone;
+//     the forklift is idle;
 //   * kBlockedArc / kObstacle / kExceededTime -> kReroute; lateness: a report
 //     later than steps[k].arrive + tolerance, k the next unreached step,
 //     -> kReroute ("late by N s at node X");

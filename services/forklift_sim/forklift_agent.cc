@@ -102,6 +102,12 @@ void ForkliftAgent::Session() {
       p->mutable_pose()->set_heading_deg(s.pose.heading_deg);
       p->set_problem(fleet_v1::PROBLEM_NONE);
       p->set_battery(1.0);
+      for (const sim::NodeEvent& e : follower_.TakeEvents(now)) {
+        fleet_v1::NodeEvent* out = p->add_node_events();
+        out->set_node(map_.node(e.node).id);
+        out->set_departed(e.departed);
+        out->set_time_s(TicksToSeconds(e.time));
+      }
       if (s.reached_step > reported_step_) {
         reported_step_ = s.reached_step;
         p->set_reached_node(map_.node(follower_.route().steps[static_cast<size_t>(s.reached_step)].node).id);

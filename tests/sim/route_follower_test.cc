@@ -57,5 +57,37 @@ TEST_F(RouteFollowerTest, NewRouteStartsFromWhereItIs) {
   EXPECT_DOUBLE_EQ(follower_.At(9500).pose.x, 0.5);
 }
 
+TEST_F(RouteFollowerTest, IsNotDoneBeforeItsServiceAtTheLastNodeIsOver) {
+  routing::Route unload;
+  unload.steps = {{0, 0, 0, -1}, {1, 1000, 21000, 0}};  // a 20 s unload at B
+  unload.leg_ends = {1};
+  follower_.SetRoute(unload, 0);
+  EXPECT_EQ(follower_.At(1000).reached_step, 1);
+  EXPECT_FALSE(follower_.At(20999).done);
+  EXPECT_TRUE(follower_.At(21000).done);
+}
+
+TEST_F(RouteFollowerTest, EventsComeOnceInOrderAtThePlannedTimes) {
+  EXPECT_THAT(follower_.TakeEvents(2500),
+              ::testing::ElementsAre(NodeEvent{0, false, 0}, NodeEvent{0, true, 2000}));
+  EXPECT_THAT(follower_.TakeEvents(2500), ::testing::IsEmpty());
+  // Several events in one call; the last node is never departed.
+  EXPECT_THAT(follower_.TakeEvents(100000),
+              ::testing::ElementsAre(NodeEvent{1, false, 3000}, NodeEvent{1, true, 5000},
+                                     NodeEvent{2, false, 7000}));
+  EXPECT_THAT(follower_.TakeEvents(200000), ::testing::IsEmpty());
+}
+
+TEST_F(RouteFollowerTest, ANewRouteStartsItsEventsOver) {
+  (void)follower_.TakeEvents(100000);
+  routing::Route back;
+  back.steps = {{2, 9000, 9500, -1}, {1, 10500, 10500, 0}};
+  back.leg_ends = {1};
+  follower_.SetRoute(back, 8000);
+  EXPECT_THAT(follower_.TakeEvents(11000),
+              ::testing::ElementsAre(NodeEvent{2, false, 9000}, NodeEvent{2, true, 9500},
+                                     NodeEvent{1, false, 10500}));
+}
+
 }  // namespace
 }  // namespace forklane::sim

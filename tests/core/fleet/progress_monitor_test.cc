@@ -109,6 +109,19 @@ TEST_F(ProgressMonitorTest, OnTimeProgressIsOkThenDone) {
   EXPECT_EQ(SnapshotOf("F1").next_step, -1);
 }
 
+TEST_F(ProgressMonitorTest, ReachingTheLastStopIsDoneOnlyOnceItsServiceIsOver) {
+  routing::Route unload;
+  unload.steps = {{kA, 0, 0, -1}, {kB, 10 * kS, 30 * kS, 0}};  // a 20 s unload at B
+  unload.leg_ends = {1};
+  ASSERT_THAT(monitor_.AssignRoute("F1", unload), IsOk());
+  EXPECT_EQ(SendAt(10, 10, 0, kB).status, TaskStatus::kOk);
+  // Standing there while unloading is neither done nor late.
+  EXPECT_EQ(SendAt(29, 10, 0).status, TaskStatus::kOk);
+  EXPECT_EQ(SnapshotOf("F1").state, ForkliftState::kMoving);
+  EXPECT_EQ(SendAt(30, 10, 0).status, TaskStatus::kDone);
+  EXPECT_EQ(SnapshotOf("F1").state, ForkliftState::kIdle);
+}
+
 TEST_F(ProgressMonitorTest, MissionDoneFlagFinishesTheTask) {
   ProgressReport r = At(12 * kS, 12, 0);
   r.mission_done = true;
