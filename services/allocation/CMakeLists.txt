@@ -6,9 +6,10 @@ add_library(fl_allocation_service STATIC
   order_store.cc
   convert.cc
   allocation_service.cc
+  dispatcher.cc
 )
 target_link_libraries(fl_allocation_service
-  PUBLIC fl_proto fl_service_common fl_allocation fl_routing SQLite::SQLite3
+  PUBLIC fl_proto fl_service_common fl_allocation fl_routing fl_fleet SQLite::SQLite3
   PRIVATE fl_warnings)
 add_library(forklane::allocation_service ALIAS fl_allocation_service)
 

@@ -21,6 +21,9 @@ using ::forklane::allocation::OrderRecord;
 using ::forklane::allocation::OrderState;
 using ::forklane::allocation::OrderStateName;
 
+// Order changes kept for WatchOrders subscribers that resume (after_seq).
+constexpr size_t kUpdatesKept = 1024;
+
 constexpr OrderState kAllStates[] = {OrderState::kQueued, OrderState::kAssigned, OrderState::kInProgress,
                                      OrderState::kDone,   OrderState::kFailed,   OrderState::kCancelled};
 
@@ -70,6 +73,11 @@ AllocationService::AllocationService(const map::WarehouseMap& map, const map::Mo
                     .Help("Orders that reached the done state.")
                     .Register(r)
                     .Add({});
+  reassignments_ = &prometheus::BuildCounter()
+                        .Name("forklane_allocation_reassignments_total")
+                        .Help("Orders queued again because their forklift was released (taken out of service).")
+                        .Register(r)
+                        .Add({});
   for (OrderState s : kAllStates) orders_->Add({{"state", StateLabel(s)}});
 }
 
@@ -128,7 +136,22 @@ absl::Status AllocationService::ApplyMoves(const std::vector<Move>& moves, Ticks
   book_ = std::move(next);
   completed_->Increment(done);
   UpdateGauges();
+  for (const Move& m : moves) Publish(m.order_id);
   return absl::OkStatus();
+}
+
+void AllocationService::Publish(const std::string& order_id) {
+  allocation_v1::OrderUpdate update;
+  OrderToProto(*book_.Get(order_id), update.mutable_order());
+  absl::MutexLock lock(&updates_mu_);
+  update.set_seq(++updates_published_);
+  updates_.push_back(std::move(update));
+  if (updates_.size() > kUpdatesKept) updates_.pop_front();
+}
+
+void AllocationService::Stop() {
+  absl::MutexLock lock(&updates_mu_);
+  stopped_ = true;
 }
 
 void AllocationService::UpdateGauges() {
@@ -156,6 +179,15 @@ grpc::Status AllocationService::SubmitOrder(Ctx*, const allocation_v1::SubmitOrd
   Order named = *order;
   named.id = request->request_id();
   if (absl::Status valid = ValidateOrder(named, map_); !valid.ok()) return rpc.Done(ToGrpcStatus(valid));
+  // An order no forklift could ever carry out is refused now, not failed later.
+  const map::NodeIndex pickup = map_.FindStation(order->pickup_station)->node;
+  const map::NodeIndex dropoff = map_.FindStation(order->dropoff_station)->node;
+  if (Travel(pickup, dropoff) < 0) {
+    return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError(
+        absl::StrCat("order '", request->request_id(), "': dropoff station '", order->dropoff_station,
+                     "' cannot be reached from pickup station '", order->pickup_station, "' on map '",
+                     map_.name(), "'"))));
+  }
   OrderBook next = book_;
   absl::StatusOr<std::string> id = next.Submit(*order);
   if (!id.ok()) return rpc.Done(ToGrpcStatus(id.status()));
@@ -165,6 +197,7 @@ grpc::Status AllocationService::SubmitOrder(Ctx*, const allocation_v1::SubmitOrd
     ++next_number_;
     submitted_->Increment();
     UpdateGauges();
+    Publish(*id);
   }
   OrderToProto(*book_.Get(*id), response->mutable_order());
   return rpc.Done(grpc::Status::OK);
@@ -271,42 +304,91 @@ grpc::Status AllocationService::AssignOrders(Ctx*, const allocation_v1::AssignOr
     ids.insert(f.forklift_id());
   }
   absl::MutexLock lock(&mu_);
-  std::vector<Order> queued;
   for (const OrderRecord& r : book_.List()) {
     if (Unfinished(r) && ids.contains(*r.forklift)) {
       return rpc.Done(ToGrpcStatus(absl::FailedPreconditionError(absl::StrCat(
           "forklift '", *r.forklift, "' is not idle: it holds order '", r.order.id, "' (",
           OrderStateName(r.state), ")"))));
     }
-    if (r.state == OrderState::kQueued) queued.push_back(r.order);
   }
-  ::forklane::allocation::AllocationParams params;
-  params.service = times_;
-  params.now = *now;
-  absl::StatusOr<::forklane::allocation::Allocation> allocation = ::forklane::allocation::Allocate(
-      queued, forklifts, map_, [this](map::NodeIndex a, map::NodeIndex b) { return Travel(a, b); }, params);
+  absl::StatusOr<::forklane::allocation::Allocation> allocation = AssignLocked(forklifts, *now, {});
   if (!allocation.ok()) return rpc.Done(ToGrpcStatus(allocation.status()));
-  std::vector<Move> moves;
-  for (const ::forklane::allocation::Assignment& a : allocation->assignments) {
-    moves.push_back({a.order_id, OrderState::kAssigned, a.forklift_id});
-  }
-  if (absl::Status s = ApplyMoves(moves, *now); !s.ok()) return rpc.Done(ToGrpcStatus(s));
-  assignments_->Increment(static_cast<double>(moves.size()));
   for (const ::forklane::allocation::Assignment& a : allocation->assignments) {
     allocation_v1::Assignment* out = response->add_assignments();
     out->set_order_id(a.order_id);
     out->set_forklift_id(a.forklift_id);
     out->set_cost_s(a.cost_s);
-    // No depot return yet: the fleet monitor decides when a forklift goes home.
-    for (const ::forklane::allocation::Stop& stop :
-         ::forklane::allocation::SplitIntoStops(book_.Get(a.order_id)->order, "", false)) {
-      allocation_v1::Stop* s = out->add_stops();
-      s->set_station(stop.station);
-      s->set_kind(StopKindToProto(stop.kind));
+    for (const ::forklane::allocation::Stop& stop : StopsOf(a.order_id)) {
+      allocation_v1::Stop* st = out->add_stops();
+      st->set_station(stop.station);
+      st->set_kind(StopKindToProto(stop.kind));
     }
   }
   for (const std::string& id : allocation->unassigned_orders) response->add_unassigned_orders(id);
   return rpc.Done(grpc::Status::OK);
+}
+
+absl::StatusOr<::forklane::allocation::Allocation> AllocationService::AssignLocked(
+    const std::vector<::forklane::allocation::IdleForklift>& forklifts, Ticks now,
+    const absl::flat_hash_set<std::string>& held_back) {
+  std::vector<Order> queued;
+  for (const OrderRecord& r : book_.List()) {
+    if (r.state == OrderState::kQueued && !held_back.contains(r.order.id)) queued.push_back(r.order);
+  }
+  ::forklane::allocation::AllocationParams params;
+  params.service = times_;
+  params.now = now;
+  FL_ASSIGN_OR_RETURN(::forklane::allocation::Allocation allocation,
+                      ::forklane::allocation::Allocate(
+                          queued, forklifts, map_,
+                          [this](map::NodeIndex a, map::NodeIndex b) { return Travel(a, b); }, params));
+  std::vector<Move> moves;
+  for (const ::forklane::allocation::Assignment& a : allocation.assignments) {
+    moves.push_back({a.order_id, OrderState::kAssigned, a.forklift_id});
+  }
+  FL_RETURN_IF_ERROR(ApplyMoves(moves, now));
+  assignments_->Increment(static_cast<double>(moves.size()));
+  return allocation;
+}
+
+std::vector<::forklane::allocation::Stop> AllocationService::StopsOf(const std::string& order_id) const {
+  // No depot in the mission: the dispatcher sends a forklift home when it is
+  // idle and no order is left for it (docs/allocation.md, "Dispatching").
+  return ::forklane::allocation::SplitIntoStops(book_.Get(order_id)->order, "", false);
+}
+
+absl::StatusOr<std::vector<DispatchItem>> AllocationService::AssignIdle(
+    const std::vector<::forklane::allocation::IdleForklift>& forklifts, Ticks now,
+    const absl::flat_hash_set<std::string>& held_back) {
+  absl::MutexLock lock(&mu_);
+  absl::flat_hash_set<std::string> busy;
+  for (const OrderRecord& r : book_.List()) {
+    if (Unfinished(r)) busy.insert(*r.forklift);
+  }
+  std::vector<::forklane::allocation::IdleForklift> free;
+  for (const auto& f : forklifts) {
+    if (!busy.contains(f.id)) free.push_back(f);
+  }
+  std::vector<DispatchItem> items;
+  if (free.empty()) return items;
+  FL_ASSIGN_OR_RETURN(::forklane::allocation::Allocation allocation, AssignLocked(free, now, held_back));
+  for (const ::forklane::allocation::Assignment& a : allocation.assignments) {
+    items.push_back({a.order_id, a.forklift_id, StopsOf(a.order_id)});
+  }
+  return items;
+}
+
+absl::Status AllocationService::MoveOrder(const std::string& order_id, OrderState to, Ticks time) {
+  absl::MutexLock lock(&mu_);
+  return ApplyMoves({{order_id, to, std::nullopt}}, time);
+}
+
+bool AllocationService::HasQueuedOrders() const {
+  absl::ReaderMutexLock lock(&mu_);
+  for (const OrderRecord& r : book_.List()) {
+    if (r.state == OrderState::kQueued) return true;
+  }
+  return false;
 }
 
 grpc::Status AllocationService::ReportOrderState(Ctx*, const allocation_v1::ReportOrderStateRequest* request,
@@ -357,7 +439,41 @@ grpc::Status AllocationService::ReleaseForklift(Ctx*, const allocation_v1::Relea
     }
   }
   if (absl::Status s = ApplyMoves(moves, *t); !s.ok()) return rpc.Done(ToGrpcStatus(s));
+  reassignments_->Increment(static_cast<double>(moves.size()));
   for (const Move& m : moves) response->add_requeued_orders(m.order_id);
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status AllocationService::WatchOrders(Ctx* context, const allocation_v1::WatchOrdersRequest* request,
+                                            grpc::ServerWriter<allocation_v1::OrderUpdate>* writer) {
+  RpcScope rpc(metrics_, "WatchOrders");
+  if (request->after_seq() < 0) {
+    return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("after_seq: must be >= 0")));
+  }
+  int64_t seen = 0;
+  {
+    absl::MutexLock lock(&updates_mu_);
+    seen = request->after_seq() > 0 ? std::min(request->after_seq(), updates_published_) : updates_published_;
+  }
+  while (!context->IsCancelled()) {
+    std::vector<allocation_v1::OrderUpdate> batch;
+    {
+      absl::MutexLock lock(&updates_mu_);
+      auto ready = [this, seen]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(updates_mu_) {
+        return stopped_ || updates_published_ > seen;
+      };
+      updates_mu_.AwaitWithTimeout(absl::Condition(&ready), absl::Milliseconds(200));
+      if (stopped_) break;
+      const int64_t first_kept = updates_published_ - static_cast<int64_t>(updates_.size());
+      for (int64_t i = std::max(seen, first_kept); i < updates_published_; ++i) {
+        batch.push_back(updates_[static_cast<size_t>(i - first_kept)]);
+      }
+      seen = updates_published_;
+    }
+    for (const allocation_v1::OrderUpdate& u : batch) {
+      if (!writer->Write(u)) return rpc.Done(grpc::Status::OK);
+    }
+  }
   return rpc.Done(grpc::Status::OK);
 }
 

@@ -18,14 +18,18 @@
 //   forklane_allocation_orders{state}             gauge, orders per state
 //   forklane_allocation_assignments_total         counter, order-forklift pairs made
 //   forklane_allocation_orders_completed_total    counter, orders that reached DONE
+//   forklane_allocation_reassignments_total       counter, orders put back in the queue
+//                                                 because their forklift was released
 #ifndef FORKLANE_SERVICES_ALLOCATION_ALLOCATION_SERVICE_H_
 #define FORKLANE_SERVICES_ALLOCATION_ALLOCATION_SERVICE_H_
 
+#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "absl/container/flat_hash_set.h"
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
 #include "core/allocation/fleet_sizing.h"
@@ -39,6 +43,13 @@
 #include "services/common/metrics.h"
 
 namespace forklane::services::allocation {
+
+// An order assigned by a dispatch round, with the stops its mission serves.
+struct DispatchItem {
+  std::string order_id;
+  std::string forklift_id;
+  std::vector<::forklane::allocation::Stop> stops;
+};
 
 class AllocationService final : public allocation_v1::TaskAllocation::Service {
  public:
@@ -66,6 +77,25 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
                                 allocation_v1::ReportOrderStateResponse*) override;
   grpc::Status ReleaseForklift(Ctx*, const allocation_v1::ReleaseForkliftRequest*,
                                allocation_v1::ReleaseForkliftResponse*) override;
+  grpc::Status WatchOrders(Ctx*, const allocation_v1::WatchOrdersRequest*,
+                           grpc::ServerWriter<allocation_v1::OrderUpdate>*) override;
+
+  // Ends every WatchOrders stream, so that a shutdown can drain.
+  void Stop();
+
+  // For the dispatcher (services/allocation/dispatcher.h), in-process:
+  // one assignment round over `forklifts` (idle forklifts by id and node);
+  // those that hold an assigned or in-progress order are left out, and so
+  // are the queued orders in `held_back`. The assigned orders are ASSIGNED
+  // when this returns.
+  absl::StatusOr<std::vector<DispatchItem>> AssignIdle(
+      const std::vector<::forklane::allocation::IdleForklift>& forklifts, Ticks now,
+      const absl::flat_hash_set<std::string>& held_back);
+  // One lifecycle step of an order (the dispatcher's IN_PROGRESS, or QUEUED
+  // when its mission could not be planned or sent), committed.
+  absl::Status MoveOrder(const std::string& order_id, ::forklane::allocation::OrderState to, Ticks time);
+  // Whether an order is queued.
+  bool HasQueuedOrders() const;
 
  private:
   // One state change for ApplyMoves.
@@ -81,8 +111,17 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   // Turn-free driving time in seconds, -1 when unreachable (TravelTimeFn).
   double Travel(map::NodeIndex from, map::NodeIndex to) const;
   // Applies `moves` at `time` to a copy of the book, commits them to the store
-  // in one transaction, then adopts the copy. All or nothing.
+  // in one transaction, then adopts the copy and publishes the changes. All
+  // or nothing.
   absl::Status ApplyMoves(const std::vector<Move>& moves, Ticks time) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // The assignment round of AssignOrders and AssignIdle, on validated input.
+  absl::StatusOr<::forklane::allocation::Allocation> AssignLocked(
+      const std::vector<::forklane::allocation::IdleForklift>& forklifts, Ticks now,
+      const absl::flat_hash_set<std::string>& held_back) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  std::vector<::forklane::allocation::Stop> StopsOf(const std::string& order_id) const
+      ABSL_SHARED_LOCKS_REQUIRED(mu_);
+  // Queues the order's current state for WatchOrders.
+  void Publish(const std::string& order_id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void UpdateGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
 
   const map::WarehouseMap& map_;
@@ -93,10 +132,16 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   mutable absl::Mutex mu_;
   ::forklane::allocation::OrderBook book_ ABSL_GUARDED_BY(mu_);
   int next_number_ ABSL_GUARDED_BY(mu_) = 1;  // of the next order id, "o-<n>"
+
+  absl::Mutex updates_mu_ ABSL_ACQUIRED_AFTER(mu_);
+  std::deque<allocation_v1::OrderUpdate> updates_ ABSL_GUARDED_BY(updates_mu_);  // the last kUpdatesKept
+  int64_t updates_published_ ABSL_GUARDED_BY(updates_mu_) = 0;  // = seq of the newest
+  bool stopped_ ABSL_GUARDED_BY(updates_mu_) = false;
   prometheus::Counter* submitted_;
   prometheus::Family<prometheus::Gauge>* orders_;
   prometheus::Counter* assignments_;
   prometheus::Counter* completed_;
+  prometheus::Counter* reassignments_;
 };
 
 }  // namespace forklane::services::allocation

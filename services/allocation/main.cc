@@ -1,18 +1,26 @@
 // forklane-allocation: the task-allocation service. Loads the warehouse map
 // and every stored order, serves forklane.allocation.v1.TaskAllocation over
 // gRPC (with health and reflection) and Prometheus metrics over HTTP, and
-// stops gracefully on SIGTERM/SIGINT.
+// stops gracefully on SIGTERM/SIGINT. Given the routing and fleet-monitor
+// addresses, it also dispatches: queued orders become missions on the floor
+// (services/allocation/dispatcher.h).
 #include <iostream>
+#include <optional>
 #include <string>
+#include <thread>
 
 #include "absl/flags/flag.h"
 #include "core/common/cli.h"
+#include "core/fleet/clock.h"
 #include "core/map/map_json.h"
+#include "grpcpp/create_channel.h"
 #include "services/allocation/allocation_service.h"
+#include "services/allocation/dispatcher.h"
 #include "services/allocation/order_store.h"
 #include "services/common/logging.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
+#include "services/common/warehouse_clock.h"
 #include "spdlog/spdlog.h"
 
 ABSL_FLAG(std::string, listen, "0.0.0.0:50053", "gRPC listen address, host:port");
@@ -22,6 +30,13 @@ ABSL_FLAG(std::string, db, "forklane-orders.db", "SQLite database of the orders 
 ABSL_FLAG(double, load_time, 20.0, "Time to load a pallet, s");
 ABSL_FLAG(double, unload_time, 20.0, "Time to unload a pallet, s");
 ABSL_FLAG(double, speed, 1.0, "Forklifts' maximum speed, m/s");
+ABSL_FLAG(std::string, routing, "", "Routing service address, host:port (with --fleet: dispatch orders)");
+ABSL_FLAG(std::string, fleet, "", "Fleet monitor address, host:port (with --routing: dispatch orders)");
+ABSL_FLAG(double, time_scale, 1.0, "Warehouse seconds per wall-clock second");
+ABSL_FLAG(double, clock_epoch, 0.0,
+          "Unix time at which the warehouse clock read 0 (shared by all processes); 0: now");
+ABSL_FLAG(absl::Duration, dispatch_interval, absl::Milliseconds(250), "Wall time between dispatch rounds");
+ABSL_FLAG(double, dispatch_lead, 2.0, "Warehouse seconds between planning a mission and its start");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
@@ -56,6 +71,7 @@ int main(int argc, char** argv) {
       forklane::services::allocation::OrderStore::Open(absl::GetFlag(FLAGS_db));
   if (!store.ok()) return Fail(store.status());
 
+  std::optional<forklane::fleet::ScaledSystemClock> clock;  // set when dispatching
   forklane::services::Metrics metrics("allocation");
   if (absl::Status s = metrics.Expose(absl::GetFlag(FLAGS_metrics_listen)); !s.ok()) return Fail(s);
   absl::StatusOr<std::unique_ptr<forklane::services::allocation::AllocationService>> service =
@@ -64,11 +80,49 @@ int main(int argc, char** argv) {
   absl::StatusOr<std::unique_ptr<forklane::services::ServerRunner>> server = forklane::services::ServerRunner::Start(
       {absl::GetFlag(FLAGS_listen), {"forklane.allocation.v1.TaskAllocation"}}, {service->get()});
   if (!server.ok()) return Fail(server.status());
+
+  // Dispatching needs both peers; without them the service only answers calls.
+  std::unique_ptr<forklane::services::allocation::Dispatcher> dispatcher;
+  std::thread dispatch_thread;
+  const std::string routing_address = absl::GetFlag(FLAGS_routing);
+  const std::string fleet_address = absl::GetFlag(FLAGS_fleet);
+  if (routing_address.empty() != fleet_address.empty()) {
+    return Fail(absl::InvalidArgumentError("--routing and --fleet go together (both, or neither)"));
+  }
+  if (!routing_address.empty()) {
+    forklane::services::allocation::DispatcherConfig config;
+    config.interval = absl::GetFlag(FLAGS_dispatch_interval);
+    config.lead_s = absl::GetFlag(FLAGS_dispatch_lead);
+    if (config.interval <= absl::ZeroDuration() || !(config.lead_s >= 0)) {
+      return Fail(absl::InvalidArgumentError("--dispatch_interval must be > 0 and --dispatch_lead >= 0"));
+    }
+    absl::StatusOr<forklane::fleet::ScaledSystemClock> made =
+        forklane::services::MakeWarehouseClock(absl::GetFlag(FLAGS_time_scale), absl::GetFlag(FLAGS_clock_epoch));
+    if (!made.ok()) return Fail(made.status());
+    clock.emplace(*made);
+    grpc::ChannelArguments args;
+    args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 10000);
+    args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 5000);
+    dispatcher = std::make_unique<forklane::services::allocation::Dispatcher>(
+        *warehouse, *clock, **service,
+        forklane::routing::v1::Routing::NewStub(
+            grpc::CreateCustomChannel(routing_address, grpc::InsecureChannelCredentials(), args)),
+        forklane::fleet::v1::FleetMonitor::NewStub(
+            grpc::CreateCustomChannel(fleet_address, grpc::InsecureChannelCredentials(), args)),
+        metrics, config);
+    dispatch_thread = std::thread([&] { dispatcher->Run(); });
+  }
   (*server)->SetServing(true);
-  spdlog::info("serving map={} db={} grpc_port={} metrics_port={}", warehouse->name(), (*store)->path(),
-               (*server)->port(), metrics.port());
+  spdlog::info("serving map={} db={} grpc_port={} metrics_port={} dispatching={}", warehouse->name(),
+               (*store)->path(), (*server)->port(), metrics.port(), dispatcher != nullptr);
   const int signal = forklane::services::WaitForTerminationSignal();
   spdlog::info("shutting down signal={}", signal);
+  (*server)->SetServing(false);
+  if (dispatcher != nullptr) {
+    dispatcher->Stop();
+    dispatch_thread.join();
+  }
+  (*service)->Stop();
   (*server)->Shutdown(absl::Seconds(absl::GetFlag(FLAGS_drain_seconds)));
   spdlog::info("stopped");
   return 0;

@@ -1,0 +1,211 @@
+#include "services/allocation/dispatcher.h"
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+
+#include "absl/container/flat_hash_set.h"
+#include "absl/strings/str_cat.h"
+#include "core/common/time.h"
+#include "spdlog/spdlog.h"
+
+namespace forklane::services::allocation {
+namespace {
+
+namespace fleet_v1 = ::forklane::fleet::v1;
+namespace routing_v1 = ::forklane::routing::v1;
+using ::forklane::allocation::OrderState;
+
+// The depot or charger station at `node`, if any.
+const map::Station* HomeStation(const map::WarehouseMap& map, map::NodeIndex node) {
+  for (const map::Station& s : map.stations()) {
+    if (s.node == node && (s.kind == map::StationKind::kDepot || s.kind == map::StationKind::kCharger)) return &s;
+  }
+  return nullptr;
+}
+
+bool OnStation(const map::WarehouseMap& map, map::NodeIndex node) {
+  return std::any_of(map.stations().begin(), map.stations().end(),
+                     [node](const map::Station& s) { return s.node == node; });
+}
+
+}  // namespace
+
+Dispatcher::Dispatcher(const map::WarehouseMap& map, const fleet::Clock& clock, AllocationService& service,
+                       std::shared_ptr<routing_v1::Routing::StubInterface> routing,
+                       std::shared_ptr<fleet_v1::FleetMonitor::StubInterface> fleet, Metrics& metrics,
+                       DispatcherConfig config)
+    : map_(map),
+      clock_(clock),
+      service_(service),
+      routing_(std::move(routing)),
+      fleet_(std::move(fleet)),
+      config_(config) {
+  dispatches_ = &prometheus::BuildCounter()
+                     .Name("forklane_allocation_dispatches_total")
+                     .Help("Missions of assigned orders handed to routing and the fleet monitor, by outcome.")
+                     .Register(metrics.registry());
+  for (const char* outcome : {"dispatched", "no_route", "failed"}) dispatches_->Add({{"outcome", outcome}});
+  depot_returns_ = &prometheus::BuildCounter()
+                        .Name("forklane_allocation_depot_returns_total")
+                        .Help("Idle forklifts sent back to their depot.")
+                        .Register(metrics.registry())
+                        .Add({});
+}
+
+std::unique_ptr<grpc::ClientContext> Dispatcher::Call() const {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  ctx->set_deadline(std::chrono::system_clock::now() + absl::ToChronoNanoseconds(config_.rpc_timeout));
+  return ctx;
+}
+
+void Dispatcher::Run() {
+  while (!stopping_) {
+    if (absl::Status s = Round(); !s.ok()) spdlog::debug("dispatch round skipped: {}", std::string(s.message()));
+    std::this_thread::sleep_for(absl::ToChronoNanoseconds(config_.interval));
+  }
+}
+
+absl::Status Dispatcher::Round() {
+  fleet_v1::ListForkliftsResponse fleet;
+  if (grpc::Status s = fleet_->ListForklifts(Call().get(), fleet_v1::ListForkliftsRequest(), &fleet); !s.ok()) {
+    return absl::UnavailableError(absl::StrCat("fleet monitor: ", s.error_message()));
+  }
+  std::vector<Candidate> idle;
+  for (const fleet_v1::ForkliftStatus& f : fleet.forklifts()) {
+    if (f.state() != fleet_v1::FORKLIFT_STATE_IDLE || f.last_node().empty()) continue;
+    const std::optional<map::NodeIndex> node = map_.FindNode(f.last_node());
+    if (node) idle.push_back({f.forklift_id(), *node, f.home_node()});
+  }
+  if (idle.empty()) return absl::OkStatus();
+
+  const absl::Time wall = absl::Now();
+  absl::flat_hash_set<std::string> held_back;
+  for (const auto& [key, b] : backoff_) {
+    if (b.next_try > wall) held_back.insert(key);  // order ids (and "home:" keys, never an order id)
+  }
+  std::vector<::forklane::allocation::IdleForklift> forklifts;
+  for (const Candidate& c : idle) forklifts.push_back({c.id, c.node});
+  absl::StatusOr<std::vector<DispatchItem>> items = service_.AssignIdle(forklifts, clock_.Now(), held_back);
+  if (!items.ok()) {
+    spdlog::warn("assignment round failed: {}", std::string(items.status().message()));
+    return absl::OkStatus();
+  }
+  absl::flat_hash_map<std::string, const Candidate*> by_id;
+  for (const Candidate& c : idle) by_id[c.id] = &c;
+  absl::flat_hash_set<std::string> assigned;
+  for (const DispatchItem& item : *items) assigned.insert(item.forklift_id);
+  for (const Candidate& c : idle) {
+    if (!assigned.contains(c.id)) SendHome(c);
+  }
+  // Forklifts parked on a station leave it first, so that the missions
+  // planned after theirs may use that station.
+  std::vector<const DispatchItem*> order;
+  for (const DispatchItem& item : *items) order.push_back(&item);
+  std::stable_sort(order.begin(), order.end(), [&](const DispatchItem* a, const DispatchItem* b) {
+    return OnStation(map_, by_id[a->forklift_id]->node) > OnStation(map_, by_id[b->forklift_id]->node);
+  });
+  for (const DispatchItem* item : order) {
+    if (Dispatch(*item, *by_id[item->forklift_id])) {
+      backoff_.erase(item->order_id);
+      continue;
+    }
+    Backoff& b = backoff_[item->order_id];
+    b.wait = b.wait == absl::ZeroDuration() ? config_.interval : std::min(2 * b.wait, config_.max_backoff);
+    b.next_try = absl::Now() + b.wait;
+  }
+  return absl::OkStatus();
+}
+
+std::string Dispatcher::PlanAndSend(const std::string& forklift, const std::vector<std::string>& stations,
+                                    const std::string& order_id, Ticks start) {
+  routing_v1::PlanMissionRequest plan;
+  plan.set_forklift_id(forklift);
+  for (const std::string& station : stations) plan.add_stops()->set_station(station);
+  plan.set_start_time_s(TicksToSeconds(start));
+  plan.set_mode(routing_v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS);
+  routing_v1::PlanMissionResponse planned;
+  if (grpc::Status s = routing_->PlanMission(Call().get(), plan, &planned); !s.ok()) {
+    spdlog::warn("routing PlanMission failed forklift={} order={} code={} message=\"{}\"", forklift, order_id,
+                 static_cast<int>(s.error_code()), s.error_message());
+    return "failed";
+  }
+  if (planned.outcome() != routing_v1::PLAN_OUTCOME_FEASIBLE) {
+    spdlog::info("no route now forklift={} order={} outcome={} reason=\"{}\"", forklift, order_id,
+                 routing_v1::PlanOutcome_Name(planned.outcome()), planned.reason());
+    return "no_route";
+  }
+  if (!order_id.empty()) {
+    if (absl::Status s = service_.MoveOrder(order_id, OrderState::kInProgress, clock_.Now()); !s.ok()) {
+      spdlog::warn("order {} cannot start: {}", order_id, std::string(s.message()));
+    }
+  }
+  fleet_v1::DispatchRequest dispatch;
+  *dispatch.mutable_route() = planned.route();
+  dispatch.set_order_id(order_id);
+  fleet_v1::DispatchResponse sent;
+  if (grpc::Status s = fleet_->Dispatch(Call().get(), dispatch, &sent); !s.ok()) {
+    spdlog::warn("dispatch failed forklift={} order={} code={} message=\"{}\"", forklift, order_id,
+                 static_cast<int>(s.error_code()), s.error_message());
+    // Routing holds a mission that nobody drives: park the forklift again
+    // where it stands, so that its windows do not block the others.
+    routing_v1::ReleaseForkliftRequest release;
+    release.set_forklift_id(forklift);
+    routing_v1::ReleaseForkliftResponse released;
+    (void)routing_->ReleaseForklift(Call().get(), release, &released);
+    routing_v1::RegisterForkliftRequest again;
+    again.set_forklift_id(forklift);
+    again.set_node(planned.route().waypoints(0).node());
+    again.set_time_s(TicksToSeconds(clock_.Now()));
+    routing_v1::RegisterForkliftResponse registered;
+    (void)routing_->RegisterForklift(Call().get(), again, &registered);
+    return "failed";
+  }
+  return "dispatched";
+}
+
+bool Dispatcher::Dispatch(const DispatchItem& item, const Candidate& forklift) {
+  std::vector<std::string> stations;
+  for (const ::forklane::allocation::Stop& stop : item.stops) stations.push_back(stop.station);
+  // The mission ends at the forklift's depot (Fig. 3's third sub-route):
+  // parked there, it blocks no station, so missions to the same dock can be
+  // planned one behind the other. The order is done once the unload is.
+  const std::optional<map::NodeIndex> home = map_.FindNode(forklift.home_node);
+  if (const map::Station* depot = home ? HomeStation(map_, *home) : nullptr; depot != nullptr) {
+    stations.push_back(depot->id);
+  }
+  const std::string outcome =
+      PlanAndSend(item.forklift_id, stations, item.order_id, clock_.Now() + SecondsToTicks(config_.lead_s));
+  dispatches_->Add({{"outcome", outcome}}).Increment();
+  if (outcome == "dispatched") {
+    spdlog::info("dispatched order={} forklift={} from={} stops={}", item.order_id, item.forklift_id,
+                 map_.node(forklift.node).id, stations.size());
+    return true;
+  }
+  if (absl::Status s = service_.MoveOrder(item.order_id, OrderState::kQueued, clock_.Now()); !s.ok()) {
+    spdlog::error("order {} could not be queued again: {}", item.order_id, std::string(s.message()));
+  }
+  return false;
+}
+
+void Dispatcher::SendHome(const Candidate& forklift) {
+  const std::optional<map::NodeIndex> home = map_.FindNode(forklift.home_node);
+  if (!home || *home == forklift.node) return;
+  const map::Station* station = HomeStation(map_, *home);
+  if (station == nullptr) return;  // it did not start on a depot: it parks where it is
+  const std::string key = absl::StrCat("home:", forklift.id);
+  Backoff& b = backoff_[key];
+  if (b.next_try > absl::Now()) return;
+  const std::string outcome =
+      PlanAndSend(forklift.id, {station->id}, "", clock_.Now() + SecondsToTicks(config_.lead_s));
+  if (outcome == "dispatched") {
+    backoff_.erase(key);
+    depot_returns_->Increment();
+    spdlog::info("sent home forklift={} depot={}", forklift.id, station->id);
+    return;
+  }
+  b.wait = b.wait == absl::ZeroDuration() ? config_.interval : std::min(2 * b.wait, config_.max_backoff);
+  b.next_try = absl::Now() + b.wait;
+}
+
+}  // namespace forklane::services::allocation

@@ -1,0 +1,104 @@
+// The dispatcher of the task-allocation service (DESIGN.md's data flow of one
+// order; docs/allocation.md, "Dispatching"): a loop that turns queued orders
+// into missions on the floor.
+//
+// Every round (Run calls Round every `interval` of wall time):
+//   1. the fleet monitor lists the forklifts; the idle ones (parked, in
+//      service, at a known node) are the candidates;
+//   2. the allocation service assigns queued orders to them (AssignIdle:
+//      the Hungarian round of docs/allocation.md); forklifts that hold an
+//      order are left out;
+//   3. every candidate left without an order that is not at its home depot
+//      is sent home first (Fig. 3's "back to depot when idle"), so that it
+//      frees the station it parked at before the new missions are planned;
+//   4. for each assignment routing plans the mission (stops: load at the
+//      pickup, unload at the dropoff, once per pallet, then back to the
+//      forklift's depot, Fig. 3) from `lead` warehouse seconds ahead and
+//      reserves it; the order goes IN_PROGRESS and the fleet monitor sends
+//      the route down the forklift's stream. The monitor reports DONE once
+//      the last unload is over.
+// An order whose mission cannot be planned or sent goes back to QUEUED and is
+// tried again in a later round, no sooner than its backoff (doubling from one
+// round up to `max_backoff`). Rounds run one at a time.
+//
+// Metrics: forklane_allocation_dispatches_total{outcome} with outcome
+// "dispatched", "no_route" (routing found no route now), "failed" (a call
+// failed); forklane_allocation_depot_returns_total.
+#ifndef FORKLANE_SERVICES_ALLOCATION_DISPATCHER_H_
+#define FORKLANE_SERVICES_ALLOCATION_DISPATCHER_H_
+
+#include <atomic>
+#include <memory>
+#include <string>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/time/time.h"
+#include "core/fleet/clock.h"
+#include "core/map/warehouse_map.h"
+#include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
+#include "forklane/routing/v1/routing_service.grpc.pb.h"
+#include "services/allocation/allocation_service.h"
+#include "services/common/metrics.h"
+
+namespace forklane::services::allocation {
+
+struct DispatcherConfig {
+  absl::Duration interval = absl::Milliseconds(250);  // wall time between rounds
+  double lead_s = 2.0;  // warehouse seconds between planning and the mission's start
+  absl::Duration rpc_timeout = absl::Seconds(5);
+  absl::Duration max_backoff = absl::Seconds(10);  // wall time
+};
+
+class Dispatcher {
+ public:
+  // Everything given must outlive the dispatcher.
+  Dispatcher(const map::WarehouseMap& map, const fleet::Clock& clock, AllocationService& service,
+             std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing,
+             std::shared_ptr<::forklane::fleet::v1::FleetMonitor::StubInterface> fleet, Metrics& metrics,
+             DispatcherConfig config = {});
+
+  // One round (see the file comment). Errors: the fleet monitor could not
+  // be asked (nothing was changed then).
+  absl::Status Round();
+
+  // Rounds until Stop().
+  void Run();
+  void Stop() { stopping_ = true; }
+
+ private:
+  struct Candidate {
+    std::string id;
+    map::NodeIndex node = map::kNoNode;
+    std::string home_node;
+  };
+
+  // Plans and dispatches one assigned order; false when it went back to the queue.
+  bool Dispatch(const DispatchItem& item, const Candidate& forklift);
+  // Sends an idle forklift to the depot station at its home node.
+  void SendHome(const Candidate& forklift);
+  // Plans `stops` for `forklift` and sends the route; the outcome label.
+  std::string PlanAndSend(const std::string& forklift, const std::vector<std::string>& stations,
+                          const std::string& order_id, Ticks start);
+  std::unique_ptr<grpc::ClientContext> Call() const;
+
+  const map::WarehouseMap& map_;
+  const fleet::Clock& clock_;
+  AllocationService& service_;
+  std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing_;
+  std::shared_ptr<::forklane::fleet::v1::FleetMonitor::StubInterface> fleet_;
+  DispatcherConfig config_;
+  std::atomic<bool> stopping_{false};
+
+  struct Backoff {
+    absl::Time next_try;
+    absl::Duration wait;
+  };
+  absl::flat_hash_map<std::string, Backoff> backoff_;  // by order id; only touched by Round
+
+  prometheus::Family<prometheus::Counter>* dispatches_;
+  prometheus::Counter* depot_returns_;
+};
+
+}  // namespace forklane::services::allocation
+
+#endif  // FORKLANE_SERVICES_ALLOCATION_DISPATCHER_H_
