@@ -1,6 +1,8 @@
 #include "services/fleet_monitor/fleet_monitor_service.h"
 
+#include <algorithm>
 #include <chrono>
+#include <thread>
 
 #include "absl/strings/str_cat.h"
 #include "core/common/time.h"
@@ -12,6 +14,7 @@ namespace forklane::services::fleet_monitor {
 namespace {
 
 namespace routing_v1 = ::forklane::routing::v1;
+namespace allocation_v1 = ::forklane::allocation::v1;
 
 constexpr size_t kEventsKept = 1024;
 
@@ -31,12 +34,27 @@ std::unique_ptr<grpc::ClientContext> CallContext() {
   return ctx;
 }
 
+// The index of the last waypoint that unloads, -1 if none.
+int LastUnloadStep(const common_v1::Route& route) {
+  int step = -1;
+  for (int k = 0; k < route.waypoints_size(); ++k) {
+    if (route.waypoints(k).action() == common_v1::ACTION_UNLOAD) step = k;
+  }
+  return step;
+}
+
 }  // namespace
 
 FleetMonitorService::FleetMonitorService(const map::WarehouseMap& map, const fleet::Clock& clock,
                                          fleet::MonitorConfig config, Metrics& metrics,
-                                         std::shared_ptr<routing_v1::Routing::StubInterface> routing)
-    : map_(map), clock_(clock), metrics_(metrics), routing_(std::move(routing)), monitor_(map, config) {
+                                         std::shared_ptr<routing_v1::Routing::StubInterface> routing,
+                                         std::shared_ptr<allocation_v1::TaskAllocation::StubInterface> allocation)
+    : map_(map),
+      clock_(clock),
+      metrics_(metrics),
+      routing_(std::move(routing)),
+      allocation_(std::move(allocation)),
+      monitor_(map, config) {
   prometheus::Registry& r = metrics.registry();
   forklifts_ = &prometheus::BuildGauge()
                     .Name("forklane_fleet_forklifts")
@@ -61,6 +79,11 @@ FleetMonitorService::FleetMonitorService(const map::WarehouseMap& map, const fle
                   .Help("Progress reports received from forklifts.")
                   .Register(r)
                   .Add({});
+  orders_done_ = &prometheus::BuildCounter()
+                      .Name("forklane_fleet_orders_done_total")
+                      .Help("Routes dispatched for an order that the forklift finished.")
+                      .Register(r)
+                      .Add({});
 }
 
 FleetMonitorService::~FleetMonitorService() { Stop(); }
@@ -95,8 +118,94 @@ fleet_v1::ForkliftStatus FleetMonitorService::StatusOf(const fleet::ForkliftSnap
   status.set_last_report_s(TicksToSeconds(s.last_seen));
   status.set_lateness_s(s.lateness_s);
   const auto session = sessions_.find(s.id);
-  if (session != sessions_.end()) *status.mutable_route() = session->second->route;
+  if (session != sessions_.end() && s.state != fleet::ForkliftState::kIdle) {
+    *status.mutable_route() = session->second->route;
+  }
+  const auto record = records_.find(s.id);
+  if (record != records_.end()) {
+    status.set_last_node(record->second.last_node);
+    status.set_home_node(record->second.home_node);
+    status.set_order_id(record->second.order_id);
+  }
   return status;
+}
+
+void FleetMonitorService::AddEvent(Record& r, const fleet_v1::NodeEvent& event) {
+  const bool open = !r.trajectory.empty() && !r.trajectory.back().has_depart();
+  if (!event.departed()) {
+    if (open && r.trajectory.back().node() == event.node()) return;  // still there (a new route starts here)
+    fleet_v1::Visit& v = r.trajectory.emplace_back();
+    v.set_node(event.node());
+    v.set_arrive_s(event.time_s());
+    return;
+  }
+  if (open && r.trajectory.back().node() == event.node()) {
+    r.trajectory.back().set_has_depart(true);
+    r.trajectory.back().set_depart_s(event.time_s());
+  }
+}
+
+bool FleetMonitorService::OrderFinished(const std::string& id, const Record& r,
+                                        const fleet_v1::Progress& progress) const {
+  if (r.order_done_step < 0) return false;  // done with the route
+  for (const fleet::ForkliftSnapshot& s : monitor_.Snapshot()) {
+    if (s.id != id) continue;
+    if (s.next_step < 0) return false;
+    const int reached = s.next_step - 1;
+    if (reached > r.order_done_step) return true;
+    if (reached < r.order_done_step) return false;
+    const auto session = sessions_.find(id);
+    if (session == sessions_.end() || r.order_done_step >= session->second->route.waypoints_size()) return false;
+    const std::string& dock = session->second->route.waypoints(r.order_done_step).node();
+    for (const fleet_v1::NodeEvent& e : progress.node_events()) {
+      if (e.departed() && e.node() == dock) return true;  // the unload is over: it leaves the dock
+    }
+    return false;
+  }
+  return false;
+}
+
+void FleetMonitorService::ReportDone(const std::string& id, const std::string& order_id) {
+  if (allocation_ == nullptr || order_id.empty()) return;
+  allocation_v1::ReportOrderStateRequest request;
+  request.set_order_id(order_id);
+  request.set_state(allocation_v1::ORDER_STATE_DONE);
+  request.set_forklift_id(id);
+  request.set_time_s(TicksToSeconds(clock_.Now()));
+  grpc::Status s;
+  for (int attempt = 0; attempt < 3; ++attempt) {
+    allocation_v1::ReportOrderStateResponse response;
+    s = allocation_->ReportOrderState(CallContext().get(), request, &response);
+    // Only a lost call is worth repeating; a refusal would be refused again.
+    if (s.error_code() != grpc::StatusCode::UNAVAILABLE && s.error_code() != grpc::StatusCode::DEADLINE_EXCEEDED) {
+      break;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100 << attempt));
+  }
+  if (s.ok()) {
+    orders_done_->Increment();
+    spdlog::info("order done order={} forklift={}", order_id, id);
+  } else {
+    spdlog::error("order done not recorded order={} forklift={} code={} message=\"{}\"", order_id, id,
+                  static_cast<int>(s.error_code()), s.error_message());
+  }
+}
+
+void FleetMonitorService::ReleaseInAllocation(const std::string& id) {
+  if (allocation_ == nullptr) return;
+  allocation_v1::ReleaseForkliftRequest request;
+  request.set_forklift_id(id);
+  request.set_time_s(TicksToSeconds(clock_.Now()));
+  allocation_v1::ReleaseForkliftResponse response;
+  const grpc::Status s = allocation_->ReleaseForklift(CallContext().get(), request, &response);
+  if (!s.ok()) {
+    spdlog::error("release in allocation failed forklift={} code={} message=\"{}\"", id,
+                  static_cast<int>(s.error_code()), s.error_message());
+    return;
+  }
+  for (const std::string& order : response.requeued_orders()) {
+    spdlog::warn("order requeued order={} from_forklift={}", order, id);
+  }
 }
 
 void FleetMonitorService::Publish(fleet_v1::FleetEvent event) {
@@ -132,6 +241,14 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
     case fleet::TaskStatus::kOk:
       return;
     case fleet::TaskStatus::kDone: {
+      std::string order_id;
+      {
+        absl::MutexLock lock(&mu_);
+        Record& r = records_[id];
+        order_id = std::move(r.order_id);
+        r.order_id.clear();
+      }
+      ReportDone(id, order_id);
       absl::ReaderMutexLock lock(&mu_);
       for (const fleet::ForkliftSnapshot& s : monitor_.Snapshot()) {
         if (s.id == id) *event.mutable_status() = StatusOf(s);
@@ -166,6 +283,7 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         if (route.ok()) {
           absl::MutexLock lock(&mu_);
           (void)monitor_.AssignRoute(id, *route);
+          records_[id].order_done_step = LastUnloadStep(response.route());
         }
         (void)SendRoute(id, response.route());
         absl::ReaderMutexLock lock(&mu_);
@@ -184,6 +302,17 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
       alerts_->Increment();
       spdlog::warn("operator alert forklift={} reason=\"{}\"", id, decision.reason);
       event.set_alert(absl::StrCat("forklift ", id, " out of service: ", decision.reason));
+      {
+        absl::MutexLock lock(&mu_);
+        Record& r = records_[id];
+        r.out_of_service = true;
+        r.order_id.clear();
+        if (!r.trajectory.empty() && !r.trajectory.back().has_depart()) {
+          r.trajectory.back().set_has_depart(true);
+          r.trajectory.back().set_depart_s(event.time_s());
+        }
+      }
+      ReleaseInAllocation(id);
       if (routing_ != nullptr) {
         routing_v1::ReleaseForkliftRequest release;
         release.set_forklift_id(id);
@@ -226,12 +355,26 @@ absl::Status FleetMonitorService::Handle(const std::string& id, const fleet_v1::
     default: break;
   }
   report.mission_done = progress.route_done();
+  for (const fleet_v1::NodeEvent& e : progress.node_events()) {
+    if (!map_.FindNode(e.node())) return absl::NotFoundError(absl::StrCat("node_events: node '", e.node(), "' is not in the map"));
+  }
   reports_->Increment();
   absl::StatusOr<fleet::Decision> decision;
+  std::string finished_order;
   {
     absl::MutexLock lock(&mu_);
     decision = monitor_.Report(id, report);
+    if (decision.ok()) {
+      Record& r = records_[id];
+      for (const fleet_v1::NodeEvent& e : progress.node_events()) AddEvent(r, e);
+      if (!progress.reached_node().empty()) r.last_node = progress.reached_node();
+      if (!r.order_id.empty() && decision->status != fleet::TaskStatus::kDone && OrderFinished(id, r, progress)) {
+        finished_order = std::move(r.order_id);
+        r.order_id.clear();
+      }
+    }
   }
+  ReportDone(id, finished_order);
   if (!decision.ok()) return decision.status();
   spdlog::debug("decision forklift={} status={} reason=\"{}\"", id,
                 std::string(fleet::TaskStatusName(decision->status)), decision->reason);
@@ -267,6 +410,15 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
     }
     if (!registered.ok()) return rpc.Done(ToGrpcStatus(registered));
     sessions_[id] = session;
+    Record& r = records_[id];
+    if (r.home_node.empty()) r.home_node = first.hello().node();
+    r.last_node = first.hello().node();
+    r.order_id.clear();  // a route from before the lost link is not followed any more
+    r.out_of_service = false;
+    fleet_v1::NodeEvent arrived;
+    arrived.set_node(first.hello().node());
+    arrived.set_time_s(TicksToSeconds(clock_.Now()));
+    AddEvent(r, arrived);
     UpdateGauges();
   }
   if (routing_ != nullptr) {
@@ -313,6 +465,8 @@ grpc::Status FleetMonitorService::Dispatch(grpc::ServerContext*, const fleet_v1:
       return rpc.Done(ToGrpcStatus(absl::NotFoundError(absl::StrCat("forklift '", id, "' is not connected"))));
     }
     if (absl::Status s = monitor_.AssignRoute(id, *route); !s.ok()) return rpc.Done(ToGrpcStatus(s));
+    records_[id].order_id = request->order_id();
+    records_[id].order_done_step = LastUnloadStep(request->route());
     UpdateGauges();
   }
   return rpc.Done(ToGrpcStatus(SendRoute(id, request->route())));
@@ -352,6 +506,23 @@ grpc::Status FleetMonitorService::WatchFleet(grpc::ServerContext* context, const
     for (const fleet_v1::FleetEvent& e : batch) {
       if (!writer->Write(e)) return rpc.Done(grpc::Status::OK);
     }
+  }
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status FleetMonitorService::GetTrajectories(grpc::ServerContext*, const fleet_v1::GetTrajectoriesRequest*,
+                                                  fleet_v1::GetTrajectoriesResponse* response) {
+  RpcScope rpc(metrics_, "GetTrajectories");
+  absl::ReaderMutexLock lock(&mu_);
+  std::vector<std::string> ids;
+  for (const auto& [id, r] : records_) ids.push_back(id);
+  std::sort(ids.begin(), ids.end());
+  for (const std::string& id : ids) {
+    const Record& r = records_.at(id);
+    fleet_v1::Trajectory* t = response->add_trajectories();
+    t->set_forklift_id(id);
+    t->set_out_of_service(r.out_of_service);
+    for (const fleet_v1::Visit& v : r.trajectory) *t->add_visits() = v;
   }
   return rpc.Done(grpc::Status::OK);
 }

@@ -6,9 +6,17 @@
 // the forklift out of service and raises an operator alert. State changes and
 // alerts fan out to WatchFleet subscribers.
 //
+// With a task-allocation stub, the monitor closes the loop of an order: when a
+// route dispatched for an order is done it reports the order DONE, and when a
+// forklift is taken out of service (status 2) it releases the forklift there,
+// so that its unfinished orders are queued again and reassigned.
+//
+// It also records every forklift's executed trajectory from the NodeEvents of
+// its reports (GetTrajectories), which the conflict checker can verify.
+//
 // Metrics: forklane_fleet_forklifts{state} (gauge),
 // forklane_fleet_reroutes_total, forklane_fleet_alerts_total,
-// forklane_fleet_progress_reports_total.
+// forklane_fleet_progress_reports_total, forklane_fleet_orders_done_total.
 #ifndef FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_
 #define FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_
 
@@ -21,6 +29,7 @@
 #include "core/fleet/clock.h"
 #include "core/fleet/progress_monitor.h"
 #include "core/map/warehouse_map.h"
+#include "forklane/allocation/v1/allocation_service.grpc.pb.h"
 #include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
 #include "forklane/routing/v1/routing_service.grpc.pb.h"
 #include "services/common/metrics.h"
@@ -32,11 +41,14 @@ namespace common_v1 = ::forklane::common::v1;
 
 class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
  public:
-  // `routing` may be null (then status 1 is reported but no route replanned).
-  // `map`, `clock` and `metrics` must outlive the service.
+  // `routing` may be null (then status 1 is reported but no route replanned);
+  // `allocation` may be null (then no order states are reported). `map`,
+  // `clock` and `metrics` must outlive the service.
   FleetMonitorService(const map::WarehouseMap& map, const fleet::Clock& clock,
                       fleet::MonitorConfig config, Metrics& metrics,
-                      std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing);
+                      std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing,
+                      std::shared_ptr<::forklane::allocation::v1::TaskAllocation::StubInterface> allocation =
+                          nullptr);
   ~FleetMonitorService() override;
 
   grpc::Status Connect(grpc::ServerContext* context,
@@ -48,6 +60,8 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
                              fleet_v1::ListForkliftsResponse* response) override;
   grpc::Status WatchFleet(grpc::ServerContext* context, const fleet_v1::WatchFleetRequest* request,
                           grpc::ServerWriter<fleet_v1::FleetEvent>* writer) override;
+  grpc::Status GetTrajectories(grpc::ServerContext* context, const fleet_v1::GetTrajectoriesRequest* request,
+                               fleet_v1::GetTrajectoriesResponse* response) override;
 
   // Takes silent forklifts out of service (status 2); call it periodically.
   void CheckSilence();
@@ -62,8 +76,28 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
     absl::Mutex write_mu;
     common_v1::Route route;  // the last route sent
   };
+  // What the monitor keeps of a forklift beyond its stream (and beyond the
+  // core's ProgressMonitor): where it is, what it serves, where it went.
+  struct Record {
+    std::string home_node;  // of its first Hello
+    std::string last_node;  // the last node reached (or of the last Hello)
+    std::string order_id;   // the order its current route serves, until done
+    int order_done_step = -1;  // the route step whose service (the last unload) finishes it
+    std::vector<fleet_v1::Visit> trajectory;
+    bool out_of_service = false;
+  };
 
   absl::Status Handle(const std::string& id, const fleet_v1::Progress& progress);
+  // Appends a NodeEvent to the forklift's trajectory.
+  static void AddEvent(Record& r, const fleet_v1::NodeEvent& event);
+  // The order of `id` is done when this returns true (its last unload is
+  // over, or its route is), judged from the core's progress and `events`.
+  bool OrderFinished(const std::string& id, const Record& r, const fleet_v1::Progress& progress) const
+      ABSL_SHARED_LOCKS_REQUIRED(mu_);
+  // Tells task allocation that `order_id` is done (retried a few times).
+  void ReportDone(const std::string& id, const std::string& order_id);
+  // Tells task allocation that the forklift is out of service.
+  void ReleaseInAllocation(const std::string& id);
   void Act(const std::string& id, const fleet::Decision& decision) ABSL_LOCKS_EXCLUDED(mu_);
   absl::Status SendRoute(const std::string& id, const common_v1::Route& route) ABSL_LOCKS_EXCLUDED(mu_);
   void Publish(fleet_v1::FleetEvent event) ABSL_LOCKS_EXCLUDED(events_mu_);
@@ -75,10 +109,12 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   const fleet::Clock& clock_;
   Metrics& metrics_;
   std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing_;
+  std::shared_ptr<::forklane::allocation::v1::TaskAllocation::StubInterface> allocation_;
 
   mutable absl::Mutex mu_;
   fleet::ProgressMonitor monitor_ ABSL_GUARDED_BY(mu_);
   absl::flat_hash_map<std::string, std::shared_ptr<Session>> sessions_ ABSL_GUARDED_BY(mu_);
+  absl::flat_hash_map<std::string, Record> records_ ABSL_GUARDED_BY(mu_);
 
   absl::Mutex events_mu_;
   std::deque<fleet_v1::FleetEvent> events_ ABSL_GUARDED_BY(events_mu_);  // recent, bounded
@@ -89,6 +125,7 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   prometheus::Counter* reroutes_;
   prometheus::Counter* alerts_;
   prometheus::Counter* reports_;
+  prometheus::Counter* orders_done_;
 };
 
 }  // namespace forklane::services::fleet_monitor

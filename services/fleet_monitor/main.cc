@@ -24,6 +24,8 @@ ABSL_FLAG(std::string, listen, "0.0.0.0:50054", "gRPC listen address, host:port"
 ABSL_FLAG(std::string, metrics_listen, "0.0.0.0:9104", "Prometheus /metrics listen address, host:port");
 ABSL_FLAG(std::string, map, "", "Warehouse map: JSON (docs/map-format.md) or a MovingAI .map grid");
 ABSL_FLAG(std::string, routing, "", "Routing service address, host:port (empty: no rerouting)");
+ABSL_FLAG(std::string, allocation, "",
+          "Task-allocation address, host:port (empty: order states and lost forklifts are not reported)");
 ABSL_FLAG(double, time_scale, 1.0, "Warehouse seconds per wall-clock second");
 ABSL_FLAG(double, clock_epoch, 0.0,
           "Unix time at which the warehouse clock read 0 (shared by all processes); 0: now");
@@ -70,9 +72,17 @@ int main(int argc, char** argv) {
     routing = forklane::routing::v1::Routing::NewStub(grpc::CreateCustomChannel(
         absl::GetFlag(FLAGS_routing), grpc::InsecureChannelCredentials(), args));
   }
+  std::shared_ptr<forklane::allocation::v1::TaskAllocation::StubInterface> allocation;
+  if (!absl::GetFlag(FLAGS_allocation).empty()) {
+    grpc::ChannelArguments args;
+    args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 10000);
+    args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 5000);
+    allocation = forklane::allocation::v1::TaskAllocation::NewStub(grpc::CreateCustomChannel(
+        absl::GetFlag(FLAGS_allocation), grpc::InsecureChannelCredentials(), args));
+  }
   svc::Metrics metrics("fleet_monitor");
   if (absl::Status s = metrics.Expose(absl::GetFlag(FLAGS_metrics_listen)); !s.ok()) return Fail(s);
-  svc::fleet_monitor::FleetMonitorService service(*warehouse, *clock, config, metrics, routing);
+  svc::fleet_monitor::FleetMonitorService service(*warehouse, *clock, config, metrics, routing, allocation);
   absl::StatusOr<std::unique_ptr<svc::ServerRunner>> server =
       svc::ServerRunner::Start({absl::GetFlag(FLAGS_listen), {"forklane.fleet.v1.FleetMonitor"}}, {&service});
   if (!server.ok()) return Fail(server.status());
