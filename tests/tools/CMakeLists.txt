@@ -8,3 +8,4 @@ if(FL_BUILD_SERVICES)
   target_compile_definitions(forklanectl_test PRIVATE
     FL_FORKLANECTL="$<TARGET_FILE:forklanectl>" FL_ROUTING_BINARY="$<TARGET_FILE:forklane-routing>")
 endif()
+add_subdirectory(warehouse)

@@ -1,0 +1,90 @@
+// Executed trajectories -> plan, maneuvers, and the conflict check of the
+// real run (see executed_plan.h).
+#include "tools/warehouse/executed_plan.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+#include <vector>
+
+#include "core/common/time.h"
+
+namespace forklane::warehouse {
+namespace {
+
+// Headings closer than this are no turn (the planner's and the checker's rule).
+constexpr double kTurnThresholdDeg = 1.0;
+
+// Seconds rounded to the plan format's resolution (1 ms).
+double ToMillis(double seconds) { return TicksToSeconds(SecondsToTicks(seconds)); }
+
+}  // namespace
+
+ExecutedPlan PlanFromTrajectories(const fleet::v1::GetTrajectoriesResponse& response,
+                                  const map::WarehouseMap& map,
+                                  const std::map<std::string, std::optional<double>>& initial_headings) {
+  ExecutedPlan executed;
+  plan::PlanMetrics& metrics = executed.plan.metrics;
+  for (const fleet::v1::Trajectory& trajectory : response.trajectories()) {
+    plan::ForkliftPlan forklift;
+    forklift.id = trajectory.forklift_id();
+    if (auto it = initial_headings.find(forklift.id); it != initial_headings.end()) {
+      forklift.initial_heading_deg = it->second;
+    }
+    for (const fleet::v1::Visit& visit : trajectory.visits()) {
+      const double arrive = ToMillis(visit.arrive_s());
+      const double depart = visit.has_depart() ? ToMillis(visit.depart_s()) : arrive;
+      if (!forklift.waypoints.empty() && forklift.waypoints.back().node == visit.node()) {
+        plan::Waypoint& same = forklift.waypoints.back();
+        same.depart = std::max(same.depart, depart);
+        continue;
+      }
+      plan::Waypoint waypoint;
+      waypoint.node = visit.node();
+      if (const std::optional<map::NodeIndex> node = map.FindNode(visit.node())) {
+        waypoint.x = map.node(*node).x;
+        waypoint.y = map.node(*node).y;
+      }
+      waypoint.arrive = arrive;
+      waypoint.depart = depart;
+      forklift.waypoints.push_back(std::move(waypoint));
+    }
+    if (trajectory.out_of_service() && !forklift.waypoints.empty()) {
+      executed.out_of_service_since[forklift.id] = forklift.waypoints.back().depart;
+      forklift.removed_at = forklift.waypoints.back().depart;  // gone from the floor then
+    }
+    if (!forklift.waypoints.empty()) {
+      const double end = forklift.waypoints.back().arrive;
+      metrics.sum_of_costs += end - forklift.waypoints.front().arrive;
+      metrics.makespan = std::max(metrics.makespan, end);
+    }
+    executed.plan.forklifts.push_back(std::move(forklift));
+  }
+  metrics.turns = CountManeuvers(map, executed.plan);
+  return executed;
+}
+
+int CountManeuvers(const map::WarehouseMap& map, const plan::Plan& plan) {
+  int turns = 0;
+  for (const plan::ForkliftPlan& forklift : plan.forklifts) {
+    if (forklift.failure) continue;
+    std::optional<double> heading = forklift.initial_heading_deg;
+    for (size_t k = 0; k + 1 < forklift.waypoints.size(); ++k) {
+      const std::optional<map::NodeIndex> from = map.FindNode(forklift.waypoints[k].node);
+      const std::optional<map::NodeIndex> to = map.FindNode(forklift.waypoints[k + 1].node);
+      if (!from || !to || *from == *to) continue;
+      const double leg = map::HeadingDeg(map.node(*from), map.node(*to));
+      if (heading && map::HeadingDeltaDeg(*heading, leg) > kTurnThresholdDeg) ++turns;
+      heading = leg;
+    }
+  }
+  return turns;
+}
+
+check::CheckReport CheckExecutedPlan(const map::WarehouseMap& map,
+                                     const map::MotionModel& motion,
+                                     const ExecutedPlan& executed) {
+  return check::CheckPlan(map, motion, executed.plan);
+}
+
+}  // namespace forklane::warehouse

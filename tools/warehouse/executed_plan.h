@@ -1,0 +1,67 @@
+// -----------------------------------------------------------------------------
+// File: executed_plan.h
+// -----------------------------------------------------------------------------
+//
+// The run as it happened: the executed trajectories that the fleet monitor
+// collected from the forklifts' node events (FleetMonitor.GetTrajectories,
+// proto/forklane/fleet/v1) turned into a plan (core/plan/plan.h), so that the
+// independent conflict checker (core/check) can verify the real run the same
+// way it verifies a planned one, and the plan writers can save and draw it.
+//
+// Conversion rules:
+//   * one ForkliftPlan per trajectory, in the response's order, with the
+//     initial heading the scenario gave the forklift;
+//   * one waypoint per visit, holding its node during [arrive_s, depart_s];
+//     consecutive visits of one node (a route that starts where the
+//     forklift stands) merge into one waypoint;
+//   * the last visit of a forklift still in service has no depart: it is the
+//     node where the forklift is parked (depart = arrive; the plan format
+//     holds a last waypoint for good anyway);
+//   * a forklift out of service ends with the visit during which it was taken
+//     out (its depart is that instant), and it left the floor then
+//     (ForkliftPlan::removed_at): its last node is held until then only.
+// Times are rounded to the plan format's 1 ms. Visits carry no actions, so a
+// load or unload is an ordinary (long) stay.
+#ifndef FORKLANE_TOOLS_WAREHOUSE_EXECUTED_PLAN_H_
+#define FORKLANE_TOOLS_WAREHOUSE_EXECUTED_PLAN_H_
+
+#include <map>
+#include <optional>
+#include <string>
+
+#include "core/check/conflict_checker.h"
+#include "core/map/motion_model.h"
+#include "core/map/warehouse_map.h"
+#include "core/plan/plan.h"
+#include "forklane/fleet/v1/fleet_monitor_service.pb.h"
+
+namespace forklane::warehouse {
+
+struct ExecutedPlan {
+  plan::Plan plan;  // metrics: sum_of_costs, makespan and turns of the execution
+  // Forklifts out of service at the end -> the instant they were taken out.
+  std::map<std::string, double> out_of_service_since;
+};
+
+// `initial_headings`: forklift id -> its start heading (absent or missing:
+// free, as in the plan format). Nodes unknown to `map` keep x = y = 0 (the
+// checker reports them).
+ExecutedPlan PlanFromTrajectories(const fleet::v1::GetTrajectoriesResponse& response,
+                                  const map::WarehouseMap& map,
+                                  const std::map<std::string, std::optional<double>>& initial_headings);
+
+// Maneuvers (paper Step 3): heading changes of more than 1 degree between
+// consecutive arcs driven, the first arc also against the initial heading
+// when one is given; the count the planner and the checker make, less the
+// turns to station headings, which executed visits do not record.
+int CountManeuvers(const map::WarehouseMap& map, const plan::Plan& plan);
+
+// core/check's CheckPlan of the executed plan (removed forklifts hold their
+// last node until removed_at, see above).
+check::CheckReport CheckExecutedPlan(const map::WarehouseMap& map,
+                                     const map::MotionModel& motion,
+                                     const ExecutedPlan& executed);
+
+}  // namespace forklane::warehouse
+
+#endif  // FORKLANE_TOOLS_WAREHOUSE_EXECUTED_PLAN_H_

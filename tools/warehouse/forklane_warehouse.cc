@@ -1,0 +1,649 @@
+// forklane-warehouse: the whole warehouse on one machine. Reads a map and a
+// scenario (a task file), starts the services (routing, task allocation,
+// fleet monitor, gateway) and one simulated forklift per forklift of the
+// scenario on loopback ports, all on one warehouse clock; submits every task
+// as an order through the gateway's REST API; shows the progress live;
+// verifies the executed trajectories with the independent conflict checker;
+// prints a summary and writes the executed plan (JSON and SVG). Then, unless
+// --exit_when_done, keeps the warehouse running for orders by hand until
+// SIGINT/SIGTERM. See docs/warehouse-run.md.
+//
+// Exit status: 0 every order done and no conflict; 1 bad usage or a failed
+// start; 2 orders not all done (or the timeout); 3 the executed trajectories
+// conflict (or could not be checked).
+#include <signal.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "absl/flags/flag.h"
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "absl/strings/str_join.h"
+#include "absl/strings/str_replace.h"
+#include "absl/time/clock.h"
+#include "absl/time/time.h"
+#include "core/check/conflict_checker.h"
+#include "core/common/cli.h"
+#include "core/map/map_json.h"
+#include "core/map/motion_model.h"
+#include "core/plan/plan_json.h"
+#include "core/plan/plan_svg.h"
+#include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
+#include "grpc/health/v1/health.grpc.pb.h"
+#include "grpcpp/create_channel.h"
+#include "tools/warehouse/executed_plan.h"
+#include "tools/warehouse/gateway_client.h"
+#include "tools/warehouse/metrics_text.h"
+#include "tools/warehouse/ports.h"
+#include "tools/warehouse/process_supervisor.h"
+#include "tools/warehouse/run_report.h"
+#include "tools/warehouse/scenario.h"
+
+ABSL_FLAG(std::string, map, "", "Warehouse map (docs/map-format.md)");
+ABSL_FLAG(std::string, scenario, "",
+          "Scenario: a task file (docs/task-format.md); its forklifts are simulated and each of "
+          "its tasks becomes one order (the file's assignment is ignored)");
+ABSL_FLAG(double, time_scale, 20.0, "Warehouse seconds per wall-clock second, for every process");
+ABSL_FLAG(int, http_port, 8080, "The gateway's REST port on 127.0.0.1");
+ABSL_FLAG(int, grpc_port, 50051, "The gateway's gRPC port on 127.0.0.1");
+ABSL_FLAG(std::string, bin_dir, "",
+          "Directory of the service binaries (default: the directory of this executable)");
+ABSL_FLAG(std::string, out_dir, "build/run",
+          "Logs (logs/<name>.log), the order database and the executed plan go here");
+ABSL_FLAG(bool, exit_when_done, false,
+          "Stop everything and exit after the summary, instead of running on until SIGINT/SIGTERM");
+ABSL_FLAG(double, timeout, 600.0, "Wall seconds the orders may take, from the first submission");
+ABSL_FLAG(double, startup_timeout, 30.0, "Wall seconds each process may take to start serving");
+ABSL_FLAG(std::string, log_level, "info", "Log level of every process (trace ... off)");
+
+namespace {
+
+namespace wh = forklane::warehouse;
+namespace fleet_v1 = forklane::fleet::v1;
+
+constexpr char kProgram[] = "forklane-warehouse";
+constexpr char kHost[] = "127.0.0.1";
+constexpr absl::Duration kPollPeriod = absl::Milliseconds(500);
+constexpr absl::Duration kPlainProgressPeriod = absl::Seconds(5);
+constexpr absl::Duration kSubmitRetryFor = absl::Seconds(30);
+constexpr int kLogTailLines = 15;
+constexpr int kMaxListedProblems = 20;
+
+std::string Address(int port) { return absl::StrCat(kHost, ":", port); }
+
+// One service process of the run.
+struct Service {
+  std::string name;    // "routing": its log is logs/routing.log
+  std::string binary;  // "forklane-routing"
+  int grpc_port = 0;
+  int metrics_port = 0;
+  std::vector<std::string> args = {};  // besides the common ones
+};
+
+struct Services {
+  Service routing{.name = "routing", .binary = "forklane-routing"};
+  Service allocation{.name = "allocation", .binary = "forklane-allocation"};
+  Service fleet{.name = "fleet-monitor", .binary = "forklane-fleet-monitor"};
+  Service gateway{.name = "gateway", .binary = "forklane-gateway"};
+  std::vector<Service*> all() { return {&routing, &allocation, &fleet, &gateway}; }
+};
+constexpr char kForkliftBinary[] = "forklane-forklift";
+
+void Say(const std::string& line) { std::cout << line << std::endl; }
+void Complain(const std::string& line) { std::cerr << kProgram << ": " << line << std::endl; }
+// Complain, then exit status 1 (bad usage or a failed start).
+int SetupError(const std::string& line) {
+  Complain(line);
+  return 1;
+}
+
+// "<name> exited with status 1; the end of <log>:" and the log's last lines.
+void ReportExit(const wh::ChildExit& exit, absl::string_view when) {
+  std::string text = absl::StrCat(exit.name, " ", exit.how, when);
+  const std::string tail = wh::LogTail(exit.log_path, kLogTailLines);
+  if (tail.empty()) {
+    absl::StrAppend(&text, " (", exit.log_path, " is empty)");
+  } else {
+    absl::StrAppend(&text, "; the end of ", exit.log_path, ":\n  ", absl::StrReplaceAll(tail, {{"\n", "\n  "}}));
+  }
+  Complain(text);
+}
+
+std::string SelfDirectory() {
+  std::error_code error;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", error);
+  return error ? "." : self.parent_path().string();
+}
+
+absl::Status WriteFile(const std::string& path, const std::string& contents) {
+  std::ofstream out(path, std::ios::binary);
+  out << contents;
+  out.close();
+  if (!out) return absl::PermissionDeniedError(absl::StrCat(path, ": cannot write file"));
+  return absl::OkStatus();
+}
+
+// A channel to a local service that reconnects quickly while it starts
+// (gRPC's default backoff after a refused connection is a second or more).
+std::shared_ptr<grpc::Channel> LocalChannel(int port) {
+  grpc::ChannelArguments args;
+  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 100);
+  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 100);
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 500);
+  return grpc::CreateCustomChannel(Address(port), grpc::InsecureChannelCredentials(), args);
+}
+
+// SERVING on the standard health service (the whole server).
+bool IsServing(grpc::health::v1::Health::Stub& stub) {
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(300));
+  grpc::health::v1::HealthCheckResponse response;
+  return stub.Check(&context, grpc::health::v1::HealthCheckRequest(), &response).ok() &&
+         response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
+}
+
+class Launcher {
+ public:
+  int Run();
+
+ private:
+  // Each step returns an exit status to stop with, or nothing to go on.
+  std::optional<int> Setup();
+  std::optional<int> StartServices();
+  std::optional<int> StartForklifts();
+  std::optional<int> SubmitOrders();
+  std::optional<int> FollowProgress();
+  int Summarize();
+  int HoldUntilStopped();
+
+  // Waits up to `timeout` for a signal; on a stop request or the death of a
+  // service, says so, stops everything and returns `status`. A forklift's
+  // death is only reported (the fleet monitor takes it out of service).
+  std::optional<int> Pause(absl::Duration timeout, int status, absl::string_view when);
+  double WarehouseNow() const;
+  std::optional<double> ScrapeMetric(const Service& service, absl::string_view name) const;
+  std::vector<std::string> CommonArgs() const;
+  std::string LogPath(absl::string_view name) const;
+
+  // Flags and inputs.
+  std::string map_path_;
+  std::string scenario_path_;
+  std::string bin_dir_;
+  std::filesystem::path out_dir_;
+  double time_scale_ = 1.0;
+  double epoch_ = 0.0;
+  int http_port_ = 0;
+  int grpc_port_ = 0;
+  bool tty_ = false;
+  std::optional<forklane::map::WarehouseMap> map_;
+  wh::Scenario scenario_;
+
+  Services services_;
+  wh::ProcessSupervisor children_;
+  std::unique_ptr<fleet_v1::FleetMonitor::Stub> fleet_stub_;
+  std::unique_ptr<wh::GatewayClient> gateway_;
+
+  // The run.
+  absl::Time give_up_;  // the --timeout, from the first submission
+  int submitted_ = 0;
+  bool timed_out_ = false;
+  std::vector<forklane::gateway::v1::Order> orders_;  // as last polled
+};
+
+std::string Launcher::LogPath(absl::string_view name) const {
+  return (out_dir_ / "logs" / absl::StrCat(name, ".log")).string();
+}
+
+double Launcher::WarehouseNow() const {
+  return (absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()) - epoch_) * time_scale_;
+}
+
+std::vector<std::string> Launcher::CommonArgs() const {
+  return {"--time_scale", absl::StrCat(time_scale_), "--clock_epoch", absl::StrFormat("%.3f", epoch_),
+          "--log_level", absl::GetFlag(FLAGS_log_level)};
+}
+
+std::optional<double> Launcher::ScrapeMetric(const Service& service, absl::string_view name) const {
+  const absl::StatusOr<std::string> text = wh::HttpGetText(kHost, service.metrics_port, "/metrics");
+  if (!text.ok()) return std::nullopt;
+  return wh::SumMetric(*text, name);
+}
+
+std::optional<int> Launcher::Pause(absl::Duration timeout, int status, absl::string_view when) {
+  const int signal = wh::WaitForSignal(timeout);
+  if (signal == SIGINT || signal == SIGTERM) {
+    if (tty_) std::cout << "\n";
+    Complain(absl::StrCat("stopping on signal ", signal, " (", strsignal(signal), ")", when));
+    children_.StopAll();
+    return status;
+  }
+  bool service_died = false;
+  for (const wh::ChildExit& exit : children_.ReapExited()) {
+    if (tty_) std::cout << "\n";
+    const bool forklift = absl::StartsWith(exit.name, "forklift-");
+    ReportExit(exit, forklift ? absl::StrCat(when, " (the fleet monitor will take it out of service)")
+                              : std::string(when));
+    service_died = service_died || !forklift;
+  }
+  if (service_died) {
+    children_.StopAll();
+    return status;
+  }
+  return std::nullopt;
+}
+
+std::optional<int> Launcher::Setup() {
+  map_path_ = absl::GetFlag(FLAGS_map);
+  scenario_path_ = absl::GetFlag(FLAGS_scenario);
+  time_scale_ = absl::GetFlag(FLAGS_time_scale);
+  http_port_ = absl::GetFlag(FLAGS_http_port);
+  grpc_port_ = absl::GetFlag(FLAGS_grpc_port);
+  if (map_path_.empty()) return SetupError("--map is required (see --help)");
+  if (scenario_path_.empty()) return SetupError("--scenario is required (see --help)");
+  if (!std::isfinite(time_scale_) || time_scale_ <= 0.0) {
+    return SetupError(absl::StrCat("--time_scale must be a finite number > 0, got ", time_scale_));
+  }
+  if (!(absl::GetFlag(FLAGS_timeout) > 0.0) || !(absl::GetFlag(FLAGS_startup_timeout) > 0.0)) {
+    return SetupError("--timeout and --startup_timeout must be > 0");
+  }
+  if (http_port_ == grpc_port_) {
+    return SetupError(absl::StrCat("--http_port and --grpc_port are both ", http_port_));
+  }
+
+  absl::StatusOr<forklane::map::WarehouseMap> map = forklane::map::LoadMapFile(map_path_);
+  if (!map.ok()) return SetupError(std::string(map.status().message()));
+  map_.emplace(*std::move(map));
+  absl::StatusOr<wh::Scenario> scenario = wh::LoadScenario(scenario_path_, *map_);
+  if (!scenario.ok()) return SetupError(std::string(scenario.status().message()));
+  scenario_ = *std::move(scenario);
+
+  bin_dir_ = absl::GetFlag(FLAGS_bin_dir).empty() ? SelfDirectory() : absl::GetFlag(FLAGS_bin_dir);
+  std::vector<std::string> binaries = {kForkliftBinary};
+  for (Service* service : services_.all()) binaries.push_back(service->binary);
+  for (const std::string& binary : binaries) {
+    const std::string path = (std::filesystem::path(bin_dir_) / binary).string();
+    if (access(path.c_str(), X_OK) != 0) {
+      return SetupError(absl::StrCat(path, ": no such executable (build it, or give --bin_dir)"));
+    }
+  }
+
+  for (const auto& [port, flag] : {std::pair{http_port_, "--http_port"}, std::pair{grpc_port_, "--grpc_port"}}) {
+    if (absl::Status s = wh::CheckPortFree(port, flag); !s.ok()) return SetupError(std::string(s.message()));
+  }
+  // Routing, allocation and the fleet monitor: gRPC and metrics; the gateway: metrics.
+  absl::StatusOr<std::vector<int>> ports = wh::PickFreePorts(7, {http_port_, grpc_port_});
+  if (!ports.ok()) return SetupError(std::string(ports.status().message()));
+  services_.routing.grpc_port = (*ports)[0];
+  services_.routing.metrics_port = (*ports)[1];
+  services_.allocation.grpc_port = (*ports)[2];
+  services_.allocation.metrics_port = (*ports)[3];
+  services_.fleet.grpc_port = (*ports)[4];
+  services_.fleet.metrics_port = (*ports)[5];
+  services_.gateway.grpc_port = grpc_port_;
+  services_.gateway.metrics_port = (*ports)[6];
+
+  out_dir_ = absl::GetFlag(FLAGS_out_dir);
+  std::error_code error;
+  std::filesystem::create_directories(out_dir_ / "logs", error);
+  if (error) {
+    return SetupError(absl::StrCat((out_dir_ / "logs").string(), ": cannot create directory: ", error.message()));
+  }
+  // Each run starts with an empty order database.
+  for (const char* suffix : {"", "-wal", "-shm"}) {
+    std::filesystem::remove(out_dir_ / absl::StrCat("orders.db", suffix), error);
+    if (error) {
+      return SetupError(absl::StrCat((out_dir_ / "orders.db").string(), ": cannot delete: ", error.message()));
+    }
+  }
+  // One warehouse clock for all: epoch now (whole milliseconds, never in the future).
+  epoch_ = std::floor(absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()) * 1000.0) / 1000.0;
+  tty_ = isatty(STDOUT_FILENO) != 0;
+  Say(absl::StrFormat(
+      "%s: map %s (%d nodes), scenario %s: %d forklifts, %d orders; time scale %g; logs in %s",
+      kProgram, map_->name(), map_->num_nodes(), scenario_path_, scenario_.forklifts.size(),
+      scenario_.orders.size(), time_scale_, (out_dir_ / "logs").string()));
+  return std::nullopt;
+}
+
+std::optional<int> Launcher::StartServices() {
+  const std::string db = (out_dir_ / "orders.db").string();
+  services_.routing.args = {"--map", map_path_};
+  services_.allocation.args = {"--map", map_path_, "--db", db, "--routing", Address(services_.routing.grpc_port),
+                               "--fleet", Address(services_.fleet.grpc_port)};
+  services_.fleet.args = {"--map", map_path_, "--routing", Address(services_.routing.grpc_port),
+                          "--allocation", Address(services_.allocation.grpc_port)};
+  services_.gateway.args = {"--http_listen", Address(http_port_),
+                            "--allocation", Address(services_.allocation.grpc_port),
+                            "--fleet", Address(services_.fleet.grpc_port),
+                            "--routing", Address(services_.routing.grpc_port)};
+  struct Pending {
+    Service* service;
+    std::unique_ptr<grpc::health::v1::Health::Stub> health;
+  };
+  std::vector<Pending> pending;
+  for (Service* service : services_.all()) {
+    wh::ChildSpec spec{service->name, (std::filesystem::path(bin_dir_) / service->binary).string(),
+                       {"--listen", Address(service->grpc_port), "--metrics_listen",
+                        Address(service->metrics_port), "--drain_seconds", "1"},
+                       LogPath(service->name)};
+    spec.args.insert(spec.args.end(), service->args.begin(), service->args.end());
+    std::vector<std::string> common = CommonArgs();
+    // Routing keeps no clock: every request carries its warehouse time.
+    if (service == &services_.routing) common.erase(common.begin(), common.begin() + 4);
+    spec.args.insert(spec.args.end(), common.begin(), common.end());
+    if (absl::Status s = children_.Start(spec); !s.ok()) {
+      Complain(std::string(s.message()));
+      children_.StopAll();
+      return 1;
+    }
+    pending.push_back({service, grpc::health::v1::Health::NewStub(LocalChannel(service->grpc_port))});
+  }
+  const absl::Duration limit = absl::Seconds(absl::GetFlag(FLAGS_startup_timeout));
+  const absl::Time deadline = absl::Now() + limit;
+  while (!pending.empty()) {
+    std::erase_if(pending, [this](Pending& p) {
+      if (!IsServing(*p.health)) return false;
+      Service& s = *p.service;
+      Say(absl::StrFormat("  %-13s serving on %s (metrics %s)%s", s.name, Address(s.grpc_port),
+                          Address(s.metrics_port),
+                          &s == &services_.gateway ? absl::StrCat(", REST on ", Address(http_port_)) : ""));
+      return true;
+    });
+    if (pending.empty()) break;
+    if (absl::Now() >= deadline) {
+      for (const Pending& p : pending) {
+        ReportExit({p.service->name, LogPath(p.service->name),
+                    absl::StrCat("did not report SERVING within ", absl::FormatDuration(limit))},
+                   "");
+      }
+      children_.StopAll();
+      return 1;
+    }
+    if (std::optional<int> stop = Pause(absl::Milliseconds(100), 1, " before every service served")) return stop;
+  }
+  fleet_stub_ = fleet_v1::FleetMonitor::NewStub(LocalChannel(services_.fleet.grpc_port));
+  gateway_ = std::make_unique<wh::GatewayClient>(kHost, http_port_);
+  return std::nullopt;
+}
+
+std::optional<int> Launcher::StartForklifts() {
+  // Reports often enough for the monitor's silence timeout at any time scale:
+  // at least one every 2 warehouse seconds.
+  const double report_hz = std::max(10.0, time_scale_ / 2.0);
+  for (const wh::ForkliftSpec& forklift : scenario_.forklifts) {
+    wh::ChildSpec spec{absl::StrCat("forklift-", forklift.id),
+                       (std::filesystem::path(bin_dir_) / kForkliftBinary).string(),
+                       {"--id", forklift.id, "--node", forklift.node, "--map", map_path_, "--fleet",
+                        Address(services_.fleet.grpc_port), "--report_hz", absl::StrCat(report_hz)},
+                       LogPath(absl::StrCat("forklift-", forklift.id))};
+    if (forklift.heading_deg) {
+      spec.args.insert(spec.args.end(), {"--heading", absl::StrCat(*forklift.heading_deg)});
+    }
+    const std::vector<std::string> common = CommonArgs();
+    spec.args.insert(spec.args.end(), common.begin(), common.end());
+    if (absl::Status s = children_.Start(spec); !s.ok()) {
+      Complain(std::string(s.message()));
+      children_.StopAll();
+      return 1;
+    }
+  }
+  // A forklift is up when the fleet monitor lists it (it said Hello).
+  const absl::Duration limit = absl::Seconds(absl::GetFlag(FLAGS_startup_timeout));
+  const absl::Time deadline = absl::Now() + limit;
+  std::vector<std::string> missing;
+  while (true) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(1));
+    fleet_v1::ListForkliftsResponse listed;
+    const bool ok = fleet_stub_->ListForklifts(&context, fleet_v1::ListForkliftsRequest(), &listed).ok();
+    missing.clear();
+    for (const wh::ForkliftSpec& forklift : scenario_.forklifts) {
+      bool found = false;
+      for (const fleet_v1::ForkliftStatus& status : listed.forklifts()) found = found || status.forklift_id() == forklift.id;
+      if (!ok || !found) missing.push_back(forklift.id);
+    }
+    if (missing.empty()) break;
+    if (absl::Now() >= deadline) {
+      Complain(absl::StrCat("forklifts ", absl::StrJoin(missing, ", "), " not connected to the fleet monitor within ",
+                            absl::FormatDuration(limit), "; see ", LogPath("forklift-<id>"), " and ",
+                            LogPath(services_.fleet.name)));
+      children_.StopAll();
+      return 1;
+    }
+    // Before the orders, a dead forklift is a failed start too.
+    const int signal = wh::WaitForSignal(absl::Milliseconds(100));
+    if (signal == SIGINT || signal == SIGTERM) {
+      Complain(absl::StrCat("stopping on signal ", signal, " before every forklift connected"));
+      children_.StopAll();
+      return 1;
+    }
+    const std::vector<wh::ChildExit> exits = children_.ReapExited();
+    for (const wh::ChildExit& exit : exits) ReportExit(exit, " before every forklift connected");
+    if (!exits.empty()) {
+      children_.StopAll();
+      return 1;
+    }
+  }
+  Say(absl::StrFormat("  %d forklifts connected to the fleet monitor", scenario_.forklifts.size()));
+  return std::nullopt;
+}
+
+std::optional<int> Launcher::SubmitOrders() {
+  give_up_ = absl::Now() + absl::Seconds(absl::GetFlag(FLAGS_timeout));
+  for (const wh::OrderSpec& order : scenario_.orders) {
+    const absl::Time give_up = absl::Now() + kSubmitRetryFor;
+    while (true) {
+      const absl::StatusOr<forklane::gateway::v1::Order> reply = gateway_->SubmitOrder(order);
+      if (reply.ok()) {
+        ++submitted_;
+        break;
+      }
+      if (reply.status().code() != absl::StatusCode::kUnavailable || absl::Now() >= give_up) {
+        Complain(absl::StrCat("order not submitted: ", reply.status().message()));
+        break;
+      }
+      if (std::optional<int> stop = Pause(absl::Milliseconds(200), 2, " while submitting orders")) return stop;
+    }
+  }
+  Say(absl::StrFormat("  %d of %d orders submitted to the gateway (POST %s/v1/orders)", submitted_,
+                      scenario_.orders.size(), Address(http_port_)));
+  return std::nullopt;
+}
+
+std::optional<int> Launcher::FollowProgress() {
+  absl::Time next_plain_line = absl::Now();
+  wh::Observation last;
+  std::string last_error;
+  while (submitted_ > 0) {
+    absl::StatusOr<std::vector<forklane::gateway::v1::Order>> orders = gateway_->ListOrders();
+    absl::StatusOr<forklane::gateway::v1::Fleet> fleet = gateway_->GetFleet();
+    if (orders.ok() && fleet.ok()) {
+      orders_ = *std::move(orders);
+      const wh::Observation now = wh::Observe(
+          orders_, *fleet,
+          ScrapeMetric(services_.fleet, "forklane_fleet_reroutes_total").value_or(last.reroutes),
+          ScrapeMetric(services_.allocation, "forklane_allocation_reassignments_total").value_or(last.reassignments));
+      const std::vector<std::string> events = wh::EventsBetween(last, now);
+      last = now;
+      const wh::OrderCounts counts = wh::CountOrders(orders_);
+      const std::string line = wh::ProgressLine(WarehouseNow(), counts, *fleet);
+      if (tty_) {
+        for (const std::string& event : events) std::cout << "\r\033[K" << event << "\n";
+        std::cout << "\r\033[K" << line << std::flush;
+      } else {
+        for (const std::string& event : events) Say(event);
+        if (absl::Now() >= next_plain_line || counts.all_final()) {
+          Say(line);
+          next_plain_line = absl::Now() + kPlainProgressPeriod;
+        }
+      }
+      last_error.clear();
+      if (counts.all_final() && counts.total >= submitted_) break;
+    } else {
+      const std::string error(!orders.ok() ? orders.status().message() : fleet.status().message());
+      if (error != last_error) {
+        if (tty_) std::cout << "\n";
+        Complain(error);
+      }
+      last_error = error;
+    }
+    if (absl::Now() >= give_up_) {
+      timed_out_ = true;
+      if (tty_) std::cout << "\n";
+      Complain(absl::StrCat("timeout: the orders are not all final after ",
+                            absl::FormatDuration(absl::Seconds(absl::GetFlag(FLAGS_timeout)))));
+      return std::nullopt;
+    }
+    if (std::optional<int> stop = Pause(kPollPeriod, 2, " before every order was final")) return stop;
+  }
+  if (tty_) std::cout << "\n";
+  return std::nullopt;
+}
+
+int Launcher::Summarize() {
+  wh::RunSummary summary;
+  summary.forklifts = static_cast<int>(scenario_.forklifts.size());
+  summary.orders = static_cast<int>(scenario_.orders.size());
+  summary.submitted = submitted_;
+  summary.counts = wh::CountOrders(orders_);
+  summary.makespan_s = wh::OrdersMakespan(orders_);
+  summary.timed_out = timed_out_;
+  summary.reroutes = ScrapeMetric(services_.fleet, "forklane_fleet_reroutes_total");
+  summary.reassignments = ScrapeMetric(services_.allocation, "forklane_allocation_reassignments_total");
+
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  fleet_v1::GetTrajectoriesResponse trajectories;
+  const grpc::Status got =
+      fleet_stub_->GetTrajectories(&context, fleet_v1::GetTrajectoriesRequest(), &trajectories);
+  std::string files;
+  if (!got.ok()) {
+    Complain(absl::StrCat("cannot check the run: GetTrajectories of the fleet monitor failed: ",
+                          got.error_message(), " (code ", got.error_code(), ")"));
+  } else {
+    std::map<std::string, std::optional<double>> headings;
+    for (const wh::ForkliftSpec& forklift : scenario_.forklifts) headings[forklift.id] = forklift.heading_deg;
+    const wh::ExecutedPlan executed = wh::PlanFromTrajectories(trajectories, *map_, headings);
+    // The services' motion model (their defaults) and no safety margin: a
+    // conflict here is two forklifts on one node or arc at the same time.
+    const forklane::check::CheckReport report =
+        wh::CheckExecutedPlan(*map_, forklane::map::MotionModel{}, executed);
+    summary.conflicts = report.conflicts();
+    summary.maneuvers = executed.plan.metrics.turns;
+    int listed = 0;
+    std::vector<forklane::plan::SvgMark> marks;
+    for (const forklane::check::Problem& problem : report.problems) {
+      const bool conflict = problem.kind == forklane::check::ProblemKind::kNodeOverlap ||
+                            problem.kind == forklane::check::ProblemKind::kArcOverlap;
+      if (!conflict) continue;
+      marks.push_back({problem.x, problem.y, problem.message});
+      if (++listed <= kMaxListedProblems) Say(absl::StrCat("conflict: ", problem.message));
+    }
+    if (listed > kMaxListedProblems) Say(absl::StrCat("... and ", listed - kMaxListedProblems, " more conflicts"));
+    const size_t others = report.problems.size() - static_cast<size_t>(report.conflicts());
+    if (others > 0) {
+      // Not conflicts: the trajectories as reported disagree with the motion model.
+      for (const forklane::check::Problem& problem : report.problems) {
+        if (problem.kind != forklane::check::ProblemKind::kNodeOverlap &&
+            problem.kind != forklane::check::ProblemKind::kArcOverlap) {
+          Say(absl::StrCat("checker: ", others, " other problems in the executed trajectories, the first: ",
+                           forklane::check::ProblemKindName(problem.kind), ": ", problem.message));
+          break;
+        }
+      }
+    }
+    const std::string json_path = (out_dir_ / "executed-plan.json").string();
+    const std::string svg_path = (out_dir_ / "executed-plan.svg").string();
+    for (const absl::Status& s : {WriteFile(json_path, forklane::plan::PlanToJson(executed.plan)),
+                                  WriteFile(svg_path, forklane::plan::PlanToSvg(*map_, executed.plan, marks))}) {
+      if (!s.ok()) Complain(std::string(s.message()));
+    }
+    files = absl::StrCat("executed plan: ", json_path, "  picture: ", svg_path, "  ");
+  }
+  Say(wh::SummaryLine(summary));
+  Say(absl::StrCat(files, "logs: ", (out_dir_ / "logs").string(), "/"));
+  return wh::ExitStatus(summary);
+}
+
+int Launcher::HoldUntilStopped() {
+  const forklane::map::Station* pickup = nullptr;
+  const forklane::map::Station* dropoff = nullptr;
+  for (const forklane::map::Station& station : map_->stations()) {
+    if (pickup == nullptr && station.kind == forklane::map::StationKind::kLoading) pickup = &station;
+    if (dropoff == nullptr && station.kind == forklane::map::StationKind::kUnloading) dropoff = &station;
+  }
+  Say("\nThe warehouse keeps running; Ctrl-C (SIGINT) or SIGTERM stops it.");
+  if (pickup != nullptr && dropoff != nullptr) {
+    Say(absl::StrFormat(
+        "Submit an order by hand:\n  curl -s -X POST http://%s/v1/orders -H 'Content-Type: application/json' "
+        "-d '{\"pickup_station\": \"%s\", \"dropoff_station\": \"%s\", \"pallets\": 1, \"request_id\": \"by-hand-1\"}'",
+        Address(http_port_), pickup->id, dropoff->id));
+  }
+  Say(absl::StrFormat("Follow it: curl -s http://%s/v1/orders ; curl -s http://%s/v1/fleet ; curl -sN http://%s/v1/events",
+                      Address(http_port_), Address(http_port_), Address(http_port_)));
+  std::vector<std::string> metrics;
+  for (Service* service : services_.all()) {
+    metrics.push_back(absl::StrCat(service->name, " http://", Address(service->metrics_port), "/metrics"));
+  }
+  Say(absl::StrCat("Metrics: ", absl::StrJoin(metrics, ", ")));
+  while (true) {
+    const int signal = wh::WaitForSignal(absl::Seconds(1));
+    if (signal == SIGINT || signal == SIGTERM) {
+      Say(absl::StrCat("stopping on signal ", signal, " (", strsignal(signal), ")"));
+      break;
+    }
+    for (const wh::ChildExit& exit : children_.ReapExited()) {
+      ReportExit(exit, " while the warehouse was running");
+    }
+  }
+  children_.StopAll();
+  return 0;
+}
+
+int Launcher::Run() {
+  if (std::optional<int> stop = Setup()) return *stop;
+  if (std::optional<int> stop = StartServices()) return *stop;
+  if (std::optional<int> stop = StartForklifts()) return *stop;
+  if (std::optional<int> stop = SubmitOrders()) return *stop;
+  if (std::optional<int> stop = FollowProgress()) return *stop;
+  const int status = Summarize();
+  if (absl::GetFlag(FLAGS_exit_when_done)) {
+    children_.StopAll();
+    return status;
+  }
+  return HoldUntilStopped();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Before any thread exists (gRPC starts some): every thread inherits the mask.
+  wh::BlockSignals();
+  forklane::cli::ParseFlags(
+      argc, argv, kProgram,
+      "runs the whole warehouse on this machine: services, simulated forklifts, a scenario's orders.\n\n"
+      "  forklane-warehouse --map sim/scenarios/paper-warehouse.json --scenario sim/scenarios/paper-orders.json\n"
+      "      [--time_scale 20] [--http_port 8080] [--grpc_port 50051] [--out_dir build/run]\n"
+      "      [--exit_when_done] [--timeout 600]\n\n"
+      "Prints progress, then: forklifts orders submitted done failed cancelled makespan maneuvers\n"
+      "reroutes reassignments conflicts. Exit status: 0 every order done and no conflict, 1 bad usage\n"
+      "or a failed start, 2 orders not all done or the timeout, 3 conflicts (docs/warehouse-run.md).",
+      "tools/warehouse");
+  Launcher launcher;
+  return launcher.Run();
+}

@@ -1,0 +1,126 @@
+// REST client of the gateway (see gateway_client.h).
+#include "tools/warehouse/gateway_client.h"
+
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "core/common/json_reader.h"
+#include "google/protobuf/util/json_util.h"
+#include "httplib.h"
+#include "nlohmann/json.hpp"
+
+namespace forklane::warehouse {
+namespace {
+
+constexpr int kConnectTimeoutSeconds = 2;
+constexpr int kReadTimeoutSeconds = 10;
+
+httplib::Client MakeClient(const std::string& host, int port) {
+  httplib::Client client(host, port);
+  client.set_connection_timeout(kConnectTimeoutSeconds, 0);
+  client.set_read_timeout(kReadTimeoutSeconds, 0);
+  return client;
+}
+
+absl::Status NoReply(absl::string_view what, const httplib::Result& result) {
+  return absl::UnavailableError(
+      absl::StrCat(what, ": no reply from the gateway (", httplib::to_string(result.error()), ")"));
+}
+
+// Parses a 200 reply's JSON into `message`.
+absl::Status ParseReply(absl::string_view what, const std::string& body,
+                        google::protobuf::Message* message) {
+  google::protobuf::util::JsonParseOptions options;
+  options.ignore_unknown_fields = true;
+  const auto status = google::protobuf::util::JsonStringToMessage(body, message, options);
+  if (!status.ok()) {
+    return absl::InternalError(
+        absl::StrCat(what, ": unreadable reply: ", std::string(status.message())));
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusCode HttpStatusToCode(int http_status) {
+  switch (http_status) {
+    case 400: return absl::StatusCode::kInvalidArgument;
+    case 404: return absl::StatusCode::kNotFound;
+    case 409: return absl::StatusCode::kAlreadyExists;
+    case 503: return absl::StatusCode::kUnavailable;
+    default: break;
+  }
+  if (http_status >= 400 && http_status < 500) return absl::StatusCode::kFailedPrecondition;
+  return absl::StatusCode::kInternal;
+}
+
+absl::Status HttpError(absl::string_view what, int http_status, absl::string_view body) {
+  std::string message(body);
+  absl::StatusCode code = HttpStatusToCode(http_status);
+  if (absl::StatusOr<nlohmann::json> json = json::Parse(body, what);
+      json.ok() && json->is_object()) {
+    const auto text = json->find("message");
+    if (text != json->end() && text->is_string()) message = text->get<std::string>();
+    // absl's codes are gRPC's.
+    const auto grpc_code = json->find("code");
+    if (grpc_code != json->end() && grpc_code->is_number_integer() && *grpc_code >= 1 && *grpc_code <= 16) {
+      code = static_cast<absl::StatusCode>(grpc_code->get<int>());
+    }
+  }
+  return absl::Status(code, absl::StrCat(what, ": HTTP ", http_status, ": ", message));
+}
+
+std::string SubmitOrderJson(const OrderSpec& order) {
+  nlohmann::json body = {{"pickup_station", order.pickup_station},
+                         {"dropoff_station", order.dropoff_station},
+                         {"pallets", 1},
+                         {"request_id", order.request_id}};
+  // The replacing error handler makes dump() unable to throw.
+  return body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+absl::StatusOr<gateway::v1::Order> GatewayClient::SubmitOrder(const OrderSpec& order) const {
+  const std::string what = absl::StrCat("POST /v1/orders ", order.request_id);
+  httplib::Client client = MakeClient(host_, port_);
+  const httplib::Result result = client.Post("/v1/orders", SubmitOrderJson(order), "application/json");
+  if (!result) return NoReply(what, result);
+  if (result->status != 200) return HttpError(what, result->status, result->body);
+  gateway::v1::Order reply;
+  if (absl::Status s = ParseReply(what, result->body, &reply); !s.ok()) return s;
+  return reply;
+}
+
+absl::StatusOr<std::vector<gateway::v1::Order>> GatewayClient::ListOrders() const {
+  const std::string what = "GET /v1/orders";
+  httplib::Client client = MakeClient(host_, port_);
+  const httplib::Result result = client.Get("/v1/orders");
+  if (!result) return NoReply(what, result);
+  if (result->status != 200) return HttpError(what, result->status, result->body);
+  gateway::v1::ListOrdersResponse reply;
+  if (absl::Status s = ParseReply(what, result->body, &reply); !s.ok()) return s;
+  return std::vector<gateway::v1::Order>(reply.orders().begin(), reply.orders().end());
+}
+
+absl::StatusOr<gateway::v1::Fleet> GatewayClient::GetFleet() const {
+  const std::string what = "GET /v1/fleet";
+  httplib::Client client = MakeClient(host_, port_);
+  const httplib::Result result = client.Get("/v1/fleet");
+  if (!result) return NoReply(what, result);
+  if (result->status != 200) return HttpError(what, result->status, result->body);
+  gateway::v1::Fleet reply;
+  if (absl::Status s = ParseReply(what, result->body, &reply); !s.ok()) return s;
+  return reply;
+}
+
+absl::StatusOr<std::string> HttpGetText(const std::string& host, int port, const std::string& path) {
+  const std::string what = absl::StrCat("GET http://", host, ":", port, path);
+  httplib::Client client = MakeClient(host, port);
+  const httplib::Result result = client.Get(path);
+  if (!result) {
+    return absl::UnavailableError(absl::StrCat(what, ": no reply (", httplib::to_string(result.error()), ")"));
+  }
+  if (result->status != 200) return HttpError(what, result->status, result->body);
+  return result->body;
+}
+
+}  // namespace forklane::warehouse
