@@ -1,0 +1,279 @@
+// Integration tests of the whole warehouse: the real service binaries on
+// loopback (tests/integration/warehouse.h), orders submitted through the
+// gateway over REST and over gRPC, run to completion at 20x on the paper's
+// scenario. They assert what a user relies on: every order done, no two
+// executed trajectories in conflict (the independent checker), metrics that
+// match what happened, documented errors, and a forklift killed mid-route
+// whose order is finished by another with an operator alert.
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "core/check/conflict_checker.h"
+#include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
+#include "forklane/gateway/v1/gateway_service.grpc.pb.h"
+#include "gmock/gmock.h"
+#include "grpcpp/create_channel.h"
+#include "gtest/gtest.h"
+#include "httplib.h"
+#include "nlohmann/json.hpp"
+#include "tests/integration/warehouse.h"
+#include "tests/testing/metrics_check.h"
+#include "tests/testing/wait_serving.h"
+#include "tools/warehouse/executed_plan.h"
+
+namespace forklane::testing {
+namespace {
+
+namespace fleet_v1 = ::forklane::fleet::v1;
+namespace gateway_v1 = ::forklane::gateway::v1;
+using ::testing::HasSubstr;
+using ::testing::Not;
+
+constexpr auto kRunLimit = std::chrono::seconds(240);  // wall time for the 12 paper orders
+
+std::unique_ptr<grpc::ClientContext> Ctx() {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  return ctx;
+}
+
+// The value of a sample `name{labels}` (or `name` without labels) in an
+// exposition; -1 when absent.
+double Sample(const std::string& text, const std::string& series) {
+  const std::string key = series + " ";
+  for (size_t at = text.find(key); at != std::string::npos; at = text.find(key, at + 1)) {
+    if (at == 0 || text[at - 1] == '\n') return std::stod(text.substr(at + key.size()));
+  }
+  return -1;
+}
+
+struct Order {
+  std::string pickup, dropoff, request_id;
+};
+
+class WarehouseTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string test = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    WarehouseOptions options;
+    options.map_path = absl::StrCat(FL_SOURCE_DIR, "/sim/scenarios/paper-warehouse.json");
+    options.scenario_path = absl::StrCat(FL_SOURCE_DIR, "/sim/scenarios/paper-orders.json");
+    options.log_dir = absl::StrCat(FL_BINARY_DIR, "/integration-", test);
+    warehouse_ = std::make_unique<Warehouse>(options);
+    std::string error;
+    ASSERT_TRUE(warehouse_->Start(&error)) << error;
+    http_ = std::make_unique<httplib::Client>("127.0.0.1", warehouse_->gateway_http_port());
+    http_->set_read_timeout(10, 0);
+    gateway_ = gateway_v1::Gateway::NewStub(
+        grpc::CreateChannel(warehouse_->gateway_grpc(), grpc::InsecureChannelCredentials()));
+    fleet_ = fleet_v1::FleetMonitor::NewStub(
+        grpc::CreateChannel(warehouse_->fleet(), grpc::InsecureChannelCredentials()));
+    for (const plan::ForkliftTasks& f : warehouse_->scenario().forklifts) {
+      for (const plan::TransportTask& t : f.tasks) orders_.push_back({t.pickup_station, t.dropoff_station, "paper-" + t.id});
+    }
+    ASSERT_EQ(orders_.size(), 12u);
+  }
+
+  void TearDown() override {
+    if (HasFailure() && warehouse_ != nullptr) std::cerr << warehouse_->LogTails();
+  }
+
+  // Submits order `i`: even ones over REST, odd ones over the gateway's gRPC.
+  std::string Submit(size_t i) {
+    const Order& o = orders_[i];
+    if (i % 2 == 0) {
+      const nlohmann::json body = {{"pickup_station", o.pickup}, {"dropoff_station", o.dropoff},
+                                   {"pallets", 1}, {"request_id", o.request_id}};
+      httplib::Result res = http_->Post("/v1/orders", body.dump(), "application/json");
+      EXPECT_TRUE(res);
+      if (!res) return "";
+      EXPECT_EQ(res->status, 200) << res->body;
+      return nlohmann::json::parse(res->body).value("id", "");
+    }
+    gateway_v1::SubmitOrderRequest request;
+    request.set_pickup_station(o.pickup);
+    request.set_dropoff_station(o.dropoff);
+    request.set_pallets(1);
+    request.set_request_id(o.request_id);
+    gateway_v1::Order reply;
+    const grpc::Status s = gateway_->SubmitOrder(Ctx().get(), request, &reply);
+    EXPECT_TRUE(s.ok()) << s.error_message();
+    return reply.id();
+  }
+
+  nlohmann::json ListOrders() {
+    httplib::Result res = http_->Get("/v1/orders");
+    if (!res || res->status != 200) return nlohmann::json::object();
+    return nlohmann::json::parse(res->body);
+  }
+
+  // Waits until every order is final; returns the last listing.
+  nlohmann::json WaitAllFinal() {
+    const auto end = std::chrono::steady_clock::now() + kRunLimit;
+    nlohmann::json list;
+    while (std::chrono::steady_clock::now() < end) {
+      list = ListOrders();
+      const nlohmann::json orders = list.value("orders", nlohmann::json::array());
+      size_t final = 0;
+      for (const nlohmann::json& o : orders) {
+        const std::string state = o.value("state", "");
+        final += state == "ORDER_STATE_DONE" || state == "ORDER_STATE_FAILED" || state == "ORDER_STATE_CANCELLED";
+      }
+      if (orders.size() == orders_.size() && final == orders.size()) return list;
+      EXPECT_THAT(warehouse_->Exited(), ::testing::IsEmpty()) << "a process died";
+      std::this_thread::sleep_for(std::chrono::milliseconds(250));
+    }
+    ADD_FAILURE() << "orders not all final after " << kRunLimit.count() << " s: " << list.dump();
+    return list;
+  }
+
+  // The executed trajectories, checked by the independent conflict checker
+  // with routing's motion model and safety margin.
+  check::CheckReport CheckExecuted(plan::Plan* plan_out = nullptr) {
+    fleet_v1::GetTrajectoriesResponse trajectories;
+    const grpc::Status s = fleet_->GetTrajectories(Ctx().get(), fleet_v1::GetTrajectoriesRequest(), &trajectories);
+    EXPECT_TRUE(s.ok()) << s.error_message();
+    std::map<std::string, std::optional<double>> headings;
+    for (const plan::ForkliftTasks& f : warehouse_->scenario().forklifts) headings[f.id] = f.heading_deg;
+    const warehouse::ExecutedPlan executed = warehouse::PlanFromTrajectories(trajectories, warehouse_->map(), headings);
+    map::MotionModel motion;
+    motion.safety_margin_seconds = 1.0;  // forklane-routing's default --margin
+    if (plan_out != nullptr) *plan_out = executed.plan;
+    return warehouse::CheckExecutedPlan(warehouse_->map(), motion, executed);
+  }
+
+  std::unique_ptr<Warehouse> warehouse_;
+  std::unique_ptr<httplib::Client> http_;
+  std::unique_ptr<gateway_v1::Gateway::Stub> gateway_;
+  std::unique_ptr<fleet_v1::FleetMonitor::Stub> fleet_;
+  std::vector<Order> orders_;
+};
+
+TEST_F(WarehouseTest, PaperOrdersAreAllDoneWithoutConflictsAndTheMetricsAgree) {
+  std::vector<std::string> ids;
+  for (size_t i = 0; i < orders_.size(); ++i) ids.push_back(Submit(i));
+  ASSERT_EQ(std::set<std::string>(ids.begin(), ids.end()).size(), orders_.size());
+  // A retry, over REST or gRPC, returns the order made first and adds nothing.
+  EXPECT_EQ(Submit(0), ids[0]);
+  EXPECT_EQ(Submit(1), ids[1]);
+  EXPECT_EQ(ListOrders().value("orders", nlohmann::json::array()).size(), orders_.size());
+
+  const nlohmann::json list = WaitAllFinal();
+  std::set<std::string> forklifts;
+  for (const plan::ForkliftTasks& f : warehouse_->scenario().forklifts) forklifts.insert(f.id);
+  for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
+    EXPECT_EQ(o.value("state", ""), "ORDER_STATE_DONE") << o.dump();
+    EXPECT_TRUE(forklifts.contains(o.value("forkliftId", ""))) << o.dump();
+    std::vector<std::string> states;
+    for (const nlohmann::json& e : o.value("history", nlohmann::json::array())) states.push_back(e.value("state", ""));
+    EXPECT_THAT(states, ::testing::ElementsAre("ORDER_STATE_QUEUED", "ORDER_STATE_ASSIGNED",
+                                               "ORDER_STATE_IN_PROGRESS", "ORDER_STATE_DONE"))
+        << o.dump();
+  }
+
+  plan::Plan executed;
+  const check::CheckReport report = CheckExecuted(&executed);
+  EXPECT_EQ(report.conflicts(), 0);
+  EXPECT_TRUE(report.ok()) << (report.problems.empty() ? "" : report.problems.front().message);
+  ASSERT_EQ(executed.forklifts.size(), forklifts.size());
+  for (const plan::ForkliftPlan& f : executed.forklifts) EXPECT_GT(f.waypoints.size(), 1u) << f.id << " never moved";
+
+  const double n = static_cast<double>(orders_.size());
+  const std::string allocation = ScrapeMetrics(warehouse_->metrics_port("allocation"));
+  EXPECT_EQ(Sample(allocation, "forklane_allocation_orders_submitted_total"), n);
+  EXPECT_EQ(Sample(allocation, "forklane_allocation_orders_completed_total"), n);
+  EXPECT_EQ(Sample(allocation, "forklane_allocation_orders{state=\"done\"}"), n);
+  EXPECT_EQ(Sample(allocation, "forklane_allocation_dispatches_total{outcome=\"dispatched\"}"), n);
+  EXPECT_EQ(Sample(allocation, "forklane_allocation_reassignments_total"), 0);
+  const std::string fleet = ScrapeMetrics(warehouse_->metrics_port("fleet"));
+  EXPECT_EQ(Sample(fleet, "forklane_fleet_orders_done_total"), n);
+  EXPECT_EQ(Sample(fleet, "forklane_fleet_alerts_total"), 0);
+  const std::string gateway = ScrapeMetrics(warehouse_->metrics_port("gateway"));
+  EXPECT_EQ(Sample(gateway, "forklane_gateway_http_requests_total{code=\"200\",method=\"POST\",route=\"/v1/orders\"}"),
+            n / 2 + 1);  // the REST half, and the retry above
+  const std::string routing = ScrapeMetrics(warehouse_->metrics_port("routing"));
+  EXPECT_GE(Sample(routing, "forklane_routing_plans_total{outcome=\"feasible\"}"), n);
+  for (const auto& [name, text] : std::vector<std::pair<std::string, std::string>>{
+           {"allocation", allocation}, {"fleet", fleet}, {"gateway", gateway}, {"routing", routing}}) {
+    const CommandResult lint = PromtoolCheckMetrics(FL_PROMTOOL, text, absl::StrCat(FL_BINARY_DIR, "/integration-", name, ".prom"));
+    EXPECT_EQ(lint.exit_code, 0) << name << ": " << lint.output;
+  }
+  for (const std::string& address :
+       {warehouse_->routing(), warehouse_->allocation(), warehouse_->fleet(), warehouse_->gateway_grpc()}) {
+    EXPECT_TRUE(WaitServing(address, std::chrono::seconds(2))) << address;
+  }
+}
+
+TEST_F(WarehouseTest, KilledForkliftsOrderIsDoneByAnotherAndTheOperatorAlerted) {
+  // Listen to the gateway's event stream the whole time.
+  std::mutex mu;
+  std::string events;
+  std::atomic<bool> stop{false};
+  httplib::Client sse("127.0.0.1", warehouse_->gateway_http_port());
+  sse.set_read_timeout(300, 0);
+  std::thread listener([&] {
+    sse.Get("/v1/events", [&](const char* data, size_t size) {
+      std::lock_guard<std::mutex> lock(mu);
+      events.append(data, size);
+      return !stop.load();
+    });
+  });
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // subscribed before anything happens
+  for (size_t i = 0; i < orders_.size(); ++i) ASSERT_FALSE(Submit(i).empty());
+
+  // Wait for an order in progress and kill its forklift on the way.
+  std::string victim, victim_order;
+  const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (victim.empty() && std::chrono::steady_clock::now() < end) {
+    for (const nlohmann::json& o : ListOrders().value("orders", nlohmann::json::array())) {
+      if (o.value("state", "") == "ORDER_STATE_IN_PROGRESS") {
+        victim = o.value("forkliftId", "");
+        victim_order = o.value("id", "");
+        break;
+      }
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  }
+  ASSERT_FALSE(victim.empty()) << "no order ever went in progress";
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // 10 warehouse seconds down the road
+  warehouse_->KillForklift(victim);
+
+  const nlohmann::json list = WaitAllFinal();
+  for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
+    EXPECT_EQ(o.value("state", ""), "ORDER_STATE_DONE") << o.dump();
+    EXPECT_NE(o.value("forkliftId", ""), victim) << o.dump();
+    if (o.value("id", "") != victim_order) continue;
+    std::vector<std::string> states;
+    for (const nlohmann::json& e : o.value("history", nlohmann::json::array())) states.push_back(e.value("state", ""));
+    EXPECT_THAT(states, ::testing::ElementsAre("ORDER_STATE_QUEUED", "ORDER_STATE_ASSIGNED",
+                                               "ORDER_STATE_IN_PROGRESS", "ORDER_STATE_QUEUED",
+                                               "ORDER_STATE_ASSIGNED", "ORDER_STATE_IN_PROGRESS",
+                                               "ORDER_STATE_DONE"))
+        << o.dump();
+  }
+  const check::CheckReport report = CheckExecuted();
+  EXPECT_EQ(report.conflicts(), 0) << (report.problems.empty() ? "" : report.problems.front().message);
+
+  const std::string allocation = ScrapeMetrics(warehouse_->metrics_port("allocation"));
+  EXPECT_GE(Sample(allocation, "forklane_allocation_reassignments_total"), 1);
+  EXPECT_EQ(Sample(allocation, "forklane_allocation_orders_completed_total"), static_cast<double>(orders_.size()));
+  EXPECT_EQ(Sample(ScrapeMetrics(warehouse_->metrics_port("fleet")), "forklane_fleet_alerts_total"), 1);
+
+  stop = true;
+  http_->Post("/v1/orders", "{}", "application/json");  // one more event, so that the listener wakes up
+  sse.stop();
+  listener.join();
+  std::lock_guard<std::mutex> lock(mu);
+  EXPECT_THAT(events, HasSubstr("event: alert"));
+  EXPECT_THAT(events, HasSubstr(absl::StrCat("forklift ", victim, " out of service")));
+  EXPECT_THAT(events, HasSubstr("event: order"));
+}
+
+}  // namespace
+}  // namespace forklane::testing
