@@ -10,9 +10,9 @@ DEB_PACKAGES := build-essential cmake ninja-build pkgconf ccache git \
   libabsl-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev \
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto \
   libspdlog-dev prometheus-cpp-dev libcpp-httplib-dev libsqlite3-dev prometheus \
-  python3 time
+  golang-github-gogo-googleapis-dev python3 time
 
-.PHONY: all deps build test bench run plan-modes clean help
+.PHONY: all deps build test bench run plan plan-modes clean help
 
 all: build
 
@@ -20,7 +20,8 @@ help:
 	@echo "make deps    install the Debian packages the build needs (as root; idempotent)"
 	@echo "make build   configure and build into $(BUILD)/ (binaries in $(BUILD)/bin)"
 	@echo "make test    build and run every test (ctest)"
-	@echo "make run     plan the paper's warehouse scenario and print its summary"
+	@echo "make run     run the paper's whole warehouse (services + 6 forklifts) until Ctrl-C"
+	@echo "make plan   plan the paper's scenario offline (forklane-plan) and draw it"
 	@echo "make bench   run the planner benchmarks (MovingAI maps in $(MOVINGAI))"
 
 deps:
@@ -39,7 +40,16 @@ build: $(BUILD)/build.ninja
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
 
+# The main job: the paper's whole warehouse as local processes (gateway REST on
+# :8080, gRPC on :50051), its orders run to completion, then serving until Ctrl-C.
+# RUN_FLAGS adds launcher flags, e.g. RUN_FLAGS="--time_scale 50 --exit_when_done".
+RUN_FLAGS ?=
 run: build
+	$(BUILD)/bin/forklane-warehouse --map sim/scenarios/paper-warehouse.json \
+	  --scenario sim/scenarios/paper-orders.json --out_dir $(BUILD)/run $(RUN_FLAGS)
+
+# The offline planner on the same scenario: one plan, its JSON and its picture.
+plan: build
 	$(PLAN) --map sim/scenarios/paper-warehouse.json --tasks sim/scenarios/paper-orders.json \
 	  --out $(BUILD)/paper-plan.json --svg $(BUILD)/paper-plan.svg
 	@echo "plan: $(BUILD)/paper-plan.json  picture: $(BUILD)/paper-plan.svg"
