@@ -275,5 +275,70 @@ TEST_F(WarehouseTest, KilledForkliftsOrderIsDoneByAnotherAndTheOperatorAlerted) 
   EXPECT_THAT(events, HasSubstr("event: order"));
 }
 
+// The documented errors of docs/api.md, from the real binaries, over both
+// front doors; nothing is half-applied.
+TEST_F(WarehouseTest, BadRequestsGetTheirDocumentedErrorsAndChangeNothing) {
+  struct Case {
+    std::string what, method, path, body;
+    int http;
+    int grpc_code;
+  };
+  const std::vector<Case> cases = {
+      {"malformed JSON", "POST", "/v1/orders", "{\"pickup_station\": ", 400, 3},
+      {"unknown field", "POST", "/v1/orders", R"({"pickup_station": "A-01", "dropoff_station": "dock-1", "colour": 1})",
+       400, 3},
+      {"unknown station", "POST", "/v1/orders",
+       R"({"pickup_station": "A-01", "dropoff_station": "dock-9", "request_id": "bad-1"})", 404, 5},
+      {"pickup not a loading station", "POST", "/v1/orders",
+       R"({"pickup_station": "dock-1", "dropoff_station": "dock-2", "request_id": "bad-2"})", 400, 3},
+      {"too many pallets", "POST", "/v1/orders",
+       R"({"pickup_station": "A-01", "dropoff_station": "dock-1", "pallets": 101, "request_id": "bad-3"})", 400, 3},
+      {"unknown order", "GET", "/v1/orders/o-999", "", 404, 5},
+      {"unknown order cancelled", "POST", "/v1/orders/o-999:cancel", "", 404, 5},
+      {"bad state filter", "GET", "/v1/orders?state=DONE", "", 400, 3},
+      {"unknown query parameter", "GET", "/v1/orders?colour=red", "", 400, 3},
+      {"malformed fleet-size item", "GET", "/v1/fleet-size?orders=A-01", "", 400, 3},
+      {"unknown path", "GET", "/v1/ordrs", "", 404, 5},
+  };
+  for (const Case& c : cases) {
+    httplib::Result res = c.method == "GET" ? http_->Get(c.path) : http_->Post(c.path, c.body, "application/json");
+    ASSERT_TRUE(res) << c.what;
+    EXPECT_EQ(res->status, c.http) << c.what << ": " << res->body;
+    const nlohmann::json error = nlohmann::json::parse(res->body, nullptr, false);
+    EXPECT_EQ(error.value("code", -1), c.grpc_code) << c.what << ": " << res->body;
+    EXPECT_FALSE(error.value("message", "").empty()) << c.what;
+  }
+  // A request_id reused with other content is a conflict, and the first order stays as it was.
+  const std::string id = Submit(0);
+  const nlohmann::json other = {{"pickup_station", "B-01"}, {"dropoff_station", "dock-3"},
+                                {"request_id", orders_[0].request_id}};
+  httplib::Result reused = http_->Post("/v1/orders", other.dump(), "application/json");
+  ASSERT_TRUE(reused);
+  EXPECT_EQ(reused->status, 409) << reused->body;
+
+  // The same mistakes over gRPC carry the same codes.
+  gateway_v1::SubmitOrderRequest unknown;
+  unknown.set_pickup_station("A-01");
+  unknown.set_dropoff_station("dock-9");
+  unknown.set_request_id("bad-grpc-1");
+  gateway_v1::Order reply;
+  EXPECT_EQ(gateway_->SubmitOrder(Ctx().get(), unknown, &reply).error_code(), grpc::StatusCode::NOT_FOUND);
+  gateway_v1::SubmitOrderRequest no_key = unknown;
+  no_key.set_dropoff_station("dock-1");
+  no_key.clear_request_id();
+  EXPECT_EQ(gateway_->SubmitOrder(Ctx().get(), no_key, &reply).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  gateway_v1::GetOrderRequest missing;
+  missing.set_id("o-999");
+  EXPECT_EQ(gateway_->GetOrder(Ctx().get(), missing, &reply).error_code(), grpc::StatusCode::NOT_FOUND);
+
+  // Exactly one order exists: the good one, unchanged.
+  const nlohmann::json orders = ListOrders().value("orders", nlohmann::json::array());
+  ASSERT_EQ(orders.size(), 1u) << orders.dump();
+  EXPECT_EQ(orders[0].value("id", ""), id);
+  EXPECT_EQ(orders[0].value("pickupStation", ""), orders_[0].pickup);
+  const std::string allocation = ScrapeMetrics(warehouse_->metrics_port("allocation"));
+  EXPECT_EQ(Sample(allocation, "forklane_allocation_orders_submitted_total"), 1);
+}
+
 }  // namespace
 }  // namespace forklane::testing
