@@ -266,6 +266,19 @@ std::vector<ForkliftDecision> ProgressMonitor::CheckSilence(Ticks now) {
   return silent;
 }
 
+absl::StatusOr<Decision> ProgressMonitor::TakeOutOfService(absl::string_view forklift, std::string reason) {
+  const auto it = forklifts_.find(forklift);
+  if (it == forklifts_.end()) return absl::NotFoundError(absl::StrCat("unknown forklift '", forklift, "'"));
+  Forklift& f = it->second;
+  if (f.state == ForkliftState::kOutOfService) {
+    return absl::FailedPreconditionError(absl::StrCat("forklift '", forklift, "' is already out of service"));
+  }
+  f.state = ForkliftState::kOutOfService;
+  f.route = {};
+  f.reached = 0;
+  return Simple(TaskStatus::kOperator, std::move(reason));
+}
+
 absl::Status ProgressMonitor::Remove(absl::string_view forklift) {
   if (forklifts_.erase(forklift) == 0) {
     return absl::NotFoundError(absl::StrCat("unknown forklift '", forklift, "'"));

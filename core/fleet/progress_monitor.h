@@ -163,6 +163,11 @@ class ProgressMonitor {
   // order.
   std::vector<ForkliftDecision> CheckSilence(Ticks now);
 
+  // Takes a forklift out of service on the fleet's decision (status 2 when
+  // it cannot be rerouted): the kOperator decision, with `reason`.
+  // Errors: kNotFound; kFailedPrecondition when already out of service.
+  absl::StatusOr<Decision> TakeOutOfService(absl::string_view forklift, std::string reason);
+
   // Errors: kNotFound.
   absl::Status Remove(absl::string_view forklift);
 

@@ -292,9 +292,20 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         }
         break;
       }
-      // Routing could not move it: the operator must.
-      event.set_alert(absl::StrCat("forklift ", id, " cannot be rerouted (",
-                                   s.ok() ? response.reason() : s.error_message(), "): ", decision.reason));
+      // Routing could not move it: status 2, the operator must, and its
+      // orders go to other forklifts.
+      const std::string why = absl::StrCat("cannot be rerouted (", s.ok() ? response.reason() : s.error_message(),
+                                           "): ", decision.reason);
+      absl::StatusOr<fleet::Decision> out;
+      {
+        absl::MutexLock lock(&mu_);
+        out = monitor_.TakeOutOfService(id, why);
+      }
+      if (out.ok()) {
+        Act(id, *out);
+        return;
+      }
+      event.set_alert(absl::StrCat("forklift ", id, " ", why));
       alerts_->Increment();
       break;
     }

@@ -122,6 +122,16 @@ TEST_F(ProgressMonitorTest, ReachingTheLastStopIsDoneOnlyOnceItsServiceIsOver) {
   EXPECT_EQ(SnapshotOf("F1").state, ForkliftState::kIdle);
 }
 
+TEST_F(ProgressMonitorTest, TakenOutOfServiceOnTheFleetsDecision) {
+  absl::StatusOr<Decision> out = monitor_.TakeOutOfService("F1", "cannot be rerouted");
+  ASSERT_THAT(out, IsOk());
+  EXPECT_EQ(out->status, TaskStatus::kOperator);
+  EXPECT_EQ(out->reason, "cannot be rerouted");
+  EXPECT_EQ(SnapshotOf("F1").state, ForkliftState::kOutOfService);
+  EXPECT_THAT(monitor_.TakeOutOfService("F1", "again"), StatusIs(absl::StatusCode::kFailedPrecondition));
+  EXPECT_THAT(monitor_.TakeOutOfService("F9", "who"), StatusIs(absl::StatusCode::kNotFound, HasSubstr("F9")));
+}
+
 TEST_F(ProgressMonitorTest, MissionDoneFlagFinishesTheTask) {
   ProgressReport r = At(12 * kS, 12, 0);
   r.mission_done = true;

@@ -244,6 +244,99 @@ TEST_F(FleetMonitorServiceTest, FaultRaisesAnAlertAndTakesTheForkliftOut) {
   EXPECT_TRUE(link.stream->Finish().ok());
 }
 
+// Status 1 that routing cannot serve becomes status 2: the only arc out of the
+// depot is blocked, so no new route exists; the forklift is taken out (its
+// orders would go to others) instead of waiting for a route forever.
+TEST_F(FleetMonitorServiceTest, ForkliftThatCannotBeReroutedIsTakenOut) {
+  auto watch_ctx = Ctx();
+  auto watch = stub_->WatchFleet(watch_ctx.get(), fleet_v1::WatchFleetRequest());
+  Link link = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  routing_v1::PlanMissionResponse plan = PlanMission("F1", {"A-01", "depot-1"});
+  ASSERT_EQ(plan.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE);
+  fleet_v1::DispatchRequest dispatch;
+  *dispatch.mutable_route() = plan.route();
+  fleet_v1::DispatchResponse dispatched;
+  ASSERT_TRUE(stub_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
+  fleet_v1::MonitorMessage first;
+  ASSERT_TRUE(link.stream->Read(&first));
+  fleet_v1::ForkliftMessage blocked;
+  fleet_v1::Progress* p = blocked.mutable_progress();
+  p->set_time_s(TicksToSeconds(clock_.Now()) + 1);
+  p->set_problem(fleet_v1::PROBLEM_BLOCKED_ARC);
+  p->mutable_blocked_arc()->set_from("D1");
+  p->mutable_blocked_arc()->set_to(plan.route().waypoints(1).node());
+  ASSERT_TRUE(link.stream->Write(blocked));
+  fleet_v1::FleetEvent event;
+  ASSERT_TRUE(watch->Read(&event));
+  EXPECT_THAT(event.alert(), HasSubstr("F1 out of service: cannot be rerouted"));
+  fleet_v1::ListForkliftsResponse list;
+  ASSERT_TRUE(stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
+  ASSERT_EQ(list.forklifts_size(), 1);
+  EXPECT_EQ(list.forklifts(0).state(), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
+  EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_alerts_total 1"));
+  watch_ctx->TryCancel();
+  link.stream->WritesDone();
+  EXPECT_TRUE(link.stream->Finish().ok());
+}
+
+// The listing says where each forklift is, where it came from and what it
+// serves; the trajectory holds the node events the forklift reported.
+TEST_F(FleetMonitorServiceTest, ListingAndTrajectoryFollowTheReports) {
+  Link link = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  routing_v1::PlanMissionResponse plan = PlanMission("F1", {"A-01", "depot-1"});
+  ASSERT_EQ(plan.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE);
+  fleet_v1::DispatchRequest dispatch;
+  *dispatch.mutable_route() = plan.route();
+  dispatch.set_order_id("o-7");
+  fleet_v1::DispatchResponse dispatched;
+  ASSERT_TRUE(stub_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
+  fleet_v1::MonitorMessage first;
+  ASSERT_TRUE(link.stream->Read(&first));
+  const common_v1::Waypoint& w0 = plan.route().waypoints(0);
+  const common_v1::Waypoint& w1 = plan.route().waypoints(1);
+  fleet_v1::ForkliftMessage m;
+  m.mutable_progress()->set_time_s(w1.arrive_s());
+  m.mutable_progress()->set_reached_node(w1.node());
+  m.mutable_progress()->mutable_pose()->set_x(w1.x());
+  m.mutable_progress()->mutable_pose()->set_y(w1.y());
+  for (auto [node, departed, t] : {std::tuple{w0.node(), true, w0.depart_s()}, {w1.node(), false, w1.arrive_s()}}) {
+    fleet_v1::NodeEvent* e = m.mutable_progress()->add_node_events();
+    e->set_node(node);
+    e->set_departed(departed);
+    e->set_time_s(t);
+  }
+  clock_.AdvanceSeconds(w1.arrive_s() - TicksToSeconds(clock_.Now()));
+  ASSERT_TRUE(link.stream->Write(m));
+  fleet_v1::GetTrajectoriesResponse trajectories;
+  for (int i = 0; i < 100; ++i) {
+    trajectories.Clear();
+    ASSERT_TRUE(stub_->GetTrajectories(Ctx().get(), fleet_v1::GetTrajectoriesRequest(), &trajectories).ok());
+    if (trajectories.trajectories_size() == 1 && trajectories.trajectories(0).visits_size() == 2) break;
+    absl::SleepFor(absl::Milliseconds(20));
+  }
+  ASSERT_EQ(trajectories.trajectories_size(), 1);
+  const fleet_v1::Trajectory& t = trajectories.trajectories(0);
+  EXPECT_EQ(t.forklift_id(), "F1");
+  EXPECT_FALSE(t.out_of_service());
+  ASSERT_EQ(t.visits_size(), 2);
+  EXPECT_EQ(t.visits(0).node(), "D1");
+  EXPECT_TRUE(t.visits(0).has_depart());
+  EXPECT_DOUBLE_EQ(t.visits(0).depart_s(), w0.depart_s());
+  EXPECT_EQ(t.visits(1).node(), w1.node());
+  EXPECT_DOUBLE_EQ(t.visits(1).arrive_s(), w1.arrive_s());
+  EXPECT_FALSE(t.visits(1).has_depart());
+  fleet_v1::ListForkliftsResponse list;
+  ASSERT_TRUE(stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
+  ASSERT_EQ(list.forklifts_size(), 1);
+  EXPECT_EQ(list.forklifts(0).home_node(), "D1");
+  EXPECT_EQ(list.forklifts(0).last_node(), w1.node());
+  EXPECT_EQ(list.forklifts(0).order_id(), "o-7");
+  link.stream->WritesDone();
+  EXPECT_TRUE(link.stream->Finish().ok());
+}
+
 TEST_F(FleetMonitorServiceTest, SilentForkliftIsTakenOutOnce) {
   Link link = Connect("F1", "D1");
   ASSERT_TRUE(WaitListed("F1"));
