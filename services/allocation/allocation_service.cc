@@ -1,5 +1,6 @@
 #include "services/allocation/allocation_service.h"
 
+#include <chrono>
 #include <cstdint>
 #include <utility>
 
@@ -11,6 +12,7 @@
 #include "core/allocation/allocator.h"
 #include "core/common/status_macros.h"
 #include "services/common/grpc_status.h"
+#include "spdlog/spdlog.h"
 
 namespace forklane::services::allocation {
 namespace {
@@ -120,6 +122,62 @@ absl::Status AllocationService::Restore() {
 double AllocationService::Travel(map::NodeIndex from, map::NodeIndex to) const {
   const uint32_t t = (*planner_.TimeToGoal(to))[static_cast<size_t>(from)];
   return t == ::forklane::routing::SippPlanner::kUnreachableTime ? -1.0 : TicksToSeconds(t);
+}
+
+AllocationService::TravelTable AllocationService::FetchTravel(const std::vector<map::NodeIndex>& from,
+                                                             const std::vector<map::NodeIndex>& to) const {
+  TravelTable table;
+  if (routing_ == nullptr || from.empty() || to.empty()) return table;
+  ::forklane::routing::v1::TravelTimesRequest request;
+  for (map::NodeIndex n : from) request.add_from(map_.node(n).id);
+  for (map::NodeIndex n : to) request.add_to(map_.node(n).id);
+  ::forklane::routing::v1::TravelTimesResponse response;
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  const grpc::Status s = routing_->TravelTimes(&ctx, request, &response);
+  if (!s.ok() || response.seconds_size() != static_cast<int>(from.size() * to.size())) {
+    spdlog::warn("routing TravelTimes failed, using in-process travel times: code={} message=\"{}\"",
+                 static_cast<int>(s.error_code()), s.error_message());
+    return table;
+  }
+  for (size_t i = 0; i < from.size(); ++i) {
+    for (size_t j = 0; j < to.size(); ++j) table[{from[i], to[j]}] = response.seconds(static_cast<int>(i * to.size() + j));
+  }
+  return table;
+}
+
+::forklane::allocation::TravelTimeFn AllocationService::TravelFn(const TravelTable& table) const {
+  return [this, &table](map::NodeIndex a, map::NodeIndex b) {
+    const auto it = table.find({a, b});
+    return it != table.end() ? it->second : Travel(a, b);
+  };
+}
+
+AllocationService::TravelTable AllocationService::FetchFor(const std::vector<Order>& orders,
+                                                           const std::vector<map::NodeIndex>& starts) const {
+  // Every leg sizing and assignment can ask for: a start or the end of one
+  // order to a pickup, and a pickup to its dropoff and back (more pallets).
+  absl::flat_hash_set<map::NodeIndex> from(starts.begin(), starts.end());
+  absl::flat_hash_set<map::NodeIndex> to;
+  for (const Order& o : orders) {
+    const map::Station* pickup = map_.FindStation(o.pickup_station);
+    const map::Station* dropoff = map_.FindStation(o.dropoff_station);
+    if (pickup == nullptr || dropoff == nullptr) continue;
+    from.insert(pickup->node);
+    from.insert(dropoff->node);
+    to.insert(pickup->node);
+    to.insert(dropoff->node);
+  }
+  return FetchTravel({from.begin(), from.end()}, {to.begin(), to.end()});
+}
+
+std::vector<Order> AllocationService::QueuedOrders() const {
+  absl::ReaderMutexLock lock(&mu_);
+  std::vector<Order> queued;
+  for (const OrderRecord& r : book_.List()) {
+    if (r.state == OrderState::kQueued) queued.push_back(r.order);
+  }
+  return queued;
 }
 
 absl::Status AllocationService::ApplyMoves(const std::vector<Move>& moves, Ticks time) {
@@ -268,14 +326,10 @@ grpc::Status AllocationService::SizeFleet(Ctx*, const allocation_v1::SizeFleetRe
     if (absl::Status valid = ValidateOrder(*order, map_); !valid.ok()) return rpc.Done(ToGrpcStatus(valid));
     orders.push_back(std::move(*order));
   }
-  absl::ReaderMutexLock lock(&mu_);
-  if (orders.empty()) {
-    for (const OrderRecord& r : book_.List()) {
-      if (r.state == OrderState::kQueued) orders.push_back(r.order);
-    }
-  }
-  absl::StatusOr<::forklane::allocation::FleetSizing> sizing = ::forklane::allocation::SizeFleet(
-      orders, map_, starts, [this](map::NodeIndex a, map::NodeIndex b) { return Travel(a, b); }, times_, *now);
+  if (orders.empty()) orders = QueuedOrders();
+  const TravelTable travel = FetchFor(orders, starts);
+  absl::StatusOr<::forklane::allocation::FleetSizing> sizing =
+      ::forklane::allocation::SizeFleet(orders, map_, starts, TravelFn(travel), times_, *now);
   if (!sizing.ok()) return rpc.Done(ToGrpcStatus(sizing.status()));
   response->set_forklifts_needed(sizing->forklifts_needed);
   response->set_feasible(sizing->feasible);
@@ -303,6 +357,9 @@ grpc::Status AllocationService::AssignOrders(Ctx*, const allocation_v1::AssignOr
     forklifts.push_back({f.forklift_id(), *n});
     ids.insert(f.forklift_id());
   }
+  std::vector<map::NodeIndex> starts;
+  for (const auto& f : forklifts) starts.push_back(f.node);
+  const TravelTable travel = FetchFor(QueuedOrders(), starts);  // before the lock: a call to routing
   absl::MutexLock lock(&mu_);
   for (const OrderRecord& r : book_.List()) {
     if (Unfinished(r) && ids.contains(*r.forklift)) {
@@ -311,7 +368,7 @@ grpc::Status AllocationService::AssignOrders(Ctx*, const allocation_v1::AssignOr
           OrderStateName(r.state), ")"))));
     }
   }
-  absl::StatusOr<::forklane::allocation::Allocation> allocation = AssignLocked(forklifts, *now, {});
+  absl::StatusOr<::forklane::allocation::Allocation> allocation = AssignLocked(forklifts, *now, {}, travel);
   if (!allocation.ok()) return rpc.Done(ToGrpcStatus(allocation.status()));
   for (const ::forklane::allocation::Assignment& a : allocation->assignments) {
     allocation_v1::Assignment* out = response->add_assignments();
@@ -330,7 +387,7 @@ grpc::Status AllocationService::AssignOrders(Ctx*, const allocation_v1::AssignOr
 
 absl::StatusOr<::forklane::allocation::Allocation> AllocationService::AssignLocked(
     const std::vector<::forklane::allocation::IdleForklift>& forklifts, Ticks now,
-    const absl::flat_hash_set<std::string>& held_back) {
+    const absl::flat_hash_set<std::string>& held_back, const TravelTable& travel) {
   std::vector<Order> queued;
   for (const OrderRecord& r : book_.List()) {
     if (r.state == OrderState::kQueued && !held_back.contains(r.order.id)) queued.push_back(r.order);
@@ -339,9 +396,7 @@ absl::StatusOr<::forklane::allocation::Allocation> AllocationService::AssignLock
   params.service = times_;
   params.now = now;
   FL_ASSIGN_OR_RETURN(::forklane::allocation::Allocation allocation,
-                      ::forklane::allocation::Allocate(
-                          queued, forklifts, map_,
-                          [this](map::NodeIndex a, map::NodeIndex b) { return Travel(a, b); }, params));
+                      ::forklane::allocation::Allocate(queued, forklifts, map_, TravelFn(travel), params));
   std::vector<Move> moves;
   for (const ::forklane::allocation::Assignment& a : allocation.assignments) {
     moves.push_back({a.order_id, OrderState::kAssigned, a.forklift_id});
@@ -360,6 +415,9 @@ std::vector<::forklane::allocation::Stop> AllocationService::StopsOf(const std::
 absl::StatusOr<std::vector<DispatchItem>> AllocationService::AssignIdle(
     const std::vector<::forklane::allocation::IdleForklift>& forklifts, Ticks now,
     const absl::flat_hash_set<std::string>& held_back) {
+  std::vector<map::NodeIndex> starts;
+  for (const auto& f : forklifts) starts.push_back(f.node);
+  const TravelTable travel = FetchFor(QueuedOrders(), starts);  // before the lock: a call to routing
   absl::MutexLock lock(&mu_);
   absl::flat_hash_set<std::string> busy;
   for (const OrderRecord& r : book_.List()) {
@@ -371,7 +429,7 @@ absl::StatusOr<std::vector<DispatchItem>> AllocationService::AssignIdle(
   }
   std::vector<DispatchItem> items;
   if (free.empty()) return items;
-  FL_ASSIGN_OR_RETURN(::forklane::allocation::Allocation allocation, AssignLocked(free, now, held_back));
+  FL_ASSIGN_OR_RETURN(::forklane::allocation::Allocation allocation, AssignLocked(free, now, held_back, travel));
   for (const ::forklane::allocation::Assignment& a : allocation.assignments) {
     items.push_back({a.order_id, a.forklift_id, StopsOf(a.order_id)});
   }

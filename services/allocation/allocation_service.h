@@ -7,10 +7,11 @@
 // (O(orders) per change, fine for a first version), so memory and disk never
 // disagree and nothing is changed on error.
 //
-// Travel times (sizing and assignment) come from the routing core run
-// in-process on the same map and motion model (SippPlanner::TimeToGoal, the
-// turn-free times that routing's TravelTimes RPC also serves). That is fine
-// while the service talks to nobody; later it will ask the routing service.
+// Travel times (sizing and assignment) come from the routing service's
+// TravelTimes (one call per sizing or assignment round, for the nodes that
+// round needs) when SetRouting gave it one; without routing, or when routing
+// does not answer, from the routing core run in-process on the same map and
+// motion model (SippPlanner::TimeToGoal, the same turn-free times).
 //
 // Domain metrics (besides the RPC metrics of services/common/metrics.h):
 //   forklane_allocation_orders_submitted_total    counter, orders created
@@ -38,6 +39,7 @@
 #include "core/map/warehouse_map.h"
 #include "core/routing/sipp_planner.h"
 #include "forklane/allocation/v1/allocation_service.grpc.pb.h"
+#include "forklane/routing/v1/routing_service.grpc.pb.h"
 #include "services/allocation/convert.h"
 #include "services/allocation/order_store.h"
 #include "services/common/metrics.h"
@@ -83,6 +85,12 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   // Ends every WatchOrders stream, so that a shutdown can drain.
   void Stop();
 
+  // Travel times from this routing service from now on (see above). Call
+  // before serving.
+  void SetRouting(std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing) {
+    routing_ = std::move(routing);
+  }
+
   // For the dispatcher (services/allocation/dispatcher.h), in-process:
   // one assignment round over `forklifts` (idle forklifts by id and node);
   // those that hold an assigned or in-progress order are left out, and so
@@ -108,8 +116,19 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   AllocationService(const map::WarehouseMap& map, const map::MotionModel& motion, OrderStore& store,
                     Metrics& metrics);
   absl::Status Restore();
-  // Turn-free driving time in seconds, -1 when unreachable (TravelTimeFn).
+  // Turn-free driving time in seconds, -1 when unreachable (TravelTimeFn),
+  // computed in-process.
   double Travel(map::NodeIndex from, map::NodeIndex to) const;
+  // Travel times fetched from routing, by (from, to); empty without routing
+  // or when it fails.
+  using TravelTable = absl::flat_hash_map<std::pair<map::NodeIndex, map::NodeIndex>, double>;
+  TravelTable FetchTravel(const std::vector<map::NodeIndex>& from, const std::vector<map::NodeIndex>& to) const;
+  // What sizing and assignment use: `table`, else Travel.
+  ::forklane::allocation::TravelTimeFn TravelFn(const TravelTable& table) const;
+  // The table for sizing or assigning `orders` from `starts`.
+  TravelTable FetchFor(const std::vector<::forklane::allocation::Order>& orders,
+                       const std::vector<map::NodeIndex>& starts) const;
+  std::vector<::forklane::allocation::Order> QueuedOrders() const ABSL_LOCKS_EXCLUDED(mu_);
   // Applies `moves` at `time` to a copy of the book, commits them to the store
   // in one transaction, then adopts the copy and publishes the changes. All
   // or nothing.
@@ -117,7 +136,8 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   // The assignment round of AssignOrders and AssignIdle, on validated input.
   absl::StatusOr<::forklane::allocation::Allocation> AssignLocked(
       const std::vector<::forklane::allocation::IdleForklift>& forklifts, Ticks now,
-      const absl::flat_hash_set<std::string>& held_back) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+      const absl::flat_hash_set<std::string>& held_back, const TravelTable& travel)
+      ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   std::vector<::forklane::allocation::Stop> StopsOf(const std::string& order_id) const
       ABSL_SHARED_LOCKS_REQUIRED(mu_);
   // Queues the order's current state for WatchOrders.
@@ -129,6 +149,7 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   ::forklane::routing::SippPlanner planner_;
   OrderStore& store_;
   Metrics& metrics_;
+  std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing_;
   mutable absl::Mutex mu_;
   ::forklane::allocation::OrderBook book_ ABSL_GUARDED_BY(mu_);
   int next_number_ ABSL_GUARDED_BY(mu_) = 1;  // of the next order id, "o-<n>"

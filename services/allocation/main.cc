@@ -77,6 +77,10 @@ int main(int argc, char** argv) {
   absl::StatusOr<std::unique_ptr<forklane::services::allocation::AllocationService>> service =
       forklane::services::allocation::AllocationService::Create(*warehouse, motion, **store, metrics);
   if (!service.ok()) return Fail(service.status());
+  if (!absl::GetFlag(FLAGS_routing).empty()) {  // travel times from routing (before any call is served)
+    (*service)->SetRouting(forklane::routing::v1::Routing::NewStub(
+        grpc::CreateChannel(absl::GetFlag(FLAGS_routing), grpc::InsecureChannelCredentials())));
+  }
   absl::StatusOr<std::unique_ptr<forklane::services::ServerRunner>> server = forklane::services::ServerRunner::Start(
       {absl::GetFlag(FLAGS_listen), {"forklane.allocation.v1.TaskAllocation"}}, {service->get()});
   if (!server.ok()) return Fail(server.status());

@@ -26,6 +26,7 @@
 #include "services/allocation/order_store.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
+#include "services/routing/routing_service.h"
 #include "tests/testing/free_port.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
@@ -61,6 +62,7 @@ class AllocationServiceTest : public ::testing::Test {
         AllocationService::Create(*map_, motion_, *store_, *metrics_);
     ASSERT_TRUE(service.ok()) << service.status();
     service_ = std::move(*service);
+    if (routing_peer_ != nullptr) service_->SetRouting(routing_peer_);
     absl::StatusOr<std::unique_ptr<ServerRunner>> server =
         ServerRunner::Start({"127.0.0.1:0", {"forklane.allocation.v1.TaskAllocation"}}, {service_.get()});
     ASSERT_TRUE(server.ok()) << server.status();
@@ -135,6 +137,7 @@ class AllocationServiceTest : public ::testing::Test {
   std::string Scrape() { return forklane::testing::ScrapeMetrics(metrics_->port()); }
 
   map::MotionModel motion_;
+  std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing_peer_;  // for the next Start
   std::unique_ptr<map::WarehouseMap> map_;
   std::unique_ptr<OrderStore> store_;
   std::unique_ptr<Metrics> metrics_;
@@ -352,10 +355,10 @@ TEST_F(AllocationServiceTest, SizeFleetAgreesWithTheCoreOnThePaperMap) {
   ASSERT_TRUE(stub_->SizeFleet(Ctx().get(), req, &resp).ok());
   // The same question asked of the core directly, with the routing core's
   // turn-free travel times.
-  routing::SippPlanner planner(*map_, motion_);
+  ::forklane::routing::SippPlanner planner(*map_, motion_);
   const ::forklane::allocation::TravelTimeFn travel = [&](map::NodeIndex a, map::NodeIndex b) {
     const uint32_t t = (*planner.TimeToGoal(b))[static_cast<size_t>(a)];
-    return t == routing::SippPlanner::kUnreachableTime ? -1.0 : TicksToSeconds(t);
+    return t == ::forklane::routing::SippPlanner::kUnreachableTime ? -1.0 : TicksToSeconds(t);
   };
   std::vector<::forklane::allocation::Order> orders;
   for (int i = 0; i < req.items_size(); ++i) {
@@ -457,6 +460,87 @@ TEST_F(AllocationServiceTest, AssignsEachOrderToExactlyOneForklift) {
   ASSERT_TRUE(Assign({{"F4", "D2"}}, &last).ok());
   ASSERT_EQ(last.assignments_size(), 1);
   EXPECT_EQ(last.assignments(0).order_id(), resp.unassigned_orders(0));
+}
+
+// Given a routing service, assignment costs come from its TravelTimes: a
+// routing service whose forklifts drive at half speed doubles the approach.
+TEST_F(AllocationServiceTest, TravelTimesComeFromRoutingWhenGiven) {
+  ASSERT_TRUE(Submit(Request("r-1", "D-08", "dock-1")).ok());
+  v1::AssignOrdersResponse local;
+  ASSERT_TRUE(Assign({{"F1", "D1"}}, &local).ok());
+  ASSERT_EQ(local.assignments_size(), 1);
+
+  map::MotionModel slow;
+  slow.max_speed_mps = 0.5;
+  Metrics routing_metrics("routing");
+  ::forklane::services::routing::RoutingService routing_service(*map_, slow, routing_metrics);
+  absl::StatusOr<std::unique_ptr<ServerRunner>> routing_server = ServerRunner::Start({"127.0.0.1:0", {}}, {&routing_service});
+  ASSERT_TRUE(routing_server.ok());
+  routing_peer_ = ::forklane::routing::v1::Routing::NewStub(
+      grpc::CreateChannel((*routing_server)->target(), grpc::InsecureChannelCredentials()));
+  Stop();
+  Start(":memory:");
+  ASSERT_TRUE(Submit(Request("r-1", "D-08", "dock-1")).ok());
+  v1::AssignOrdersResponse remote;
+  ASSERT_TRUE(Assign({{"F1", "D1"}}, &remote).ok());
+  ASSERT_EQ(remote.assignments_size(), 1);
+  EXPECT_NEAR(remote.assignments(0).cost_s(), 2 * local.assignments(0).cost_s(), 0.01);
+  EXPECT_GT(local.assignments(0).cost_s(), 10.0);
+  Stop();
+  routing_peer_.reset();
+  (*routing_server)->Shutdown(absl::Seconds(1));
+}
+
+TEST_F(AllocationServiceTest, WatchOrdersStreamsEveryCommittedChangeAndResumes) {
+  auto ctx = Ctx();
+  auto stream = stub_->WatchOrders(ctx.get(), v1::WatchOrdersRequest());
+  absl::SleepFor(absl::Milliseconds(100));  // subscribed
+  v1::Order order;
+  ASSERT_TRUE(Submit(Request("r-1"), &order).ok());
+  ASSERT_TRUE(Submit(Request("r-1")).ok());  // a retry changes nothing: no update
+  v1::CancelOrderRequest cancel;
+  cancel.set_id(order.id());
+  v1::CancelOrderResponse cancelled;
+  ASSERT_TRUE(stub_->CancelOrder(Ctx().get(), cancel, &cancelled).ok());
+  v1::OrderUpdate first, second;
+  ASSERT_TRUE(stream->Read(&first));
+  ASSERT_TRUE(stream->Read(&second));
+  EXPECT_EQ(first.seq(), 1);
+  EXPECT_EQ(first.order().state(), v1::ORDER_STATE_QUEUED);
+  EXPECT_EQ(second.seq(), 2);
+  EXPECT_EQ(second.order().id(), order.id());
+  EXPECT_EQ(second.order().state(), v1::ORDER_STATE_CANCELLED);
+  ctx->TryCancel();
+  (void)stream->Finish();
+  // Resuming after seq 1 replays the cancellation.
+  auto again_ctx = Ctx();
+  v1::WatchOrdersRequest resume;
+  resume.set_after_seq(1);
+  auto again = stub_->WatchOrders(again_ctx.get(), resume);
+  v1::OrderUpdate replayed;
+  ASSERT_TRUE(again->Read(&replayed));
+  EXPECT_EQ(replayed.seq(), 2);
+  EXPECT_EQ(replayed.order().state(), v1::ORDER_STATE_CANCELLED);
+  again_ctx->TryCancel();
+  (void)again->Finish();
+}
+
+// An order no path can serve is refused at submission, not failed later.
+TEST_F(AllocationServiceTest, OrderThatNoForkliftCanCarryOutIsRefused) {
+  Stop();
+  absl::StatusOr<map::WarehouseMap> islands = map::ParseMapJson(R"({"name": "islands",
+      "nodes": [{"id": "a", "x": 0, "y": 0, "kind": "shelf"}, {"id": "b", "x": 5, "y": 0},
+                {"id": "c", "x": 20, "y": 0}, {"id": "d", "x": 25, "y": 0, "kind": "unloading"}],
+      "arcs": [{"from": "a", "to": "b"}, {"from": "c", "to": "d"}],
+      "stations": [{"id": "L", "node": "a", "kind": "loading"}, {"id": "U", "node": "d", "kind": "unloading"}]})",
+                                                                "islands.json");
+  ASSERT_TRUE(islands.ok()) << islands.status();
+  map_ = std::make_unique<map::WarehouseMap>(std::move(*islands));
+  Start(":memory:");
+  const grpc::Status refused = Submit(Request("r-1", "L", "U"));
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(refused.error_message(), HasSubstr("'U' cannot be reached from pickup station 'L'"));
+  EXPECT_TRUE(List().empty());
 }
 
 TEST_F(AllocationServiceTest, AssignOrdersErrors) {
