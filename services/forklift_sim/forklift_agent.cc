@@ -13,8 +13,38 @@ namespace fleet_v1 = ::forklane::fleet::v1;
 
 }  // namespace
 
-ForkliftAgent::ForkliftAgent(const map::WarehouseMap& map, const fleet::Clock& clock, AgentConfig config)
-    : map_(map), clock_(clock), config_(std::move(config)), follower_(map, config_.start, config_.heading_deg) {}
+ForkliftAgent::ForkliftAgent(const map::WarehouseMap& map, const fleet::Clock& clock, AgentConfig config,
+                             Metrics* metrics)
+    : map_(map), clock_(clock), config_(std::move(config)), follower_(map, config_.start, config_.heading_deg) {
+  if (metrics == nullptr) return;
+  prometheus::Registry& r = metrics->registry();
+  connected_ = &prometheus::BuildGauge()
+                    .Name("forklane_forklift_connected")
+                    .Help("1 while the stream to the fleet monitor is up.")
+                    .Register(r)
+                    .Add({});
+  connects_ = &prometheus::BuildCounter()
+                   .Name("forklane_forklift_connects_total")
+                   .Help("Streams opened to the fleet monitor (the first and every reconnection).")
+                   .Register(r)
+                   .Add({});
+  routes_ = &prometheus::BuildCounter()
+                 .Name("forklane_forklift_routes_received_total")
+                 .Help("Routes received from the fleet monitor.")
+                 .Register(r)
+                 .Add({});
+  reports_ = &prometheus::BuildCounter()
+                  .Name("forklane_forklift_progress_reports_total")
+                  .Help("Progress reports sent to the fleet monitor.")
+                  .Register(r)
+                  .Add({});
+  auto& events = prometheus::BuildCounter()
+                     .Name("forklane_forklift_node_events_total")
+                     .Help("Nodes of its routes arrived at and departed from.")
+                     .Register(r);
+  arrivals_ = &events.Add({{"event", "arrived"}});
+  departures_ = &events.Add({{"event", "departed"}});
+}
 
 void ForkliftAgent::Stop() {
   stopping_ = true;
@@ -67,6 +97,10 @@ void ForkliftAgent::Session() {
     return;
   }
   spdlog::info("connected forklift={} fleet={}", config_.id, config_.fleet_address);
+  if (connects_ != nullptr) {
+    connects_->Increment();
+    connected_->Set(1);
+  }
   std::atomic<bool> open{true};
   std::thread reader([&] {
     fleet_v1::MonitorMessage message;
@@ -79,6 +113,7 @@ void ForkliftAgent::Session() {
           continue;
         }
         follower_.SetRoute(*route, clock_.Now());
+        if (routes_ != nullptr) routes_->Increment();
         reported_step_ = -1;
         done_reported_ = false;
         spdlog::info("route forklift={} waypoints={}", config_.id, route->steps.size());
@@ -107,6 +142,7 @@ void ForkliftAgent::Session() {
         out->set_node(map_.node(e.node).id);
         out->set_departed(e.departed);
         out->set_time_s(TicksToSeconds(e.time));
+        if (arrivals_ != nullptr) (e.departed ? departures_ : arrivals_)->Increment();
       }
       if (s.reached_step > reported_step_) {
         reported_step_ = s.reached_step;
@@ -118,9 +154,11 @@ void ForkliftAgent::Session() {
       }
     }
     if (!stream->Write(m)) break;
+    if (reports_ != nullptr) reports_->Increment();
     std::this_thread::sleep_for(absl::ToChronoNanoseconds(config_.report_period));
   }
   stream->WritesDone();
+  if (connected_ != nullptr) connected_->Set(0);
   {
     absl::MutexLock lock(&mu_);
     context_->TryCancel();

@@ -3,6 +3,12 @@
 // routes that come down at their planned times (sim::RouteFollower) and
 // reports its progress at a fixed rate and on every node reached. If the link
 // drops it reconnects, with backoff, until Stop().
+//
+// Metrics (when given a registry): forklane_forklift_connected (gauge, 1
+// while the stream is up), forklane_forklift_connects_total,
+// forklane_forklift_routes_received_total,
+// forklane_forklift_progress_reports_total,
+// forklane_forklift_node_events_total{event="arrived"|"departed"}.
 #ifndef FORKLANE_SERVICES_FORKLIFT_SIM_FORKLIFT_AGENT_H_
 #define FORKLANE_SERVICES_FORKLIFT_SIM_FORKLIFT_AGENT_H_
 
@@ -15,6 +21,7 @@
 #include "core/fleet/clock.h"
 #include "core/map/warehouse_map.h"
 #include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
+#include "services/common/metrics.h"
 #include "sim/route_follower.h"
 
 namespace forklane::services::forklift_sim {
@@ -29,8 +36,9 @@ struct AgentConfig {
 
 class ForkliftAgent {
  public:
-  // `map` and `clock` must outlive the agent.
-  ForkliftAgent(const map::WarehouseMap& map, const fleet::Clock& clock, AgentConfig config);
+  // `map`, `clock` and `metrics` (if not null) must outlive the agent.
+  ForkliftAgent(const map::WarehouseMap& map, const fleet::Clock& clock, AgentConfig config,
+                Metrics* metrics = nullptr);
 
   // Runs until Stop() (call it from another thread). Returns after the link
   // is closed.
@@ -50,6 +58,14 @@ class ForkliftAgent {
   int reported_step_ ABSL_GUARDED_BY(mu_) = -1;
   bool done_reported_ ABSL_GUARDED_BY(mu_) = true;
   grpc::ClientContext* context_ ABSL_GUARDED_BY(mu_) = nullptr;
+
+  // All null without metrics.
+  prometheus::Gauge* connected_ = nullptr;
+  prometheus::Counter* connects_ = nullptr;
+  prometheus::Counter* routes_ = nullptr;
+  prometheus::Counter* reports_ = nullptr;
+  prometheus::Counter* arrivals_ = nullptr;
+  prometheus::Counter* departures_ = nullptr;
 };
 
 }  // namespace forklane::services::forklift_sim

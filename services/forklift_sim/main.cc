@@ -10,6 +10,7 @@
 #include "core/common/cli.h"
 #include "core/map/map_json.h"
 #include "services/common/logging.h"
+#include "services/common/metrics.h"
 #include "services/common/server_runner.h"
 #include "services/common/warehouse_clock.h"
 #include "services/forklift_sim/forklift_agent.h"
@@ -22,6 +23,9 @@ ABSL_FLAG(std::string, node, "", "Node where the forklift stands at start");
 ABSL_FLAG(double, heading, 0.0, "Its heading there, degrees counter-clockwise from +x");
 ABSL_FLAG(double, time_scale, 1.0, "Warehouse seconds per wall-clock second");
 ABSL_FLAG(double, clock_epoch, 0.0, "Unix time at which the warehouse clock read 0; 0: now");
+ABSL_FLAG(std::string, metrics_listen, "",
+          "Prometheus /metrics listen address, host:port (empty: none; several forklifts on one host need "
+          "distinct ports)");
 ABSL_FLAG(double, report_hz, 10.0, "Progress reports per wall-clock second");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
@@ -64,7 +68,11 @@ int main(int argc, char** argv) {
   config.start = *node;
   config.heading_deg = absl::GetFlag(FLAGS_heading);
   config.report_period = absl::Seconds(1.0 / absl::GetFlag(FLAGS_report_hz));
-  svc::forklift_sim::ForkliftAgent agent(*warehouse, *clock, config);
+  svc::Metrics metrics("forklift");
+  if (!absl::GetFlag(FLAGS_metrics_listen).empty()) {
+    if (absl::Status s = metrics.Expose(absl::GetFlag(FLAGS_metrics_listen)); !s.ok()) return Fail(s);
+  }
+  svc::forklift_sim::ForkliftAgent agent(*warehouse, *clock, config, &metrics);
   std::thread run([&agent] { agent.Run(); });
   const int signal = svc::WaitForTerminationSignal();
   spdlog::info("stopping signal={}", signal);

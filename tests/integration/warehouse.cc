@@ -93,10 +93,12 @@ bool Warehouse::Start(std::string* error) {
     }
   }
   for (const plan::ForkliftTasks& f : scenario_->forklifts) {
+    ports_["forklift-" + f.id + "_metrics"] = FreePort();
     Spawn("forklift-" + f.id,
           with({Binary("forklane-forklift"), "--id", f.id, "--node", f.start_node, "--heading",
                 absl::StrCat(f.heading_deg.value_or(0.0)), "--map", options_.map_path, "--fleet", fleet(),
-                "--report_hz", "20", "--log_level", "warn"},
+                "--report_hz", "20", "--log_level", "warn", "--metrics_listen",
+                Address(ports_["forklift-" + f.id + "_metrics"])},
                clock));
   }
   return true;

@@ -42,7 +42,8 @@ class Warehouse {
   std::string fleet() const { return Address(ports_.at("fleet")); }
   std::string gateway_grpc() const { return Address(ports_.at("gateway")); }
   int gateway_http_port() const { return ports_.at("gateway_http"); }
-  // The /metrics port of "routing", "allocation", "fleet" or "gateway".
+  // The /metrics port of "routing", "allocation", "fleet", "gateway" or
+  // "forklift-<id>".
   int metrics_port(const std::string& service) const { return ports_.at(service + "_metrics"); }
 
   const map::WarehouseMap& map() const { return *map_; }

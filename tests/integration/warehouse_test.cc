@@ -199,8 +199,21 @@ TEST_F(WarehouseTest, PaperOrdersAreAllDoneWithoutConflictsAndTheMetricsAgree) {
             n / 2 + 1);  // the REST half, and the retry above
   const std::string routing = ScrapeMetrics(warehouse_->metrics_port("routing"));
   EXPECT_GE(Sample(routing, "forklane_routing_plans_total{outcome=\"feasible\"}"), n);
-  for (const auto& [name, text] : std::vector<std::pair<std::string, std::string>>{
-           {"allocation", allocation}, {"fleet", fleet}, {"gateway", gateway}, {"routing", routing}}) {
+  // Every route the monitor sent (missions, returns home, reroutes) reached a forklift.
+  std::vector<std::pair<std::string, std::string>> scraped = {
+      {"allocation", allocation}, {"fleet", fleet}, {"gateway", gateway}, {"routing", routing}};
+  double routes_received = 0;
+  for (const plan::ForkliftTasks& f : warehouse_->scenario().forklifts) {
+    const std::string text = ScrapeMetrics(warehouse_->metrics_port("forklift-" + f.id));
+    EXPECT_EQ(Sample(text, "forklane_forklift_connected"), 1) << f.id;
+    EXPECT_GE(Sample(text, "forklane_forklift_routes_received_total"), 1) << f.id;
+    routes_received += Sample(text, "forklane_forklift_routes_received_total");
+    scraped.emplace_back("forklift-" + f.id, text);
+  }
+  EXPECT_EQ(routes_received, Sample(allocation, "forklane_allocation_dispatches_total{outcome=\"dispatched\"}") +
+                                 Sample(allocation, "forklane_allocation_depot_returns_total") +
+                                 Sample(fleet, "forklane_fleet_reroutes_total"));
+  for (const auto& [name, text] : scraped) {
     const CommandResult lint = PromtoolCheckMetrics(FL_PROMTOOL, text, absl::StrCat(FL_BINARY_DIR, "/integration-", name, ".prom"));
     EXPECT_EQ(lint.exit_code, 0) << name << ": " << lint.output;
   }

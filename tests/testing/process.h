@@ -6,14 +6,13 @@
 
 #include <fcntl.h>
 #include <signal.h>
-#include <spawn.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <string>
 #include <vector>
-
-extern char** environ;
 
 namespace forklane::testing {
 
@@ -39,19 +38,31 @@ inline CommandResult RunCommand(const std::string& command) {
 class ChildProcess {
  public:
   // With a `log_path`, the child's stdout and stderr go to that file
-  // (truncated); otherwise they are the test's.
+  // (truncated); otherwise they are the test's. The child gets SIGTERM if
+  // the test process dies first (PR_SET_PDEATHSIG; it fires when the
+  // spawning thread ends, so spawn from the test's own thread), so that no
+  // server outlives a crashed or timed-out test.
   explicit ChildProcess(std::vector<std::string> args, const std::string& log_path = "") {
     std::vector<char*> argv;
     for (std::string& a : args) argv.push_back(a.data());
     argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    if (!log_path.empty()) {
-      posix_spawn_file_actions_addopen(&actions, 1, log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-      posix_spawn_file_actions_adddup2(&actions, 1, 2);
+    const pid_t parent = getpid();
+    const pid_t pid = fork();
+    if (pid == 0) {  // only async-signal-safe calls until exec
+      prctl(PR_SET_PDEATHSIG, SIGTERM);
+      if (getppid() != parent) _exit(127);  // the parent is already gone
+      if (!log_path.empty()) {
+        const int fd = open(log_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+        if (fd >= 0) {
+          dup2(fd, 1);
+          dup2(fd, 2);
+          close(fd);
+        }
+      }
+      execv(argv[0], argv.data());
+      _exit(127);
     }
-    if (posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ) != 0) pid_ = 0;
-    posix_spawn_file_actions_destroy(&actions);
+    pid_ = pid > 0 ? pid : 0;
   }
   ~ChildProcess() { Stop(SIGTERM); }
   ChildProcess(const ChildProcess&) = delete;

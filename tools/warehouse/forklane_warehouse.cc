@@ -188,6 +188,7 @@ class Launcher {
   double time_scale_ = 1.0;
   double epoch_ = 0.0;
   int http_port_ = 0;
+  std::vector<int> forklift_metrics_ports_;  // one per forklift, in scenario order
   int grpc_port_ = 0;
   bool tty_ = false;
   std::optional<forklane::map::WarehouseMap> map_;
@@ -385,11 +386,22 @@ std::optional<int> Launcher::StartForklifts() {
   // Reports often enough for the monitor's silence timeout at any time scale:
   // at least one every 2 warehouse seconds.
   const double report_hz = std::max(10.0, time_scale_ / 2.0);
-  for (const wh::ForkliftSpec& forklift : scenario_.forklifts) {
+  std::vector<int> taken = {http_port_, grpc_port_};
+  for (Service* service : services_.all()) taken.insert(taken.end(), {service->grpc_port, service->metrics_port});
+  absl::StatusOr<std::vector<int>> ports = wh::PickFreePorts(static_cast<int>(scenario_.forklifts.size()), taken);
+  if (!ports.ok()) {
+    Complain(std::string(ports.status().message()));
+    children_.StopAll();
+    return 1;
+  }
+  forklift_metrics_ports_ = *ports;
+  for (size_t i = 0; i < scenario_.forklifts.size(); ++i) {
+    const wh::ForkliftSpec& forklift = scenario_.forklifts[i];
     wh::ChildSpec spec{absl::StrCat("forklift-", forklift.id),
                        (std::filesystem::path(bin_dir_) / kForkliftBinary).string(),
                        {"--id", forklift.id, "--node", forklift.node, "--map", map_path_, "--fleet",
-                        Address(services_.fleet.grpc_port), "--report_hz", absl::StrCat(report_hz)},
+                        Address(services_.fleet.grpc_port), "--report_hz", absl::StrCat(report_hz),
+                        "--metrics_listen", Address(forklift_metrics_ports_[i])},
                        LogPath(absl::StrCat("forklift-", forklift.id))};
     if (forklift.heading_deg) {
       spec.args.insert(spec.args.end(), {"--heading", absl::StrCat(*forklift.heading_deg)});
@@ -601,6 +613,12 @@ int Launcher::HoldUntilStopped() {
     metrics.push_back(absl::StrCat(service->name, " http://", Address(service->metrics_port), "/metrics"));
   }
   Say(absl::StrCat("Metrics: ", absl::StrJoin(metrics, ", ")));
+  std::vector<std::string> forklift_metrics;
+  for (size_t i = 0; i < forklift_metrics_ports_.size(); ++i) {
+    forklift_metrics.push_back(absl::StrCat(scenario_.forklifts[i].id, " http://",
+                                            Address(forklift_metrics_ports_[i]), "/metrics"));
+  }
+  Say(absl::StrCat("Forklift metrics: ", absl::StrJoin(forklift_metrics, ", ")));
   while (true) {
     const int signal = wh::WaitForSignal(absl::Seconds(1));
     if (signal == SIGINT || signal == SIGTERM) {
