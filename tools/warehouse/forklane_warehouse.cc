@@ -73,6 +73,15 @@ ABSL_FLAG(std::string, log_level, "info", "Log level of every process (trace ...
 
 namespace {
 
+// The motion model the executed run is checked with: the services' defaults
+// (1 m/s, 5 deg/s, 20 s load and unload) and forklane-routing's default
+// safety margin of 1 s, which every plan keeps.
+forklane::map::MotionModel CheckMotion() {
+  forklane::map::MotionModel motion;
+  motion.safety_margin_seconds = 1.0;
+  return motion;
+}
+
 namespace wh = forklane::warehouse;
 namespace fleet_v1 = forklane::fleet::v1;
 
@@ -554,7 +563,7 @@ int Launcher::Summarize() {
     // The services' motion model (their defaults) and no safety margin: a
     // conflict here is two forklifts on one node or arc at the same time.
     const forklane::check::CheckReport report =
-        wh::CheckExecutedPlan(*map_, forklane::map::MotionModel{}, executed);
+        wh::CheckExecutedPlan(*map_, CheckMotion(), executed);
     summary.conflicts = report.conflicts();
     summary.maneuvers = executed.plan.metrics.turns;
     int listed = 0;
