@@ -23,9 +23,6 @@ using ::forklane::allocation::OrderRecord;
 using ::forklane::allocation::OrderState;
 using ::forklane::allocation::OrderStateName;
 
-// Order changes kept for WatchOrders subscribers that resume (after_seq).
-constexpr size_t kUpdatesKept = 1024;
-
 constexpr OrderState kAllStates[] = {OrderState::kQueued, OrderState::kAssigned, OrderState::kInProgress,
                                      OrderState::kDone,   OrderState::kFailed,   OrderState::kCancelled};
 
@@ -201,16 +198,13 @@ absl::Status AllocationService::ApplyMoves(const std::vector<Move>& moves, Ticks
 void AllocationService::Publish(const std::string& order_id) {
   allocation_v1::OrderUpdate update;
   OrderToProto(*book_.Get(order_id), update.mutable_order());
-  absl::MutexLock lock(&updates_mu_);
-  update.set_seq(++updates_published_);
-  updates_.push_back(std::move(update));
-  if (updates_.size() > kUpdatesKept) updates_.pop_front();
+  updates_.Append([&update](int64_t seq) {
+    update.set_seq(seq);
+    return std::move(update);
+  });
 }
 
-void AllocationService::Stop() {
-  absl::MutexLock lock(&updates_mu_);
-  stopped_ = true;
-}
+void AllocationService::Stop() { updates_.Stop(); }
 
 void AllocationService::UpdateGauges() {
   absl::flat_hash_map<OrderState, int> counts;
@@ -508,27 +502,12 @@ grpc::Status AllocationService::WatchOrders(Ctx* context, const allocation_v1::W
   if (request->after_seq() < 0) {
     return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("after_seq: must be >= 0")));
   }
-  int64_t seen = 0;
-  {
-    absl::MutexLock lock(&updates_mu_);
-    seen = request->after_seq() > 0 ? std::min(request->after_seq(), updates_published_) : updates_published_;
-  }
+  int64_t seen = updates_.ResumePoint(request->after_seq());
   while (!context->IsCancelled()) {
-    std::vector<allocation_v1::OrderUpdate> batch;
-    {
-      absl::MutexLock lock(&updates_mu_);
-      auto ready = [this, seen]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(updates_mu_) {
-        return stopped_ || updates_published_ > seen;
-      };
-      updates_mu_.AwaitWithTimeout(absl::Condition(&ready), absl::Milliseconds(200));
-      if (stopped_) break;
-      const int64_t first_kept = updates_published_ - static_cast<int64_t>(updates_.size());
-      for (int64_t i = std::max(seen, first_kept); i < updates_published_; ++i) {
-        batch.push_back(updates_[static_cast<size_t>(i - first_kept)]);
-      }
-      seen = updates_published_;
-    }
-    for (const allocation_v1::OrderUpdate& u : batch) {
+    EventLog<allocation_v1::OrderUpdate>::Batch batch = updates_.Wait(seen, absl::Milliseconds(200));
+    if (batch.stopped) break;
+    seen = batch.last_seq;
+    for (const allocation_v1::OrderUpdate& u : batch.events) {
       if (!writer->Write(u)) return rpc.Done(grpc::Status::OK);
     }
   }

@@ -24,7 +24,6 @@
 #ifndef FORKLANE_SERVICES_ALLOCATION_ALLOCATION_SERVICE_H_
 #define FORKLANE_SERVICES_ALLOCATION_ALLOCATION_SERVICE_H_
 
-#include <deque>
 #include <memory>
 #include <optional>
 #include <string>
@@ -42,6 +41,7 @@
 #include "forklane/routing/v1/routing_service.grpc.pb.h"
 #include "services/allocation/convert.h"
 #include "services/allocation/order_store.h"
+#include "services/common/event_log.h"
 #include "services/common/metrics.h"
 
 namespace forklane::services::allocation {
@@ -154,10 +154,7 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   ::forklane::allocation::OrderBook book_ ABSL_GUARDED_BY(mu_);
   int next_number_ ABSL_GUARDED_BY(mu_) = 1;  // of the next order id, "o-<n>"
 
-  absl::Mutex updates_mu_ ABSL_ACQUIRED_AFTER(mu_);
-  std::deque<allocation_v1::OrderUpdate> updates_ ABSL_GUARDED_BY(updates_mu_);  // the last kUpdatesKept
-  int64_t updates_published_ ABSL_GUARDED_BY(updates_mu_) = 0;  // = seq of the newest
-  bool stopped_ ABSL_GUARDED_BY(updates_mu_) = false;
+  EventLog<allocation_v1::OrderUpdate> updates_{1024};  // for WatchOrders (and resumes)
   prometheus::Counter* submitted_;
   prometheus::Family<prometheus::Gauge>* orders_;
   prometheus::Counter* assignments_;

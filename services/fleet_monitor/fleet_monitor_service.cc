@@ -16,8 +16,6 @@ namespace {
 namespace routing_v1 = ::forklane::routing::v1;
 namespace allocation_v1 = ::forklane::allocation::v1;
 
-constexpr size_t kEventsKept = 1024;
-
 fleet_v1::ForkliftState StateToProto(fleet::ForkliftState state) {
   switch (state) {
     case fleet::ForkliftState::kIdle: return fleet_v1::FORKLIFT_STATE_IDLE;
@@ -89,10 +87,7 @@ FleetMonitorService::FleetMonitorService(const map::WarehouseMap& map, const fle
 FleetMonitorService::~FleetMonitorService() { Stop(); }
 
 void FleetMonitorService::Stop() {
-  {
-    absl::MutexLock lock(&events_mu_);
-    stopped_ = true;
-  }
+  events_.Stop();
   absl::MutexLock lock(&mu_);
   for (auto& [id, session] : sessions_) session->context->TryCancel();
 }
@@ -209,10 +204,7 @@ void FleetMonitorService::ReleaseInAllocation(const std::string& id) {
 }
 
 void FleetMonitorService::Publish(fleet_v1::FleetEvent event) {
-  absl::MutexLock lock(&events_mu_);
-  events_.push_back(std::move(event));
-  if (events_.size() > kEventsKept) events_.pop_front();
-  ++events_published_;
+  events_.Append([&event](int64_t) { return std::move(event); });
 }
 
 absl::Status FleetMonitorService::SendRoute(const std::string& id, const common_v1::Route& route) {
@@ -494,27 +486,12 @@ grpc::Status FleetMonitorService::ListForklifts(grpc::ServerContext*, const flee
 grpc::Status FleetMonitorService::WatchFleet(grpc::ServerContext* context, const fleet_v1::WatchFleetRequest*,
                                              grpc::ServerWriter<fleet_v1::FleetEvent>* writer) {
   RpcScope rpc(metrics_, "WatchFleet");
-  int64_t seen = 0;
-  {
-    absl::MutexLock lock(&events_mu_);
-    seen = events_published_;
-  }
+  int64_t seen = events_.last_seq();  // only new events
   while (!context->IsCancelled()) {
-    std::vector<fleet_v1::FleetEvent> batch;
-    {
-      absl::MutexLock lock(&events_mu_);
-      auto ready = [this, seen]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(events_mu_) {
-        return stopped_ || events_published_ > seen;
-      };
-      events_mu_.AwaitWithTimeout(absl::Condition(&ready), absl::Milliseconds(200));
-      if (stopped_) break;
-      const int64_t first_kept = events_published_ - static_cast<int64_t>(events_.size());
-      for (int64_t i = std::max(seen, first_kept); i < events_published_; ++i) {
-        batch.push_back(events_[static_cast<size_t>(i - first_kept)]);
-      }
-      seen = events_published_;
-    }
-    for (const fleet_v1::FleetEvent& e : batch) {
+    EventLog<fleet_v1::FleetEvent>::Batch batch = events_.Wait(seen, absl::Milliseconds(200));
+    if (batch.stopped) break;
+    seen = batch.last_seq;
+    for (const fleet_v1::FleetEvent& e : batch.events) {
       if (!writer->Write(e)) return rpc.Done(grpc::Status::OK);
     }
   }

@@ -20,7 +20,6 @@
 #ifndef FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_
 #define FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_
 
-#include <deque>
 #include <memory>
 #include <string>
 
@@ -32,6 +31,7 @@
 #include "forklane/allocation/v1/allocation_service.grpc.pb.h"
 #include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
 #include "forklane/routing/v1/routing_service.grpc.pb.h"
+#include "services/common/event_log.h"
 #include "services/common/metrics.h"
 
 namespace forklane::services::fleet_monitor {
@@ -100,7 +100,7 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   void ReleaseInAllocation(const std::string& id);
   void Act(const std::string& id, const fleet::Decision& decision) ABSL_LOCKS_EXCLUDED(mu_);
   absl::Status SendRoute(const std::string& id, const common_v1::Route& route) ABSL_LOCKS_EXCLUDED(mu_);
-  void Publish(fleet_v1::FleetEvent event) ABSL_LOCKS_EXCLUDED(events_mu_);
+  void Publish(fleet_v1::FleetEvent event);
   fleet_v1::ForkliftStatus StatusOf(const fleet::ForkliftSnapshot& snapshot) const
       ABSL_SHARED_LOCKS_REQUIRED(mu_);
   void UpdateGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
@@ -116,10 +116,7 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   absl::flat_hash_map<std::string, std::shared_ptr<Session>> sessions_ ABSL_GUARDED_BY(mu_);
   absl::flat_hash_map<std::string, Record> records_ ABSL_GUARDED_BY(mu_);
 
-  absl::Mutex events_mu_;
-  std::deque<fleet_v1::FleetEvent> events_ ABSL_GUARDED_BY(events_mu_);  // recent, bounded
-  int64_t events_published_ ABSL_GUARDED_BY(events_mu_) = 0;
-  bool stopped_ ABSL_GUARDED_BY(events_mu_) = false;
+  EventLog<fleet_v1::FleetEvent> events_{1024};  // recent, for WatchFleet
 
   prometheus::Family<prometheus::Gauge>* forklifts_;
   prometheus::Counter* reroutes_;

@@ -18,7 +18,7 @@ constexpr absl::Duration kHealthyStream = absl::Seconds(1);
 
 EventHub::EventHub(std::shared_ptr<allocation_v1::TaskAllocation::StubInterface> allocation,
                    std::shared_ptr<fleet_v1::FleetMonitor::StubInterface> fleet, EventHubOptions options)
-    : allocation_(std::move(allocation)), fleet_(std::move(fleet)), options_(options) {}
+    : allocation_(std::move(allocation)), fleet_(std::move(fleet)), options_(options), events_(options.capacity) {}
 
 EventHub::~EventHub() { Stop(); }
 
@@ -31,6 +31,7 @@ void EventHub::Start() {
 }
 
 void EventHub::Stop() {
+  events_.Stop();
   std::vector<std::thread> threads;
   {
     absl::MutexLock lock(&mu_);
@@ -42,36 +43,10 @@ void EventHub::Stop() {
 }
 
 void EventHub::Publish(gateway_v1::Event event) {
-  absl::MutexLock lock(&mu_);
-  if (stopped_) return;
-  event.set_seq(++last_seq_);
-  events_.push_back(std::move(event));
-  while (events_.size() > options_.capacity) events_.pop_front();
-}
-
-int64_t EventHub::last_seq() const {
-  absl::MutexLock lock(&mu_);
-  return last_seq_;
-}
-
-int64_t EventHub::ResumePoint(int64_t after_seq) const {
-  absl::MutexLock lock(&mu_);
-  return after_seq <= 0 || after_seq > last_seq_ ? last_seq_ : after_seq;
-}
-
-EventHub::Batch EventHub::Wait(int64_t after_seq, absl::Duration timeout) const {
-  absl::MutexLock lock(&mu_);
-  auto ready = [this, after_seq]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stopped_ || last_seq_ > after_seq; };
-  mu_.AwaitWithTimeout(absl::Condition(&ready), timeout);
-  Batch batch;
-  batch.stopped = stopped_;
-  if (stopped_ || events_.empty()) return batch;
-  // events_ holds seqs first..last_seq_ without holes.
-  const int64_t first = events_.front().seq();
-  for (int64_t seq = std::max(after_seq + 1, first); seq <= last_seq_; ++seq) {
-    batch.events.push_back(events_[static_cast<size_t>(seq - first)]);
-  }
-  return batch;
+  events_.Append([&event](int64_t seq) {
+    event.set_seq(seq);
+    return std::move(event);
+  });
 }
 
 bool EventHub::BeginStream(grpc::ClientContext* context) {

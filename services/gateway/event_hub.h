@@ -13,7 +13,6 @@
 #define FORKLANE_SERVICES_GATEWAY_EVENT_HUB_H_
 
 #include <cstdint>
-#include <deque>
 #include <functional>
 #include <memory>
 #include <thread>
@@ -26,6 +25,7 @@
 #include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
 #include "forklane/gateway/v1/gateway_service.pb.h"
 #include "grpcpp/client_context.h"
+#include "services/common/event_log.h"
 
 namespace forklane::services::gateway {
 
@@ -52,23 +52,20 @@ class EventHub {
 
   // Numbers `event` (its seq) and keeps it, dropping the oldest beyond the
   // capacity. Ignored once stopped.
-  void Publish(::forklane::gateway::v1::Event event) ABSL_LOCKS_EXCLUDED(mu_);
+  void Publish(::forklane::gateway::v1::Event event);
 
   // The seq of the newest event, 0 before the first.
-  int64_t last_seq() const ABSL_LOCKS_EXCLUDED(mu_);
+  int64_t last_seq() const { return events_.last_seq(); }
   // Where a reader asking for the events after `after_seq` starts: 0 means
   // "only new events" (the newest seq now), as does a seq not issued yet (a
   // client resuming with an id from an earlier gateway process).
-  int64_t ResumePoint(int64_t after_seq) const ABSL_LOCKS_EXCLUDED(mu_);
+  int64_t ResumePoint(int64_t after_seq) const { return events_.ResumePoint(after_seq); }
 
-  struct Batch {
-    std::vector<::forklane::gateway::v1::Event> events;  // oldest first
-    bool stopped = false;                                // the hub is stopped: stop reading
-  };
+  using Batch = EventLog<::forklane::gateway::v1::Event>::Batch;
   // The kept events with seq > `after_seq`; when there are none, waits up to
   // `timeout` for one. Events dropped from the ring before they were read are
   // skipped (the seq of the first event returned shows the gap).
-  Batch Wait(int64_t after_seq, absl::Duration timeout) const ABSL_LOCKS_EXCLUDED(mu_);
+  Batch Wait(int64_t after_seq, absl::Duration timeout) const { return events_.Wait(after_seq, timeout); }
 
  private:
   template <typename Update>
@@ -94,9 +91,9 @@ class EventHub {
   std::shared_ptr<::forklane::fleet::v1::FleetMonitor::StubInterface> fleet_;
   const EventHubOptions options_;
 
-  mutable absl::Mutex mu_;
-  std::deque<::forklane::gateway::v1::Event> events_ ABSL_GUARDED_BY(mu_);  // seq increasing by one
-  int64_t last_seq_ ABSL_GUARDED_BY(mu_) = 0;
+  EventLog<::forklane::gateway::v1::Event> events_;
+
+  mutable absl::Mutex mu_;  // the subscriptions
   bool started_ ABSL_GUARDED_BY(mu_) = false;
   bool stopped_ ABSL_GUARDED_BY(mu_) = false;
   std::vector<grpc::ClientContext*> streams_ ABSL_GUARDED_BY(mu_);  // live subscription calls
