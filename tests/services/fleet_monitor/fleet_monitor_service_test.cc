@@ -19,6 +19,7 @@
 #include "services/fleet_monitor/fleet_monitor_service.h"
 #include "services/routing/routing_service.h"
 #include "tests/testing/fake_clock.h"
+#include "tests/testing/forklift_link.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
 
@@ -70,20 +71,10 @@ class FleetMonitorServiceTest : public ::testing::Test {
     return ctx;
   }
 
-  // A simulated forklift's end of the stream.
-  struct Link {
-    std::unique_ptr<grpc::ClientContext> ctx;
-    std::unique_ptr<grpc::ClientReaderWriter<fleet_v1::ForkliftMessage, fleet_v1::MonitorMessage>> stream;
-  };
+  // A simulated forklift's end of its monitor stream (tests/testing/forklift_link.h).
+  using Link = forklane::testing::ForkliftLink;
   Link Connect(const std::string& id, const std::string& node) {
-    Link link;
-    link.ctx = Ctx();
-    link.stream = stub_->Connect(link.ctx.get());
-    fleet_v1::ForkliftMessage hello;
-    hello.mutable_hello()->set_forklift_id(id);
-    hello.mutable_hello()->set_node(node);
-    link.stream->Write(hello);
-    return link;
+    return forklane::testing::ConnectForklift(*stub_, id, node);
   }
   // Waits until the monitor lists `id` and routing knows it (the monitor
   // registers a connecting forklift with routing).

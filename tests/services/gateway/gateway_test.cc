@@ -44,6 +44,7 @@
 #include "services/gateway/rest_server.h"
 #include "services/routing/routing_service.h"
 #include "tests/testing/fake_clock.h"
+#include "tests/testing/forklift_link.h"
 #include "tests/testing/free_port.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
@@ -317,20 +318,10 @@ class GatewayTest : public ::testing::Test {
     FAIL() << "the event hub never saw an order update";
   }
 
-  // A simulated forklift's end of its monitor stream.
-  struct Link {
-    std::unique_ptr<grpc::ClientContext> ctx;
-    std::unique_ptr<grpc::ClientReaderWriter<fleet_v1::ForkliftMessage, fleet_v1::MonitorMessage>> stream;
-  };
+  // A simulated forklift's end of its monitor stream (tests/testing/forklift_link.h).
+  using Link = forklane::testing::ForkliftLink;
   Link Connect(const std::string& id, const std::string& node) {
-    Link link;
-    link.ctx = Ctx();
-    link.stream = fleet_->Connect(link.ctx.get());
-    fleet_v1::ForkliftMessage hello;
-    hello.mutable_hello()->set_forklift_id(id);
-    hello.mutable_hello()->set_node(node);
-    link.stream->Write(hello);
-    return link;
+    return forklane::testing::ConnectForklift(*fleet_, id, node);
   }
   // Waits until the monitor lists `id` and routing has it registered.
   bool WaitListed(const std::string& id) {

@@ -1,0 +1,38 @@
+// A simulated forklift's end of its fleet-monitor stream, for the tests that
+// play a forklift by hand: Connect opens the stream and says Hello.
+#ifndef FORKLANE_TESTS_TESTING_FORKLIFT_LINK_H_
+#define FORKLANE_TESTS_TESTING_FORKLIFT_LINK_H_
+
+#include <chrono>
+#include <memory>
+#include <string>
+
+#include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
+#include "grpcpp/client_context.h"
+
+namespace forklane::testing {
+
+struct ForkliftLink {
+  std::unique_ptr<grpc::ClientContext> ctx;
+  std::unique_ptr<grpc::ClientReaderWriterInterface<::forklane::fleet::v1::ForkliftMessage,
+                                                    ::forklane::fleet::v1::MonitorMessage>>
+      stream;
+};
+
+// Opens `id`'s stream (with a deadline of `seconds`) and sends its Hello at `node`.
+inline ForkliftLink ConnectForklift(::forklane::fleet::v1::FleetMonitor::StubInterface& monitor,
+                                    const std::string& id, const std::string& node, int seconds = 10) {
+  ForkliftLink link;
+  link.ctx = std::make_unique<grpc::ClientContext>();
+  link.ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(seconds));
+  link.stream = monitor.Connect(link.ctx.get());
+  ::forklane::fleet::v1::ForkliftMessage hello;
+  hello.mutable_hello()->set_forklift_id(id);
+  hello.mutable_hello()->set_node(node);
+  link.stream->Write(hello);
+  return link;
+}
+
+}  // namespace forklane::testing
+
+#endif  // FORKLANE_TESTS_TESTING_FORKLIFT_LINK_H_
