@@ -4,3 +4,5 @@ add_library(fl_sim STATIC
 )
 target_link_libraries(fl_sim PUBLIC fl_routing fl_map fl_common PRIVATE fl_warnings)
 add_library(forklane::sim ALIAS fl_sim)
+
+add_subdirectory(navigation)  # the on-board local planner (docs/navigation.md)
