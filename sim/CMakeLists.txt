@@ -6,3 +6,4 @@ target_link_libraries(fl_sim PUBLIC fl_routing fl_map fl_common PRIVATE fl_warni
 add_library(forklane::sim ALIAS fl_sim)
 
 add_subdirectory(navigation)  # the on-board local planner (docs/navigation.md)
+add_subdirectory(localization)  # motion, odometry, reflectors and the EKF (docs/localization.md)
