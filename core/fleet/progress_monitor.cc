@@ -286,22 +286,30 @@ absl::Status ProgressMonitor::Remove(absl::string_view forklift) {
   return absl::OkStatus();
 }
 
+ForkliftSnapshot ProgressMonitor::SnapshotFor(const std::string& id, const Forklift& f) const {
+  ForkliftSnapshot s;
+  s.id = id;
+  s.state = f.state;
+  s.position = f.position;
+  s.last_seen = f.last_seen;
+  s.next_step = f.reached + 1 < f.route.steps.size() ? static_cast<int>(f.reached + 1) : -1;
+  s.lateness_s = LatenessSeconds(f);
+  return s;
+}
+
 std::vector<ForkliftSnapshot> ProgressMonitor::Snapshot() const {
   std::vector<ForkliftSnapshot> out;
   out.reserve(forklifts_.size());
-  for (const auto& [id, f] : forklifts_) {
-    ForkliftSnapshot s;
-    s.id = id;
-    s.state = f.state;
-    s.position = f.position;
-    s.last_seen = f.last_seen;
-    s.next_step = f.reached + 1 < f.route.steps.size() ? static_cast<int>(f.reached + 1) : -1;
-    s.lateness_s = LatenessSeconds(f);
-    out.push_back(std::move(s));
-  }
+  for (const auto& [id, f] : forklifts_) out.push_back(SnapshotFor(id, f));
   std::sort(out.begin(), out.end(),
             [](const ForkliftSnapshot& a, const ForkliftSnapshot& b) { return a.id < b.id; });
   return out;
+}
+
+std::optional<ForkliftSnapshot> ProgressMonitor::SnapshotOf(absl::string_view forklift) const {
+  const auto it = forklifts_.find(forklift);
+  if (it == forklifts_.end()) return std::nullopt;
+  return SnapshotFor(it->first, it->second);
 }
 
 }  // namespace forklane::fleet

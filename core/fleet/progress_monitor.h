@@ -173,6 +173,8 @@ class ProgressMonitor {
 
   // Every forklift, in id order.
   std::vector<ForkliftSnapshot> Snapshot() const;
+  // One forklift (absent when unknown), without listing the others.
+  std::optional<ForkliftSnapshot> SnapshotOf(absl::string_view forklift) const;
 
  private:
   struct Forklift {
@@ -192,6 +194,7 @@ class ProgressMonitor {
   Decision Reroute(const Forklift& f, std::string reason,
                    std::optional<map::ArcIndex> faulty_arc) const;
   int NextStop(const Forklift& f) const;
+  ForkliftSnapshot SnapshotFor(const std::string& id, const Forklift& f) const;
   double LatenessSeconds(const Forklift& f) const;
 
   const map::WarehouseMap& map_;

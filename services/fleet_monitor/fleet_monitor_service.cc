@@ -143,19 +143,16 @@ void FleetMonitorService::AddEvent(Record& r, const fleet_v1::NodeEvent& event) 
 bool FleetMonitorService::OrderFinished(const std::string& id, const Record& r,
                                         const fleet_v1::Progress& progress) const {
   if (r.order_done_step < 0) return false;  // done with the route
-  for (const fleet::ForkliftSnapshot& s : monitor_.Snapshot()) {
-    if (s.id != id) continue;
-    if (s.next_step < 0) return false;
-    const int reached = s.next_step - 1;
-    if (reached > r.order_done_step) return true;
-    if (reached < r.order_done_step) return false;
-    const auto session = sessions_.find(id);
-    if (session == sessions_.end() || r.order_done_step >= session->second->route.waypoints_size()) return false;
-    const std::string& dock = session->second->route.waypoints(r.order_done_step).node();
-    for (const fleet_v1::NodeEvent& e : progress.node_events()) {
-      if (e.departed() && e.node() == dock) return true;  // the unload is over: it leaves the dock
-    }
-    return false;
+  const std::optional<fleet::ForkliftSnapshot> s = monitor_.SnapshotOf(id);
+  if (!s || s->next_step < 0) return false;
+  const int reached = s->next_step - 1;
+  if (reached > r.order_done_step) return true;
+  if (reached < r.order_done_step) return false;
+  const auto session = sessions_.find(id);
+  if (session == sessions_.end() || r.order_done_step >= session->second->route.waypoints_size()) return false;
+  const std::string& dock = session->second->route.waypoints(r.order_done_step).node();
+  for (const fleet_v1::NodeEvent& e : progress.node_events()) {
+    if (e.departed() && e.node() == dock) return true;  // the unload is over: it leaves the dock
   }
   return false;
 }
@@ -242,9 +239,7 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
       }
       ReportDone(id, order_id);
       absl::ReaderMutexLock lock(&mu_);
-      for (const fleet::ForkliftSnapshot& s : monitor_.Snapshot()) {
-        if (s.id == id) *event.mutable_status() = StatusOf(s);
-      }
+      if (const std::optional<fleet::ForkliftSnapshot> s = monitor_.SnapshotOf(id)) *event.mutable_status() = StatusOf(*s);
       break;
     }
     case fleet::TaskStatus::kReroute: {
@@ -279,8 +274,8 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         }
         (void)SendRoute(id, response.route());
         absl::ReaderMutexLock lock(&mu_);
-        for (const fleet::ForkliftSnapshot& snap : monitor_.Snapshot()) {
-          if (snap.id == id) *event.mutable_status() = StatusOf(snap);
+        if (const std::optional<fleet::ForkliftSnapshot> snap = monitor_.SnapshotOf(id)) {
+          *event.mutable_status() = StatusOf(*snap);
         }
         break;
       }

@@ -132,6 +132,18 @@ TEST_F(ProgressMonitorTest, TakenOutOfServiceOnTheFleetsDecision) {
   EXPECT_THAT(monitor_.TakeOutOfService("F9", "who"), StatusIs(absl::StatusCode::kNotFound, HasSubstr("F9")));
 }
 
+TEST_F(ProgressMonitorTest, SnapshotOfOneForkliftMatchesTheListing) {
+  EXPECT_EQ(SendAt(10, 10, 0, kB).status, TaskStatus::kOk);
+  const std::optional<ForkliftSnapshot> one = monitor_.SnapshotOf("F1");
+  ASSERT_TRUE(one.has_value());
+  const ForkliftSnapshot listed = SnapshotOf("F1");
+  EXPECT_EQ(one->state, listed.state);
+  EXPECT_EQ(one->next_step, listed.next_step);
+  EXPECT_EQ(one->next_step, 2);
+  EXPECT_EQ(one->last_seen, listed.last_seen);
+  EXPECT_FALSE(monitor_.SnapshotOf("F9").has_value());
+}
+
 TEST_F(ProgressMonitorTest, MissionDoneFlagFinishesTheTask) {
   ProgressReport r = At(12 * kS, 12, 0);
   r.mission_done = true;
