@@ -435,6 +435,14 @@ absl::Status AllocationService::MoveOrder(const std::string& order_id, OrderStat
   return ApplyMoves({{order_id, to, std::nullopt}}, time);
 }
 
+std::optional<std::string> AllocationService::InProgressOrderOf(const std::string& forklift) const {
+  absl::ReaderMutexLock lock(&mu_);
+  for (const OrderRecord& r : book_.List()) {
+    if (r.state == OrderState::kInProgress && r.forklift == forklift) return r.order.id;
+  }
+  return std::nullopt;
+}
+
 bool AllocationService::HasQueuedOrders() const {
   absl::ReaderMutexLock lock(&mu_);
   for (const OrderRecord& r : book_.List()) {

@@ -104,6 +104,8 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   absl::Status MoveOrder(const std::string& order_id, ::forklane::allocation::OrderState to, Ticks time);
   // Whether an order is queued.
   bool HasQueuedOrders() const;
+  // The order `forklift` holds in progress, if any.
+  std::optional<std::string> InProgressOrderOf(const std::string& forklift) const;
 
  private:
   // One state change for ApplyMoves.

@@ -71,6 +71,7 @@ absl::Status Dispatcher::Round() {
   if (grpc::Status s = fleet_->ListForklifts(Call().get(), fleet_v1::ListForkliftsRequest(), &fleet); !s.ok()) {
     return absl::UnavailableError(absl::StrCat("fleet monitor: ", s.error_message()));
   }
+  Reconcile(fleet);
   std::vector<Candidate> idle;
   for (const fleet_v1::ForkliftStatus& f : fleet.forklifts()) {
     if (f.state() != fleet_v1::FORKLIFT_STATE_IDLE || f.last_node().empty()) continue;
@@ -115,6 +116,23 @@ absl::Status Dispatcher::Round() {
     b.next_try = absl::Now() + b.wait;
   }
   return absl::OkStatus();
+}
+
+std::vector<std::string> Dispatcher::Reconcile(const fleet_v1::ListForkliftsResponse& fleet) {
+  std::vector<std::string> finished;
+  for (const fleet_v1::ForkliftStatus& f : fleet.forklifts()) {
+    if (f.state() != fleet_v1::FORKLIFT_STATE_IDLE || f.last_done_order_id().empty()) continue;
+    const std::optional<std::string> held = service_.InProgressOrderOf(f.forklift_id());
+    if (!held || *held != f.last_done_order_id()) continue;
+    if (absl::Status s = service_.MoveOrder(*held, OrderState::kDone, clock_.Now()); !s.ok()) {
+      spdlog::warn("order {} could not be caught up as done: {}", *held, std::string(s.message()));
+      continue;
+    }
+    spdlog::warn("order done caught up order={} forklift={} (the monitor's report was lost)", *held,
+                 f.forklift_id());
+    finished.push_back(*held);
+  }
+  return finished;
 }
 
 std::string Dispatcher::PlanAndSend(const std::string& forklift, const std::vector<std::string>& stations,

@@ -17,7 +17,8 @@
 //      reserves it; the order goes IN_PROGRESS and the fleet monitor sends
 //      the route down the forklift's stream. The monitor reports DONE once
 //      the last unload is over.
-// An order whose mission cannot be planned or sent goes back to QUEUED and is
+// Each round first reconciles (Reconcile below). An order whose mission
+// cannot be planned or sent goes back to QUEUED and is
 // tried again in a later round, no sooner than its backoff (doubling from one
 // round up to `max_backoff`). Rounds run one at a time.
 //
@@ -60,6 +61,13 @@ class Dispatcher {
   // One round (see the file comment). Errors: the fleet monitor could not
   // be asked (nothing was changed then).
   absl::Status Round();
+
+  // Catches up on orders the fleet monitor finished but could not report
+  // (task allocation was unreachable then): an idle forklift whose last
+  // finished order (last_done_order_id) is the one it still holds in
+  // progress here has that order DONE. Part of every round; returns the
+  // orders so finished.
+  std::vector<std::string> Reconcile(const ::forklane::fleet::v1::ListForkliftsResponse& fleet);
 
   // Rounds until Stop().
   void Run();

@@ -121,6 +121,7 @@ fleet_v1::ForkliftStatus FleetMonitorService::StatusOf(const fleet::ForkliftSnap
     status.set_last_node(record->second.last_node);
     status.set_home_node(record->second.home_node);
     status.set_order_id(record->second.order_id);
+    status.set_last_done_order_id(record->second.last_done_order_id);
   }
   return status;
 }
@@ -236,6 +237,7 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         Record& r = records_[id];
         order_id = std::move(r.order_id);
         r.order_id.clear();
+        if (!order_id.empty()) r.last_done_order_id = order_id;
       }
       ReportDone(id, order_id);
       absl::ReaderMutexLock lock(&mu_);
@@ -369,6 +371,7 @@ absl::Status FleetMonitorService::Handle(const std::string& id, const fleet_v1::
       if (!r.order_id.empty() && decision->status != fleet::TaskStatus::kDone && OrderFinished(id, r, progress)) {
         finished_order = std::move(r.order_id);
         r.order_id.clear();
+        r.last_done_order_id = finished_order;
       }
     }
   }

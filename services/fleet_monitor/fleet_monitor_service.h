@@ -83,6 +83,7 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
     std::string last_node;  // the last node reached (or of the last Hello)
     std::string order_id;   // the order its current route serves, until done
     int order_done_step = -1;  // the route step whose service (the last unload) finishes it
+    std::string last_done_order_id;  // the last order it finished
     std::vector<fleet_v1::Visit> trajectory;
     bool out_of_service = false;
   };

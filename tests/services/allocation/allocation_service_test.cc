@@ -23,11 +23,13 @@
 #include "grpcpp/create_channel.h"
 #include "gtest/gtest.h"
 #include "services/allocation/allocation_service.h"
+#include "services/allocation/dispatcher.h"
 #include "services/allocation/order_store.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
 #include "services/routing/routing_service.h"
 #include "tests/testing/free_port.h"
+#include "tests/testing/fake_clock.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
 #include "tests/testing/wait_serving.h"
@@ -541,6 +543,37 @@ TEST_F(AllocationServiceTest, OrderThatNoForkliftCanCarryOutIsRefused) {
   EXPECT_EQ(refused.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(refused.error_message(), HasSubstr("'U' cannot be reached from pickup station 'L'"));
   EXPECT_TRUE(List().empty());
+}
+
+// The dispatcher catches up on a DONE the fleet monitor could not report: an
+// idle forklift whose last finished order is the one it holds in progress.
+TEST_F(AllocationServiceTest, DispatcherCatchesUpOnADoneTheMonitorCouldNotReport) {
+  v1::Order order;
+  ASSERT_TRUE(Submit(Request("r-1"), &order).ok());
+  v1::AssignOrdersResponse assigned;
+  ASSERT_TRUE(Assign({{"F1", "D1"}}, &assigned).ok());
+  ASSERT_TRUE(Report(order.id(), v1::ORDER_STATE_IN_PROGRESS, "F1", 1).ok());
+  testing::FakeClock clock(5000);
+  Dispatcher dispatcher(*map_, clock, *service_, nullptr, nullptr, *metrics_);
+  auto listing = [](fleet::v1::ForkliftState state, const std::string& last_done) {
+    fleet::v1::ListForkliftsResponse fleet;
+    fleet::v1::ForkliftStatus* f = fleet.add_forklifts();
+    f->set_forklift_id("F1");
+    f->set_state(state);
+    f->set_last_node("D1");
+    f->set_last_done_order_id(last_done);
+    return fleet;
+  };
+  // Still driving, or idle after another order: nothing to catch up.
+  EXPECT_THAT(dispatcher.Reconcile(listing(fleet::v1::FORKLIFT_STATE_MOVING, order.id())), ::testing::IsEmpty());
+  EXPECT_THAT(dispatcher.Reconcile(listing(fleet::v1::FORKLIFT_STATE_IDLE, "o-99")), ::testing::IsEmpty());
+  EXPECT_EQ(Get(order.id()).state(), v1::ORDER_STATE_IN_PROGRESS);
+  // Idle, and done with the order it holds here.
+  EXPECT_THAT(dispatcher.Reconcile(listing(fleet::v1::FORKLIFT_STATE_IDLE, order.id())), ElementsAre(order.id()));
+  EXPECT_EQ(Get(order.id()).state(), v1::ORDER_STATE_DONE);
+  EXPECT_THAT(Scrape(), HasSubstr("forklane_allocation_orders_completed_total 1"));
+  // Once is enough.
+  EXPECT_THAT(dispatcher.Reconcile(listing(fleet::v1::FORKLIFT_STATE_IDLE, order.id())), ::testing::IsEmpty());
 }
 
 TEST_F(AllocationServiceTest, AssignOrdersErrors) {
