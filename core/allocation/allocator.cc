@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstddef>
+#include <limits>
 #include <utility>
 
 #include "absl/container/flat_hash_set.h"
@@ -14,8 +15,7 @@ namespace forklane::allocation {
 std::vector<int> SolveAssignment(const std::vector<std::vector<double>>& cost) {
   const size_t rows = cost.size();
   const size_t cols = rows == 0 ? 0 : cost[0].size();
-  const size_t n = std::max(rows, cols);
-  if (n == 0 || cols == 0) return std::vector<int>(rows, -1);
+  if (rows == 0 || cols == 0) return std::vector<int>(rows, -1);
 
   // Forbidden entries cost `big`: more than any assignment of real costs, so
   // one forbidden pair fewer always beats any saving on real costs.
@@ -26,31 +26,36 @@ std::vector<int> SolveAssignment(const std::vector<std::vector<double>>& cost) {
     }
   }
   const double big = 2.0 * real_total + 1.0;
-  // Square matrix, 1-based as in the classical formulation; dummies cost 0.
+  // The search adds the smaller side (n "rows") one by one against the larger
+  // (m "columns"), so that a round of many queued orders and a few forklifts
+  // costs O(n^2 m), not the O(max^3) of a padded square matrix. 1-based, as in
+  // the classical formulation.
+  const bool transposed = rows > cols;
+  const size_t n = transposed ? cols : rows;
+  const size_t m = transposed ? rows : cols;
   auto a = [&](size_t i, size_t j) -> double {
-    if (i > rows || j > cols) return 0.0;
-    const double c = cost[i - 1][j - 1];
+    const double c = transposed ? cost[j - 1][i - 1] : cost[i - 1][j - 1];
     return c == kForbidden ? big : c;
   };
 
   // Potentials u (rows) and v (columns) keep every reduced cost
   // a(i, j) - u[i] - v[j] >= 0; p[j] is the row matched to column j (0: none),
   // and way[j] the previous column on the shortest augmenting path. Each row
-  // is added by a Dijkstra-like search over reduced costs: O(n^2) per row.
+  // is added by a Dijkstra-like search over reduced costs: O(n m) per row.
   constexpr double kInf = std::numeric_limits<double>::infinity();
-  std::vector<double> u(n + 1, 0.0), v(n + 1, 0.0);
-  std::vector<size_t> p(n + 1, 0), way(n + 1, 0);
+  std::vector<double> u(n + 1, 0.0), v(m + 1, 0.0);
+  std::vector<size_t> p(m + 1, 0), way(m + 1, 0);
   for (size_t i = 1; i <= n; ++i) {
     p[0] = i;
     size_t j0 = 0;
-    std::vector<double> min_to(n + 1, kInf);
-    std::vector<bool> used(n + 1, false);
+    std::vector<double> min_to(m + 1, kInf);
+    std::vector<bool> used(m + 1, false);
     do {
       used[j0] = true;
       const size_t i0 = p[j0];
       double delta = kInf;
       size_t j1 = 0;
-      for (size_t j = 1; j <= n; ++j) {
+      for (size_t j = 1; j <= m; ++j) {
         if (used[j]) continue;
         const double reduced = a(i0, j) - u[i0] - v[j];
         if (reduced < min_to[j]) {
@@ -62,7 +67,7 @@ std::vector<int> SolveAssignment(const std::vector<std::vector<double>>& cost) {
           j1 = j;
         }
       }
-      for (size_t j = 0; j <= n; ++j) {
+      for (size_t j = 0; j <= m; ++j) {
         if (used[j]) {
           u[p[j]] += delta;
           v[j] -= delta;
@@ -81,11 +86,11 @@ std::vector<int> SolveAssignment(const std::vector<std::vector<double>>& cost) {
   }
 
   std::vector<int> column_of(rows, -1);
-  for (size_t j = 1; j <= cols; ++j) {
-    const size_t i = p[j];
-    if (i >= 1 && i <= rows && cost[i - 1][j - 1] != kForbidden) {
-      column_of[i - 1] = static_cast<int>(j - 1);
-    }
+  for (size_t j = 1; j <= m; ++j) {
+    if (p[j] == 0) continue;
+    const size_t r = transposed ? j - 1 : p[j] - 1;
+    const size_t c = transposed ? p[j] - 1 : j - 1;
+    if (cost[r][c] != kForbidden) column_of[r] = static_cast<int>(c);
   }
   return column_of;
 }

@@ -96,6 +96,32 @@ TEST(SolveAssignmentTest, MatchesBruteForceOnRandomMatrices) {
   }
 }
 
+// Many orders for a few forklifts (and the other way round): the search runs
+// over the smaller side; the optimum is still the brute force's.
+TEST(SolveAssignmentTest, MatchesBruteForceOnLongThinMatrices) {
+  std::mt19937 rng(20261214);
+  std::uniform_int_distribution<int> value(0, 500);
+  std::bernoulli_distribution forbidden(0.1);
+  for (int trial = 0; trial < 10; ++trial) {
+    const bool tall = trial % 2 == 0;
+    const size_t rows = tall ? 40 : 3;
+    const size_t cols = tall ? 3 : 40;
+    Matrix cost(rows, std::vector<double>(cols));
+    for (auto& row : cost) {
+      for (double& c : row) c = forbidden(rng) ? kForbidden : value(rng);
+    }
+    SCOPED_TRACE(absl::StrCat("trial ", trial, ": ", rows, " x ", cols));
+    const std::vector<int> column_of = SolveAssignment(cost);
+    ASSERT_EQ(column_of.size(), rows);
+    const Score got = ScoreOf(cost, column_of);
+    std::vector<bool> used(cols, false);
+    Score best{-1, 0.0};
+    BruteForce(cost, 0, used, {}, best);
+    EXPECT_EQ(got.pairs, best.pairs);
+    EXPECT_DOUBLE_EQ(got.cost, best.cost);
+  }
+}
+
 TEST(SolveAssignmentTest, BeatsTheGreedyChoice) {
   // Greedy takes (0,0) = 1 and is left with (1,1) = 100; the optimum is 2 + 3.
   const Matrix cost = {{1.0, 2.0}, {3.0, 100.0}};
