@@ -443,14 +443,6 @@ std::optional<std::string> AllocationService::InProgressOrderOf(const std::strin
   return std::nullopt;
 }
 
-bool AllocationService::HasQueuedOrders() const {
-  absl::ReaderMutexLock lock(&mu_);
-  for (const OrderRecord& r : book_.List()) {
-    if (r.state == OrderState::kQueued) return true;
-  }
-  return false;
-}
-
 grpc::Status AllocationService::ReportOrderState(Ctx*, const allocation_v1::ReportOrderStateRequest* request,
                                                  allocation_v1::ReportOrderStateResponse* response) {
   RpcScope rpc(metrics_, "ReportOrderState");

@@ -102,8 +102,6 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   // One lifecycle step of an order (the dispatcher's IN_PROGRESS, or QUEUED
   // when its mission could not be planned or sent), committed.
   absl::Status MoveOrder(const std::string& order_id, ::forklane::allocation::OrderState to, Ticks time);
-  // Whether an order is queued.
-  bool HasQueuedOrders() const;
   // The order `forklift` holds in progress, if any.
   std::optional<std::string> InProgressOrderOf(const std::string& forklift) const;
 

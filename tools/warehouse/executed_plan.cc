@@ -50,7 +50,6 @@ ExecutedPlan PlanFromTrajectories(const fleet::v1::GetTrajectoriesResponse& resp
       forklift.waypoints.push_back(std::move(waypoint));
     }
     if (trajectory.out_of_service() && !forklift.waypoints.empty()) {
-      executed.out_of_service_since[forklift.id] = forklift.waypoints.back().depart;
       forklift.removed_at = forklift.waypoints.back().depart;  // gone from the floor then
     }
     if (!forklift.waypoints.empty()) {

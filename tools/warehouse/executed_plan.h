@@ -38,9 +38,9 @@
 namespace forklane::warehouse {
 
 struct ExecutedPlan {
-  plan::Plan plan;  // metrics: sum_of_costs, makespan and turns of the execution
-  // Forklifts out of service at the end -> the instant they were taken out.
-  std::map<std::string, double> out_of_service_since;
+  // Metrics: sum_of_costs, makespan and turns of the execution. A forklift out
+  // of service at the end has removed_at: the instant it was taken out.
+  plan::Plan plan;
 };
 
 // `initial_headings`: forklift id -> its start heading (absent or missing:

@@ -103,6 +103,19 @@ class FleetMonitorServiceTest : public ::testing::Test {
     EXPECT_TRUE(routing_->PlanMission(Ctx().get(), req, &resp).ok());
     return resp;
   }
+  // Plans F1's mission to A-01 and back to its depot, dispatches it (for
+  // `order_id`) and reads the route the monitor sends down `link`.
+  void DispatchMission(Link& link, routing_v1::PlanMissionResponse* plan, fleet_v1::MonitorMessage* sent,
+                       const std::string& order_id = "") {
+    *plan = PlanMission("F1", {"A-01", "depot-1"});
+    ASSERT_EQ(plan->outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE) << plan->reason();
+    fleet_v1::DispatchRequest dispatch;
+    *dispatch.mutable_route() = plan->route();
+    dispatch.set_order_id(order_id);
+    fleet_v1::DispatchResponse dispatched;
+    ASSERT_TRUE(stub_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
+    ASSERT_TRUE(link.stream->Read(sent));
+  }
   void Progress(Link& link, double time_s, const std::string& reached, fleet_v1::Problem problem = fleet_v1::PROBLEM_NONE) {
     fleet_v1::ForkliftMessage m;
     m.mutable_progress()->set_time_s(time_s);
@@ -155,19 +168,17 @@ TEST_F(FleetMonitorServiceTest, UnknownNodeAndDuplicateConnectionAreRefused) {
 TEST_F(FleetMonitorServiceTest, DispatchedRouteGoesDownTheStream) {
   Link link = Connect("F1", "D1");
   ASSERT_TRUE(WaitListed("F1"));  // registered with routing too
-  routing_v1::PlanMissionResponse plan = PlanMission("F1", {"A-01", "depot-1"});
-  ASSERT_EQ(plan.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE) << plan.reason();
-  fleet_v1::DispatchRequest dispatch;
-  *dispatch.mutable_route() = plan.route();
-  fleet_v1::DispatchResponse dispatched;
-  ASSERT_TRUE(stub_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
+  routing_v1::PlanMissionResponse plan;
   fleet_v1::MonitorMessage got;
-  ASSERT_TRUE(link.stream->Read(&got));
+  ASSERT_NO_FATAL_FAILURE(DispatchMission(link, &plan, &got));
   ASSERT_TRUE(got.has_route());
   EXPECT_EQ(got.route().waypoints_size(), plan.route().waypoints_size());
   // Unknown forklift: NOT_FOUND.
-  dispatch.mutable_route()->set_forklift_id("ghost");
-  EXPECT_EQ(stub_->Dispatch(Ctx().get(), dispatch, &dispatched).error_code(), grpc::StatusCode::NOT_FOUND);
+  fleet_v1::DispatchRequest ghost;
+  *ghost.mutable_route() = plan.route();
+  ghost.mutable_route()->set_forklift_id("ghost");
+  fleet_v1::DispatchResponse dispatched;
+  EXPECT_EQ(stub_->Dispatch(Ctx().get(), ghost, &dispatched).error_code(), grpc::StatusCode::NOT_FOUND);
   link.stream->WritesDone();
   EXPECT_TRUE(link.stream->Finish().ok());
 }
@@ -179,14 +190,9 @@ TEST_F(FleetMonitorServiceTest, LateForkliftIsReroutedThroughRouting) {
   auto watch = stub_->WatchFleet(watch_ctx.get(), fleet_v1::WatchFleetRequest());
   Link link = Connect("F1", "D1");
   ASSERT_TRUE(WaitListed("F1"));
-  routing_v1::PlanMissionResponse plan = PlanMission("F1", {"A-01", "depot-1"});
-  ASSERT_EQ(plan.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE);
-  fleet_v1::DispatchRequest dispatch;
-  *dispatch.mutable_route() = plan.route();
-  fleet_v1::DispatchResponse dispatched;
-  ASSERT_TRUE(stub_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
+  routing_v1::PlanMissionResponse plan;
   fleet_v1::MonitorMessage first;
-  ASSERT_TRUE(link.stream->Read(&first));
+  ASSERT_NO_FATAL_FAILURE(DispatchMission(link, &plan, &first));
   // It has not reached the next node long after it should have (it names no
   // node: D1 is also where its route ends, so naming it would mean "done").
   const double due = plan.route().waypoints(1).arrive_s();
@@ -243,14 +249,9 @@ TEST_F(FleetMonitorServiceTest, ForkliftThatCannotBeReroutedIsTakenOut) {
   auto watch = stub_->WatchFleet(watch_ctx.get(), fleet_v1::WatchFleetRequest());
   Link link = Connect("F1", "D1");
   ASSERT_TRUE(WaitListed("F1"));
-  routing_v1::PlanMissionResponse plan = PlanMission("F1", {"A-01", "depot-1"});
-  ASSERT_EQ(plan.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE);
-  fleet_v1::DispatchRequest dispatch;
-  *dispatch.mutable_route() = plan.route();
-  fleet_v1::DispatchResponse dispatched;
-  ASSERT_TRUE(stub_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
+  routing_v1::PlanMissionResponse plan;
   fleet_v1::MonitorMessage first;
-  ASSERT_TRUE(link.stream->Read(&first));
+  ASSERT_NO_FATAL_FAILURE(DispatchMission(link, &plan, &first));
   fleet_v1::ForkliftMessage blocked;
   fleet_v1::Progress* p = blocked.mutable_progress();
   p->set_time_s(TicksToSeconds(clock_.Now()) + 1);
@@ -276,15 +277,9 @@ TEST_F(FleetMonitorServiceTest, ForkliftThatCannotBeReroutedIsTakenOut) {
 TEST_F(FleetMonitorServiceTest, ListingAndTrajectoryFollowTheReports) {
   Link link = Connect("F1", "D1");
   ASSERT_TRUE(WaitListed("F1"));
-  routing_v1::PlanMissionResponse plan = PlanMission("F1", {"A-01", "depot-1"});
-  ASSERT_EQ(plan.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE);
-  fleet_v1::DispatchRequest dispatch;
-  *dispatch.mutable_route() = plan.route();
-  dispatch.set_order_id("o-7");
-  fleet_v1::DispatchResponse dispatched;
-  ASSERT_TRUE(stub_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
+  routing_v1::PlanMissionResponse plan;
   fleet_v1::MonitorMessage first;
-  ASSERT_TRUE(link.stream->Read(&first));
+  ASSERT_NO_FATAL_FAILURE(DispatchMission(link, &plan, &first, "o-7"));
   const common_v1::Waypoint& w0 = plan.route().waypoints(0);
   const common_v1::Waypoint& w1 = plan.route().waypoints(1);
   fleet_v1::ForkliftMessage m;

@@ -81,7 +81,7 @@ TEST(ExecutedPlanTest, VisitsBecomeWaypointsWithTheirNodesPositions) {
   EXPECT_THAT(Timeline(f1), ElementsAre("a[0.000,1.000]", "b[2.000,3.000]", "d[4.000,4.000]"));
   EXPECT_EQ(f1.waypoints[2].x, 1.0);
   EXPECT_EQ(f1.waypoints[2].y, 1.0);
-  EXPECT_TRUE(executed.out_of_service_since.empty());
+  EXPECT_FALSE(f1.removed_at.has_value());
 }
 
 TEST(ExecutedPlanTest, ParkedForkliftStillBlocksItsLastNode) {
@@ -135,8 +135,7 @@ TEST(ExecutedPlanTest, OutOfServiceForkliftRecordsWhenItWasTakenOut) {
   const ExecutedPlan executed = PlanFromTrajectories(
       Response({Trajectory("F1", {{"a", 0, 1}, {"b", 2, 30}}, /*out_of_service=*/true)}), map, {});
   EXPECT_THAT(Timeline(executed.plan.forklifts[0]), ElementsAre("a[0.000,1.000]", "b[2.000,30.000]"));
-  ASSERT_EQ(executed.out_of_service_since.count("F1"), 1u);
-  EXPECT_EQ(executed.out_of_service_since.at("F1"), 30.0);
+  EXPECT_EQ(executed.plan.forklifts[0].removed_at, 30.0);
 }
 
 TEST(ExecutedPlanTest, OutOfServiceForkliftNoLongerHoldsItsNodeOnceTakenOut) {
