@@ -396,6 +396,28 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
     return rpc.Done(ToGrpcStatus(absl::NotFoundError(
         absl::StrCat("hello.node: node '", first.hello().node(), "' is not in map '", map_.name(), "'"))));
   }
+  {
+    absl::ReaderMutexLock lock(&mu_);
+    if (sessions_.contains(id)) {
+      return rpc.Done(ToGrpcStatus(absl::AlreadyExistsError(absl::StrCat("forklift '", id, "' is already connected"))));
+    }
+  }
+  // Routing knows the forklift before the fleet listing shows it, so that a
+  // dispatcher that sees it idle can plan for it at once.
+  if (routing_ != nullptr) {
+    routing_v1::RegisterForkliftRequest request;
+    request.set_forklift_id(id);
+    request.set_node(first.hello().node());
+    request.set_time_s(TicksToSeconds(clock_.Now()));
+    request.set_has_heading(true);
+    request.set_heading_deg(first.hello().pose().heading_deg());
+    routing_v1::RegisterForkliftResponse response;
+    const grpc::Status s = routing_->RegisterForklift(CallContext().get(), request, &response);
+    if (!s.ok() && s.error_code() != grpc::StatusCode::ALREADY_EXISTS) {
+      spdlog::warn("routing registration failed forklift={} code={} message=\"{}\"", id, s.error_code(),
+                   s.error_message());
+    }
+  }
   auto session = std::make_shared<Session>();
   session->stream = stream;
   session->context = context;
@@ -421,20 +443,6 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
     arrived.set_time_s(TicksToSeconds(clock_.Now()));
     AddEvent(r, arrived);
     UpdateGauges();
-  }
-  if (routing_ != nullptr) {
-    routing_v1::RegisterForkliftRequest request;
-    request.set_forklift_id(id);
-    request.set_node(first.hello().node());
-    request.set_time_s(TicksToSeconds(clock_.Now()));
-    request.set_has_heading(true);
-    request.set_heading_deg(first.hello().pose().heading_deg());
-    routing_v1::RegisterForkliftResponse response;
-    const grpc::Status s = routing_->RegisterForklift(CallContext().get(), request, &response);
-    if (!s.ok() && s.error_code() != grpc::StatusCode::ALREADY_EXISTS) {
-      spdlog::warn("routing registration failed forklift={} code={} message=\"{}\"", id, s.error_code(),
-                   s.error_message());
-    }
   }
   spdlog::info("forklift connected forklift={} node={}", id, first.hello().node());
   fleet_v1::ForkliftMessage message;
