@@ -134,8 +134,23 @@ class WarehouseTest : public ::testing::Test {
   }
 
   // The executed trajectories, checked by the independent conflict checker
-  // with routing's motion model and safety margin.
+  // with routing's motion model and safety margin. Taken once every forklift
+  // in service is parked again (back at its depot): an open last visit then
+  // really is a parked forklift, not one whose departure is still unreported.
   check::CheckReport CheckExecuted(plan::Plan* plan_out = nullptr) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+    while (std::chrono::steady_clock::now() < end) {
+      httplib::Result res = http_->Get("/v1/fleet");
+      bool parked = res && res->status == 200;
+      if (parked) {
+        for (const nlohmann::json& f : nlohmann::json::parse(res->body).value("forklifts", nlohmann::json::array())) {
+          const std::string state = f.value("state", "");
+          parked = parked && (state == "FORKLIFT_STATE_IDLE" || state == "FORKLIFT_STATE_OUT_OF_SERVICE");
+        }
+      }
+      if (parked) break;
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
     fleet_v1::GetTrajectoriesResponse trajectories;
     const grpc::Status s = fleet_->GetTrajectories(Ctx().get(), fleet_v1::GetTrajectoriesRequest(), &trajectories);
     EXPECT_TRUE(s.ok()) << s.error_message();
