@@ -7,3 +7,4 @@ add_library(forklane::sim ALIAS fl_sim)
 
 add_subdirectory(navigation)  # the on-board local planner (docs/navigation.md)
 add_subdirectory(localization)  # motion, odometry, reflectors and the EKF (docs/localization.md)
+add_subdirectory(vehicle)  # the physical forklift: motion, EKF, local planner, faults (docs/vehicle.md)

@@ -5,6 +5,6 @@ add_library(fl_sim_navigation STATIC
   local_planner.cc
 )
 target_link_libraries(fl_sim_navigation
-  PUBLIC fl_map fl_routing fl_common
+  PUBLIC fl_sim_localization fl_map fl_routing fl_common
   PRIVATE fl_warnings)
 add_library(forklane::sim_navigation ALIAS fl_sim_navigation)

@@ -54,14 +54,16 @@
 #include "core/map/motion_model.h"
 #include "core/map/warehouse_map.h"
 #include "core/routing/route.h"
+#include "sim/localization/kinematics.h"
 #include "sim/navigation/occupancy_grid.h"
 
 namespace forklane::sim {
 
-// A forklift's acceleration limit (and deceleration), m/s^2. The paper gives
-// none; 0.5 m/s^2 takes an unloaded forklift from rest to the paper's 1 m/s
-// in 2 s over 1 m.
-inline constexpr double kDefaultMaxAccelMps2 = 0.5;
+// A forklift's acceleration limit (and deceleration), m/s^2: the default of
+// its kinematics (ForkliftLimits, sim/localization/kinematics.h). The paper
+// gives none; 0.5 m/s^2 takes an unloaded forklift from rest to the paper's
+// 1 m/s in 2 s over 1 m.
+inline constexpr double kDefaultMaxAccelMps2 = ForkliftLimits{}.max_accel_mps2;
 // A* effort bound per plan: far above the ~1 500 cells of a 4 m corridor.
 inline constexpr int64_t kDefaultMaxExpansions = 100'000;
 
