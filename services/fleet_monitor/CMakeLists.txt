@@ -1,5 +1,6 @@
 add_library(fl_fleet_monitor_service STATIC
   fleet_monitor_service.cc
+  faults.cc
 )
 target_link_libraries(fl_fleet_monitor_service
   PUBLIC fl_proto fl_service_common fl_fleet

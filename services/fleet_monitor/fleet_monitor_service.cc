@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 #include "absl/strings/str_cat.h"
@@ -82,6 +83,23 @@ FleetMonitorService::FleetMonitorService(const map::WarehouseMap& map, const fle
                       .Help("Routes dispatched for an order that the forklift finished.")
                       .Register(r)
                       .Add({});
+  faults_injected_ = &prometheus::BuildCounter()
+                          .Name("forklane_fleet_faults_injected_total")
+                          .Help("Faults injected into the simulated warehouse (wrecks included), by kind.")
+                          .Register(r);
+  for (int k = fleet_v1::FAULT_KIND_BLOCK_ARC; k <= fleet_v1::FAULT_KIND_DRAIN_BATTERY; ++k) {
+    faults_injected_->Add({{"kind", fleet_v1::FaultKind_Name(static_cast<fleet_v1::FaultKind>(k))}});
+  }
+  faults_active_ = &prometheus::BuildGauge()
+                        .Name("forklane_fleet_faults_active")
+                        .Help("Faults not cleared yet (wrecks included).")
+                        .Register(r)
+                        .Add({});
+  closed_arcs_gauge_ = &prometheus::BuildGauge()
+                            .Name("forklane_fleet_closed_arcs")
+                            .Help("Arcs closed in routing for a reported blockage or a wreck, until cleared.")
+                            .Register(r)
+                            .Add({});
 }
 
 FleetMonitorService::~FleetMonitorService() { Stop(); }
@@ -122,6 +140,7 @@ fleet_v1::ForkliftStatus FleetMonitorService::StatusOf(const fleet::ForkliftSnap
     status.set_home_node(record->second.home_node);
     status.set_order_id(record->second.order_id);
     status.set_last_done_order_id(record->second.last_done_order_id);
+    status.set_battery(record->second.battery);
   }
   return status;
 }
@@ -216,11 +235,104 @@ absl::Status FleetMonitorService::SendRoute(const std::string& id, const common_
   }
   fleet_v1::MonitorMessage message;
   *message.mutable_route() = route;
-  absl::MutexLock lock(&session->write_mu);
-  if (!session->stream->Write(message)) {
-    return absl::UnavailableError(absl::StrCat("forklift '", id, "': its stream is closed"));
-  }
+  if (!Send(*session, message)) return absl::UnavailableError(absl::StrCat("forklift '", id, "': its stream is closed"));
   return absl::OkStatus();
+}
+
+bool FleetMonitorService::Send(Session& session, const fleet_v1::MonitorMessage& message) {
+  absl::MutexLock lock(&session.write_mu);
+  return session.stream->Write(message);
+}
+
+void FleetMonitorService::SendToAll(const fleet_v1::MonitorMessage& message, const std::string& except) {
+  std::vector<std::shared_ptr<Session>> sessions;
+  {
+    absl::ReaderMutexLock lock(&mu_);
+    for (const auto& [id, session] : sessions_) {
+      if (id != except) sessions.push_back(session);
+    }
+  }
+  for (const std::shared_ptr<Session>& session : sessions) (void)Send(*session, message);
+}
+
+void FleetMonitorService::UpdateFaultGauges() {
+  faults_active_->Set(static_cast<double>(faults_.Active().size()));
+  closed_arcs_gauge_->Set(static_cast<double>(closed_arcs_.size()));
+}
+
+void FleetMonitorService::LeaveWreck(const std::string& id) {
+  fleet_v1::Fault wreck;
+  std::vector<map::ArcIndex> to_close;
+  {
+    absl::MutexLock lock(&mu_);
+    const std::optional<fleet::ForkliftSnapshot> snap = monitor_.SnapshotOf(id);
+    if (!snap || !snap->position) return;
+    fleet_v1::Fault* kill = faults_.KillOf(id);
+    if (kill != nullptr && kill->has_position()) return;  // already there
+    if (kill == nullptr) {  // it went silent or could not be moved: nobody injected its end
+      fleet_v1::Fault f;
+      f.set_kind(fleet_v1::FAULT_KIND_KILL_FORKLIFT);
+      f.set_forklift_id(id);
+      faults_.Add(std::move(f), clock_.Now());
+      faults_injected_->Add({{"kind", "FAULT_KIND_KILL_FORKLIFT"}}).Increment();
+      kill = faults_.KillOf(id);
+    }
+    kill->mutable_position()->set_x(snap->position->x);
+    kill->mutable_position()->set_y(snap->position->y);
+    kill->set_radius_m(kWreckRadiusM);
+    wreck = *kill;
+    for (map::ArcIndex arc : ArcsTouchedBy(map_, wreck)) {
+      if (closed_arcs_.insert(arc).second) to_close.push_back(arc);
+    }
+    UpdateFaultGauges();
+  }
+  spdlog::warn("wreck left forklift={} fault={} x={:.2f} y={:.2f} arcs_closed={}", id, wreck.id(),
+               wreck.position().x(), wreck.position().y(), to_close.size());
+  // Routing first: a forklift told of the wreck may report it at once, and
+  // its replan must avoid it.
+  if (routing_ == nullptr) to_close.clear();
+  for (map::ArcIndex arc : to_close) {
+    routing_v1::CloseArcRequest request;
+    request.mutable_arc()->set_from(map_.node(map_.arc(arc).from).id);
+    request.mutable_arc()->set_to(map_.node(map_.arc(arc).to).id);
+    routing_v1::CloseArcResponse response;
+    const grpc::Status s = routing_->CloseArc(CallContext().get(), request, &response);
+    if (!s.ok()) {
+      spdlog::error("close arc failed arc={}->{} message=\"{}\"", request.arc().from(), request.arc().to(),
+                    s.error_message());
+    }
+  }
+  fleet_v1::MonitorMessage message;
+  *message.mutable_fault() = wreck;
+  SendToAll(message, id);
+}
+
+void FleetMonitorService::ReopenArcsOf(const fleet_v1::Fault& cleared) {
+  std::vector<map::ArcIndex> to_open;
+  {
+    absl::MutexLock lock(&mu_);
+    absl::flat_hash_set<map::ArcIndex> still_blocked;
+    for (const fleet_v1::Fault& f : faults_.World()) {
+      for (map::ArcIndex arc : ArcsTouchedBy(map_, f)) still_blocked.insert(arc);
+    }
+    for (map::ArcIndex arc : ArcsTouchedBy(map_, cleared)) {
+      if (!still_blocked.contains(arc) && closed_arcs_.erase(arc) > 0) to_open.push_back(arc);
+    }
+    UpdateFaultGauges();
+  }
+  if (routing_ == nullptr) return;
+  for (map::ArcIndex arc : to_open) {
+    routing_v1::OpenArcRequest request;
+    request.mutable_arc()->set_from(map_.node(map_.arc(arc).from).id);
+    request.mutable_arc()->set_to(map_.node(map_.arc(arc).to).id);
+    routing_v1::OpenArcResponse response;
+    const grpc::Status s = routing_->OpenArc(CallContext().get(), request, &response);
+    if (s.ok()) {
+      spdlog::info("arc reopened arc={}->{} fault={}", request.arc().from(), request.arc().to(), cleared.id());
+    } else {
+      spdlog::error("open arc failed arc={}->{} message=\"{}\"", request.arc().from(), request.arc().to(), s.error_message());
+    }
+  }
 }
 
 void FleetMonitorService::Act(const std::string& id, const fleet::Decision& decision) {
@@ -264,6 +376,9 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         const map::Arc& arc = map_.arc(*decision.faulty_arc);
         request.mutable_faulty_arc()->set_from(map_.node(arc.from).id);
         request.mutable_faulty_arc()->set_to(map_.node(arc.to).id);
+        absl::MutexLock lock(&mu_);
+        closed_arcs_.insert(*decision.faulty_arc);  // routing closes it with the replan
+        UpdateFaultGauges();
       }
       routing_v1::ReplanResponse response;
       const grpc::Status s = routing_->Replan(CallContext().get(), request, &response);
@@ -319,6 +434,7 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         routing_v1::ReleaseForkliftResponse released;
         (void)routing_->ReleaseForklift(CallContext().get(), release, &released);
       }
+      LeaveWreck(id);
       break;
     }
   }
@@ -366,6 +482,7 @@ absl::Status FleetMonitorService::Handle(const std::string& id, const fleet_v1::
     decision = monitor_.Report(id, report);
     if (decision.ok()) {
       Record& r = records_[id];
+      if (progress.has_battery() && std::isfinite(progress.battery())) r.battery = std::clamp(progress.battery(), 0.0, 1.0);
       for (const fleet_v1::NodeEvent& e : progress.node_events()) AddEvent(r, e);
       if (!progress.reached_node().empty()) r.last_node = progress.reached_node();
       if (!r.order_id.empty() && decision->status != fleet::TaskStatus::kDone && OrderFinished(id, r, progress)) {
@@ -438,6 +555,7 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
     r.last_node = first.hello().node();
     r.order_id.clear();  // a route from before the lost link is not followed any more
     r.out_of_service = false;
+    if (first.hello().has_battery() && std::isfinite(first.hello().battery())) r.battery = std::clamp(first.hello().battery(), 0.0, 1.0);
     fleet_v1::NodeEvent arrived;
     arrived.set_node(first.hello().node());
     arrived.set_time_s(TicksToSeconds(clock_.Now()));
@@ -445,6 +563,17 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
     UpdateGauges();
   }
   spdlog::info("forklift connected forklift={} node={}", id, first.hello().node());
+  std::vector<fleet_v1::Fault> world;
+  {
+    absl::ReaderMutexLock lock(&mu_);
+    world = faults_.World();
+  }
+  for (const fleet_v1::Fault& f : world) {
+    if (f.forklift_id() == id) continue;  // its own wreck
+    fleet_v1::MonitorMessage m;
+    *m.mutable_fault() = f;
+    (void)Send(*session, m);
+  }
   fleet_v1::ForkliftMessage message;
   while (stream->Read(&message)) {
     if (!message.has_progress()) continue;
@@ -523,11 +652,92 @@ grpc::Status FleetMonitorService::GetTrajectories(grpc::ServerContext*, const fl
 
 void FleetMonitorService::CheckSilence() {
   std::vector<fleet::ForkliftDecision> silent;
+  std::vector<fleet_v1::Fault> stalls_over;
   {
     absl::MutexLock lock(&mu_);
     silent = monitor_.CheckSilence(clock_.Now());
+    stalls_over = faults_.ExpireStalls(clock_.Now());
+    if (!stalls_over.empty()) UpdateFaultGauges();
   }
   for (const fleet::ForkliftDecision& d : silent) Act(d.forklift, d.decision);
+  for (const fleet_v1::Fault& f : stalls_over) {
+    spdlog::info("fault over fault={} kind={} forklift={}", f.id(), fleet_v1::FaultKind_Name(f.kind()), f.forklift_id());
+  }
+}
+
+grpc::Status FleetMonitorService::InjectFault(grpc::ServerContext*, const fleet_v1::Fault* request,
+                                              fleet_v1::Fault* response) {
+  RpcScope rpc(metrics_, "InjectFault");
+  absl::StatusOr<fleet_v1::Fault> fault = NormalizeFault(map_, *request);
+  if (!fault.ok()) return rpc.Done(ToGrpcStatus(fault.status()));
+  std::shared_ptr<Session> target;
+  {
+    absl::MutexLock lock(&mu_);
+    if (!fault->forklift_id().empty()) {
+      const auto it = sessions_.find(fault->forklift_id());
+      if (it == sessions_.end()) {
+        return rpc.Done(ToGrpcStatus(
+            absl::NotFoundError(absl::StrCat("fault: forklift '", fault->forklift_id(), "' is not connected"))));
+      }
+      const auto record = records_.find(fault->forklift_id());
+      if (faults_.KillOf(fault->forklift_id()) != nullptr ||
+          (record != records_.end() && record->second.out_of_service)) {
+        return rpc.Done(ToGrpcStatus(absl::FailedPreconditionError(
+            absl::StrCat("fault: forklift '", fault->forklift_id(), "' is out of service (killed or a wreck)"))));
+      }
+      target = it->second;
+    }
+    *response = faults_.Add(*std::move(fault), clock_.Now());
+    faults_injected_->Add({{"kind", fleet_v1::FaultKind_Name(response->kind())}}).Increment();
+    UpdateFaultGauges();
+  }
+  spdlog::warn("fault injected fault={} kind={} forklift={}", response->id(), fleet_v1::FaultKind_Name(response->kind()),
+               response->forklift_id());
+  fleet_v1::MonitorMessage message;
+  *message.mutable_fault() = *response;
+  if (target != nullptr) {
+    if (!Send(*target, message)) {
+      spdlog::error("fault not delivered fault={} forklift={}", response->id(), response->forklift_id());
+    }
+  } else {
+    SendToAll(message);
+  }
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status FleetMonitorService::ListFaults(grpc::ServerContext*, const fleet_v1::ListFaultsRequest*,
+                                             fleet_v1::ListFaultsResponse* response) {
+  RpcScope rpc(metrics_, "ListFaults");
+  absl::ReaderMutexLock lock(&mu_);
+  for (fleet_v1::Fault& f : faults_.Active()) *response->add_faults() = std::move(f);
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status FleetMonitorService::ClearFault(grpc::ServerContext*, const fleet_v1::ClearFaultRequest* request,
+                                             fleet_v1::Fault* response) {
+  RpcScope rpc(metrics_, "ClearFault");
+  std::shared_ptr<Session> target;
+  {
+    absl::MutexLock lock(&mu_);
+    absl::StatusOr<fleet_v1::Fault> fault = faults_.Remove(request->id());
+    if (!fault.ok()) return rpc.Done(ToGrpcStatus(fault.status()));
+    *response = *std::move(fault);
+    UpdateFaultGauges();
+    if (!IsWorldFault(*response) && !response->forklift_id().empty()) {
+      const auto it = sessions_.find(response->forklift_id());
+      if (it != sessions_.end()) target = it->second;
+    }
+  }
+  spdlog::info("fault cleared fault={} kind={}", response->id(), fleet_v1::FaultKind_Name(response->kind()));
+  fleet_v1::MonitorMessage message;
+  message.set_fault_cleared(response->id());
+  if (IsWorldFault(*response)) {
+    ReopenArcsOf(*response);
+    SendToAll(message);
+  } else if (target != nullptr) {
+    (void)Send(*target, message);
+  }
+  return rpc.Done(grpc::Status::OK);
 }
 
 }  // namespace forklane::services::fleet_monitor

@@ -14,9 +14,20 @@
 // It also records every forklift's executed trajectory from the NodeEvents of
 // its reports (GetTrajectories), which the conflict checker can verify.
 //
+// Faults (faults.h, docs/faults.md): InjectFault passes a fault on to the
+// simulated world (world faults to every forklift, also to each one that
+// connects later; a forklift's own fault to it alone). A forklift taken out
+// of service leaves a wreck where it last reported: a KILL_FORKLIFT fault
+// with that position, sent to the others, whose arcs the monitor closes in
+// routing. ClearFault takes a fault away and reopens in routing the arcs it
+// had made forklifts report blocked (or that its wreck closed).
+//
 // Metrics: forklane_fleet_forklifts{state} (gauge),
 // forklane_fleet_reroutes_total, forklane_fleet_alerts_total,
-// forklane_fleet_progress_reports_total, forklane_fleet_orders_done_total.
+// forklane_fleet_progress_reports_total, forklane_fleet_orders_done_total,
+// forklane_fleet_faults_injected_total{kind}, forklane_fleet_faults_active
+// (gauge), forklane_fleet_closed_arcs (gauge: arcs closed in routing for
+// faults and wrecks).
 #ifndef FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_
 #define FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_
 
@@ -24,6 +35,7 @@
 #include <string>
 
 #include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 #include "absl/synchronization/mutex.h"
 #include "core/fleet/clock.h"
 #include "core/fleet/progress_monitor.h"
@@ -33,6 +45,7 @@
 #include "forklane/routing/v1/routing_service.grpc.pb.h"
 #include "services/common/event_log.h"
 #include "services/common/metrics.h"
+#include "services/fleet_monitor/faults.h"
 
 namespace forklane::services::fleet_monitor {
 
@@ -62,8 +75,15 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
                           grpc::ServerWriter<fleet_v1::FleetEvent>* writer) override;
   grpc::Status GetTrajectories(grpc::ServerContext* context, const fleet_v1::GetTrajectoriesRequest* request,
                                fleet_v1::GetTrajectoriesResponse* response) override;
+  grpc::Status InjectFault(grpc::ServerContext* context, const fleet_v1::Fault* request,
+                           fleet_v1::Fault* response) override;
+  grpc::Status ListFaults(grpc::ServerContext* context, const fleet_v1::ListFaultsRequest* request,
+                          fleet_v1::ListFaultsResponse* response) override;
+  grpc::Status ClearFault(grpc::ServerContext* context, const fleet_v1::ClearFaultRequest* request,
+                          fleet_v1::Fault* response) override;
 
-  // Takes silent forklifts out of service (status 2); call it periodically.
+  // Takes silent forklifts out of service (status 2) and ends the stalls
+  // whose time is over; call it periodically.
   void CheckSilence();
   // Ends every stream (Connect and WatchFleet) so that a shutdown can drain.
   void Stop();
@@ -86,6 +106,7 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
     std::string last_done_order_id;  // the last order it finished
     std::vector<fleet_v1::Visit> trajectory;
     bool out_of_service = false;
+    double battery = 1.0;  // as last reported
   };
 
   absl::Status Handle(const std::string& id, const fleet_v1::Progress& progress);
@@ -102,6 +123,17 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   void Act(const std::string& id, const fleet::Decision& decision) ABSL_LOCKS_EXCLUDED(mu_);
   absl::Status SendRoute(const std::string& id, const common_v1::Route& route) ABSL_LOCKS_EXCLUDED(mu_);
   void Publish(fleet_v1::FleetEvent event);
+  // Writes to one session; false when its stream is closed.
+  static bool Send(Session& session, const fleet_v1::MonitorMessage& message);
+  // Writes to every connected forklift but `except`.
+  void SendToAll(const fleet_v1::MonitorMessage& message, const std::string& except = "") ABSL_LOCKS_EXCLUDED(mu_);
+  // Leaves the wreck of forklift `id`, just taken out of service, at its
+  // last position: in the fault book, with the other forklifts, and as
+  // closed arcs in routing.
+  void LeaveWreck(const std::string& id) ABSL_LOCKS_EXCLUDED(mu_);
+  // Opens in routing the arcs that a cleared world fault had closed.
+  void ReopenArcsOf(const fleet_v1::Fault& cleared) ABSL_LOCKS_EXCLUDED(mu_);
+  void UpdateFaultGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   fleet_v1::ForkliftStatus StatusOf(const fleet::ForkliftSnapshot& snapshot) const
       ABSL_SHARED_LOCKS_REQUIRED(mu_);
   void UpdateGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
@@ -116,6 +148,10 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   fleet::ProgressMonitor monitor_ ABSL_GUARDED_BY(mu_);
   absl::flat_hash_map<std::string, std::shared_ptr<Session>> sessions_ ABSL_GUARDED_BY(mu_);
   absl::flat_hash_map<std::string, Record> records_ ABSL_GUARDED_BY(mu_);
+  FaultBook faults_ ABSL_GUARDED_BY(mu_);
+  // Arcs closed in routing because a forklift reported them blocked or a
+  // wreck stands in them; reopened when the fault behind them is cleared.
+  absl::flat_hash_set<map::ArcIndex> closed_arcs_ ABSL_GUARDED_BY(mu_);
 
   EventLog<fleet_v1::FleetEvent> events_{1024};  // recent, for WatchFleet
 
@@ -124,6 +160,9 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   prometheus::Counter* alerts_;
   prometheus::Counter* reports_;
   prometheus::Counter* orders_done_;
+  prometheus::Family<prometheus::Counter>* faults_injected_;
+  prometheus::Gauge* faults_active_;
+  prometheus::Gauge* closed_arcs_gauge_;
 };
 
 }  // namespace forklane::services::fleet_monitor

@@ -40,6 +40,7 @@ gateway_v1::Forklift ForkliftToGateway(const fleet_v1::ForkliftStatus& status) {
   if (status.has_route()) *out.mutable_route() = status.route();
   out.set_order_id(status.order_id());
   out.set_last_report_time(status.last_report_s());
+  out.set_battery(status.battery());
   return out;
 }
 

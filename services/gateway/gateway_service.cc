@@ -120,6 +120,23 @@ grpc::Status GatewayService::GetFleet(Ctx* ctx, const gateway_v1::GetFleetReques
   return rpc.Done(status);
 }
 
+grpc::Status GatewayService::InjectFault(Ctx* ctx, const fleet_v1::Fault* request, fleet_v1::Fault* response) {
+  RpcScope rpc(metrics_, "InjectFault");
+  return rpc.Done(backends_.fleet->InjectFault(CallContext(ctx).get(), *request, response));
+}
+
+grpc::Status GatewayService::ListFaults(Ctx* ctx, const fleet_v1::ListFaultsRequest* request,
+                                        fleet_v1::ListFaultsResponse* response) {
+  RpcScope rpc(metrics_, "ListFaults");
+  return rpc.Done(backends_.fleet->ListFaults(CallContext(ctx).get(), *request, response));
+}
+
+grpc::Status GatewayService::ClearFault(Ctx* ctx, const fleet_v1::ClearFaultRequest* request,
+                                        fleet_v1::Fault* response) {
+  RpcScope rpc(metrics_, "ClearFault");
+  return rpc.Done(backends_.fleet->ClearFault(CallContext(ctx).get(), *request, response));
+}
+
 grpc::Status GatewayService::GetMap(Ctx* ctx, const gateway_v1::GetMapRequest*, common_v1::WarehouseMap* response) {
   RpcScope rpc(metrics_, "GetMap");
   routing_v1::GetMapResponse reply;

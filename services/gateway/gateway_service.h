@@ -1,9 +1,10 @@
 // The gateway service (forklane.gateway.v1.Gateway, proto/forklane/gateway/
 // v1/gateway_service.proto; docs/api.md): the public front door of a
 // warehouse. It owns no state: each call is converted and forwarded to task
-// allocation (orders, fleet sizing), the fleet monitor (the fleet) or routing
-// (the map, reservations), with a deadline, and the status of the service
-// behind it is passed through unchanged (UNAVAILABLE when it is down).
+// allocation (orders, fleet sizing), the fleet monitor (the fleet, fault
+// injection) or routing (the map, reservations), with a deadline, and the
+// status of the service behind it is passed through unchanged (UNAVAILABLE
+// when it is down).
 // WatchEvents streams from the EventHub. The REST front door (rest_server.h)
 // calls these same handlers in-process, so the RPC metrics count both.
 #ifndef FORKLANE_SERVICES_GATEWAY_GATEWAY_SERVICE_H_
@@ -62,6 +63,13 @@ class GatewayService final : public ::forklane::gateway::v1::Gateway::Service {
                                 ::forklane::gateway::v1::ListReservationsResponse*) override;
   grpc::Status GetFleetSize(Ctx*, const ::forklane::gateway::v1::GetFleetSizeRequest*,
                             ::forklane::gateway::v1::FleetSize*) override;
+  // Fault injection (docs/faults.md): passed to the fleet monitor as they
+  // are, its reply and status back unchanged.
+  grpc::Status InjectFault(Ctx*, const ::forklane::fleet::v1::Fault*, ::forklane::fleet::v1::Fault*) override;
+  grpc::Status ListFaults(Ctx*, const ::forklane::fleet::v1::ListFaultsRequest*,
+                          ::forklane::fleet::v1::ListFaultsResponse*) override;
+  grpc::Status ClearFault(Ctx*, const ::forklane::fleet::v1::ClearFaultRequest*,
+                          ::forklane::fleet::v1::Fault*) override;
   // Ends when the client cancels or the hub stops (OK). INVALID_ARGUMENT for
   // a negative after_seq.
   grpc::Status WatchEvents(Ctx*, const ::forklane::gateway::v1::WatchEventsRequest*,

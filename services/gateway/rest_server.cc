@@ -301,6 +301,9 @@ absl::flat_hash_map<std::string, Handler> Handlers(GatewayService& s) {
       {"GetMap", Unary(s, &GatewayService::GetMap)},
       {"ListReservations", Unary(s, &GatewayService::ListReservations)},
       {"GetFleetSize", Unary(s, &GatewayService::GetFleetSize)},
+      {"InjectFault", Unary(s, &GatewayService::InjectFault)},
+      {"ListFaults", Unary(s, &GatewayService::ListFaults)},
+      {"ClearFault", Unary(s, &GatewayService::ClearFault)},
   };
   handlers["SubmitOrder"].fills_request_id = true;
   handlers["WatchEvents"].request = &gateway_v1::WatchEventsRequest::default_instance();

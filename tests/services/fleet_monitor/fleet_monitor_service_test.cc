@@ -129,6 +129,14 @@ class FleetMonitorServiceTest : public ::testing::Test {
     ASSERT_TRUE(link.stream->Write(m));
   }
   std::string Scrape() { return forklane::testing::ScrapeMetrics(metrics_->port()); }
+  // Ends a link whose stream may still hold messages the test did not read.
+  static grpc::Status Close(Link& link) {
+    link.stream->WritesDone();
+    fleet_v1::MonitorMessage unread;
+    while (link.stream->Read(&unread)) {
+    }
+    return link.stream->Finish();
+  }
 
   testing::FakeClock clock_{1000};
   std::unique_ptr<map::WarehouseMap> map_;
@@ -344,6 +352,139 @@ TEST_F(FleetMonitorServiceTest, MetricsPassPromtool) {
   EXPECT_EQ(lint.exit_code, 0) << lint.output;
   link.stream->WritesDone();
   EXPECT_TRUE(link.stream->Finish().ok());
+}
+
+// Fault injection (docs/faults.md).
+
+fleet_v1::Fault ObstacleAt(double x, double y) {
+  fleet_v1::Fault f;
+  f.set_kind(fleet_v1::FAULT_KIND_OBSTACLE);
+  f.mutable_position()->set_x(x);
+  f.mutable_position()->set_y(y);
+  return f;
+}
+
+TEST_F(FleetMonitorServiceTest, WorldFaultReachesEveryForkliftAndLaterOnesUntilCleared) {
+  Link f1 = Connect("F1", "D1");
+  Link f2 = Connect("F2", "D2");
+  ASSERT_TRUE(WaitListed("F1"));
+  ASSERT_TRUE(WaitListed("F2"));
+  fleet_v1::Fault injected;
+  ASSERT_TRUE(stub_->InjectFault(Ctx().get(), ObstacleAt(11.0, 3.0), &injected).ok());
+  EXPECT_EQ(injected.id(), "fault-1");
+  EXPECT_DOUBLE_EQ(injected.radius_m(), kDefaultObstacleRadiusM);
+  for (Link* link : {&f1, &f2}) {
+    fleet_v1::MonitorMessage m;
+    ASSERT_TRUE(link->stream->Read(&m));
+    EXPECT_EQ(m.fault().id(), "fault-1");
+    EXPECT_EQ(m.fault().kind(), fleet_v1::FAULT_KIND_OBSTACLE);
+  }
+  Link f3 = Connect("F3", "D3");  // connects later: still told
+  fleet_v1::MonitorMessage late;
+  ASSERT_TRUE(f3.stream->Read(&late));
+  EXPECT_EQ(late.fault().id(), "fault-1");
+  EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_faults_active 1"));
+
+  fleet_v1::ClearFaultRequest clear;
+  clear.set_id("fault-1");
+  fleet_v1::Fault cleared;
+  ASSERT_TRUE(stub_->ClearFault(Ctx().get(), clear, &cleared).ok());
+  EXPECT_EQ(cleared.kind(), fleet_v1::FAULT_KIND_OBSTACLE);
+  for (Link* link : {&f1, &f2, &f3}) {
+    fleet_v1::MonitorMessage m;
+    ASSERT_TRUE(link->stream->Read(&m));
+    EXPECT_EQ(m.fault_cleared(), "fault-1");
+  }
+  fleet_v1::ListFaultsResponse list;
+  ASSERT_TRUE(stub_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &list).ok());
+  EXPECT_EQ(list.faults_size(), 0);
+  EXPECT_EQ(stub_->ClearFault(Ctx().get(), clear, &cleared).error_code(), grpc::StatusCode::NOT_FOUND);
+  for (Link* link : {&f1, &f2, &f3}) EXPECT_TRUE(Close(*link).ok());
+}
+
+TEST_F(FleetMonitorServiceTest, ForkliftFaultGoesToThatForkliftAlone) {
+  Link f1 = Connect("F1", "D1");
+  Link f2 = Connect("F2", "D2");
+  ASSERT_TRUE(WaitListed("F1"));
+  ASSERT_TRUE(WaitListed("F2"));
+  fleet_v1::Fault stall;
+  stall.set_kind(fleet_v1::FAULT_KIND_STALL_FORKLIFT);
+  stall.set_forklift_id("F1");
+  stall.set_duration_s(20.0);
+  fleet_v1::Fault injected;
+  ASSERT_TRUE(stub_->InjectFault(Ctx().get(), stall, &injected).ok());
+  ASSERT_TRUE(stub_->InjectFault(Ctx().get(), ObstacleAt(11.0, 3.0), &injected).ok());
+  fleet_v1::MonitorMessage m;
+  ASSERT_TRUE(f1.stream->Read(&m));
+  EXPECT_EQ(m.fault().kind(), fleet_v1::FAULT_KIND_STALL_FORKLIFT);
+  EXPECT_DOUBLE_EQ(m.fault().duration_s(), 20.0);
+  ASSERT_TRUE(f2.stream->Read(&m));  // F2's first message is the obstacle: the stall was not its
+  EXPECT_EQ(m.fault().kind(), fleet_v1::FAULT_KIND_OBSTACLE);
+  // The stall ends by itself once its time is over.
+  clock_.AdvanceSeconds(21);
+  service_->CheckSilence();
+  fleet_v1::ListFaultsResponse list;
+  ASSERT_TRUE(stub_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &list).ok());
+  ASSERT_EQ(list.faults_size(), 1);
+  EXPECT_EQ(list.faults(0).kind(), fleet_v1::FAULT_KIND_OBSTACLE);
+  for (Link* link : {&f1, &f2}) EXPECT_TRUE(Close(*link).ok());
+}
+
+TEST_F(FleetMonitorServiceTest, BadFaultsAreRefusedAndNothingIsKept) {
+  fleet_v1::Fault injected;
+  EXPECT_EQ(stub_->InjectFault(Ctx().get(), fleet_v1::Fault(), &injected).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
+  fleet_v1::Fault kill;
+  kill.set_kind(fleet_v1::FAULT_KIND_KILL_FORKLIFT);
+  kill.set_forklift_id("F9");
+  grpc::Status s = stub_->InjectFault(Ctx().get(), kill, &injected);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(s.error_message(), HasSubstr("'F9' is not connected"));
+  fleet_v1::Fault arc;
+  arc.set_kind(fleet_v1::FAULT_KIND_BLOCK_ARC);
+  arc.mutable_arc()->set_from("D1");
+  arc.mutable_arc()->set_to("A-01");
+  EXPECT_EQ(stub_->InjectFault(Ctx().get(), arc, &injected).error_code(), grpc::StatusCode::NOT_FOUND);
+
+  Link f1 = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  kill.set_forklift_id("F1");
+  ASSERT_TRUE(stub_->InjectFault(Ctx().get(), kill, &injected).ok());
+  EXPECT_EQ(stub_->InjectFault(Ctx().get(), kill, &injected).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  fleet_v1::ListFaultsResponse list;
+  ASSERT_TRUE(stub_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &list).ok());
+  EXPECT_EQ(list.faults_size(), 1);
+  EXPECT_TRUE(Close(f1).ok());
+}
+
+TEST_F(FleetMonitorServiceTest, DeadForkliftLeavesAWreckThatClosesItsArcsUntilCleared) {
+  Link f1 = Connect("F1", "D1");
+  Link f2 = Connect("F2", "D2");
+  ASSERT_TRUE(WaitListed("F1"));
+  ASSERT_TRUE(WaitListed("F2"));
+  Progress(f1, 2.0, "D1", fleet_v1::PROBLEM_FAULT);  // dies at its depot, D1
+  fleet_v1::MonitorMessage m;
+  ASSERT_TRUE(f2.stream->Read(&m));
+  ASSERT_EQ(m.fault().kind(), fleet_v1::FAULT_KIND_KILL_FORKLIFT);
+  EXPECT_EQ(m.fault().forklift_id(), "F1");
+  const map::Node& d1 = map_->node(*map_->FindNode("D1"));
+  EXPECT_DOUBLE_EQ(m.fault().position().x(), d1.x);
+  EXPECT_DOUBLE_EQ(m.fault().position().y(), d1.y);
+  EXPECT_DOUBLE_EQ(m.fault().radius_m(), kWreckRadiusM);
+  EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_closed_arcs 1"));  // D1's only arc, to W-06
+  // Routing avoids the wreck: nobody can reach depot-1 now.
+  routing_v1::PlanMissionResponse blocked = PlanMission("F2", {"depot-1"});
+  EXPECT_NE(blocked.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE);
+
+  fleet_v1::ClearFaultRequest clear;
+  clear.set_id(m.fault().id());
+  fleet_v1::Fault cleared;
+  ASSERT_TRUE(stub_->ClearFault(Ctx().get(), clear, &cleared).ok());
+  ASSERT_TRUE(f2.stream->Read(&m));
+  EXPECT_EQ(m.fault_cleared(), cleared.id());
+  EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_closed_arcs 0"));
+  EXPECT_EQ(PlanMission("F2", {"depot-1"}).outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE);
+  for (Link* link : {&f1, &f2}) EXPECT_TRUE(Close(*link).ok());
 }
 
 TEST(FleetMonitorBinaryTest, MissingMapIsAnError) {

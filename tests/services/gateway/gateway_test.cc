@@ -5,7 +5,10 @@
 // route and its documented errors, idempotency, the JSON mapping, the SSE
 // event stream (order and alert frames, resumption), the HTTP metrics
 // (promtool's lint and values), an unreachable backend, and the
-// forklane-gateway binary (flags, health, SIGTERM).
+// forklane-gateway binary (flags, health, SIGTERM). The fault-injection
+// routes and the fleet's battery are tested against a small recording fleet
+// monitor (a real gRPC server on loopback), which checks the gateway's
+// forwarding in isolation.
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <signal.h>
@@ -14,6 +17,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <map>
 #include <memory>
 #include <optional>
@@ -211,6 +215,20 @@ auto OrderFrameFor(const std::string& request_id) {
   };
 }
 
+std::unique_ptr<ServerRunner> StartServer(grpc::Service* service, const std::string& name) {
+  absl::StatusOr<std::unique_ptr<ServerRunner>> server = ServerRunner::Start({"127.0.0.1:0", {name}}, {service});
+  EXPECT_TRUE(server.ok()) << server.status();
+  if (!server.ok()) return nullptr;
+  (*server)->SetServing(true);
+  return std::move(*server);
+}
+
+std::unique_ptr<grpc::ClientContext> Ctx() {
+  auto ctx = std::make_unique<grpc::ClientContext>();
+  ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  return ctx;
+}
+
 class GatewayTest : public ::testing::Test {
  protected:
   void SetUp() override {
@@ -273,20 +291,6 @@ class GatewayTest : public ::testing::Test {
     for (ServerRunner* s : {fleet_server_.get(), allocation_server_.get(), routing_server_.get()}) {
       if (s != nullptr) s->Shutdown(absl::Seconds(1));
     }
-  }
-
-  static std::unique_ptr<ServerRunner> StartServer(grpc::Service* service, const std::string& name) {
-    absl::StatusOr<std::unique_ptr<ServerRunner>> server = ServerRunner::Start({"127.0.0.1:0", {name}}, {service});
-    EXPECT_TRUE(server.ok()) << server.status();
-    if (!server.ok()) return nullptr;
-    (*server)->SetServing(true);
-    return std::move(*server);
-  }
-
-  static std::unique_ptr<grpc::ClientContext> Ctx() {
-    auto ctx = std::make_unique<grpc::ClientContext>();
-    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
-    return ctx;
   }
 
   httplib::Result Post(const std::string& path, const std::string& body, const httplib::Headers& headers = {}) {
@@ -877,6 +881,348 @@ TEST_F(GatewayTest, SseClientsGaugeCountsOpenStreams) {
   SseReader reader(rest_->port(), "/v1/events");
   ASSERT_EQ(reader.WaitConnected(), 200);
   EXPECT_THAT(Scrape(), HasSubstr("forklane_gateway_sse_clients 1"));
+}
+
+// --- Fault injection and the battery, against a recording fleet monitor ---
+
+// A fleet monitor that records the fault requests it gets and answers them
+// with canned replies, or with the status set by Fail(); it lists the
+// forklifts set by SetForklifts(). Its other RPCs are UNIMPLEMENTED.
+class RecordingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
+ public:
+  using Clock = std::chrono::system_clock;
+
+  // Echoes the fault with the next id ("fault-1", ...) and injected_s 12.5.
+  grpc::Status InjectFault(grpc::ServerContext* ctx, const fleet_v1::Fault* request,
+                           fleet_v1::Fault* reply) override {
+    absl::MutexLock lock(&mu_);
+    injected_.push_back(*request);
+    last_deadline_ = ctx->deadline();
+    if (!status_.ok()) return status_;
+    *reply = *request;
+    reply->set_id(absl::StrCat("fault-", injected_.size()));
+    reply->set_injected_s(12.5);
+    return grpc::Status::OK;
+  }
+  grpc::Status ListFaults(grpc::ServerContext*, const fleet_v1::ListFaultsRequest*,
+                          fleet_v1::ListFaultsResponse* reply) override {
+    absl::MutexLock lock(&mu_);
+    if (!status_.ok()) return status_;
+    *reply = faults_;
+    return grpc::Status::OK;
+  }
+  // Returns a blocked arc W-21 -> W-22 under the id asked for.
+  grpc::Status ClearFault(grpc::ServerContext*, const fleet_v1::ClearFaultRequest* request,
+                          fleet_v1::Fault* reply) override {
+    absl::MutexLock lock(&mu_);
+    cleared_.push_back(request->id());
+    if (!status_.ok()) return status_;
+    reply->set_id(request->id());
+    reply->set_kind(fleet_v1::FAULT_KIND_BLOCK_ARC);
+    reply->mutable_arc()->set_from("W-21");
+    reply->mutable_arc()->set_to("W-22");
+    return grpc::Status::OK;
+  }
+  grpc::Status ListForklifts(grpc::ServerContext*, const fleet_v1::ListForkliftsRequest*,
+                             fleet_v1::ListForkliftsResponse* reply) override {
+    absl::MutexLock lock(&mu_);
+    *reply = forklifts_;
+    return grpc::Status::OK;
+  }
+
+  void Fail(grpc::Status status) {
+    absl::MutexLock lock(&mu_);
+    status_ = std::move(status);
+  }
+  void SetFaults(fleet_v1::ListFaultsResponse faults) {
+    absl::MutexLock lock(&mu_);
+    faults_ = std::move(faults);
+  }
+  void SetForklifts(fleet_v1::ListForkliftsResponse forklifts) {
+    absl::MutexLock lock(&mu_);
+    forklifts_ = std::move(forklifts);
+  }
+  std::vector<fleet_v1::Fault> injected() {
+    absl::MutexLock lock(&mu_);
+    return injected_;
+  }
+  std::vector<std::string> cleared() {
+    absl::MutexLock lock(&mu_);
+    return cleared_;
+  }
+  // The deadline of the latest InjectFault call.
+  Clock::time_point last_deadline() {
+    absl::MutexLock lock(&mu_);
+    return last_deadline_;
+  }
+
+ private:
+  absl::Mutex mu_;
+  grpc::Status status_ ABSL_GUARDED_BY(mu_);
+  fleet_v1::ListFaultsResponse faults_ ABSL_GUARDED_BY(mu_);
+  fleet_v1::ListForkliftsResponse forklifts_ ABSL_GUARDED_BY(mu_);
+  std::vector<fleet_v1::Fault> injected_ ABSL_GUARDED_BY(mu_);
+  std::vector<std::string> cleared_ ABSL_GUARDED_BY(mu_);
+  Clock::time_point last_deadline_ ABSL_GUARDED_BY(mu_);
+};
+
+// The gateway (gRPC and REST) in front of a RecordingFleetMonitor; task
+// allocation and routing are not reachable (no test here calls them), and
+// the event hub is not started.
+class GatewayFaultTest : public ::testing::Test {
+ protected:
+  static constexpr absl::Duration kRpcTimeout = absl::Seconds(5);
+
+  void SetUp() override {
+    monitor_server_ = StartServer(&monitor_, "forklane.fleet.v1.FleetMonitor");
+    ASSERT_NE(monitor_server_, nullptr);
+    const std::string dead = absl::StrCat("127.0.0.1:", forklane::testing::FreePort());
+    Backends backends = ConnectBackends(dead, monitor_server_->target(), dead);
+    hub_ = std::make_unique<EventHub>(backends.allocation, backends.fleet);
+    service_ = std::make_unique<GatewayService>(backends, clock_, kRpcTimeout, *hub_, metrics_);
+    server_ = StartServer(service_.get(), "forklane.gateway.v1.Gateway");
+    ASSERT_NE(server_, nullptr);
+    absl::StatusOr<std::unique_ptr<RestServer>> rest = RestServer::Start({}, *service_, *hub_, metrics_);
+    ASSERT_TRUE(rest.ok()) << rest.status();
+    rest_ = std::move(*rest);
+    http_ = std::make_unique<httplib::Client>("127.0.0.1", rest_->port());
+    gateway_ = gateway_v1::Gateway::NewStub(grpc::CreateChannel(server_->target(), grpc::InsecureChannelCredentials()));
+  }
+
+  void TearDown() override {
+    http_.reset();
+    if (rest_) rest_->Stop();
+    if (server_) server_->Shutdown(absl::Seconds(1));
+    if (monitor_server_) monitor_server_->Shutdown(absl::Seconds(1));
+  }
+
+  httplib::Result Post(const std::string& path, const std::string& body) {
+    return http_->Post(path.c_str(), body, "application/json");
+  }
+
+  RecordingFleetMonitor monitor_;
+  std::unique_ptr<ServerRunner> monitor_server_;
+  forklane::testing::FakeClock clock_{1000};
+  Metrics metrics_{"gateway"};
+  std::unique_ptr<EventHub> hub_;
+  std::unique_ptr<GatewayService> service_;
+  std::unique_ptr<ServerRunner> server_;
+  std::unique_ptr<RestServer> rest_;
+  std::unique_ptr<httplib::Client> http_;
+  std::unique_ptr<gateway_v1::Gateway::Stub> gateway_;
+};
+
+TEST_F(GatewayFaultTest, PostFaultReachesTheMonitorAndRepliesWithItsId) {
+  const httplib::Result res =
+      Post("/v1/faults", R"({"kind": "FAULT_KIND_BLOCK_ARC", "arc": {"from": "W-21", "to": "W-22"}})");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  const std::vector<fleet_v1::Fault> injected = monitor_.injected();
+  ASSERT_EQ(injected.size(), 1u);
+  EXPECT_EQ(injected[0].kind(), fleet_v1::FAULT_KIND_BLOCK_ARC);
+  EXPECT_EQ(injected[0].arc().from(), "W-21");
+  EXPECT_EQ(injected[0].arc().to(), "W-22");
+  EXPECT_TRUE(injected[0].id().empty());
+  const Json fault = BodyOf(res);
+  EXPECT_EQ(fault["id"], "fault-1");
+  EXPECT_EQ(fault["kind"], "FAULT_KIND_BLOCK_ARC");
+  EXPECT_EQ(fault["arc"], Json({{"from", "W-21"}, {"to", "W-22"}}));
+  EXPECT_EQ(fault["injectedS"], 12.5);
+}
+
+TEST_F(GatewayFaultTest, PostFaultPassesAForkliftFaultsFields) {
+  const httplib::Result res =
+      Post("/v1/faults", R"({"kind": "FAULT_KIND_STALL_FORKLIFT", "forkliftId": "F2", "durationS": 30})");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  const std::vector<fleet_v1::Fault> injected = monitor_.injected();
+  ASSERT_EQ(injected.size(), 1u);
+  EXPECT_EQ(injected[0].kind(), fleet_v1::FAULT_KIND_STALL_FORKLIFT);
+  EXPECT_EQ(injected[0].forklift_id(), "F2");
+  EXPECT_EQ(injected[0].duration_s(), 30.0);
+  EXPECT_EQ(BodyOf(res)["forkliftId"], "F2");
+}
+
+TEST_F(GatewayFaultTest, PostFaultAcceptsTheKindByNumberAndSnakeCaseNames) {
+  const httplib::Result res = Post("/v1/faults", R"({"kind": 5, "forklift_id": "F3", "speed_factor": 0.5})");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  const std::vector<fleet_v1::Fault> injected = monitor_.injected();
+  ASSERT_EQ(injected.size(), 1u);
+  EXPECT_EQ(injected[0].kind(), fleet_v1::FAULT_KIND_SLOW_FORKLIFT);
+  EXPECT_EQ(injected[0].forklift_id(), "F3");
+  EXPECT_EQ(injected[0].speed_factor(), 0.5);
+  EXPECT_EQ(BodyOf(res)["kind"], "FAULT_KIND_SLOW_FORKLIFT");
+}
+
+TEST_F(GatewayFaultTest, MonitorErrorsKeepTheirCodeAndMessage) {
+  struct Case {
+    grpc::Status status;
+    int http;
+  };
+  const std::vector<Case> cases = {
+      {{grpc::StatusCode::INVALID_ARGUMENT, "fault: speed_factor 1.5 is not in (0, 1)"}, 400},
+      {{grpc::StatusCode::NOT_FOUND, "fault: arc 'W-21' -> 'W-99' is not in the map"}, 404},
+      {{grpc::StatusCode::FAILED_PRECONDITION, "fault: forklift 'F1' is already killed"}, 400},
+  };
+  for (const Case& c : cases) {
+    monitor_.Fail(c.status);
+    const httplib::Result res = Post("/v1/faults", R"({"kind": "FAULT_KIND_KILL_FORKLIFT", "forkliftId": "F1"})");
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, c.http) << c.status.error_message();
+    EXPECT_EQ(BodyOf(res)["code"], static_cast<int>(c.status.error_code()));
+    EXPECT_EQ(BodyOf(res)["message"], c.status.error_message());
+  }
+}
+
+TEST_F(GatewayFaultTest, UnknownFieldInAFaultIsBadRequestAndNeverReachesTheMonitor) {
+  const httplib::Result res = Post("/v1/faults", R"({"kind": "FAULT_KIND_OBSTACLE", "colour": "red"})");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 400);
+  EXPECT_EQ(BodyOf(res)["code"], 3);
+  EXPECT_THAT(BodyOf(res)["message"].get<std::string>(), HasSubstr("colour"));
+  EXPECT_TRUE(monitor_.injected().empty());
+}
+
+TEST_F(GatewayFaultTest, UnknownFaultKindIsBadRequestAndNeverReachesTheMonitor) {
+  const httplib::Result res = Post("/v1/faults", R"({"kind": "FAULT_KIND_METEOR"})");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 400);
+  EXPECT_EQ(BodyOf(res)["code"], 3);
+  EXPECT_THAT(BodyOf(res)["message"].get<std::string>(), HasSubstr("FAULT_KIND_METEOR"));
+  EXPECT_TRUE(monitor_.injected().empty());
+}
+
+TEST_F(GatewayFaultTest, GetFaultsListsTheMonitorsFaultsInOrder) {
+  fleet_v1::ListFaultsResponse faults;
+  fleet_v1::Fault* obstacle = faults.add_faults();
+  obstacle->set_id("fault-1");
+  obstacle->set_kind(fleet_v1::FAULT_KIND_OBSTACLE);
+  obstacle->mutable_position()->set_x(12);
+  obstacle->mutable_position()->set_y(6);
+  fleet_v1::Fault* drain = faults.add_faults();
+  drain->set_id("fault-2");
+  drain->set_kind(fleet_v1::FAULT_KIND_DRAIN_BATTERY);
+  drain->set_forklift_id("F1");
+  monitor_.SetFaults(faults);
+  const httplib::Result res = http_->Get("/v1/faults");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  const Json listed = BodyOf(res)["faults"];
+  ASSERT_EQ(listed.size(), 2u);
+  EXPECT_EQ(listed[0]["id"], "fault-1");
+  EXPECT_EQ(listed[0]["position"], Json({{"x", 12}, {"y", 6}}));
+  EXPECT_EQ(listed[1]["id"], "fault-2");
+  EXPECT_EQ(listed[1]["kind"], "FAULT_KIND_DRAIN_BATTERY");
+}
+
+TEST_F(GatewayFaultTest, ClearPassesTheIdOfThePath) {
+  const httplib::Result res = Post("/v1/faults/f-7:clear", "");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  EXPECT_EQ(monitor_.cleared(), std::vector<std::string>({"f-7"}));
+  EXPECT_EQ(BodyOf(res)["id"], "f-7");
+  EXPECT_EQ(BodyOf(res)["kind"], "FAULT_KIND_BLOCK_ARC");
+}
+
+TEST_F(GatewayFaultTest, ClearOfAnUnknownFaultIsNotFound) {
+  monitor_.Fail({grpc::StatusCode::NOT_FOUND, "fault 'f-9' not found"});
+  const httplib::Result res = Post("/v1/faults/f-9:clear", "{}");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 404);
+  EXPECT_EQ(BodyOf(res)["code"], 5);
+  EXPECT_THAT(BodyOf(res)["message"].get<std::string>(), HasSubstr("'f-9'"));
+}
+
+TEST_F(GatewayFaultTest, ClearIsPostOnly) {
+  const httplib::Result res = http_->Get("/v1/faults/f-7:clear");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 405);
+  EXPECT_EQ(res->get_header_value("Allow"), "POST");
+  EXPECT_TRUE(monitor_.cleared().empty());
+}
+
+TEST_F(GatewayFaultTest, RestFaultCallHasTheGatewayDeadline) {
+  const auto before = std::chrono::system_clock::now();
+  ASSERT_EQ(Post("/v1/faults", R"({"kind": "FAULT_KIND_KILL_FORKLIFT", "forkliftId": "F1"})")->status, 200);
+  const auto after = std::chrono::system_clock::now();
+  const auto timeout = absl::ToChronoSeconds(kRpcTimeout);
+  EXPECT_GT(monitor_.last_deadline(), before + timeout - std::chrono::seconds(1));
+  EXPECT_LT(monitor_.last_deadline(), after + timeout + std::chrono::milliseconds(200));
+}
+
+TEST_F(GatewayFaultTest, GrpcInjectFaultForwardsTheFaultAndTheReply) {
+  fleet_v1::Fault fault;
+  fault.set_kind(fleet_v1::FAULT_KIND_OBSTACLE);
+  fault.mutable_position()->set_x(20);
+  fault.mutable_position()->set_y(9);
+  fault.set_radius_m(0.8);
+  fleet_v1::Fault reply;
+  ASSERT_TRUE(gateway_->InjectFault(Ctx().get(), fault, &reply).ok());
+  const std::vector<fleet_v1::Fault> injected = monitor_.injected();
+  ASSERT_EQ(injected.size(), 1u);
+  EXPECT_EQ(injected[0].SerializeAsString(), fault.SerializeAsString());
+  EXPECT_EQ(reply.id(), "fault-1");
+  EXPECT_EQ(reply.radius_m(), 0.8);
+}
+
+TEST_F(GatewayFaultTest, GrpcFaultErrorsKeepTheMonitorsStatus) {
+  monitor_.Fail({grpc::StatusCode::FAILED_PRECONDITION, "fault: forklift 'F1' is already killed"});
+  fleet_v1::Fault fault;
+  fault.set_kind(fleet_v1::FAULT_KIND_KILL_FORKLIFT);
+  fault.set_forklift_id("F1");
+  fleet_v1::Fault reply;
+  const grpc::Status status = gateway_->InjectFault(Ctx().get(), fault, &reply);
+  EXPECT_EQ(status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(status.error_message(), "fault: forklift 'F1' is already killed");
+}
+
+TEST_F(GatewayFaultTest, GrpcFaultCallKeepsTheCallersEarlierDeadline) {
+  grpc::ClientContext ctx;
+  const auto deadline = std::chrono::system_clock::now() + std::chrono::seconds(2);
+  ctx.set_deadline(deadline);
+  fleet_v1::Fault fault;
+  fault.set_kind(fleet_v1::FAULT_KIND_KILL_FORKLIFT);
+  fault.set_forklift_id("F1");
+  fleet_v1::Fault reply;
+  ASSERT_TRUE(gateway_->InjectFault(&ctx, fault, &reply).ok());
+  EXPECT_LT(monitor_.last_deadline(), deadline + std::chrono::milliseconds(200));
+  EXPECT_GT(monitor_.last_deadline(), deadline - std::chrono::seconds(1));
+}
+
+TEST_F(GatewayFaultTest, GrpcListFaultsForwardsTheList) {
+  fleet_v1::ListFaultsResponse faults;
+  faults.add_faults()->set_id("fault-3");
+  monitor_.SetFaults(faults);
+  fleet_v1::ListFaultsResponse reply;
+  ASSERT_TRUE(gateway_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &reply).ok());
+  ASSERT_EQ(reply.faults_size(), 1);
+  EXPECT_EQ(reply.faults(0).id(), "fault-3");
+}
+
+TEST_F(GatewayFaultTest, GrpcClearFaultForwardsTheId) {
+  fleet_v1::ClearFaultRequest request;
+  request.set_id("fault-4");
+  fleet_v1::Fault reply;
+  ASSERT_TRUE(gateway_->ClearFault(Ctx().get(), request, &reply).ok());
+  EXPECT_EQ(monitor_.cleared(), std::vector<std::string>({"fault-4"}));
+  EXPECT_EQ(reply.id(), "fault-4");
+}
+
+TEST_F(GatewayFaultTest, FleetCarriesTheBattery) {
+  fleet_v1::ListForkliftsResponse fleet;
+  fleet_v1::ForkliftStatus* f1 = fleet.add_forklifts();
+  f1->set_forklift_id("F1");
+  f1->set_state(fleet_v1::FORKLIFT_STATE_IDLE);
+  f1->set_battery(0.42);
+  monitor_.SetForklifts(fleet);
+  const httplib::Result res = http_->Get("/v1/fleet");
+  ASSERT_TRUE(res);
+  ASSERT_EQ(res->status, 200) << res->body;
+  const Json forklifts = BodyOf(res)["forklifts"];
+  ASSERT_EQ(forklifts.size(), 1u);
+  EXPECT_EQ(forklifts[0]["id"], "F1");
+  EXPECT_EQ(forklifts[0]["battery"], 0.42);
 }
 
 // --- Backends down ---
