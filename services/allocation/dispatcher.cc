@@ -2,9 +2,10 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <limits>
 #include <thread>
 
-#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "core/common/time.h"
 #include "spdlog/spdlog.h"
@@ -41,6 +42,9 @@ Dispatcher::Dispatcher(const map::WarehouseMap& map, const fleet::Clock& clock, 
       routing_(std::move(routing)),
       fleet_(std::move(fleet)),
       config_(config) {
+  for (const map::Station& s : map_.stations()) {
+    if (s.kind == map::StationKind::kCharger) chargers_.push_back(&s);
+  }
   dispatches_ = &prometheus::BuildCounter()
                      .Name("forklane_allocation_dispatches_total")
                      .Help("Missions of assigned orders handed to routing and the fleet monitor, by outcome.")
@@ -51,12 +55,48 @@ Dispatcher::Dispatcher(const map::WarehouseMap& map, const fleet::Clock& clock, 
                         .Help("Idle forklifts sent back to their depot.")
                         .Register(metrics.registry())
                         .Add({});
+  charger_trips_ = &prometheus::BuildCounter()
+                        .Name("forklane_allocation_charger_trips_total")
+                        .Help("Idle forklifts with a low battery sent to a charger.")
+                        .Register(metrics.registry())
+                        .Add({});
 }
 
 std::unique_ptr<grpc::ClientContext> Dispatcher::Call() const {
   auto ctx = std::make_unique<grpc::ClientContext>();
   ctx->set_deadline(std::chrono::system_clock::now() + absl::ToChronoNanoseconds(config_.rpc_timeout));
   return ctx;
+}
+
+bool Dispatcher::HeldBack(const std::string& key) const {
+  const auto it = backoff_.find(key);
+  return it != backoff_.end() && it->second.next_try > absl::Now();
+}
+
+void Dispatcher::BackOff(const std::string& key) {
+  Backoff& b = backoff_[key];
+  b.wait = b.wait == absl::ZeroDuration() ? config_.interval : std::min(2 * b.wait, config_.max_backoff);
+  b.next_try = absl::Now() + b.wait;
+}
+
+bool Dispatcher::AtCharger(map::NodeIndex node) const {
+  return std::any_of(chargers_.begin(), chargers_.end(), [node](const map::Station* s) { return s->node == node; });
+}
+
+absl::flat_hash_set<map::NodeIndex> Dispatcher::TakenChargers(const fleet_v1::ListForkliftsResponse& fleet) const {
+  absl::flat_hash_set<map::NodeIndex> taken;
+  auto take = [&](const std::string& id) {
+    const std::optional<map::NodeIndex> node = map_.FindNode(id);
+    if (node && AtCharger(*node)) taken.insert(*node);
+  };
+  for (const fleet_v1::ForkliftStatus& f : fleet.forklifts()) {
+    if (f.state() == fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE) continue;  // routing holds nothing for it
+    take(f.last_node());
+    if (f.state() != fleet_v1::FORKLIFT_STATE_IDLE && f.route().waypoints_size() > 0) {
+      take(f.route().waypoints(f.route().waypoints_size() - 1).node());
+    }
+  }
+  return taken;
 }
 
 void Dispatcher::Run() {
@@ -73,17 +113,27 @@ absl::Status Dispatcher::Round() {
   }
   Reconcile(fleet);
   std::vector<Candidate> idle;
+  std::vector<Candidate> low;  // battery below charge_below, not at a charger
   for (const fleet_v1::ForkliftStatus& f : fleet.forklifts()) {
     if (f.state() != fleet_v1::FORKLIFT_STATE_IDLE || f.last_node().empty()) continue;
     const std::optional<map::NodeIndex> node = map_.FindNode(f.last_node());
-    if (node) idle.push_back({f.forklift_id(), *node, f.home_node()});
+    if (!node) continue;
+    if (AtCharger(*node) && f.battery() < config_.charged_above) continue;  // charging: it stays
+    (f.battery() < config_.charge_below ? low : idle).push_back({f.forklift_id(), *node, f.home_node()});
+  }
+  // Charger trips go first, so that a forklift leaves the station it parked
+  // at before the missions are planned; one with no charger free waits at home.
+  absl::flat_hash_set<map::NodeIndex> taken = TakenChargers(fleet);
+  for (const Candidate& c : low) {
+    if (!SendToCharger(c, taken)) SendHome(c);
   }
   if (idle.empty()) return absl::OkStatus();
 
   const absl::Time wall = absl::Now();
   absl::flat_hash_set<std::string> held_back;
   for (const auto& [key, b] : backoff_) {
-    if (b.next_try > wall) held_back.insert(key);  // order ids (and "home:" keys, never an order id)
+    // Order ids (and "home:" and "charge:" keys, never an order id).
+    if (b.next_try > wall) held_back.insert(key);
   }
   std::vector<::forklane::allocation::IdleForklift> forklifts;
   for (const Candidate& c : idle) forklifts.push_back({c.id, c.node});
@@ -111,9 +161,7 @@ absl::Status Dispatcher::Round() {
       backoff_.erase(item->order_id);
       continue;
     }
-    Backoff& b = backoff_[item->order_id];
-    b.wait = b.wait == absl::ZeroDuration() ? config_.interval : std::min(2 * b.wait, config_.max_backoff);
-    b.next_try = absl::Now() + b.wait;
+    BackOff(item->order_id);
   }
   return absl::OkStatus();
 }
@@ -212,8 +260,7 @@ void Dispatcher::SendHome(const Candidate& forklift) {
   const map::Station* station = HomeStation(map_, *home);
   if (station == nullptr) return;  // it did not start on a depot: it parks where it is
   const std::string key = absl::StrCat("home:", forklift.id);
-  Backoff& b = backoff_[key];
-  if (b.next_try > absl::Now()) return;
+  if (HeldBack(key)) return;
   const std::string outcome =
       PlanAndSend(forklift.id, {station->id}, "", clock_.Now() + SecondsToTicks(config_.lead_s));
   if (outcome == "dispatched") {
@@ -222,8 +269,37 @@ void Dispatcher::SendHome(const Candidate& forklift) {
     spdlog::info("sent home forklift={} depot={}", forklift.id, station->id);
     return;
   }
-  b.wait = b.wait == absl::ZeroDuration() ? config_.interval : std::min(2 * b.wait, config_.max_backoff);
-  b.next_try = absl::Now() + b.wait;
+  BackOff(key);
+}
+
+bool Dispatcher::SendToCharger(const Candidate& forklift, absl::flat_hash_set<map::NodeIndex>& taken) {
+  const map::Node& from = map_.node(forklift.node);
+  const map::Station* nearest = nullptr;
+  double best = std::numeric_limits<double>::infinity();
+  for (const map::Station* s : chargers_) {
+    if (taken.contains(s->node)) continue;
+    const map::Node& to = map_.node(s->node);
+    if (const double d = std::hypot(to.x - from.x, to.y - from.y); d < best) {
+      best = d;
+      nearest = s;
+    }
+  }
+  if (nearest == nullptr) return false;
+  const std::string key = absl::StrCat("charge:", forklift.id);
+  if (HeldBack(key)) return true;
+  // A single stop with no action: the forklift parks at the charger (and
+  // charges there) until the battery asks no more.
+  const std::string outcome =
+      PlanAndSend(forklift.id, {nearest->id}, "", clock_.Now() + SecondsToTicks(config_.lead_s));
+  if (outcome == "dispatched") {
+    backoff_.erase(key);
+    taken.insert(nearest->node);
+    charger_trips_->Increment();
+    spdlog::info("sent to charge forklift={} charger={}", forklift.id, nearest->id);
+    return true;
+  }
+  BackOff(key);
+  return true;
 }
 
 }  // namespace forklane::services::allocation

@@ -4,7 +4,18 @@
 //
 // Every round (Run calls Round every `interval` of wall time):
 //   1. the fleet monitor lists the forklifts; the idle ones (parked, in
-//      service, at a known node) are the candidates;
+//      service, at a known node) are the candidates, except for those whose
+//      battery asks for a charger (Fig. 3: "to a charger when the battery
+//      asks"):
+//      - one parked at a charger station with a battery below
+//        `charged_above` is charging: it gets no order and stays there;
+//      - one elsewhere with a battery below `charge_below` is sent to the
+//        nearest charger station (straight-line distance) that no other
+//        forklift stands at or drives to, and stays there once it arrives
+//        (no depot return). With every charger taken it gets no order and
+//        is sent home as in 3, to wait for a charger;
+//      the battery is the listing's (0..1, as the forklift last reported;
+//      0 means flat);
 //   2. the allocation service assigns queued orders to them (AssignIdle:
 //      the Hungarian round of docs/allocation.md); forklifts that hold an
 //      order are left out;
@@ -20,19 +31,24 @@
 // Each round first reconciles (Reconcile below). An order whose mission
 // cannot be planned or sent goes back to QUEUED and is
 // tried again in a later round, no sooner than its backoff (doubling from one
-// round up to `max_backoff`). Rounds run one at a time.
+// round up to `max_backoff`); so are a depot return and a charger trip that
+// could not be planned or sent. Rounds run one at a time.
 //
 // Metrics: forklane_allocation_dispatches_total{outcome} with outcome
 // "dispatched", "no_route" (routing found no route now), "failed" (a call
-// failed); forklane_allocation_depot_returns_total.
+// failed); forklane_allocation_depot_returns_total;
+// forklane_allocation_charger_trips_total (low-battery forklifts sent to a
+// charger).
 #ifndef FORKLANE_SERVICES_ALLOCATION_DISPATCHER_H_
 #define FORKLANE_SERVICES_ALLOCATION_DISPATCHER_H_
 
 #include <atomic>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 #include "absl/time/time.h"
 #include "core/fleet/clock.h"
 #include "core/map/warehouse_map.h"
@@ -48,6 +64,11 @@ struct DispatcherConfig {
   double lead_s = 2.0;  // warehouse seconds between planning and the mission's start
   absl::Duration rpc_timeout = absl::Seconds(5);
   absl::Duration max_backoff = absl::Seconds(10);  // wall time
+  // Battery levels (0..1), 0 <= charge_below < charged_above <= 1: an idle
+  // forklift below `charge_below` is sent to a charger; one at a charger
+  // takes orders (or goes home) again once it reaches `charged_above`.
+  double charge_below = 0.3;
+  double charged_above = 0.9;
 };
 
 class Dispatcher {
@@ -80,14 +101,26 @@ class Dispatcher {
     std::string home_node;
   };
 
+  // The charger nodes that a forklift in service stands at or drives to.
+  absl::flat_hash_set<map::NodeIndex> TakenChargers(const ::forklane::fleet::v1::ListForkliftsResponse& fleet) const;
+  bool AtCharger(map::NodeIndex node) const;
+
   // Plans and dispatches one assigned order; false when it went back to the queue.
   bool Dispatch(const DispatchItem& item, const Candidate& forklift);
   // Sends an idle forklift to the depot station at its home node.
   void SendHome(const Candidate& forklift);
+  // Sends a low-battery forklift to the nearest charger not in `taken`, and
+  // adds it there once the trip is dispatched; false when every charger is
+  // taken (a trip that could not be planned or sent waits for its backoff).
+  bool SendToCharger(const Candidate& forklift, absl::flat_hash_set<map::NodeIndex>& taken);
   // Plans `stops` for `forklift` and sends the route; the outcome label.
   std::string PlanAndSend(const std::string& forklift, const std::vector<std::string>& stations,
                           const std::string& order_id, Ticks start);
   std::unique_ptr<grpc::ClientContext> Call() const;
+  // Whether the backoff of `key` (an order id, "home:<forklift>" or
+  // "charge:<forklift>") still holds it back; BackOff doubles it.
+  bool HeldBack(const std::string& key) const;
+  void BackOff(const std::string& key);
 
   const map::WarehouseMap& map_;
   const fleet::Clock& clock_;
@@ -95,6 +128,7 @@ class Dispatcher {
   std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing_;
   std::shared_ptr<::forklane::fleet::v1::FleetMonitor::StubInterface> fleet_;
   DispatcherConfig config_;
+  std::vector<const map::Station*> chargers_;  // the charger stations of the map
   std::atomic<bool> stopping_{false};
 
   struct Backoff {
@@ -105,6 +139,7 @@ class Dispatcher {
 
   prometheus::Family<prometheus::Counter>* dispatches_;
   prometheus::Counter* depot_returns_;
+  prometheus::Counter* charger_trips_;
 };
 
 }  // namespace forklane::services::allocation

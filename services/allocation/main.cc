@@ -10,6 +10,8 @@
 #include <thread>
 
 #include "absl/flags/flag.h"
+#include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
 #include "core/common/cli.h"
 #include "core/fleet/clock.h"
 #include "core/map/map_json.h"
@@ -37,6 +39,10 @@ ABSL_FLAG(double, clock_epoch, 0.0,
           "Unix time at which the warehouse clock read 0 (shared by all processes); 0: now");
 ABSL_FLAG(absl::Duration, dispatch_interval, absl::Milliseconds(250), "Wall time between dispatch rounds");
 ABSL_FLAG(double, dispatch_lead, 2.0, "Warehouse seconds between planning a mission and its start");
+ABSL_FLAG(double, charge_below, 0.3,
+          "Battery level (0..1) below which an idle forklift is sent to a charger instead of taking orders");
+ABSL_FLAG(double, charged_above, 0.9,
+          "Battery level (0..1) a forklift at a charger must reach before it takes orders or goes home");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
@@ -45,6 +51,21 @@ namespace {
 int Fail(const absl::Status& status) {
   std::cerr << "forklane-allocation: " << status.message() << "\n";
   return 1;
+}
+
+// 0 <= --charge_below < --charged_above <= 1.
+absl::Status ValidateBatteryLevels(double charge_below, double charged_above) {
+  if (!(charge_below >= 0 && charge_below < 1)) {
+    return absl::InvalidArgumentError(absl::StrCat("--charge_below must be in [0, 1), got ", charge_below));
+  }
+  if (!(charged_above > 0 && charged_above <= 1)) {
+    return absl::InvalidArgumentError(absl::StrCat("--charged_above must be in (0, 1], got ", charged_above));
+  }
+  if (!(charge_below < charged_above)) {
+    return absl::InvalidArgumentError(absl::StrCat("--charge_below (", charge_below,
+                                                   ") must be below --charged_above (", charged_above, ")"));
+  }
+  return absl::OkStatus();
 }
 
 }  // namespace
@@ -57,6 +78,10 @@ int main(int argc, char** argv) {
                             "  forklane-allocation --map sim/scenarios/paper-warehouse.json --db orders.db",
                             "services/allocation");
   if (absl::Status s = forklane::services::InitLogging("allocation", absl::GetFlag(FLAGS_log_level)); !s.ok()) {
+    return Fail(s);
+  }
+  if (absl::Status s = ValidateBatteryLevels(absl::GetFlag(FLAGS_charge_below), absl::GetFlag(FLAGS_charged_above));
+      !s.ok()) {
     return Fail(s);
   }
   if (absl::GetFlag(FLAGS_map).empty()) return Fail(absl::InvalidArgumentError("--map is required (see --help)"));
@@ -97,6 +122,8 @@ int main(int argc, char** argv) {
     forklane::services::allocation::DispatcherConfig config;
     config.interval = absl::GetFlag(FLAGS_dispatch_interval);
     config.lead_s = absl::GetFlag(FLAGS_dispatch_lead);
+    config.charge_below = absl::GetFlag(FLAGS_charge_below);
+    config.charged_above = absl::GetFlag(FLAGS_charged_above);
     if (config.interval <= absl::ZeroDuration() || !(config.lead_s >= 0)) {
       return Fail(absl::InvalidArgumentError("--dispatch_interval must be > 0 and --dispatch_lead >= 0"));
     }

@@ -1,0 +1,358 @@
+// The dispatcher's battery rules (services/allocation/dispatcher.h; Fig. 3 of
+// the paper: "to a charger when the battery asks") over real gRPC on
+// loopback: the real routing service plans the missions, and a fleet monitor
+// whose listing the test writes (battery levels included) records the routes
+// dispatched to it. Also the binary's refusal of bad --charge_below and
+// --charged_above values.
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "absl/synchronization/mutex.h"
+#include "core/map/map_json.h"
+#include "gmock/gmock.h"
+#include "grpcpp/create_channel.h"
+#include "gtest/gtest.h"
+#include "services/allocation/allocation_service.h"
+#include "services/allocation/dispatcher.h"
+#include "services/allocation/order_store.h"
+#include "services/common/metrics.h"
+#include "services/common/server_runner.h"
+#include "services/routing/routing_service.h"
+#include "tests/testing/fake_clock.h"
+#include "tests/testing/metrics_check.h"
+#include "tests/testing/process.h"
+
+namespace forklane::services::allocation {
+namespace {
+
+using ::testing::HasSubstr;
+using ::testing::IsEmpty;
+namespace v1 = ::forklane::allocation::v1;
+namespace fleet_v1 = ::forklane::fleet::v1;
+namespace routing_v1 = ::forklane::routing::v1;
+
+// A fleet monitor that lists what the test set and records every Dispatch.
+class ListingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
+ public:
+  void SetFleet(const fleet_v1::ListForkliftsResponse& fleet) {
+    absl::MutexLock lock(&mu_);
+    fleet_ = fleet;
+  }
+  std::vector<fleet_v1::DispatchRequest> dispatched() const {
+    absl::MutexLock lock(&mu_);
+    return dispatched_;
+  }
+
+  grpc::Status ListForklifts(grpc::ServerContext*, const fleet_v1::ListForkliftsRequest*,
+                             fleet_v1::ListForkliftsResponse* response) override {
+    absl::MutexLock lock(&mu_);
+    *response = fleet_;
+    return grpc::Status::OK;
+  }
+  grpc::Status Dispatch(grpc::ServerContext*, const fleet_v1::DispatchRequest* request,
+                        fleet_v1::DispatchResponse*) override {
+    absl::MutexLock lock(&mu_);
+    dispatched_.push_back(*request);
+    return grpc::Status::OK;
+  }
+
+ private:
+  mutable absl::Mutex mu_;
+  fleet_v1::ListForkliftsResponse fleet_ ABSL_GUARDED_BY(mu_);
+  std::vector<fleet_v1::DispatchRequest> dispatched_ ABSL_GUARDED_BY(mu_);
+};
+
+// Two chargers at the ends of a corridor: C1 at x = 0, C2 at x = 20.
+constexpr char kTwoChargers[] = R"({"name": "two-chargers",
+    "nodes": [{"id": "C1", "x": 0, "y": 0, "kind": "charger"}, {"id": "n1", "x": 5, "y": 0},
+              {"id": "n2", "x": 8, "y": 0}, {"id": "n3", "x": 14, "y": 0},
+              {"id": "C2", "x": 20, "y": 0, "kind": "charger"}],
+    "arcs": [{"from": "C1", "to": "n1"}, {"from": "n1", "to": "n2"}, {"from": "n2", "to": "n3"},
+             {"from": "n3", "to": "C2"}],
+    "stations": [{"id": "charger-1", "node": "C1", "kind": "charger"},
+                 {"id": "charger-2", "node": "C2", "kind": "charger"}]})";
+
+class DispatcherTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    absl::StatusOr<map::WarehouseMap> m =
+        map::LoadMapJson(std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json");
+    ASSERT_TRUE(m.ok()) << m.status();
+    Start(std::move(*m));
+  }
+  void TearDown() override { Stop(); }
+
+  // Serves allocation, routing and the fleet monitor on `m`.
+  void Start(map::WarehouseMap m) {
+    map_ = std::make_unique<map::WarehouseMap>(std::move(m));
+    absl::StatusOr<std::unique_ptr<OrderStore>> store = OrderStore::Open(":memory:");
+    ASSERT_TRUE(store.ok()) << store.status();
+    store_ = std::move(*store);
+    metrics_ = std::make_unique<Metrics>("allocation");
+    ASSERT_TRUE(metrics_->Expose("127.0.0.1:0").ok());
+    absl::StatusOr<std::unique_ptr<AllocationService>> service =
+        AllocationService::Create(*map_, motion_, *store_, *metrics_);
+    ASSERT_TRUE(service.ok()) << service.status();
+    service_ = std::move(*service);
+    routing_metrics_ = std::make_unique<Metrics>("routing");
+    routing_service_ = std::make_unique<routing::RoutingService>(*map_, motion_, *routing_metrics_);
+    monitor_ = std::make_unique<ListingFleetMonitor>();
+    absl::StatusOr<std::unique_ptr<ServerRunner>> server = ServerRunner::Start(
+        {"127.0.0.1:0", {}}, {service_.get(), routing_service_.get(), monitor_.get()});
+    ASSERT_TRUE(server.ok()) << server.status();
+    server_ = std::move(*server);
+    server_->SetServing(true);
+    auto channel = grpc::CreateChannel(server_->target(), grpc::InsecureChannelCredentials());
+    allocation_ = v1::TaskAllocation::NewStub(channel);
+    routing_ = routing_v1::Routing::NewStub(channel);
+    dispatcher_ = std::make_unique<Dispatcher>(*map_, clock_, *service_, routing_,
+                                               fleet_v1::FleetMonitor::NewStub(channel), *metrics_);
+  }
+  void Stop() {
+    dispatcher_.reset();
+    allocation_.reset();
+    routing_.reset();
+    if (server_) server_->Shutdown(absl::Seconds(1));
+    server_.reset();
+    monitor_.reset();
+    routing_service_.reset();
+    routing_metrics_.reset();
+    service_.reset();
+    metrics_.reset();
+    store_.reset();
+  }
+
+  std::unique_ptr<grpc::ClientContext> Ctx() {
+    auto ctx = std::make_unique<grpc::ClientContext>();
+    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    return ctx;
+  }
+  // An idle forklift at `node` (registered there with routing) in the listing.
+  void Idle(const std::string& id, const std::string& node, double battery, const std::string& home = "") {
+    routing_v1::RegisterForkliftRequest req;
+    req.set_forklift_id(id);
+    req.set_node(node);
+    routing_v1::RegisterForkliftResponse resp;
+    ASSERT_TRUE(routing_->RegisterForklift(Ctx().get(), req, &resp).ok()) << id;
+    fleet_v1::ForkliftStatus* f = fleet_.add_forklifts();
+    f->set_forklift_id(id);
+    f->set_state(fleet_v1::FORKLIFT_STATE_IDLE);
+    f->set_last_node(node);
+    f->set_home_node(home.empty() ? node : home);
+    f->set_battery(battery);
+  }
+  void SubmitOrder(const std::string& pickup = "A-01", const std::string& dropoff = "dock-1") {
+    v1::SubmitOrderRequest req;
+    req.set_request_id(absl::StrCat("r-", ++requests_));
+    req.set_pickup_station(pickup);
+    req.set_dropoff_station(dropoff);
+    v1::SubmitOrderResponse resp;
+    ASSERT_TRUE(allocation_->SubmitOrder(Ctx().get(), req, &resp).ok());
+  }
+  v1::Order GetOrder(const std::string& id) {
+    v1::GetOrderRequest req;
+    req.set_id(id);
+    v1::GetOrderResponse resp;
+    EXPECT_TRUE(allocation_->GetOrder(Ctx().get(), req, &resp).ok()) << id;
+    return resp.order();
+  }
+  // Lists `fleet_` and runs one round.
+  void Round() {
+    monitor_->SetFleet(fleet_);
+    ASSERT_TRUE(dispatcher_->Round().ok());
+  }
+  // The routes sent to `forklift`.
+  std::vector<fleet_v1::DispatchRequest> SentTo(const std::string& forklift) const {
+    std::vector<fleet_v1::DispatchRequest> sent;
+    for (const fleet_v1::DispatchRequest& d : monitor_->dispatched()) {
+      if (d.route().forklift_id() == forklift) sent.push_back(d);
+    }
+    return sent;
+  }
+  static std::string LastNode(const fleet_v1::DispatchRequest& d) {
+    return d.route().waypoints().empty() ? "" : d.route().waypoints(d.route().waypoints_size() - 1).node();
+  }
+  // Every route sent, as "<forklift> -> <last node> (order <id>)".
+  std::vector<std::string> Sent() const {
+    std::vector<std::string> sent;
+    for (const fleet_v1::DispatchRequest& d : monitor_->dispatched()) {
+      sent.push_back(absl::StrCat(d.route().forklift_id(), " -> ", LastNode(d), " (order ", d.order_id(), ")"));
+    }
+    return sent;
+  }
+
+  map::MotionModel motion_;
+  testing::FakeClock clock_;
+  fleet_v1::ListForkliftsResponse fleet_;
+  int requests_ = 0;
+  std::unique_ptr<map::WarehouseMap> map_;
+  std::unique_ptr<OrderStore> store_;
+  std::unique_ptr<Metrics> metrics_;
+  std::unique_ptr<AllocationService> service_;
+  std::unique_ptr<Metrics> routing_metrics_;
+  std::unique_ptr<routing::RoutingService> routing_service_;
+  std::unique_ptr<ListingFleetMonitor> monitor_;
+  std::unique_ptr<ServerRunner> server_;
+  std::unique_ptr<v1::TaskAllocation::Stub> allocation_;
+  std::shared_ptr<routing_v1::Routing::StubInterface> routing_;
+  std::unique_ptr<Dispatcher> dispatcher_;
+};
+
+// F1 at D1 is the nearer to A-01, but its battery asks for the charger.
+TEST_F(DispatcherTest, LowBatteryForkliftGoesToTheChargerAndAChargedOneTakesTheOrder) {
+  Idle("F1", "D1", 0.2);
+  Idle("F2", "D6", 1.0);
+  SubmitOrder("A-01", "dock-1");
+  Round();
+  const std::vector<fleet_v1::DispatchRequest> f1 = SentTo("F1");
+  ASSERT_EQ(f1.size(), 1u);
+  EXPECT_EQ(f1[0].order_id(), "");
+  EXPECT_EQ(LastNode(f1[0]), "CH");
+  EXPECT_EQ(f1[0].route().leg_ends_size(), 1) << "one stop: the charger, no depot after it";
+  EXPECT_EQ(f1[0].route().waypoints(f1[0].route().waypoints_size() - 1).action(),
+            ::forklane::common::v1::ACTION_NONE);
+  const std::vector<fleet_v1::DispatchRequest> f2 = SentTo("F2");
+  ASSERT_EQ(f2.size(), 1u);
+  EXPECT_EQ(f2[0].order_id(), "o-1");
+  const v1::Order order = GetOrder("o-1");
+  EXPECT_EQ(order.state(), v1::ORDER_STATE_IN_PROGRESS);
+  EXPECT_EQ(order.forklift_id(), "F2");
+}
+
+TEST_F(DispatcherTest, ForkliftChargingAtTheChargerGetsNoOrder) {
+  Idle("F1", "CH", 0.5, "D1");  // above charge_below, below charged_above
+  SubmitOrder();
+  Round();
+  EXPECT_THAT(Sent(), IsEmpty());
+  EXPECT_EQ(GetOrder("o-1").state(), v1::ORDER_STATE_QUEUED);
+}
+
+TEST_F(DispatcherTest, ForkliftChargingAtTheChargerIsNotSentHome) {
+  Idle("F1", "CH", 0.5, "D1");
+  Round();
+  EXPECT_THAT(Sent(), IsEmpty());
+  EXPECT_THAT(forklane::testing::ScrapeMetrics(metrics_->port()),
+              HasSubstr("forklane_allocation_depot_returns_total 0\n"));
+}
+
+// Arrived with a low battery: it charges where it is, no second trip.
+TEST_F(DispatcherTest, LowBatteryForkliftAtTheChargerStaysThere) {
+  Idle("F1", "CH", 0.1, "D1");
+  Round();
+  EXPECT_THAT(Sent(), IsEmpty());
+}
+
+TEST_F(DispatcherTest, ForkliftChargedToChargedAboveTakesAnOrder) {
+  Idle("F1", "CH", 0.9, "D1");  // exactly DispatcherConfig's charged_above
+  SubmitOrder();
+  Round();
+  const std::vector<fleet_v1::DispatchRequest> f1 = SentTo("F1");
+  ASSERT_EQ(f1.size(), 1u);
+  EXPECT_EQ(f1[0].order_id(), "o-1");
+  EXPECT_EQ(GetOrder("o-1").forklift_id(), "F1");
+}
+
+TEST_F(DispatcherTest, ChargedForkliftWithoutAnOrderGoesHome) {
+  Idle("F1", "CH", 0.95, "D1");
+  Round();
+  const std::vector<fleet_v1::DispatchRequest> f1 = SentTo("F1");
+  ASSERT_EQ(f1.size(), 1u);
+  EXPECT_EQ(f1[0].order_id(), "");
+  EXPECT_EQ(LastNode(f1[0]), "D1");
+}
+
+// CH is taken by F1: F2, low, gets no order and no trip while it waits at home.
+TEST_F(DispatcherTest, LowBatteryForkliftWaitsAtHomeWhileTheChargerIsTaken) {
+  Idle("F1", "CH", 0.5, "D1");
+  Idle("F2", "D2", 0.1);
+  SubmitOrder();
+  Round();
+  EXPECT_THAT(Sent(), IsEmpty());
+  EXPECT_EQ(GetOrder("o-1").state(), v1::ORDER_STATE_QUEUED);
+}
+
+TEST_F(DispatcherTest, LowBatteryForkliftAwayFromHomeGoesHomeWhileTheChargerIsTaken) {
+  Idle("F1", "CH", 0.5, "D1");
+  Idle("F2", "W-06", 0.1, "D2");
+  Round();
+  const std::vector<fleet_v1::DispatchRequest> f2 = SentTo("F2");
+  ASSERT_EQ(f2.size(), 1u);
+  EXPECT_EQ(LastNode(f2[0]), "D2");
+}
+
+TEST_F(DispatcherTest, ChargerTripsAreCounted) {
+  Idle("F1", "D1", 0.1);
+  Idle("F2", "D2", 1.0);
+  Round();
+  ASSERT_EQ(SentTo("F1").size(), 1u);
+  const std::string text = forklane::testing::ScrapeMetrics(metrics_->port());
+  EXPECT_THAT(text, HasSubstr("forklane_allocation_charger_trips_total 1\n"));
+  EXPECT_THAT(text, HasSubstr("forklane_allocation_depot_returns_total 0\n"));
+}
+
+// F1 (at n1) takes C1, the nearest; C1 is then the nearer for F2 (at n2) too,
+// but taken: F2 goes to C2.
+TEST_F(DispatcherTest, SecondLowBatteryForkliftGoesToTheNextFreeCharger) {
+  Stop();
+  absl::StatusOr<map::WarehouseMap> m = map::ParseMapJson(kTwoChargers, "two-chargers.json");
+  ASSERT_TRUE(m.ok()) << m.status();
+  Start(std::move(*m));
+  Idle("F1", "n1", 0.1);
+  Idle("F2", "n2", 0.1);
+  Round();
+  const std::vector<fleet_v1::DispatchRequest> f1 = SentTo("F1"), f2 = SentTo("F2");
+  ASSERT_EQ(f1.size(), 1u);
+  ASSERT_EQ(f2.size(), 1u);
+  EXPECT_EQ(LastNode(f1[0]), "C1");
+  EXPECT_EQ(LastNode(f2[0]), "C2");
+}
+
+// A forklift already on its way to C1 (sent in an earlier round) keeps it.
+TEST_F(DispatcherTest, ChargerAnotherForkliftDrivesToIsSkipped) {
+  Stop();
+  absl::StatusOr<map::WarehouseMap> m = map::ParseMapJson(kTwoChargers, "two-chargers.json");
+  ASSERT_TRUE(m.ok()) << m.status();
+  Start(std::move(*m));
+  fleet_v1::ForkliftStatus* driving = fleet_.add_forklifts();
+  driving->set_forklift_id("F1");
+  driving->set_state(fleet_v1::FORKLIFT_STATE_MOVING);
+  driving->set_last_node("n2");
+  driving->mutable_route()->add_waypoints()->set_node("n1");
+  driving->mutable_route()->add_waypoints()->set_node("C1");
+  Idle("F2", "n1", 0.1);
+  Round();
+  const std::vector<fleet_v1::DispatchRequest> f2 = SentTo("F2");
+  ASSERT_EQ(f2.size(), 1u);
+  EXPECT_EQ(LastNode(f2[0]), "C2");
+}
+
+// The binary refuses battery levels outside 0 <= --charge_below <
+// --charged_above <= 1, naming the flag.
+TEST(AllocationBinaryTest, RefusesBadBatteryLevels) {
+  struct Case {
+    std::string flags;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {"--charge_below=-0.1", "--charge_below must be in [0, 1), got -0.1"},
+      {"--charge_below=1 --charged_above=1", "--charge_below must be in [0, 1), got 1"},
+      {"--charged_above=1.5", "--charged_above must be in (0, 1], got 1.5"},
+      {"--charged_above=0", "--charged_above must be in (0, 1], got 0"},
+      {"--charge_below=0.5 --charged_above=0.5", "--charge_below (0.5) must be below --charged_above (0.5)"},
+      {"--charge_below=0.8 --charged_above=0.6", "--charge_below (0.8) must be below --charged_above (0.6)"},
+  };
+  const std::string map = std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json";
+  for (const Case& c : cases) {
+    const forklane::testing::CommandResult run = forklane::testing::RunCommand(absl::StrCat(
+        FL_ALLOCATION_BINARY, " --map ", map, " --db :memory: --listen 127.0.0.1:0 --metrics_listen 127.0.0.1:0 ",
+        c.flags));
+    EXPECT_EQ(run.exit_code, 1) << c.flags;
+    EXPECT_THAT(run.output, HasSubstr(c.message)) << c.flags;
+  }
+}
+
+}  // namespace
+}  // namespace forklane::services::allocation
