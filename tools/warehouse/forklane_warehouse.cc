@@ -177,6 +177,10 @@ class Launcher {
   std::optional<int> StartForklifts();
   std::optional<int> SubmitOrders();
   std::optional<int> FollowProgress();
+  // Waits until every forklift is parked (idle or out of service): only then
+  // is an open last visit of the trajectories a forklift standing there,
+  // not one whose departure is not reported yet.
+  std::optional<int> WaitForParkedFleet();
   int Summarize();
   int HoldUntilStopped();
 
@@ -536,6 +540,22 @@ std::optional<int> Launcher::FollowProgress() {
   return std::nullopt;
 }
 
+std::optional<int> Launcher::WaitForParkedFleet() {
+  const absl::Time give_up = std::min(give_up_, absl::Now() + absl::Seconds(60));
+  while (absl::Now() < give_up) {
+    absl::StatusOr<forklane::gateway::v1::Fleet> fleet = gateway_->GetFleet();
+    if (fleet.ok()) {
+      const bool parked = std::all_of(fleet->forklifts().begin(), fleet->forklifts().end(), [](const auto& f) {
+        return f.state() == fleet_v1::FORKLIFT_STATE_IDLE || f.state() == fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE;
+      });
+      if (parked) return std::nullopt;
+    }
+    if (std::optional<int> stop = Pause(kPollPeriod, 2, " before every forklift was parked")) return stop;
+  }
+  Complain("the forklifts are not all parked yet: moving forklifts' last visits are checked as they stand");
+  return std::nullopt;
+}
+
 int Launcher::Summarize() {
   wh::RunSummary summary;
   summary.forklifts = static_cast<int>(scenario_.forklifts.size());
@@ -648,6 +668,7 @@ int Launcher::Run() {
   if (std::optional<int> stop = StartForklifts()) return *stop;
   if (std::optional<int> stop = SubmitOrders()) return *stop;
   if (std::optional<int> stop = FollowProgress()) return *stop;
+  if (std::optional<int> stop = WaitForParkedFleet()) return *stop;
   const int status = Summarize();
   if (absl::GetFlag(FLAGS_exit_when_done)) {
     children_.StopAll();

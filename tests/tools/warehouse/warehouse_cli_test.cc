@@ -11,10 +11,12 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/match.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_replace.h"
 #include "absl/time/clock.h"
@@ -188,12 +190,24 @@ TEST_F(WarehouseCliTest, ChildrenDieWithTheLauncher) {
        "--http_port", absl::StrCat(::forklane::testing::FreePort()), "--grpc_port",
        absl::StrCat(::forklane::testing::FreePort()), "--startup_timeout", "60"});
   ASSERT_TRUE(launcher.started());
+  // The four services, each counted once: a fake service's shell may show
+  // twice for a moment while it forks its `sleep`.
+  const auto services_up = [](const std::vector<std::string>& processes) {
+    std::set<std::string> names;
+    for (const std::string& p : processes) {
+      for (const char* name : {"forklane-routing ", "forklane-allocation ", "forklane-fleet-monitor ",
+                               "forklane-gateway "}) {
+        if (absl::StrContains(p, name)) names.insert(name);
+      }
+    }
+    return names.size();
+  };
   std::vector<std::string> children;
-  for (int i = 0; i < 500 && children.size() < 4; ++i) {
+  for (int i = 0; i < 500 && services_up(children) < 4; ++i) {
     absl::SleepFor(absl::Milliseconds(10));
     children = ProcessesMentioning(bin.marker());
   }
-  ASSERT_EQ(children.size(), 4u) << absl::StrJoin(children, "\n");
+  ASSERT_EQ(services_up(children), 4u) << absl::StrJoin(children, "\n");
   launcher.Stop(SIGKILL);  // no chance to clean up: PR_SET_PDEATHSIG must do it
   for (int i = 0; i < 500 && !children.empty(); ++i) {
     absl::SleepFor(absl::Milliseconds(10));
