@@ -13,9 +13,26 @@ namespace fleet_v1 = ::forklane::fleet::v1;
 
 }  // namespace
 
+absl::StatusOr<std::unique_ptr<ForkliftAgent>> ForkliftAgent::Create(const map::WarehouseMap& map,
+                                                                     const fleet::Clock& clock, AgentConfig config,
+                                                                     Metrics* metrics) {
+  absl::StatusOr<std::unique_ptr<ForkliftBody>> body =
+      MakeBody(config.motion, map, map::MotionModel{}, config.start, config.heading_deg, config.seed, clock.Now());
+  if (!body.ok()) return body.status();
+  std::unique_ptr<ForkliftAgent> agent(new ForkliftAgent(map, clock, std::move(config), *std::move(body), metrics));
+  if (!agent->config_.trace_path.empty()) {
+    agent->trace_.reset(std::fopen(agent->config_.trace_path.c_str(), "w"));
+    if (agent->trace_ == nullptr) {
+      return absl::NotFoundError(absl::StrCat("--trace_file: cannot write '", agent->config_.trace_path, "'"));
+    }
+    std::fputs(sim::TraceCsvHeader().c_str(), agent->trace_.get());
+  }
+  return agent;
+}
+
 ForkliftAgent::ForkliftAgent(const map::WarehouseMap& map, const fleet::Clock& clock, AgentConfig config,
-                             Metrics* metrics)
-    : map_(map), clock_(clock), config_(std::move(config)), follower_(map, config_.start, config_.heading_deg) {
+                             std::unique_ptr<ForkliftBody> body, Metrics* metrics)
+    : map_(map), clock_(clock), config_(std::move(config)), body_(std::move(body)) {
   if (metrics == nullptr) return;
   prometheus::Registry& r = metrics->registry();
   connected_ = &prometheus::BuildGauge()
@@ -44,6 +61,25 @@ ForkliftAgent::ForkliftAgent(const map::WarehouseMap& map, const fleet::Clock& c
                      .Register(r);
   arrivals_ = &events.Add({{"event", "arrived"}});
   departures_ = &events.Add({{"event", "departed"}});
+  problems_ = &prometheus::BuildCounter()
+                   .Name("forklane_forklift_problems_total")
+                   .Help("Problems its local navigation reported (Table II), by kind.")
+                   .Register(r);
+  for (auto p : {fleet_v1::PROBLEM_EXCEEDED_TIME, fleet_v1::PROBLEM_BLOCKED_ARC, fleet_v1::PROBLEM_OBSTACLE,
+                 fleet_v1::PROBLEM_FAULT}) {
+    problems_->Add({{"problem", fleet_v1::Problem_Name(p)}});
+  }
+  faults_ = &prometheus::BuildCounter()
+                 .Name("forklane_forklift_faults_total")
+                 .Help("Faults of the simulated world received from the fleet monitor.")
+                 .Register(r)
+                 .Add({});
+  battery_ = &prometheus::BuildGauge()
+                  .Name("forklane_forklift_battery")
+                  .Help("Battery level, 0..1.")
+                  .Register(r)
+                  .Add({});
+  battery_->Set(1.0);
 }
 
 void ForkliftAgent::Stop() {
@@ -57,6 +93,13 @@ void ForkliftAgent::Run() {
   while (!stopping_) {
     Session();
     if (stopping_) break;
+    {
+      absl::MutexLock lock(&mu_);
+      if (death_reported_) {
+        spdlog::warn("forklift={} is dead: no more reconnections", config_.id);
+        return;
+      }
+    }
     std::this_thread::sleep_for(absl::ToChronoNanoseconds(backoff));
     backoff = std::min(backoff * 2, absl::Seconds(2));
   }
@@ -80,15 +123,14 @@ void ForkliftAgent::Session() {
   fleet_v1::ForkliftMessage hello;
   {
     absl::MutexLock lock(&mu_);
-    const sim::FollowState s = follower_.At(clock_.Now());
+    body_->Advance(clock_.Now());
+    const sim::Pose pose = body_->pose();
     hello.mutable_hello()->set_forklift_id(config_.id);
-    const int step = s.reached_step;
-    hello.mutable_hello()->set_node(step >= 0 ? map_.node(follower_.route().steps[static_cast<size_t>(step)].node).id
-                                              : map_.node(config_.start).id);
-    hello.mutable_hello()->mutable_pose()->set_x(s.pose.x);
-    hello.mutable_hello()->mutable_pose()->set_y(s.pose.y);
-    hello.mutable_hello()->mutable_pose()->set_heading_deg(s.pose.heading_deg);
-    hello.mutable_hello()->set_battery(1.0);
+    hello.mutable_hello()->set_node(map_.node(body_->node()).id);
+    hello.mutable_hello()->mutable_pose()->set_x(pose.x);
+    hello.mutable_hello()->mutable_pose()->set_y(pose.y);
+    hello.mutable_hello()->mutable_pose()->set_heading_deg(pose.heading_deg);
+    hello.mutable_hello()->set_battery(body_->battery());
   }
   if (!stream->Write(hello)) {
     (void)stream->Finish();
@@ -104,57 +146,20 @@ void ForkliftAgent::Session() {
   std::atomic<bool> open{true};
   std::thread reader([&] {
     fleet_v1::MonitorMessage message;
-    while (stream->Read(&message)) {
-      absl::MutexLock lock(&mu_);
-      if (message.has_route()) {
-        absl::StatusOr<routing::Route> route = RouteFromProto(map_, message.route());
-        if (!route.ok()) {
-          spdlog::warn("bad route forklift={} error=\"{}\"", config_.id, std::string(route.status().message()));
-          continue;
-        }
-        follower_.SetRoute(*route, clock_.Now());
-        if (routes_ != nullptr) routes_->Increment();
-        reported_step_ = -1;
-        done_reported_ = false;
-        spdlog::info("route forklift={} waypoints={}", config_.id, route->steps.size());
-      } else if (message.has_stop()) {
-        follower_.SetRoute(routing::Route{}, clock_.Now());
-        done_reported_ = true;
-      }
-    }
+    while (stream->Read(&message)) OnMessage(message);
     open = false;
   });
   while (open && !stopping_) {
     fleet_v1::ForkliftMessage m;
+    bool last = false;
     {
       absl::MutexLock lock(&mu_);
-      const Ticks now = clock_.Now();
-      const sim::FollowState s = follower_.At(now);
-      fleet_v1::Progress* p = m.mutable_progress();
-      p->set_time_s(TicksToSeconds(now));
-      p->mutable_pose()->set_x(s.pose.x);
-      p->mutable_pose()->set_y(s.pose.y);
-      p->mutable_pose()->set_heading_deg(s.pose.heading_deg);
-      p->set_problem(fleet_v1::PROBLEM_NONE);
-      p->set_battery(1.0);
-      for (const sim::NodeEvent& e : follower_.TakeEvents(now)) {
-        fleet_v1::NodeEvent* out = p->add_node_events();
-        out->set_node(map_.node(e.node).id);
-        out->set_departed(e.departed);
-        out->set_time_s(TicksToSeconds(e.time));
-        if (arrivals_ != nullptr) (e.departed ? departures_ : arrivals_)->Increment();
-      }
-      if (s.reached_step > reported_step_) {
-        reported_step_ = s.reached_step;
-        p->set_reached_node(map_.node(follower_.route().steps[static_cast<size_t>(s.reached_step)].node).id);
-      }
-      if (s.done && !done_reported_) {
-        done_reported_ = true;
-        p->set_route_done(true);
-      }
+      m = Report();
+      last = death_reported_;
     }
     if (!stream->Write(m)) break;
     if (reports_ != nullptr) reports_->Increment();
+    if (last) break;  // dead: the rest is silence
     std::this_thread::sleep_for(absl::ToChronoNanoseconds(config_.report_period));
   }
   stream->WritesDone();
@@ -168,6 +173,91 @@ void ForkliftAgent::Session() {
   absl::MutexLock lock(&mu_);
   context_ = nullptr;
   spdlog::info("disconnected forklift={}", config_.id);
+}
+
+void ForkliftAgent::OnMessage(const fleet_v1::MonitorMessage& message) {
+  absl::MutexLock lock(&mu_);
+  const Ticks now = clock_.Now();
+  if (message.has_route()) {
+    absl::StatusOr<routing::Route> route = RouteFromProto(map_, message.route());
+    if (!route.ok()) {
+      spdlog::warn("bad route forklift={} error=\"{}\"", config_.id, std::string(route.status().message()));
+      return;
+    }
+    body_->SetRoute(*route, now);
+    if (routes_ != nullptr) routes_->Increment();
+    reported_step_ = -1;
+    done_reported_ = false;
+    spdlog::info("route forklift={} waypoints={}", config_.id, route->steps.size());
+  } else if (message.has_stop()) {
+    body_->SetRoute(routing::Route{}, now);
+    done_reported_ = true;
+  } else if (message.has_fault()) {
+    if (faults_ != nullptr) faults_->Increment();
+    const absl::Status s = body_->ApplyFault(message.fault(), config_.id, now);
+    if (s.ok()) {
+      spdlog::warn("fault forklift={} fault={} kind={}", config_.id, message.fault().id(),
+                   fleet_v1::FaultKind_Name(message.fault().kind()));
+    } else {
+      spdlog::error("fault not applied forklift={} fault={} error=\"{}\"", config_.id, message.fault().id(),
+                    std::string(s.message()));
+    }
+  } else if (message.has_fault_cleared()) {
+    body_->ClearFault(message.fault_cleared(), now);
+    spdlog::info("fault cleared forklift={} fault={}", config_.id, message.fault_cleared());
+  }
+}
+
+fleet_v1::ForkliftMessage ForkliftAgent::Report() {
+  const Ticks now = clock_.Now();
+  body_->Advance(now);
+  if (trace_ != nullptr) {
+    for (const sim::TraceSample& sample : body_->TakeTrace()) std::fputs(sim::TraceCsvLine(sample).c_str(), trace_.get());
+    std::fflush(trace_.get());
+  }
+  fleet_v1::ForkliftMessage m;
+  const sim::Pose pose = body_->pose();
+  fleet_v1::Progress* p = m.mutable_progress();
+  p->set_time_s(TicksToSeconds(now));
+  p->mutable_pose()->set_x(pose.x);
+  p->mutable_pose()->set_y(pose.y);
+  p->mutable_pose()->set_heading_deg(pose.heading_deg);
+  p->set_problem(fleet_v1::PROBLEM_NONE);
+  p->set_battery(body_->battery());
+  if (battery_ != nullptr) battery_->Set(body_->battery());
+  for (const sim::NodeEvent& e : body_->TakeEvents()) {
+    fleet_v1::NodeEvent* out = p->add_node_events();
+    out->set_node(map_.node(e.node).id);
+    out->set_departed(e.departed);
+    out->set_time_s(TicksToSeconds(e.time));
+    if (arrivals_ != nullptr) (e.departed ? departures_ : arrivals_)->Increment();
+  }
+  const int step = body_->reached_step();
+  if (step > reported_step_ && static_cast<size_t>(step) < body_->route().steps.size()) {
+    reported_step_ = step;
+    p->set_reached_node(map_.node(body_->route().steps[static_cast<size_t>(step)].node).id);
+  }
+  if (body_->route_done() && !done_reported_) {
+    done_reported_ = true;
+    p->set_route_done(true);
+  }
+  std::optional<BodyProblem> problem = body_->TakeProblem();
+  if (body_->dead_and_still() && !death_reported_) {
+    death_reported_ = true;
+    problem = BodyProblem{fleet_v1::PROBLEM_FAULT};
+    spdlog::error("forklift={} is dead at x={:.2f} y={:.2f}", config_.id, pose.x, pose.y);
+  }
+  if (problem) {
+    p->set_problem(problem->problem);
+    if (problem->problem == fleet_v1::PROBLEM_BLOCKED_ARC) {
+      p->mutable_blocked_arc()->set_from(map_.node(problem->arc_from).id);
+      p->mutable_blocked_arc()->set_to(map_.node(problem->arc_to).id);
+    }
+    if (problems_ != nullptr) problems_->Add({{"problem", fleet_v1::Problem_Name(problem->problem)}}).Increment();
+    spdlog::warn("problem forklift={} problem={} x={:.2f} y={:.2f}", config_.id,
+                 fleet_v1::Problem_Name(problem->problem), pose.x, pose.y);
+  }
+  return m;
 }
 
 }  // namespace forklane::services::forklift_sim

@@ -1,6 +1,10 @@
-// forklane-forklift: one simulated forklift (first version: it follows its
-// routes exactly at the planned times). Connects to the fleet monitor, reports
-// progress, and stops cleanly on SIGTERM/SIGINT.
+// forklane-forklift: one simulated forklift. By default an ideal one: it
+// follows its routes exactly at the planned times. With --motion physical it
+// runs the on-board stack (docs/vehicle.md: kinematics, odometry and
+// reflectors into an EKF, the local planner), senses obstacles and takes
+// injected faults. Connects to the
+// fleet monitor, reports progress, and stops cleanly on SIGTERM/SIGINT.
+#include <functional>
 #include <iostream>
 #include <string>
 #include <thread>
@@ -27,6 +31,12 @@ ABSL_FLAG(std::string, metrics_listen, "",
           "Prometheus /metrics listen address, host:port (empty: none; several forklifts on one host need "
           "distinct ports)");
 ABSL_FLAG(double, report_hz, 10.0, "Progress reports per wall-clock second");
+ABSL_FLAG(std::string, motion, "ideal",
+          "ideal: exactly on the planned times, senses nothing; physical: the on-board stack (docs/vehicle.md), "
+          "which senses obstacles and takes injected faults");
+ABSL_FLAG(uint64_t, seed, 0, "Seed of its odometry and sensor noise (0: derived from --id)");
+ABSL_FLAG(std::string, trace_file, "",
+          "Appends its true pose at every simulated step to this CSV file (time_s,x,y,theta); physical only");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
 namespace {
@@ -63,6 +73,17 @@ int main(int argc, char** argv) {
       svc::MakeWarehouseClock(absl::GetFlag(FLAGS_time_scale), absl::GetFlag(FLAGS_clock_epoch));
   if (!clock.ok()) return Fail(clock.status());
   svc::forklift_sim::AgentConfig config;
+  const std::string motion = absl::GetFlag(FLAGS_motion);
+  if (motion == "physical") {
+    config.motion = svc::forklift_sim::MotionKind::kPhysical;
+  } else if (motion == "ideal") {
+    config.motion = svc::forklift_sim::MotionKind::kIdeal;
+  } else {
+    return Fail(absl::InvalidArgumentError(absl::StrCat("--motion must be physical or ideal, got '", motion, "'")));
+  }
+  config.seed = absl::GetFlag(FLAGS_seed) != 0 ? absl::GetFlag(FLAGS_seed)
+                                               : std::hash<std::string>{}(absl::GetFlag(FLAGS_id)) | 1;
+  config.trace_path = absl::GetFlag(FLAGS_trace_file);
   config.id = absl::GetFlag(FLAGS_id);
   config.fleet_address = absl::GetFlag(FLAGS_fleet);
   config.start = *node;
@@ -72,11 +93,13 @@ int main(int argc, char** argv) {
   if (!absl::GetFlag(FLAGS_metrics_listen).empty()) {
     if (absl::Status s = metrics.Expose(absl::GetFlag(FLAGS_metrics_listen)); !s.ok()) return Fail(s);
   }
-  svc::forklift_sim::ForkliftAgent agent(*warehouse, *clock, config, &metrics);
-  std::thread run([&agent] { agent.Run(); });
+  absl::StatusOr<std::unique_ptr<svc::forklift_sim::ForkliftAgent>> agent =
+      svc::forklift_sim::ForkliftAgent::Create(*warehouse, *clock, config, &metrics);
+  if (!agent.ok()) return Fail(agent.status());
+  std::thread run([&agent] { (*agent)->Run(); });
   const int signal = svc::WaitForTerminationSignal();
   spdlog::info("stopping signal={}", signal);
-  agent.Stop();
+  (*agent)->Stop();
   run.join();
   return 0;
 }

@@ -23,6 +23,7 @@
 #include "services/common/warehouse_clock.h"
 #include "services/fleet_monitor/fleet_monitor_service.h"
 #include "services/routing/routing_service.h"
+#include "sim/vehicle/trace.h"
 #include "tests/testing/process.h"
 
 namespace forklane::services {
@@ -72,12 +73,13 @@ class ForkliftSimTest : public ::testing::Test {
     if (routing_server_) routing_server_->Shutdown(absl::Seconds(1));
   }
 
-  void StartForklift(const std::string& id, const std::string& node) {
+  void StartForklift(const std::string& id, const std::string& node, const std::vector<std::string>& extra = {}) {
     std::vector<std::string> args = {FL_FORKLIFT_BINARY, "--id", id, "--node", node, "--map",
                                      std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json",
                                      "--fleet", fleet_server_->target(), "--time_scale", absl::StrCat(kScale),
                                      "--clock_epoch", absl::StrFormat("%.6f", epoch_), "--report_hz", "20",
                                      "--log_level", "warn"};
+    args.insert(args.end(), extra.begin(), extra.end());
     forklift_ = std::make_unique<forklane::testing::ChildProcess>(args);
     ASSERT_TRUE(forklift_->started());
   }
@@ -136,6 +138,92 @@ TEST_F(ForkliftSimTest, FollowsADispatchedMissionToTheEndOnTime) {
   EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_reroutes_total 0"));
   EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_alerts_total 0"));
   const int status = StopForklift(SIGTERM);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+}
+
+// The closed loop with the physical forklift (docs/vehicle.md, docs/faults.md):
+// it senses a blocked arc on its route before it drives it, reports it, and
+// routing replans it around; the mission still ends.
+TEST_F(ForkliftSimTest, PhysicalForkliftReportsABlockedArcAndIsReroutedAroundIt) {
+  const std::string trace = ::testing::TempDir() + "/F1-trace.csv";
+  StartForklift("F1", "D1", {"--motion", "physical", "--trace_file", trace});
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  routing_v1::PlanMissionRequest req;
+  req.set_forklift_id("F1");
+  req.set_mode(routing_v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS);
+  req.set_start_time_s(TicksToSeconds(clock_->Now()) + 2.0);
+  req.add_stops()->set_station("B-04");
+  req.add_stops()->set_station("depot-1");
+  routing_v1::PlanMissionResponse plan;
+  ASSERT_TRUE(routing_->PlanMission(Ctx().get(), req, &plan).ok());
+  ASSERT_EQ(plan.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE) << plan.reason();
+  ASSERT_GT(plan.route().waypoints_size(), 5);
+  // Block the arc it will drive third, before it gets there.
+  fleet_v1::Fault block;
+  block.set_kind(fleet_v1::FAULT_KIND_BLOCK_ARC);
+  block.mutable_arc()->set_from(plan.route().waypoints(2).node());
+  block.mutable_arc()->set_to(plan.route().waypoints(3).node());
+  fleet_v1::Fault injected;
+  ASSERT_TRUE(fleet_->InjectFault(Ctx().get(), block, &injected).ok());
+  fleet_v1::DispatchRequest dispatch;
+  *dispatch.mutable_route() = plan.route();
+  fleet_v1::DispatchResponse dispatched;
+  ASSERT_TRUE(fleet_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_MOVING, absl::Seconds(5)));
+  const double mission_s = plan.route().waypoints(plan.route().waypoints_size() - 1).arrive_s() - req.start_time_s();
+  EXPECT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(2 * mission_s / kScale + 10)))
+      << "the mission did not finish";
+  std::string metrics = prometheus::TextSerializer().Serialize(fleet_metrics_->registry().Collect());
+  EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_reroutes_total 1"));
+  EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_closed_arcs 1"));
+  EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_alerts_total 0"));
+  // The executed trajectory never used the blocked arc.
+  fleet_v1::GetTrajectoriesResponse trajectories;
+  ASSERT_TRUE(fleet_->GetTrajectories(Ctx().get(), fleet_v1::GetTrajectoriesRequest(), &trajectories).ok());
+  ASSERT_EQ(trajectories.trajectories_size(), 1);
+  const auto& visits = trajectories.trajectories(0).visits();
+  for (int i = 0; i + 1 < visits.size(); ++i) {
+    const bool on_blocked = (visits[i].node() == block.arc().from() && visits[i + 1].node() == block.arc().to()) ||
+                            (visits[i].node() == block.arc().to() && visits[i + 1].node() == block.arc().from());
+    EXPECT_FALSE(on_blocked) << "drove " << visits[i].node() << " -> " << visits[i + 1].node();
+  }
+  ASSERT_GT(visits.size(), 0);
+  EXPECT_EQ(visits[visits.size() - 1].node(), "D1");
+  // The operator clears the blockage: the arc is open to routing again.
+  fleet_v1::ClearFaultRequest clear;
+  clear.set_id(injected.id());
+  fleet_v1::Fault cleared;
+  ASSERT_TRUE(fleet_->ClearFault(Ctx().get(), clear, &cleared).ok());
+  metrics = prometheus::TextSerializer().Serialize(fleet_metrics_->registry().Collect());
+  EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_closed_arcs 0"));
+  const int status = StopForklift(SIGTERM);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  absl::StatusOr<std::vector<sim::TraceSample>> samples = sim::ReadTraceCsv(trace);
+  ASSERT_TRUE(samples.ok()) << samples.status();
+  EXPECT_GT(samples->size(), 100u);  // its true pose, every control step
+}
+
+// A killed physical forklift stops, reports its fault once and goes silent;
+// the monitor takes it out of service and leaves its wreck where it stopped.
+TEST_F(ForkliftSimTest, KilledPhysicalForkliftLeavesAWreck) {
+  StartForklift("F1", "D1", {"--motion", "physical"});
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  fleet_v1::Fault kill;
+  kill.set_kind(fleet_v1::FAULT_KIND_KILL_FORKLIFT);
+  kill.set_forklift_id("F1");
+  fleet_v1::Fault injected;
+  ASSERT_TRUE(fleet_->InjectFault(Ctx().get(), kill, &injected).ok());
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE, absl::Seconds(10)));
+  fleet_v1::ListFaultsResponse faults;
+  ASSERT_TRUE(fleet_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok());
+  ASSERT_EQ(faults.faults_size(), 1);
+  EXPECT_EQ(faults.faults(0).id(), injected.id());
+  ASSERT_TRUE(faults.faults(0).has_position());  // the wreck, at its depot
+  EXPECT_NEAR(faults.faults(0).position().x(), map_->node(*map_->FindNode("D1")).x, 0.2);
+  EXPECT_NEAR(faults.faults(0).position().y(), map_->node(*map_->FindNode("D1")).y, 0.2);
+  const std::string metrics = prometheus::TextSerializer().Serialize(fleet_metrics_->registry().Collect());
+  EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_alerts_total 1"));
+  const int status = StopForklift(SIGTERM);  // dead but its process still answers a stop
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
 }
 
