@@ -15,7 +15,7 @@ add_library(fl_warehouse STATIC
   scenario.cc
 )
 target_link_libraries(fl_warehouse
-  PUBLIC fl_plan fl_check fl_map fl_proto absl::status absl::statusor absl::strings absl::time
+  PUBLIC fl_plan fl_check fl_map fl_proto fl_sim_vehicle absl::status absl::statusor absl::strings absl::time
   PRIVATE fl_common fl_warnings PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 
 add_executable(forklane-warehouse forklane_warehouse.cc)

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "core/common/time.h"
+#include "sim/vehicle/vehicle.h"
 
 namespace forklane::warehouse {
 namespace {
@@ -78,6 +79,25 @@ int CountManeuvers(const map::WarehouseMap& map, const plan::Plan& plan) {
     }
   }
   return turns;
+}
+
+map::MotionModel ExecutedCheckMotion(const map::MotionModel& plan_motion, bool physical) {
+  map::MotionModel motion = plan_motion;
+  if (!physical) return motion;
+  motion.max_speed_mps = std::max(plan_motion.max_speed_mps, sim::kVehicleMaxSpeedMps);
+  motion.turn_rate_dps = std::max(plan_motion.turn_rate_dps, sim::kVehicleMaxTurnRateDps);
+  motion.safety_margin_seconds = plan_motion.safety_margin_seconds / 2;
+  return motion;
+}
+
+absl::StatusOr<sim::BodyDistance> MinGapOfTraces(const std::vector<std::string>& paths, Ticks until) {
+  std::vector<std::vector<sim::TraceSample>> traces;
+  for (const std::string& path : paths) {
+    absl::StatusOr<std::vector<sim::TraceSample>> trace = sim::ReadTraceCsv(path);
+    if (!trace.ok()) return trace.status();
+    traces.push_back(*std::move(trace));
+  }
+  return sim::MinBodyDistance(traces, sim::Footprint{}, 50, until);
 }
 
 check::CheckReport CheckExecutedPlan(const map::WarehouseMap& map,

@@ -28,12 +28,16 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
 
 #include "core/check/conflict_checker.h"
 #include "core/map/motion_model.h"
 #include "core/map/warehouse_map.h"
 #include "core/plan/plan.h"
 #include "forklane/fleet/v1/fleet_monitor_service.pb.h"
+#include "sim/vehicle/trace.h"
 
 namespace forklane::warehouse {
 
@@ -55,6 +59,20 @@ ExecutedPlan PlanFromTrajectories(const fleet::v1::GetTrajectoriesResponse& resp
 // when one is given; the count the planner and the checker make, less the
 // turns to station headings, which executed visits do not record.
 int CountManeuvers(const map::WarehouseMap& map, const plan::Plan& plan);
+
+// The motion model to check executed trajectories against. Ideal forklifts
+// keep the plan exactly: the plan's own model and safety margin. Physical
+// ones (sim/vehicle) may drive up to their physical limits (25 % above the
+// plan's, docs/vehicle.md) and arrive a fraction of a second off the plan,
+// so they are held to those limits and to half the plan's margin: the other
+// half is the slack the margin exists for.
+map::MotionModel ExecutedCheckMotion(const map::MotionModel& plan_motion, bool physical);
+
+// The least distance between two forklift bodies (2.0 x 1.2 m) over the
+// true-pose traces at `paths` (sim/vehicle/trace.h), sampled every 50 ms up
+// to `until`; a trace that ends holds its last pose (a dead forklift stays
+// where it stopped). Errors name the file that could not be read.
+absl::StatusOr<sim::BodyDistance> MinGapOfTraces(const std::vector<std::string>& paths, Ticks until);
 
 // core/check's CheckPlan of the executed plan (removed forklifts hold their
 // last node until removed_at, see above).

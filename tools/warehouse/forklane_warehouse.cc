@@ -70,17 +70,25 @@ ABSL_FLAG(bool, exit_when_done, false,
 ABSL_FLAG(double, timeout, 600.0, "Wall seconds the orders may take, from the first submission");
 ABSL_FLAG(double, startup_timeout, 30.0, "Wall seconds each process may take to start serving");
 ABSL_FLAG(std::string, log_level, "info", "Log level of every process (trace ... off)");
+ABSL_FLAG(double, margin, 1.0, "Routing's safety margin after each node and arc hold, s");
+ABSL_FLAG(std::string, motion, "ideal",
+          "The forklifts' motion: ideal (exactly on plan) or physical (the on-board stack, docs/vehicle.md; "
+          "their true traces give the closest distance between two bodies)");
 
 namespace {
 
 // The motion model the executed run is checked with: the services' defaults
 // (1 m/s, 5 deg/s, 20 s load and unload) and forklane-routing's default
 // safety margin of 1 s, which every plan keeps.
-forklane::map::MotionModel CheckMotion() {
+// Routing's motion model (the services' defaults, and --margin), held
+// to what the forklifts' motion allows (executed_plan.h).
+forklane::map::MotionModel CheckMotion(bool physical) {
   forklane::map::MotionModel motion;
-  motion.safety_margin_seconds = 1.0;
-  return motion;
+  motion.safety_margin_seconds = absl::GetFlag(FLAGS_margin);
+  return forklane::warehouse::ExecutedCheckMotion(motion, physical);
 }
+
+bool Physical() { return absl::GetFlag(FLAGS_motion) == "physical"; }
 
 namespace wh = forklane::warehouse;
 namespace fleet_v1 = forklane::fleet::v1;
@@ -192,6 +200,8 @@ class Launcher {
   std::optional<double> ScrapeMetric(const Service& service, absl::string_view name) const;
   std::vector<std::string> CommonArgs() const;
   std::string LogPath(absl::string_view name) const;
+  // The true-pose trace of a physical forklift (sim/vehicle/trace.h).
+  std::string TracePath(absl::string_view id) const;
 
   // Flags and inputs.
   std::string map_path_;
@@ -214,6 +224,7 @@ class Launcher {
 
   // The run.
   absl::Time give_up_;  // the --timeout, from the first submission
+  std::vector<std::string> trace_paths_;  // of the physical forklifts
   int submitted_ = 0;
   bool timed_out_ = false;
   std::vector<forklane::gateway::v1::Order> orders_;  // as last polled
@@ -221,6 +232,10 @@ class Launcher {
 
 std::string Launcher::LogPath(absl::string_view name) const {
   return (out_dir_ / "logs" / absl::StrCat(name, ".log")).string();
+}
+
+std::string Launcher::TracePath(absl::string_view id) const {
+  return (out_dir_ / "traces" / absl::StrCat(id, ".csv")).string();
 }
 
 double Launcher::WarehouseNow() const {
@@ -278,6 +293,12 @@ std::optional<int> Launcher::Setup() {
   if (http_port_ == grpc_port_) {
     return SetupError(absl::StrCat("--http_port and --grpc_port are both ", http_port_));
   }
+  if (!(absl::GetFlag(FLAGS_margin) >= 0.0) || !std::isfinite(absl::GetFlag(FLAGS_margin))) {
+    return SetupError(absl::StrCat("--margin must be a finite number >= 0, got ", absl::GetFlag(FLAGS_margin)));
+  }
+  if (absl::GetFlag(FLAGS_motion) != "physical" && absl::GetFlag(FLAGS_motion) != "ideal") {
+    return SetupError(absl::StrCat("--motion must be physical or ideal, got '", absl::GetFlag(FLAGS_motion), "'"));
+  }
 
   absl::StatusOr<forklane::map::WarehouseMap> map = forklane::map::LoadMapFile(map_path_);
   if (!map.ok()) return SetupError(std::string(map.status().message()));
@@ -313,6 +334,7 @@ std::optional<int> Launcher::Setup() {
 
   out_dir_ = absl::GetFlag(FLAGS_out_dir);
   std::error_code error;
+  std::filesystem::create_directories(out_dir_ / "traces", error);
   std::filesystem::create_directories(out_dir_ / "logs", error);
   if (error) {
     return SetupError(absl::StrCat((out_dir_ / "logs").string(), ": cannot create directory: ", error.message()));
@@ -336,7 +358,7 @@ std::optional<int> Launcher::Setup() {
 
 std::optional<int> Launcher::StartServices() {
   const std::string db = (out_dir_ / "orders.db").string();
-  services_.routing.args = {"--map", map_path_};
+  services_.routing.args = {"--map", map_path_, "--margin", absl::StrCat(absl::GetFlag(FLAGS_margin))};
   services_.allocation.args = {"--map", map_path_, "--db", db, "--routing", Address(services_.routing.grpc_port),
                                "--fleet", Address(services_.fleet.grpc_port)};
   services_.fleet.args = {"--map", map_path_, "--routing", Address(services_.routing.grpc_port),
@@ -414,8 +436,14 @@ std::optional<int> Launcher::StartForklifts() {
                        (std::filesystem::path(bin_dir_) / kForkliftBinary).string(),
                        {"--id", forklift.id, "--node", forklift.node, "--map", map_path_, "--fleet",
                         Address(services_.fleet.grpc_port), "--report_hz", absl::StrCat(report_hz),
-                        "--metrics_listen", Address(forklift_metrics_ports_[i])},
+                        "--metrics_listen", Address(forklift_metrics_ports_[i]), "--motion",
+                        absl::GetFlag(FLAGS_motion)},
                        LogPath(absl::StrCat("forklift-", forklift.id))};
+    if (Physical()) {
+      const std::string trace = TracePath(forklift.id);
+      spec.args.insert(spec.args.end(), {"--trace_file", trace});
+      trace_paths_.push_back(trace);
+    }
     if (forklift.heading_deg) {
       spec.args.insert(spec.args.end(), {"--heading", absl::StrCat(*forklift.heading_deg)});
     }
@@ -583,7 +611,7 @@ int Launcher::Summarize() {
     // The services' motion model (their defaults) and no safety margin: a
     // conflict here is two forklifts on one node or arc at the same time.
     const forklane::check::CheckReport report =
-        wh::CheckExecutedPlan(*map_, CheckMotion(), executed);
+        wh::CheckExecutedPlan(*map_, CheckMotion(Physical()), executed);
     summary.conflicts = report.conflicts();
     summary.maneuvers = executed.plan.metrics.turns;
     int listed = 0;
@@ -615,6 +643,18 @@ int Launcher::Summarize() {
       if (!s.ok()) Complain(std::string(s.message()));
     }
     files = absl::StrCat("executed plan: ", json_path, "  picture: ", svg_path, "  ");
+  }
+  if (!trace_paths_.empty()) {
+    absl::StatusOr<forklane::sim::BodyDistance> gap =
+        wh::MinGapOfTraces(trace_paths_, forklane::SecondsToTicks(WarehouseNow()));
+    if (gap.ok()) {
+      summary.min_gap_m = gap->distance_m;
+      Say(absl::StrCat("closest two forklift bodies came: ", absl::StrFormat("%.3f", gap->distance_m), " m (",
+                       scenario_.forklifts[gap->a].id, " and ", scenario_.forklifts[gap->b].id, " at t=",
+                       absl::StrFormat("%.1f", forklane::TicksToSeconds(gap->time)), " s)"));
+    } else {
+      Complain(absl::StrCat("cannot measure the bodies' distance: ", gap.status().message()));
+    }
   }
   Say(wh::SummaryLine(summary));
   Say(absl::StrCat(files, "logs: ", (out_dir_ / "logs").string(), "/"));
@@ -687,7 +727,7 @@ int main(int argc, char** argv) {
       "runs the whole warehouse on this machine: services, simulated forklifts, a scenario's orders.\n\n"
       "  forklane-warehouse --map sim/scenarios/paper-warehouse.json --scenario sim/scenarios/paper-orders.json\n"
       "      [--time_scale 20] [--http_port 8080] [--grpc_port 50051] [--out_dir build/run]\n"
-      "      [--exit_when_done] [--timeout 600]\n\n"
+      "      [--exit_when_done] [--timeout 600] [--motion physical|ideal]\n\n"
       "Prints progress, then: forklifts orders submitted done failed cancelled makespan maneuvers\n"
       "reroutes reassignments conflicts. Exit status: 0 every order done and no conflict, 1 bad usage\n"
       "or a failed start, 2 orders not all done or the timeout, 3 conflicts (docs/warehouse-run.md).",

@@ -144,6 +144,7 @@ std::string SummaryLine(const RunSummary& summary) {
       " maneuvers=", summary.maneuvers, " reroutes=", Number(summary.reroutes, 0),
       " reassignments=", Number(summary.reassignments, 0), " conflicts=",
       summary.conflicts ? absl::StrCat(*summary.conflicts) : "n/a");
+  if (summary.min_gap_m) absl::StrAppend(&line, " min_gap=", Number(*summary.min_gap_m, 3));
   if (summary.timed_out) absl::StrAppend(&line, " timeout");
   return line;
 }
@@ -154,6 +155,7 @@ int ExitStatus(const RunSummary& summary) {
                         summary.counts.done == summary.counts.total;
   if (!all_done) return 2;
   if (!summary.conflicts || *summary.conflicts > 0) return 3;
+  if (summary.min_gap_m && !(*summary.min_gap_m > 0.0)) return 3;  // two bodies touched
   return 0;
 }
 

@@ -74,6 +74,9 @@ struct RunSummary {
   std::optional<double> reroutes;       // absent: the metric could not be read
   std::optional<double> reassignments;  // absent: the metric could not be read
   std::optional<int> conflicts;         // absent: the trajectories could not be checked
+  // The least distance between two forklift bodies over the run, from the
+  // physical forklifts' true traces (absent: ideal forklifts, no traces).
+  std::optional<double> min_gap_m;
   bool timed_out = false;
 };
 
@@ -81,13 +84,13 @@ struct RunSummary {
 // "forklifts=6 orders=12 submitted=12 done=12/12 failed=0 cancelled=0
 //  makespan=931.200 maneuvers=81 reroutes=0 reassignments=0 conflicts=0"
 // (one line; done is out of every order listed; "n/a" for what could not be
-// read; " timeout" appended on a timeout).
+// read; " min_gap=0.412" appended when known, then " timeout" on a timeout).
 std::string SummaryLine(const RunSummary& summary);
 
 // 2 when the run timed out, an order of the scenario was not accepted, or
 // not every order listed is done;
 // otherwise 3 when the executed trajectories conflict (or could not be
-// checked); otherwise 0. (1, bad usage or a failed start, is decided before.)
+// checked) or two forklift bodies touched (min_gap 0); otherwise 0. (1, bad usage or a failed start, is decided before.)
 int ExitStatus(const RunSummary& summary);
 
 }  // namespace forklane::warehouse

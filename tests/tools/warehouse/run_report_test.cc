@@ -185,7 +185,23 @@ TEST(RunReportTest, SummaryLineMarksWhatCouldNotBeRead) {
             "maneuvers=81 reroutes=n/a reassignments=n/a conflicts=n/a timeout");
 }
 
+TEST(RunReportTest, SummaryLineGivesTheBodiesGapWhenKnown) {
+  RunSummary summary = CompleteRun();
+  summary.min_gap_m = 0.4125;
+  EXPECT_EQ(SummaryLine(summary),
+            "forklifts=6 orders=12 submitted=12 done=12/12 failed=0 cancelled=0 makespan=931.250 "
+            "maneuvers=81 reroutes=1 reassignments=0 conflicts=0 min_gap=0.412");
+}
+
 TEST(RunReportTest, CompleteConflictFreeRunExitsZero) { EXPECT_EQ(ExitStatus(CompleteRun()), 0); }
+
+TEST(RunReportTest, TouchingBodiesExitThree) {
+  RunSummary summary = CompleteRun();
+  summary.min_gap_m = 0.3;
+  EXPECT_EQ(ExitStatus(summary), 0);
+  summary.min_gap_m = 0.0;
+  EXPECT_EQ(ExitStatus(summary), 3);
+}
 
 TEST(RunReportTest, OrderNotDoneExitsTwo) {
   RunSummary summary = CompleteRun();
