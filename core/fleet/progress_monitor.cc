@@ -250,10 +250,10 @@ absl::StatusOr<Decision> ProgressMonitor::Report(absl::string_view forklift,
   return *std::move(reroute);
 }
 
-std::vector<ForkliftDecision> ProgressMonitor::CheckSilence(Ticks now) {
+std::vector<ForkliftDecision> ProgressMonitor::CheckSilence(Ticks now, const absl::flat_hash_set<std::string>& busy) {
   std::vector<ForkliftDecision> silent;
   for (auto& [id, f] : forklifts_) {
-    if (f.state == ForkliftState::kOutOfService) continue;
+    if (f.state == ForkliftState::kOutOfService || busy.contains(id)) continue;
     if (now - f.last_seen <= config_.silence_timeout) continue;
     f.state = ForkliftState::kOutOfService;
     f.route = {};
@@ -264,6 +264,17 @@ std::vector<ForkliftDecision> ProgressMonitor::CheckSilence(Ticks now) {
   std::sort(silent.begin(), silent.end(),
             [](const ForkliftDecision& a, const ForkliftDecision& b) { return a.forklift < b.forklift; });
   return silent;
+}
+
+absl::StatusOr<Decision> ProgressMonitor::RequestReroute(absl::string_view forklift, std::string reason) {
+  const auto it = forklifts_.find(forklift);
+  if (it == forklifts_.end()) return absl::NotFoundError(absl::StrCat("unknown forklift '", forklift, "'"));
+  Forklift& f = it->second;
+  if (f.state == ForkliftState::kOutOfService || f.route.empty()) {
+    return absl::FailedPreconditionError(absl::StrCat("forklift '", forklift, "' has no route to reroute"));
+  }
+  f.state = ForkliftState::kRerouting;
+  return Reroute(f, std::move(reason), std::nullopt);
 }
 
 absl::StatusOr<Decision> ProgressMonitor::TakeOutOfService(absl::string_view forklift, std::string reason) {

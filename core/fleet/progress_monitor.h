@@ -47,6 +47,7 @@
 #include <vector>
 
 #include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
@@ -161,7 +162,15 @@ class ProgressMonitor {
   // The forklifts in service silent for longer than the silence timeout at
   // `now`, each with kOperator; they are out of service from now on. In id
   // order.
-  std::vector<ForkliftDecision> CheckSilence(Ticks now);
+  // `busy`: forklifts whose last report the caller is still acting on (its
+  // next one waits on the link until then): not silent.
+  std::vector<ForkliftDecision> CheckSilence(Ticks now, const absl::flat_hash_set<std::string>& busy = {});
+
+  // A kReroute decision for a forklift on a route, on the fleet's decision
+  // (its route crosses a forklift that routing cannot move otherwise); it is
+  // rerouting until AssignRoute. Errors: kNotFound; kFailedPrecondition when
+  // out of service or without a route.
+  absl::StatusOr<Decision> RequestReroute(absl::string_view forklift, std::string reason);
 
   // Takes a forklift out of service on the fleet's decision (status 2 when
   // it cannot be rerouted): the kOperator decision, with `reason`.

@@ -335,7 +335,59 @@ void FleetMonitorService::ReopenArcsOf(const fleet_v1::Fault& cleared) {
   }
 }
 
-void FleetMonitorService::Act(const std::string& id, const fleet::Decision& decision) {
+grpc::Status FleetMonitorService::Replan(const std::string& id, const fleet::Decision& given,
+                                         routing_v1::ReplanResponse* response) {
+  fleet::Decision decision = given;
+  {
+    // A forklift well on its way along an arc replans from the node ahead,
+    // which it reaches anyway, rather than from the one behind it (turning
+    // back on the arc, against its direction if it is one-way) - unless that
+    // very arc is the faulty one.
+    absl::ReaderMutexLock lock(&mu_);
+    const std::optional<fleet::ForkliftSnapshot> snap = monitor_.SnapshotOf(id);
+    const auto session = sessions_.find(id);
+    if (snap && snap->position && snap->next_step > 0 && session != sessions_.end() &&
+        snap->next_step < session->second->route.waypoints_size()) {
+      const map::Node& behind = map_.node(decision.replan_from);
+      const std::optional<map::NodeIndex> ahead =
+          map_.FindNode(session->second->route.waypoints(snap->next_step).node());
+      const std::optional<map::ArcIndex> arc =
+          ahead ? map_.FindArc(decision.replan_from, *ahead) : std::optional<map::ArcIndex>();
+      bool mid_arc = false;  // on the arc's segment (within 1.5 m), more than 1 m from the node behind
+      if (ahead) {
+        const map::Node& front = map_.node(*ahead);
+        const double dx = front.x - behind.x, dy = front.y - behind.y;
+        const double len2 = dx * dx + dy * dy;
+        const double px = snap->position->x - behind.x, py = snap->position->y - behind.y;
+        const double t = len2 > 0 ? std::clamp((px * dx + py * dy) / len2, 0.0, 1.0) : 0.0;
+        const double off = std::hypot(px - t * dx, py - t * dy);
+        mid_arc = off < 1.5 && std::hypot(px, py) > 1.0;
+      }
+      if (mid_arc && arc && decision.faulty_arc != arc) {
+        decision.heading_deg = map::HeadingDeg(behind, map_.node(*ahead));
+        decision.replan_from = *ahead;
+      }
+    }
+  }
+  routing_v1::ReplanRequest request;
+  request.set_forklift_id(id);
+  request.set_node(map_.node(decision.replan_from).id);
+  request.set_time_s(TicksToSeconds(clock_.Now()));
+  request.set_has_heading(decision.heading_deg.has_value());
+  request.set_heading_deg(decision.heading_deg.value_or(0.0));
+  request.set_next_stop(decision.next_stop);
+  if (decision.faulty_arc) {
+    const map::Arc& arc = map_.arc(*decision.faulty_arc);
+    request.mutable_faulty_arc()->set_from(map_.node(arc.from).id);
+    request.mutable_faulty_arc()->set_to(map_.node(arc.to).id);
+    absl::MutexLock lock(&mu_);
+    closed_arcs_.insert(*decision.faulty_arc);  // routing closes it with the replan
+    UpdateFaultGauges();
+  }
+  return routing_->Replan(CallContext().get(), request, response);
+}
+
+void FleetMonitorService::Act(const std::string& id, const fleet::Decision& decision, int depth) {
   fleet_v1::FleetEvent event;
   event.set_time_s(TicksToSeconds(clock_.Now()));
   event.set_forklift_id(id);
@@ -365,23 +417,53 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         alerts_->Increment();
         break;
       }
-      routing_v1::ReplanRequest request;
-      request.set_forklift_id(id);
-      request.set_node(map_.node(decision.replan_from).id);
-      request.set_time_s(TicksToSeconds(clock_.Now()));
-      request.set_has_heading(decision.heading_deg.has_value());
-      request.set_heading_deg(decision.heading_deg.value_or(0.0));
-      request.set_next_stop(decision.next_stop);
-      if (decision.faulty_arc) {
-        const map::Arc& arc = map_.arc(*decision.faulty_arc);
-        request.mutable_faulty_arc()->set_from(map_.node(arc.from).id);
-        request.mutable_faulty_arc()->set_to(map_.node(arc.to).id);
-        absl::MutexLock lock(&mu_);
-        closed_arcs_.insert(*decision.faulty_arc);  // routing closes it with the replan
-        UpdateFaultGauges();
-      }
       routing_v1::ReplanResponse response;
-      const grpc::Status s = routing_->Replan(CallContext().get(), request, &response);
+      grpc::Status s = Replan(id, decision, &response);
+      if (depth == 0 && s.ok() && response.outcome() != routing_v1::PLAN_OUTCOME_FEASIBLE &&
+          response.crossing_forklifts_size() > 0) {
+        // Stuck behind forklifts whose windows close every way (a dead-end
+        // aisle): routing now holds it where it stands, so those forklifts
+        // are rerouted around it first, and then it is tried again.
+        for (const std::string& other : response.crossing_forklifts()) {
+          if (other == id) continue;
+          absl::StatusOr<fleet::Decision> d;
+          {
+            absl::MutexLock lock(&mu_);
+            d = monitor_.RequestReroute(other, absl::StrCat("its route crosses ", id, ", which is stuck"));
+          }
+          if (d.ok()) Act(other, *d, depth + 1);
+        }
+        spdlog::info("replan forklift={} after rerouting {} crossing forklifts", id,
+                     response.crossing_forklifts_size());
+        // Routing ended its mission where it stands: the rest is planned
+        // afresh from there.
+        common_v1::Route old;
+        {
+          absl::ReaderMutexLock lock(&mu_);
+          const auto it = sessions_.find(id);
+          if (it != sessions_.end()) old = it->second->route;
+        }
+        routing_v1::PlanMissionRequest rest;
+        rest.set_forklift_id(id);
+        rest.set_mode(routing_v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS);
+        rest.set_start_time_s(TicksToSeconds(clock_.Now()));
+        for (int i = 0; i < old.leg_ends_size(); ++i) {
+          if (old.first_stop() + i < decision.next_stop || old.leg_ends(i) >= old.waypoints_size()) continue;
+          const common_v1::Waypoint& w = old.waypoints(old.leg_ends(i));
+          routing_v1::Stop* stop = rest.add_stops();
+          if (!w.station().empty()) {
+            stop->set_station(w.station());
+          } else {
+            stop->set_node(w.node());
+          }
+        }
+        routing_v1::PlanMissionResponse planned;
+        s = routing_->PlanMission(CallContext().get(), rest, &planned);
+        response.Clear();
+        response.set_outcome(planned.outcome());
+        response.set_reason(planned.reason());
+        *response.mutable_route() = planned.route();
+      }
       if (s.ok() && response.outcome() == routing_v1::PLAN_OUTCOME_FEASIBLE) {
         absl::StatusOr<routing::Route> route = RouteFromProto(map_, response.route());
         if (route.ok()) {
@@ -496,7 +578,14 @@ absl::Status FleetMonitorService::Handle(const std::string& id, const fleet_v1::
   if (!decision.ok()) return decision.status();
   spdlog::debug("decision forklift={} status={} reason=\"{}\"", id,
                 std::string(fleet::TaskStatusName(decision->status)), decision->reason);
+  if (decision->status == fleet::TaskStatus::kOk) return absl::OkStatus();
+  {
+    absl::MutexLock lock(&mu_);
+    acting_.insert(id);
+  }
   Act(id, *decision);
+  absl::MutexLock lock(&mu_);
+  acting_.erase(id);
   return absl::OkStatus();
 }
 
@@ -655,7 +744,7 @@ void FleetMonitorService::CheckSilence() {
   std::vector<fleet_v1::Fault> stalls_over;
   {
     absl::MutexLock lock(&mu_);
-    silent = monitor_.CheckSilence(clock_.Now());
+    silent = monitor_.CheckSilence(clock_.Now(), acting_);
     stalls_over = faults_.ExpireStalls(clock_.Now());
     if (!stalls_over.empty()) UpdateFaultGauges();
   }

@@ -120,7 +120,12 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   void ReportDone(const std::string& id, const std::string& order_id);
   // Tells task allocation that the forklift is out of service.
   void ReleaseInAllocation(const std::string& id);
-  void Act(const std::string& id, const fleet::Decision& decision) ABSL_LOCKS_EXCLUDED(mu_);
+  // `depth` > 0: a reroute this one asked for (of a forklift crossing a
+  // stuck one); it does not reroute others in turn.
+  void Act(const std::string& id, const fleet::Decision& decision, int depth = 0) ABSL_LOCKS_EXCLUDED(mu_);
+  // Routing's Replan of `id` as `decision` says (closing its faulty arc).
+  grpc::Status Replan(const std::string& id, const fleet::Decision& decision,
+                      ::forklane::routing::v1::ReplanResponse* response) ABSL_LOCKS_EXCLUDED(mu_);
   absl::Status SendRoute(const std::string& id, const common_v1::Route& route) ABSL_LOCKS_EXCLUDED(mu_);
   void Publish(fleet_v1::FleetEvent event);
   // Writes to one session; false when its stream is closed.
@@ -149,6 +154,9 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   absl::flat_hash_map<std::string, std::shared_ptr<Session>> sessions_ ABSL_GUARDED_BY(mu_);
   absl::flat_hash_map<std::string, Record> records_ ABSL_GUARDED_BY(mu_);
   FaultBook faults_ ABSL_GUARDED_BY(mu_);
+  // Forklifts whose report Handle is acting on (a replan may take a while):
+  // their next report waits on the link, so they are not silent.
+  absl::flat_hash_set<std::string> acting_ ABSL_GUARDED_BY(mu_);
   // Arcs closed in routing because a forklift reported them blocked or a
   // wreck stands in them; reopened when the fault behind them is cleared.
   absl::flat_hash_set<map::ArcIndex> closed_arcs_ ABSL_GUARDED_BY(mu_);

@@ -70,7 +70,8 @@ bool Warehouse::Start(std::string* error) {
   };
   const std::string metrics = "--metrics_listen";
   Spawn("routing", {Binary("forklane-routing"), "--listen", routing(), metrics,
-                    Address(ports_["routing_metrics"]), "--map", options_.map_path, "--drain_seconds", "0.5"});
+                    Address(ports_["routing_metrics"]), "--map", options_.map_path, "--drain_seconds", "0.5",
+                    "--margin", absl::StrCat(options_.margin_s)});
   Spawn("allocation", with({Binary("forklane-allocation"), "--listen", allocation(), metrics,
                             Address(ports_["allocation_metrics"]), "--map", options_.map_path, "--db",
                             absl::StrCat(options_.log_dir, "/orders.db"), "--routing", routing(), "--fleet",
@@ -99,9 +100,22 @@ bool Warehouse::Start(std::string* error) {
                 absl::StrCat(f.heading_deg.value_or(0.0)), "--map", options_.map_path, "--fleet", fleet(),
                 "--report_hz", "20", "--log_level", "warn", "--metrics_listen",
                 Address(ports_["forklift-" + f.id + "_metrics"])},
-               clock));
+               with(clock, options_.physical ? std::vector<std::string>{"--motion", "physical", "--trace_file",
+                                                                        TracePath(f.id)}
+                                             : std::vector<std::string>{"--motion", "ideal"})));
   }
   return true;
+}
+
+std::string Warehouse::TracePath(const std::string& id) const {
+  return absl::StrCat(options_.log_dir, "/trace-", id, ".csv");
+}
+
+std::vector<std::string> Warehouse::TracePaths() const {
+  std::vector<std::string> paths;
+  if (!options_.physical || scenario_ == nullptr) return paths;
+  for (const plan::ForkliftTasks& f : scenario_->forklifts) paths.push_back(TracePath(f.id));
+  return paths;
 }
 
 void Warehouse::KillForklift(const std::string& id) {

@@ -25,6 +25,10 @@ struct WarehouseOptions {
   std::string scenario_path;  // a task file: its forklifts (and their tasks as orders)
   double time_scale = 20.0;
   std::string log_dir;  // created if missing
+  // Physical forklifts (forklane-forklift --motion physical), each writing
+  // its true trace to <log_dir>/trace-<id>.csv; ideal ones otherwise.
+  bool physical = false;
+  double margin_s = 1.0;  // routing's --margin
 };
 
 class Warehouse {
@@ -51,6 +55,10 @@ class Warehouse {
   // Warehouse seconds now.
   double Now() const;
 
+  // The true-pose traces of the physical forklifts, in scenario order.
+  std::vector<std::string> TracePaths() const;
+  const WarehouseOptions& options() const { return options_; }
+
   // SIGKILLs one forklift simulator (it vanishes without a word).
   void KillForklift(const std::string& id);
   // Names of processes that exited on their own (not killed by the test),
@@ -61,6 +69,7 @@ class Warehouse {
  private:
   static std::string Address(int port) { return "127.0.0.1:" + std::to_string(port); }
   void Spawn(const std::string& name, std::vector<std::string> args);
+  std::string TracePath(const std::string& id) const;
 
   WarehouseOptions options_;
   std::unique_ptr<map::WarehouseMap> map_;

@@ -257,6 +257,26 @@ TEST_F(ProgressMonitorTest, SilenceTakesForkliftsOutOfServiceOnce) {
   EXPECT_THAT(monitor_.CheckSilence(clock_.Now() + 60 * kS), IsEmpty());
 }
 
+TEST_F(ProgressMonitorTest, BusyForkliftIsNotSilent) {
+  clock_.Advance(11 * kS);  // F1 silent past the timeout, but its last report is still being acted on
+  EXPECT_THAT(monitor_.CheckSilence(clock_.Now(), {"F1"}), IsEmpty());
+  EXPECT_EQ(SnapshotOf("F1").state, ForkliftState::kMoving);
+  EXPECT_THAT(monitor_.CheckSilence(clock_.Now()), ::testing::SizeIs(1));
+}
+
+TEST_F(ProgressMonitorTest, RequestedRerouteStartsFromTheLastNodeReached) {
+  ASSERT_EQ(SendAt(10, 10, 0, kB).status, TaskStatus::kOk);
+  absl::StatusOr<Decision> d = monitor_.RequestReroute("F1", "its route crosses F2, which is stuck");
+  ASSERT_THAT(d.status(), IsOk());
+  EXPECT_EQ(d->status, TaskStatus::kReroute);
+  EXPECT_EQ(d->replan_from, kB);
+  EXPECT_EQ(d->reason, "its route crosses F2, which is stuck");
+  EXPECT_EQ(SnapshotOf("F1").state, ForkliftState::kRerouting);
+  EXPECT_THAT(monitor_.RequestReroute("F9", "x").status(), StatusIs(absl::StatusCode::kNotFound));
+  ASSERT_THAT(monitor_.TakeOutOfService("F1", "gone").status(), IsOk());
+  EXPECT_THAT(monitor_.RequestReroute("F1", "x").status(), StatusIs(absl::StatusCode::kFailedPrecondition));
+}
+
 TEST_F(ProgressMonitorTest, OutOfServiceForkliftMayRegisterAgain) {
   ASSERT_THAT(monitor_.CheckSilence(11 * kS), ::testing::SizeIs(1));
   EXPECT_THAT(monitor_.Register("F1", 12 * kS), IsOk());

@@ -1,0 +1,260 @@
+// Closed-loop scenario tests of issue 4 (docs/faults.md): the paper's
+// warehouse of real binaries with PHYSICAL forklifts (the on-board stack of
+// docs/vehicle.md) at 40x, one injected fault per test through the gateway's
+// POST /v1/faults. (A slowed forklift has no test yet: routing replans it at
+// full speed, so it is late again on every arc; docs/faults.md.) Each asserts what the paper's loop promises: every order
+// done (a killed forklift's by another), the executed trajectories pass the
+// independent checker, no two forklift bodies ever touched (their true
+// traces), and the reroutes, alerts, reassignments and charger trips that the
+// fault must cause show in the metrics.
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "absl/strings/str_cat.h"
+#include "core/common/time.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "sim/localization/kinematics.h"
+#include "sim/vehicle/trace.h"
+#include "tests/integration/warehouse_fixture.h"
+#include "tools/warehouse/executed_plan.h"
+
+namespace forklane::testing {
+namespace {
+
+// Routing's safety margin for 2.0 x 1.2 m bodies on the paper's 3-4 m arcs
+// (docs/vehicle.md, "Known limits").
+constexpr double kBodyMarginS = 5.0;
+
+class FaultScenarioTest : public WarehouseTest {
+ protected:
+  void Configure(WarehouseOptions& options) override {
+    options.physical = true;
+    options.margin_s = kBodyMarginS;
+    options.time_scale = 40.0;
+  }
+
+  // POST /v1/faults; the reply (with its id).
+  nlohmann::json Inject(const nlohmann::json& fault) {
+    httplib::Result res = http_->Post("/v1/faults", fault.dump(), "application/json");
+    EXPECT_TRUE(res);
+    if (!res) return nlohmann::json::object();
+    EXPECT_EQ(res->status, 200) << res->body;
+    return nlohmann::json::parse(res->body);
+  }
+  void Clear(const std::string& id) {
+    httplib::Result res = http_->Post(absl::StrCat("/v1/faults/", id, ":clear"), "{}", "application/json");
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 200) << res->body;
+  }
+  nlohmann::json Faults() {
+    httplib::Result res = http_->Get("/v1/faults");
+    if (!res || res->status != 200) return nlohmann::json::object();
+    return nlohmann::json::parse(res->body);
+  }
+  void SubmitAll() {
+    for (size_t i = 0; i < orders_.size(); ++i) ASSERT_FALSE(Submit(i).empty());
+  }
+  // The first order seen in progress and its forklift, once it has driven a
+  // few warehouse seconds.
+  std::pair<std::string, std::string> WaitInProgress() {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+    while (std::chrono::steady_clock::now() < end) {
+      for (const nlohmann::json& o : ListOrders().value("orders", nlohmann::json::array())) {
+        if (o.value("state", "") == "ORDER_STATE_IN_PROGRESS") {
+          std::this_thread::sleep_for(std::chrono::milliseconds(250));  // 10 warehouse seconds on
+          return {o.value("forkliftId", ""), o.value("id", "")};
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    ADD_FAILURE() << "no order ever went in progress";
+    return {};
+  }
+  double Metric(const std::string& service, const std::string& series) {
+    return Sample(ScrapeMetrics(warehouse_->metrics_port(service)), series);
+  }
+  double ForkliftsTotal(const std::string& series) {
+    double sum = 0;
+    for (const plan::ForkliftTasks& f : warehouse_->scenario().forklifts) {
+      sum += std::max(0.0, Metric("forklift-" + f.id, series));
+    }
+    return sum;
+  }
+  // Every order final and DONE (the listing); then the executed trajectories
+  // pass the checker and no two bodies touched.
+  nlohmann::json ExpectAllDoneSafely(plan::Plan* executed = nullptr) {
+    const nlohmann::json list = WaitAllFinal();
+    for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
+      EXPECT_EQ(o.value("state", ""), "ORDER_STATE_DONE") << o.dump();
+    }
+    const check::CheckReport report = CheckExecuted(executed);
+    EXPECT_EQ(report.conflicts(), 0);
+    for (const check::Problem& p : report.problems) {
+      // Timing against the motion model is the vehicle's own business
+      // (tests/sim/vehicle): a physical arrival counts 0.15 m before the node,
+      // so a speed-limited arc may look a few hundredths of a second fast.
+      if (p.kind == check::ProblemKind::kTooFast || p.kind == check::ProblemKind::kTooShortStay) continue;
+      ADD_FAILURE() << "checker: " << p.message;
+    }
+    ExpectBodiesApart();
+    return list;
+  }
+  // No two bodies touched; the trace of `removed` (a wreck towed away) counts
+  // only until `removed_at_s`.
+  void ExpectBodiesApart(const std::string& removed = "", double removed_at_s = 0.0) {
+    std::vector<std::vector<sim::TraceSample>> all, kept;
+    for (size_t i = 0; i < warehouse_->TracePaths().size(); ++i) {
+      absl::StatusOr<std::vector<sim::TraceSample>> trace = sim::ReadTraceCsv(warehouse_->TracePaths()[i]);
+      ASSERT_TRUE(trace.ok()) << trace.status();
+      all.push_back(*trace);
+      if (warehouse_->scenario().forklifts[i].id != removed) kept.push_back(*std::move(trace));
+    }
+    const Ticks end = SecondsToTicks(warehouse_->Now());
+    const Ticks until = removed.empty() ? end : SecondsToTicks(removed_at_s);
+    for (const auto& [traces, to] : {std::pair{&all, until}, std::pair{&kept, end}}) {
+      const sim::BodyDistance gap = sim::MinBodyDistance(*traces, sim::Footprint{}, 50, to);
+      EXPECT_GT(gap.distance_m, 0.0) << "bodies " << gap.a << " and " << gap.b << " touched at "
+                                     << TicksToSeconds(gap.time) << " s";
+      std::cerr << "closest bodies: " << gap.distance_m << " m until " << TicksToSeconds(to) << " s\n";
+    }
+  }
+  // Waits until the fleet monitor lists every forklift of the scenario.
+  void WaitFleetUp() {
+    for (int i = 0; i < 200; ++i) {
+      httplib::Result res = http_->Get("/v1/fleet");
+      if (res && res->status == 200 &&
+          nlohmann::json::parse(res->body).value("forklifts", nlohmann::json::array()).size() ==
+              warehouse_->scenario().forklifts.size()) {
+        return;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    ADD_FAILURE() << "the forklifts did not all connect";
+  }
+  // Whether a forklift drove the arc a-b (either way) departing after `after_s`.
+  static bool Drove(const plan::Plan& plan, const std::string& a, const std::string& b, double after_s) {
+    for (const plan::ForkliftPlan& f : plan.forklifts) {
+      for (size_t i = 0; i + 1 < f.waypoints.size(); ++i) {
+        const std::string& u = f.waypoints[i].node;
+        const std::string& v = f.waypoints[i + 1].node;
+        if (((u == a && v == b) || (u == b && v == a)) && TicksToSeconds(f.waypoints[i].depart) > after_s) return true;
+      }
+    }
+    return false;
+  }
+};
+
+TEST_F(FaultScenarioTest, BlockedArcIsReportedAvoidedAndReopenedByTheOperator) {
+  SubmitAll();
+  const nlohmann::json fault =
+      Inject({{"kind", "FAULT_KIND_BLOCK_ARC"}, {"arc", {{"from", "A-02"}, {"to", "A-03"}}}});
+  const std::string id = fault.value("id", "");
+  ASSERT_FALSE(id.empty()) << fault.dump();
+  plan::Plan executed;
+  ExpectAllDoneSafely(&executed);
+  EXPECT_FALSE(Drove(executed, "A-02", "A-03", fault.value("injectedS", 0.0))) << "a forklift drove the blocked arc";
+  EXPECT_GE(ForkliftsTotal("forklane_forklift_problems_total{problem=\"PROBLEM_BLOCKED_ARC\"}"), 1);
+  EXPECT_GE(Metric("fleet", "forklane_fleet_reroutes_total"), 1);
+  EXPECT_EQ(Metric("fleet", "forklane_fleet_closed_arcs"), 1);
+  EXPECT_EQ(Metric("routing", "forklane_routing_closed_arcs"), 1);
+  EXPECT_EQ(Metric("fleet", "forklane_fleet_alerts_total"), 0);
+  Clear(id);
+  EXPECT_EQ(Metric("routing", "forklane_routing_closed_arcs"), 0);  // later plans may use it again
+  EXPECT_EQ(Faults().value("faults", nlohmann::json::array()).size(), 0u);
+}
+
+TEST_F(FaultScenarioTest, ObstacleWithRoomIsDrivenAroundWithoutTouchingIt) {
+  // A small box at the edge of the aisle between A-02 (13, 3) and A-03: the
+  // forklifts swerve past it.
+  const double x = 15.0, y = 3.9, r = 0.2;
+  SubmitAll();
+  const nlohmann::json fault =
+      Inject({{"kind", "FAULT_KIND_OBSTACLE"}, {"position", {{"x", x}, {"y", y}}}, {"radiusM", r}});
+  ASSERT_FALSE(fault.value("id", "").empty()) << fault.dump();
+  ExpectAllDoneSafely();
+  // No body ever touched it (the square around the disc, conservatively).
+  const sim::Pose2D box{x, y, 0.0};
+  for (const std::string& path : warehouse_->TracePaths()) {
+    absl::StatusOr<std::vector<sim::TraceSample>> trace = sim::ReadTraceCsv(path);
+    ASSERT_TRUE(trace.ok()) << trace.status();
+    for (const sim::TraceSample& s : *trace) {
+      ASSERT_GT(sim::FootprintDistance(s.pose, sim::Footprint{}, box, sim::Footprint{2 * r, 2 * r}), 0.0)
+          << path << " at " << TicksToSeconds(s.time) << " s";
+    }
+  }
+  EXPECT_EQ(Metric("fleet", "forklane_fleet_alerts_total"), 0);
+  EXPECT_EQ(Metric("allocation", "forklane_allocation_reassignments_total"), 0);
+}
+
+TEST_F(FaultScenarioTest, StalledForkliftIsLateAndReroutedAndFinishesItsOrder) {
+  SubmitAll();
+  const auto [forklift, order] = WaitInProgress();
+  ASSERT_FALSE(forklift.empty());
+  Inject({{"kind", "FAULT_KIND_STALL_FORKLIFT"}, {"forkliftId", forklift}, {"durationS", 40}});
+  const nlohmann::json list = ExpectAllDoneSafely();
+  for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
+    if (o.value("id", "") == order) {
+      EXPECT_EQ(o.value("forkliftId", ""), forklift) << "a stall is no reason to reassign";
+    }
+  }
+  EXPECT_GE(Metric("fleet", "forklane_fleet_reroutes_total"), 1);
+  EXPECT_GE(Metric("forklift-" + forklift, "forklane_forklift_problems_total{problem=\"PROBLEM_EXCEEDED_TIME\"}"), 1);
+  EXPECT_EQ(Metric("fleet", "forklane_fleet_alerts_total"), 0);
+  EXPECT_EQ(Metric("allocation", "forklane_allocation_reassignments_total"), 0);
+}
+
+TEST_F(FaultScenarioTest, KilledForkliftLeavesAWreckAndItsOrderIsDoneByAnother) {
+  SubmitAll();
+  const auto [victim, order] = WaitInProgress();
+  ASSERT_FALSE(victim.empty());
+  Inject({{"kind", "FAULT_KIND_KILL_FORKLIFT"}, {"forkliftId", victim}});
+  // The monitor takes it out of service and lists its wreck where it stopped.
+  std::string wreck;
+  for (int i = 0; i < 200 && wreck.empty(); ++i) {
+    for (const nlohmann::json& f : Faults().value("faults", nlohmann::json::array())) {
+      if (f.value("forkliftId", "") == victim && f.contains("position")) wreck = f.value("id", "");
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_FALSE(wreck.empty()) << Faults().dump();
+  EXPECT_EQ(Metric("fleet", "forklane_fleet_alerts_total"), 1);
+  EXPECT_GE(Metric("routing", "forklane_routing_closed_arcs"), 1);
+  // The operator tows it away, so that orders behind it can be served too.
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  const double towed_s = warehouse_->Now();
+  Clear(wreck);
+  const nlohmann::json list = WaitAllFinal();
+  for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
+    EXPECT_EQ(o.value("state", ""), "ORDER_STATE_DONE") << o.dump();
+  }
+  const check::CheckReport report = CheckExecuted();
+  EXPECT_EQ(report.conflicts(), 0) << (report.problems.empty() ? "" : report.problems.front().message);
+  ExpectBodiesApart(victim, towed_s);
+  for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
+    EXPECT_NE(o.value("forkliftId", ""), victim) << o.dump();
+  }
+  EXPECT_GE(Metric("allocation", "forklane_allocation_reassignments_total"), 1);
+  EXPECT_EQ(Metric("routing", "forklane_routing_closed_arcs"), 0);
+}
+
+TEST_F(FaultScenarioTest, DrainedForkliftChargesAndWorksAgain) {
+  const std::string forklift = warehouse_->scenario().forklifts.front().id;
+  WaitFleetUp();
+  Inject({{"kind", "FAULT_KIND_DRAIN_BATTERY"}, {"forkliftId", forklift}, {"batteryLevel", 0.1}, {"drainS", 5}});
+  SubmitAll();
+  plan::Plan executed;
+  ExpectAllDoneSafely(&executed);
+  EXPECT_GE(Metric("allocation", "forklane_allocation_charger_trips_total"), 1);
+  bool charged = false;
+  for (const plan::ForkliftPlan& f : executed.forklifts) {
+    if (f.id != forklift) continue;
+    for (const plan::Waypoint& w : f.waypoints) charged = charged || w.node == "CH";
+  }
+  EXPECT_TRUE(charged) << forklift << " never went to the charger";
+  EXPECT_GT(Metric("forklift-" + forklift, "forklane_forklift_battery"), 0.1);  // it charged
+}
+
+}  // namespace
+}  // namespace forklane::testing
