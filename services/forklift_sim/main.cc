@@ -1,8 +1,8 @@
-// forklane-forklift: one simulated forklift. By default an ideal one: it
-// follows its routes exactly at the planned times. With --motion physical it
+// forklane-forklift: one simulated forklift. By default a physical one: it
 // runs the on-board stack (docs/vehicle.md: kinematics, odometry and
 // reflectors into an EKF, the local planner), senses obstacles and takes
-// injected faults. Connects to the
+// injected faults. With --motion ideal it follows its routes exactly at the
+// planned times. Connects to the
 // fleet monitor, reports progress, and stops cleanly on SIGTERM/SIGINT.
 #include <functional>
 #include <iostream>
@@ -31,9 +31,9 @@ ABSL_FLAG(std::string, metrics_listen, "",
           "Prometheus /metrics listen address, host:port (empty: none; several forklifts on one host need "
           "distinct ports)");
 ABSL_FLAG(double, report_hz, 10.0, "Progress reports per wall-clock second");
-ABSL_FLAG(std::string, motion, "ideal",
-          "ideal: exactly on the planned times, senses nothing; physical: the on-board stack (docs/vehicle.md), "
-          "which senses obstacles and takes injected faults");
+ABSL_FLAG(std::string, motion, "physical",
+          "physical: the on-board stack (docs/vehicle.md), which senses obstacles and takes injected faults; "
+          "ideal: exactly on the planned times, senses nothing");
 ABSL_FLAG(uint64_t, seed, 0, "Seed of its odometry and sensor noise (0: derived from --id)");
 ABSL_FLAG(std::string, trace_file, "",
           "Appends its true pose at every simulated step to this CSV file (time_s,x,y,theta); physical only");

@@ -70,10 +70,12 @@ ABSL_FLAG(bool, exit_when_done, false,
 ABSL_FLAG(double, timeout, 600.0, "Wall seconds the orders may take, from the first submission");
 ABSL_FLAG(double, startup_timeout, 30.0, "Wall seconds each process may take to start serving");
 ABSL_FLAG(std::string, log_level, "info", "Log level of every process (trace ... off)");
-ABSL_FLAG(double, margin, 1.0, "Routing's safety margin after each node and arc hold, s");
-ABSL_FLAG(std::string, motion, "ideal",
-          "The forklifts' motion: ideal (exactly on plan) or physical (the on-board stack, docs/vehicle.md; "
-          "their true traces give the closest distance between two bodies)");
+ABSL_FLAG(double, margin, 5.0,
+          "Routing's safety margin after each node and arc hold, s: 5 s keeps the 2.0 x 1.2 m bodies of two "
+          "forklifts crossing at a node apart (docs/vehicle.md, \"Known limits\")");
+ABSL_FLAG(std::string, motion, "physical",
+          "The forklifts' motion: physical (the on-board stack, docs/vehicle.md; their true traces give the "
+          "closest distance between two bodies) or ideal (exactly on plan)");
 
 namespace {
 
@@ -727,7 +729,7 @@ int main(int argc, char** argv) {
       "runs the whole warehouse on this machine: services, simulated forklifts, a scenario's orders.\n\n"
       "  forklane-warehouse --map sim/scenarios/paper-warehouse.json --scenario sim/scenarios/paper-orders.json\n"
       "      [--time_scale 20] [--http_port 8080] [--grpc_port 50051] [--out_dir build/run]\n"
-      "      [--exit_when_done] [--timeout 600] [--motion physical|ideal]\n\n"
+      "      [--exit_when_done] [--timeout 600] [--motion physical|ideal] [--margin 5]\n\n"
       "Prints progress, then: forklifts orders submitted done failed cancelled makespan maneuvers\n"
       "reroutes reassignments conflicts. Exit status: 0 every order done and no conflict, 1 bad usage\n"
       "or a failed start, 2 orders not all done or the timeout, 3 conflicts (docs/warehouse-run.md).",
