@@ -135,7 +135,7 @@ absl::StatusOr<TaskFile> ParseTaskFile(absl::string_view json_text, absl::string
   FL_ASSIGN_OR_RETURN(const nlohmann::json document, json::Parse(json_text, source_name));
   const std::string source(source_name);
   FL_ASSIGN_OR_RETURN(json::ObjectReader top, json::ObjectReader::Make(document, source, ""));
-  FL_RETURN_IF_ERROR(top.CheckKeys({"forklifts"}));
+  FL_RETURN_IF_ERROR(top.CheckKeys({"forklifts", "faults"}));
   FL_ASSIGN_OR_RETURN(const nlohmann::json* forklifts, top.Array("forklifts"));
 
   TaskFile file;
@@ -148,6 +148,20 @@ absl::StatusOr<TaskFile> ParseTaskFile(absl::string_view json_text, absl::string
                         ReadForklift((*forklifts)[i], source, absl::StrCat("forklifts[", i, "]"),
                                      map, forklift_ids, start_nodes, task_ids));
     file.forklifts.push_back(std::move(forklift));
+  }
+  FL_ASSIGN_OR_RETURN(const nlohmann::json* faults, top.OptionalArray("faults"));
+  for (size_t i = 0; faults != nullptr && i < faults->size(); ++i) {
+    FL_ASSIGN_OR_RETURN(json::ObjectReader reader,
+                        json::ObjectReader::Make((*faults)[i], source, absl::StrCat("faults[", i, "]")));
+    FL_RETURN_IF_ERROR(reader.CheckKeys({"at_s", "fault"}));
+    ScheduledFault fault;
+    FL_ASSIGN_OR_RETURN(fault.at_s, reader.Number("at_s"));
+    if (fault.at_s < 0.0) return reader.Error("at_s", "must be >= 0");
+    const auto body = (*faults)[i].find("fault");
+    if (body == (*faults)[i].end() || !body->is_object()) return reader.Error("fault", "must be an object");
+    // The replacing error handler makes dump() unable to throw.
+    fault.fault_json = body->dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    file.faults.push_back(std::move(fault));
   }
   return file;
 }

@@ -45,15 +45,25 @@ struct ForkliftTasks {
   std::optional<std::string> depot_station;
 };
 
+// A fault to inject into a running warehouse (forklane-warehouse;
+// docs/faults.md) when its clock reads `at_s`. The fault itself is the JSON
+// object of POST /v1/faults, kept as text: the gateway's API defines it.
+struct ScheduledFault {
+  double at_s = 0.0;       // warehouse seconds from the start of the run, >= 0
+  std::string fault_json;  // e.g. {"kind":"FAULT_KIND_BLOCK_ARC","arc":{...}}
+};
+
 struct TaskFile {
   std::vector<ForkliftTasks> forklifts;
+  std::vector<ScheduledFault> faults;  // optional section, in file order
 };
 
 // Parses and validates `json_text` against `map`. `source_name` (a file name)
 // prefixes every error message. Errors are kInvalidArgument, naming the item:
 // malformed JSON (with line and column), missing or ill-typed fields, unknown
 // fields, unknown nodes or stations, a station of the wrong kind, duplicate
-// ids, two forklifts on one start node, a negative release time.
+// ids, two forklifts on one start node, a negative release time, a fault
+// without a finite at_s >= 0 or without a "fault" object.
 absl::StatusOr<TaskFile> ParseTaskFile(absl::string_view json_text, absl::string_view source_name,
                                        const map::WarehouseMap& map);
 

@@ -1,8 +1,10 @@
 #!/usr/bin/env python3
 """Writes the paper's warehouse scenario (Vivaldini et al. 2010, section IV).
 
-Produces paper-warehouse.json (the map, docs/map-format.md) and
-paper-orders.json (the tasks, docs/task-format.md) next to this script.
+Produces paper-warehouse.json (the map, docs/map-format.md),
+paper-orders.json (the tasks, docs/task-format.md) and paper-faults.json (the
+same tasks with a "faults" section for forklane-warehouse, docs/faults.md)
+next to this script.
 The layout is described in README.md. Python 3 standard library only.
 
     python3 sim/scenarios/generate_paper_warehouse.py
@@ -129,6 +131,22 @@ def build_orders():
     return {"forklifts": forklifts}
 
 
+# Injected while the paper's orders run (warehouse seconds; docs/faults.md):
+# a pallet across aisle A, a box at the edge of the same aisle, a battery
+# that must be charged.
+FAULTS = [
+    {"at_s": 240, "fault": {"kind": "FAULT_KIND_BLOCK_ARC", "arc": {"from": "A-02", "to": "A-03"}}},
+    {"at_s": 300, "fault": {"kind": "FAULT_KIND_OBSTACLE", "position": {"x": 15.0, "y": 3.9},
+                            "radius_m": 0.2}},
+    {"at_s": 420, "fault": {"kind": "FAULT_KIND_DRAIN_BATTERY", "forklift_id": "F3",
+                            "battery_level": 0.1, "drain_s": 20}},
+]
+
+
+def build_faults():
+    return dict(build_orders(), faults=FAULTS)
+
+
 def write(path, obj, one_per_line):
     """Writes `obj` with one list element per line for the given keys."""
     parts = ["{"]
@@ -151,6 +169,7 @@ def main():
     here = os.path.dirname(os.path.abspath(__file__))
     write(os.path.join(here, "paper-warehouse.json"), build_map(), {"nodes", "arcs", "stations"})
     write(os.path.join(here, "paper-orders.json"), build_orders(), {"forklifts"})
+    write(os.path.join(here, "paper-faults.json"), build_faults(), {"forklifts", "faults"})
 
 
 if __name__ == "__main__":

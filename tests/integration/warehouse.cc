@@ -88,7 +88,7 @@ bool Warehouse::Start(std::string* error) {
                         clock));
   for (const auto& [name, address] : std::map<std::string, std::string>{
            {"routing", routing()}, {"allocation", allocation()}, {"fleet", fleet()}, {"gateway", gateway_grpc()}}) {
-    if (!WaitServing(address, std::chrono::seconds(20))) {
+    if (!WaitServing(address, std::chrono::seconds(60))) {  // a loaded machine starts slowly
       *error = absl::StrCat(name, " is not SERVING on ", address, "\n", LogTails());
       return false;
     }

@@ -187,6 +187,8 @@ class Launcher {
   std::optional<int> StartForklifts();
   std::optional<int> SubmitOrders();
   std::optional<int> FollowProgress();
+  // POSTs the scenario's faults whose time has come (each once).
+  void InjectDueFaults();
   // Waits until every forklift is parked (idle or out of service): only then
   // is an open last visit of the trajectories a forklift standing there,
   // not one whose departure is not reported yet.
@@ -227,6 +229,7 @@ class Launcher {
   // The run.
   absl::Time give_up_;  // the --timeout, from the first submission
   std::vector<std::string> trace_paths_;  // of the physical forklifts
+  std::vector<bool> injected_;            // per scenario fault
   int submitted_ = 0;
   bool timed_out_ = false;
   std::vector<forklane::gateway::v1::Order> orders_;  // as last polled
@@ -520,11 +523,29 @@ std::optional<int> Launcher::SubmitOrders() {
   return std::nullopt;
 }
 
+void Launcher::InjectDueFaults() {
+  injected_.resize(scenario_.faults.size(), false);
+  for (size_t i = 0; i < scenario_.faults.size(); ++i) {
+    if (injected_[i] || WarehouseNow() < scenario_.faults[i].at_s) continue;
+    injected_[i] = true;
+    absl::StatusOr<forklane::fleet::v1::Fault> fault = gateway_->InjectFault(scenario_.faults[i].fault_json);
+    if (tty_) std::cout << "\r\033[K";
+    if (fault.ok()) {
+      Say(absl::StrCat("fault ", fault->id(), " injected at t=", absl::StrFormat("%.0f", fault->injected_s()),
+                       "s: ", forklane::fleet::v1::FaultKind_Name(fault->kind()),
+                       fault->forklift_id().empty() ? "" : absl::StrCat(" ", fault->forklift_id())));
+    } else {
+      Complain(absl::StrCat("faults[", i, "] not injected: ", fault.status().message()));
+    }
+  }
+}
+
 std::optional<int> Launcher::FollowProgress() {
   absl::Time next_plain_line = absl::Now();
   wh::Observation last;
   std::string last_error;
   while (submitted_ > 0) {
+    InjectDueFaults();
     absl::StatusOr<std::vector<forklane::gateway::v1::Order>> orders = gateway_->ListOrders();
     absl::StatusOr<forklane::gateway::v1::Fleet> fleet = gateway_->GetFleet();
     if (orders.ok() && fleet.ok()) {

@@ -112,6 +112,17 @@ absl::StatusOr<gateway::v1::Fleet> GatewayClient::GetFleet() const {
   return reply;
 }
 
+absl::StatusOr<fleet::v1::Fault> GatewayClient::InjectFault(const std::string& fault_json) const {
+  const std::string what = "POST /v1/faults";
+  httplib::Client client = MakeClient(host_, port_);
+  const httplib::Result result = client.Post("/v1/faults", fault_json, "application/json");
+  if (!result) return NoReply(what, result);
+  if (result->status != 200) return HttpError(what, result->status, result->body);
+  fleet::v1::Fault reply;
+  if (absl::Status s = ParseReply(what, result->body, &reply); !s.ok()) return s;
+  return reply;
+}
+
 absl::StatusOr<std::string> HttpGetText(const std::string& host, int port, const std::string& path) {
   const std::string what = absl::StrCat("GET http://", host, ":", port, path);
   httplib::Client client = MakeClient(host, port);

@@ -49,6 +49,8 @@ class GatewayClient {
   absl::StatusOr<std::vector<gateway::v1::Order>> ListOrders() const;
   // GET /v1/fleet.
   absl::StatusOr<gateway::v1::Fleet> GetFleet() const;
+  // POST /v1/faults with `fault_json` (docs/faults.md); the fault injected.
+  absl::StatusOr<fleet::v1::Fault> InjectFault(const std::string& fault_json) const;
 
  private:
   const std::string host_;

@@ -3,6 +3,8 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/common/status_macros.h"
+#include "forklane/fleet/v1/fleet_monitor_service.pb.h"
+#include "google/protobuf/util/json_util.h"
 
 namespace forklane::warehouse {
 
@@ -24,11 +26,23 @@ Scenario ScenarioFromTaskFile(const plan::TaskFile& file, absl::string_view path
           {absl::StrCat(stem, "-", task.id), task.pickup_station, task.dropoff_station});
     }
   }
+  scenario.faults = file.faults;
   return scenario;
 }
 
 absl::StatusOr<Scenario> LoadScenario(const std::string& path, const map::WarehouseMap& map) {
   FL_ASSIGN_OR_RETURN(plan::TaskFile file, plan::LoadTaskFile(path, map));
+  for (size_t i = 0; i < file.faults.size(); ++i) {
+    fleet::v1::Fault fault;
+    const auto parsed = google::protobuf::util::JsonStringToMessage(file.faults[i].fault_json, &fault);
+    if (!parsed.ok()) {
+      return absl::InvalidArgumentError(
+          absl::StrCat(path, ": faults[", i, "].fault: ", std::string(parsed.message())));
+    }
+    if (fault.kind() == fleet::v1::FAULT_KIND_UNSPECIFIED) {
+      return absl::InvalidArgumentError(absl::StrCat(path, ": faults[", i, "].fault: kind is required"));
+    }
+  }
   return ScenarioFromTaskFile(file, path);
 }
 

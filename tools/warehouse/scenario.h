@@ -39,6 +39,9 @@ struct OrderSpec {
 struct Scenario {
   std::vector<ForkliftSpec> forklifts;  // in file order
   std::vector<OrderSpec> orders;        // every task of every forklift, in file order
+  // The file's "faults" section (docs/task-format.md): each is POSTed to
+  // /v1/faults once the warehouse clock reaches its at_s.
+  std::vector<plan::ScheduledFault> faults;
 };
 
 // The file name without directories and its last extension:
@@ -49,7 +52,9 @@ std::string FileStem(absl::string_view path);
 // every request id).
 Scenario ScenarioFromTaskFile(const plan::TaskFile& file, absl::string_view path);
 
-// LoadTaskFile (validated against `map`; errors name the file) and the above.
+// LoadTaskFile (validated against `map`; errors name the file) and the above;
+// each fault must also read as a forklane.fleet.v1.Fault (protobuf JSON):
+// kInvalidArgument naming the file and "faults[i].fault" otherwise.
 absl::StatusOr<Scenario> LoadScenario(const std::string& path, const map::WarehouseMap& map);
 
 }  // namespace forklane::warehouse

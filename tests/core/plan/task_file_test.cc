@@ -144,6 +144,29 @@ TEST(TaskFileTest, AcceptsChargerAsDepot) {
   EXPECT_THAT(file->forklifts[0].depot_station, Optional(std::string("CHARGER-1")));
 }
 
+TEST(TaskFileTest, KeepsTheFaultsSectionAsGiven) {
+  const absl::StatusOr<TaskFile> file = Parse(R"({"forklifts": [], "faults": [
+      {"at_s": 30, "fault": {"kind": "FAULT_KIND_STALL_FORKLIFT", "forklift_id": "F1", "duration_s": 9}},
+      {"at_s": 0, "fault": {"kind": "FAULT_KIND_KILL_FORKLIFT", "forklift_id": "F2"}}]})");
+  ASSERT_THAT(file, IsOk());
+  ASSERT_EQ(file->faults.size(), 2u);
+  EXPECT_DOUBLE_EQ(file->faults[0].at_s, 30.0);
+  EXPECT_EQ(file->faults[0].fault_json,
+            R"({"duration_s":9,"forklift_id":"F1","kind":"FAULT_KIND_STALL_FORKLIFT"})");
+  EXPECT_DOUBLE_EQ(file->faults[1].at_s, 0.0);
+}
+
+TEST(TaskFileTest, RejectsABadFaultNamingIt) {
+  EXPECT_THAT(Parse(R"({"forklifts": [], "faults": [{"at_s": -1, "fault": {}}]})"),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("faults[0].at_s: must be >= 0")));
+  EXPECT_THAT(Parse(R"({"forklifts": [], "faults": [{"at_s": 1, "fault": 3}]})"),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("faults[0].fault: must be an object")));
+  EXPECT_THAT(Parse(R"({"forklifts": [], "faults": [{"at_s": 1}]})"),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("faults[0].fault")));
+  EXPECT_THAT(Parse(R"({"forklifts": [], "faults": [{"at": 1, "fault": {}}]})"),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("faults[0]")));
+}
+
 TEST(TaskFileTest, RejectsMalformedJsonWithLineAndColumn) {
   EXPECT_THAT(Parse("{\"forklifts\": [\n  {\"id\": \"F1\",, }]}"),
               StatusIs(absl::StatusCode::kInvalidArgument,

@@ -177,10 +177,18 @@ TEST_F(ForkliftSimTest, PhysicalForkliftReportsABlockedArcAndIsReroutedAroundIt)
   EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_reroutes_total 1"));
   EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_closed_arcs 1"));
   EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_alerts_total 0"));
-  // The executed trajectory never used the blocked arc.
+  // The executed trajectory never used the blocked arc. (The monitor may
+  // call it idle at D1 from its position a report before the forklift's own
+  // arrival event there, which counts 0.15 m from the node.)
   fleet_v1::GetTrajectoriesResponse trajectories;
-  ASSERT_TRUE(fleet_->GetTrajectories(Ctx().get(), fleet_v1::GetTrajectoriesRequest(), &trajectories).ok());
-  ASSERT_EQ(trajectories.trajectories_size(), 1);
+  for (int i = 0; i < 100; ++i) {
+    trajectories.Clear();
+    ASSERT_TRUE(fleet_->GetTrajectories(Ctx().get(), fleet_v1::GetTrajectoriesRequest(), &trajectories).ok());
+    ASSERT_EQ(trajectories.trajectories_size(), 1);
+    const auto& v = trajectories.trajectories(0).visits();
+    if (!v.empty() && v[v.size() - 1].node() == "D1") break;
+    absl::SleepFor(absl::Milliseconds(20));
+  }
   const auto& visits = trajectories.trajectories(0).visits();
   for (int i = 0; i + 1 < visits.size(); ++i) {
     const bool on_blocked = (visits[i].node() == block.arc().from() && visits[i + 1].node() == block.arc().to()) ||

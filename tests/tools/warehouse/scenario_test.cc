@@ -5,6 +5,8 @@
 #include <filesystem>
 #include <fstream>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "core/map/map_json.h"
 #include "gmock/gmock.h"
@@ -81,6 +83,33 @@ TEST(ScenarioTest, InvalidTaskIsNamedWithItsFile) {
   }
   EXPECT_THAT(LoadScenario(path, PaperMap()),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(path + ": forklifts[0].tasks[0].pickup")));
+  std::remove(path.c_str());
+}
+
+TEST(ScenarioTest, PaperFaultsScenarioCarriesItsFaults) {
+  const absl::StatusOr<Scenario> scenario =
+      LoadScenario(std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-faults.json", PaperMap());
+  ASSERT_TRUE(scenario.ok()) << scenario.status();
+  EXPECT_EQ(scenario->orders.size(), 12u);
+  ASSERT_EQ(scenario->faults.size(), 3u);
+  EXPECT_THAT(scenario->faults[0].fault_json, HasSubstr("FAULT_KIND_BLOCK_ARC"));
+}
+
+TEST(ScenarioTest, FaultThatIsNoFaultIsNamedWithItsFile) {
+  const std::string path =
+      (std::filesystem::temp_directory_path() / "forklane_warehouse_fault_test.json").string();
+  for (const auto& [fault, message] : std::vector<std::pair<std::string, std::string>>{
+           {R"({"kind": "FAULT_KIND_BLOCK_ARC", "colour": "red"})", "faults[0].fault: "},
+           {R"({"kind": "FAULT_KIND_FLOOD"})", "faults[0].fault: "},
+           {R"({"forklift_id": "F1"})", "faults[0].fault: kind is required"}}) {
+    {
+      std::ofstream out(path);
+      out << R"({"forklifts": [], "faults": [{"at_s": 5, "fault": )" << fault << "}]}";
+    }
+    EXPECT_THAT(LoadScenario(path, PaperMap()),
+                StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(path + ": " + message)))
+        << fault;
+  }
   std::remove(path.c_str());
 }
 
