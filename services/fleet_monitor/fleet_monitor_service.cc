@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
 #include "core/common/time.h"
 #include "services/common/grpc_status.h"
 #include "services/common/route_proto.h"
@@ -31,6 +32,14 @@ std::unique_ptr<grpc::ClientContext> CallContext() {
   auto ctx = std::make_unique<grpc::ClientContext>();
   ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
   return ctx;
+}
+
+// How a reroute went, in words: why, then what routing changed. Shifted
+// sub-routes kept their paths and only wait longer; replanned ones were
+// searched again (waiting or another way, whichever arrives first).
+std::string RerouteNote(const std::string& reason, const routing_v1::ReplanResponse& r) {
+  return absl::StrCat(reason, ": ", r.legs_replanned(), " sub-routes replanned, ", r.legs_shifted(),
+                      " shifted, the mission ends ", absl::StrFormat("%+.1f", r.delay_s()), " s from before");
 }
 
 // The index of the last waypoint that unloads, -1 if none.
@@ -472,6 +481,8 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
           records_[id].order_done_step = LastUnloadStep(response.route());
         }
         (void)SendRoute(id, response.route());
+        event.set_note(RerouteNote(decision.reason, response));
+        spdlog::info("rerouted forklift={} {}", id, event.note());
         absl::ReaderMutexLock lock(&mu_);
         if (const std::optional<fleet::ForkliftSnapshot> snap = monitor_.SnapshotOf(id)) {
           *event.mutable_status() = StatusOf(*snap);

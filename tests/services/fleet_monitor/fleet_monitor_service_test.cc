@@ -216,6 +216,8 @@ TEST_F(FleetMonitorServiceTest, LateForkliftIsReroutedThroughRouting) {
   ASSERT_TRUE(watch->Read(&event));
   EXPECT_EQ(event.forklift_id(), "F1");
   EXPECT_TRUE(event.has_status());
+  EXPECT_THAT(event.note(), HasSubstr("late by"));
+  EXPECT_THAT(event.note(), HasSubstr("sub-routes replanned"));
   EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_reroutes_total 1"));
   watch_ctx->TryCancel();
   link.stream->WritesDone();
