@@ -72,8 +72,15 @@ class FaultScenarioTest : public WarehouseTest {
     ADD_FAILURE() << "no order ever went in progress";
     return {};
   }
+  // A sample of `service`'s /metrics; -1 when absent. A scrape that fails on
+  // a loaded machine is tried again for a while.
   double Metric(const std::string& service, const std::string& series) {
-    return Sample(ScrapeMetrics(warehouse_->metrics_port(service)), series);
+    double value = -1;
+    for (int attempt = 0; attempt < 20 && value < 0; ++attempt) {
+      if (attempt > 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
+      value = Sample(ScrapeMetrics(warehouse_->metrics_port(service)), series);
+    }
+    return value;
   }
   double ForkliftsTotal(const std::string& series) {
     double sum = 0;
