@@ -159,10 +159,8 @@ class IdealBody final : public ForkliftBody {
       frozen_ = follower_.At(now_).pose;  // an ideal forklift stops dead
       return absl::OkStatus();
     }
-    if (f.forklift_id() == self || fleet_v1::FaultKind_IsValid(f.kind())) {
-      spdlog::warn("fault {} ({}) has no effect on an ideal forklift (--motion ideal)", f.id(),
-                   fleet_v1::FaultKind_Name(f.kind()));
-    }
+    spdlog::warn("fault {} ({}) has no effect on an ideal forklift (--motion ideal)", f.id(),
+                 fleet_v1::FaultKind_Name(f.kind()));
     return absl::OkStatus();
   }
   void ClearFault(absl::string_view, Ticks now) override { Advance(now); }
