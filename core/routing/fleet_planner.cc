@@ -1,6 +1,7 @@
 #include "core/routing/fleet_planner.h"
 
 #include <algorithm>
+#include <cmath>
 #include <deque>
 #include <numeric>
 #include <utility>
@@ -138,6 +139,18 @@ absl::StatusOr<OwnerId> FleetPlanner::AddForklift(std::string id, map::NodeIndex
   return f;
 }
 
+absl::Status FleetPlanner::SetSpeedFactor(OwnerId forklift, double speed_factor) {
+  if (forklift < 0 || forklift >= num_forklifts()) {
+    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift));
+  }
+  if (!(speed_factor > 0.0 && speed_factor <= 1.0)) {
+    return absl::InvalidArgumentError(absl::StrCat("forklift '", forklift_id(forklift), "': speed factor ",
+                                                   speed_factor, " is not in (0, 1]"));
+  }
+  forklifts_[static_cast<size_t>(forklift)].speed_factor = speed_factor;
+  return absl::OkStatus();
+}
+
 absl::Status FleetPlanner::Retire(OwnerId forklift) {
   if (forklift < 0 || forklift >= num_forklifts()) {
     return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift));
@@ -193,12 +206,14 @@ absl::StatusOr<PlanResult> FleetPlanner::PlanMission(OwnerId forklift, std::vect
   // Release its parked hold from the start time, then plan around the rest.
   table_.ReleaseAfter(forklift, start_time - 1);
   MissionRequest request{forklift, start, start_time, heading, stops, true};
+  request.speed_factor = fl.speed_factor;
   absl::StatusOr<PlanResult> result = planner_.Plan(request, table_, mode, blockages_, limits);
   if (result.ok() && result->outcome == PlanOutcome::kFeasible) {
     if (mode != PlannerMode::kShortest) {
       FL_RETURN_IF_ERROR(ReserveRoute(result->route, forklift, planner_, true, table_));
     }
     fl.route = result->route;
+    fl.route_speed_factor = fl.speed_factor;
     fl.stops = std::move(stops);
     fl.node = result->route.steps.back().node;
     fl.heading_deg = heading;
@@ -320,6 +335,7 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
           (void)table_.Reserve(table_.NodeResource(fl.node), since[i], item.start_time - 1, item.forklift);
         }
         MissionRequest request{item.forklift, fl.node, item.start_time, fl.heading_deg, item.stops, true};
+        request.speed_factor = fl.speed_factor;
         FL_ASSIGN_OR_RETURN(PlanResult r, planner_.Plan(request, table_, options.mode, blockages_, limits));
         expansions += r.stats.expansions;
         current.outcomes[i] = r.outcome;
@@ -388,6 +404,7 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
     Forklift& fl = forklifts_[static_cast<size_t>(items[i].forklift)];
     if (!best_routes[i].empty()) {
       fl.route = std::move(best_routes[i]);
+      fl.route_speed_factor = fl.speed_factor;
       fl.stops = items[i].stops;
       fl.node = fl.route.steps.back().node;
       fl.failure.reset();
@@ -404,7 +421,7 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
 absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeIndex node, Ticks now,
                                                   std::optional<double> heading_deg, int next_stop,
                                                   std::optional<map::ArcIndex> faulty_arc,
-                                                  const SearchLimits& limits) {
+                                                  const ReplanStart& start, const SearchLimits& limits) {
   if (forklift < 0 || forklift >= num_forklifts()) {
     return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift));
   }
@@ -424,8 +441,35 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
     if (*faulty_arc < 0 || *faulty_arc >= map_.num_arcs()) {
       return absl::InvalidArgumentError(absl::StrCat("arc index ", *faulty_arc, " is not in the map"));
     }
-    BlockArc(*faulty_arc);
   }
+  if (start.arriving_on) {
+    if (*start.arriving_on < 0 || *start.arriving_on >= map_.num_arcs()) {
+      return absl::InvalidArgumentError(absl::StrCat("arc index ", *start.arriving_on, " is not in the map"));
+    }
+    const map::Arc& on = map_.arc(*start.arriving_on);
+    if (on.from != node && on.to != node) {
+      return absl::InvalidArgumentError(absl::StrCat("forklift '", fl.id, "' cannot be on its way to node '",
+                                                     map_.node(node).id, "' along arc '", map_.node(on.from).id,
+                                                     "' -> '", map_.node(on.to).id, "'"));
+    }
+    if (!(start.remaining_m >= 0.0) || !std::isfinite(start.remaining_m)) {
+      return absl::InvalidArgumentError(absl::StrCat("forklift '", fl.id, "': remaining distance ",
+                                                     start.remaining_m, " m is not a length"));
+    }
+  }
+  if (faulty_arc) BlockArc(*faulty_arc);
+  // When the new route starts at `node`: at once, or when the forklift gets
+  // there along the arc it is on (after its stall, if stalled).
+  const Ticks ready = std::max(now, start.ready);
+  Ticks t0 = now;
+  if (start.arriving_on) {
+    const map::Arc& on = map_.arc(*start.arriving_on);
+    const double fraction = on.length > 0.0 ? std::min(1.0, start.remaining_m / on.length) : 0.0;
+    t0 = ready + static_cast<Ticks>(std::ceil(
+                     fraction * static_cast<double>(planner_.ArcTicks(*start.arriving_on, fl.speed_factor))));
+  }
+  // Standing at `node`, it may still be stalled there.
+  const Ticks leave = start.arriving_on ? t0 : ready;
   const Route old = fl.route;
   const size_t num_stops = fl.stops.size();
   ReplanReport report;
@@ -436,17 +480,29 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
   Route fresh;
   // A sub-route ending at the mission's last stop must be able to park there.
   auto plan_leg = [&](map::NodeIndex from, Ticks t, std::optional<double> h,
-                      std::vector<Stop> stops, bool park) -> absl::StatusOr<PlanResult> {
+                      std::vector<Stop> stops, bool park, Ticks not_before) -> absl::StatusOr<PlanResult> {
     MissionRequest request{forklift, from, t, h, std::move(stops), park};
+    request.ready = not_before;
+    request.speed_factor = fl.speed_factor;
     return planner_.Plan(request, table_, PlannerMode::kTimeWindowsManeuvers, blockages_, limits);
   };
+  // The arc it is still on stays held until it reaches `node`.
+  auto hold_approach = [&](ReplanReport& r) {
+    if (start.arriving_on) {
+      HoldArcWhileFree(forklift, *start.arriving_on, now, t0 - 1 + planner_.margin(), r);
+    }
+  };
+  auto stand_still = [&](const PlanResult& failed) {
+    ReplanReport r = StandStill(forklift, node, t0, heading_deg, failed, report);
+    hold_approach(r);
+    return r;
+  };
+  const bool same_speed = fl.route_speed_factor == fl.speed_factor;
   // 1. The broken sub-route, from where the forklift is now.
   FL_ASSIGN_OR_RETURN(PlanResult first,
-                      plan_leg(node, now, heading_deg, {fl.stops[static_cast<size_t>(next_stop)]},
-                               static_cast<size_t>(next_stop) + 1 == num_stops));
-  if (first.outcome != PlanOutcome::kFeasible) {
-    return StandStill(forklift, node, now, heading_deg, first, report);
-  }
+                      plan_leg(node, t0, heading_deg, {fl.stops[static_cast<size_t>(next_stop)]},
+                               static_cast<size_t>(next_stop) + 1 == num_stops, leave));
+  if (first.outcome != PlanOutcome::kFeasible) return stand_still(first);
   ++report.legs_replanned;
   fresh = first.route;
   for (RouteStep& s : fresh.steps) {
@@ -479,12 +535,12 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
     const double out = map::HeadingDeg(map_.node(candidate.steps[stop_step].node),
                                        map_.node(candidate.steps[stop_step + 1].node));
     if (stop.heading_deg) {
-      if (in) need += planner_.TurnTicks(*in, *stop.heading_deg);
-      need += planner_.TurnTicks(*stop.heading_deg, out);
+      if (in) need += planner_.TurnTicks(*in, *stop.heading_deg, fl.speed_factor);
+      need += planner_.TurnTicks(*stop.heading_deg, out, fl.speed_factor);
     } else if (in) {
-      need += planner_.TurnTicks(*in, out);
+      need += planner_.TurnTicks(*in, out, fl.speed_factor);
     }
-    bool ok = candidate.steps[stop_step].depart - candidate.steps[stop_step].arrive >= need;
+    bool ok = same_speed && candidate.steps[stop_step].depart - candidate.steps[stop_step].arrive >= need;
     for (size_t k = stop_step; ok && k + 1 < candidate.steps.size(); ++k) {
       const std::optional<map::ArcIndex> arc =
           map_.FindArc(candidate.steps[k].node, candidate.steps[k + 1].node);
@@ -510,24 +566,22 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
     std::vector<Stop> leg_stops{fl.stops[j - 1], fl.stops[j]};
     const std::optional<double> h_in = ArrivalHeading(fresh, fresh.steps.size() - 1, heading_deg);
     FL_ASSIGN_OR_RETURN(PlanResult again, plan_leg(new_prev.node, new_prev.arrive, h_in, leg_stops,
-                                                   j + 1 == num_stops));
+                                                   j + 1 == num_stops, 0));
     table_.ReleaseAll(forklift);
     if (again.outcome != PlanOutcome::kFeasible) {
       // Sub-route by sub-route failed: plan the rest of the mission as one
       // search from where the forklift is (exact, and it parks at the end);
       // failing that, the broken sub-route alone, parking at its stop.
       std::vector<Stop> rest(fl.stops.begin() + next_stop, fl.stops.end());
-      FL_ASSIGN_OR_RETURN(PlanResult whole, plan_leg(node, now, heading_deg, rest, true));
+      FL_ASSIGN_OR_RETURN(PlanResult whole, plan_leg(node, t0, heading_deg, rest, true, leave));
       if (whole.outcome == PlanOutcome::kFeasible) {
         fresh = std::move(whole.route);
         report.legs_replanned = static_cast<int>(rest.size());
         report.legs_shifted = 0;
       } else {
-        FL_ASSIGN_OR_RETURN(PlanResult alone,
-                            plan_leg(node, now, heading_deg, {fl.stops[static_cast<size_t>(next_stop)]}, true));
-        if (alone.outcome != PlanOutcome::kFeasible) {
-          return StandStill(forklift, node, now, heading_deg, alone, report);
-        }
+        FL_ASSIGN_OR_RETURN(PlanResult alone, plan_leg(node, t0, heading_deg,
+                                                       {fl.stops[static_cast<size_t>(next_stop)]}, true, leave));
+        if (alone.outcome != PlanOutcome::kFeasible) return stand_still(alone);
         fresh = std::move(alone.route);
         report.legs_replanned = 1;
         report.legs_shifted = 0;
@@ -563,14 +617,32 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
                                    "' is free for it only until ", TicksToSeconds(until), " s");
     }
   }
+  hold_approach(report);
   fresh.turns = CountTurns(map_, fresh, heading_deg, fl.stops);
   report.delay = fresh.end_time() - old.end_time();
   fl.route = std::move(fresh);
+  fl.route_speed_factor = fl.speed_factor;
   fl.node = fl.route.steps.back().node;
   fl.heading_deg = heading_deg;
-  fl.since = now;
+  fl.since = t0;
   if (report.outcome == PlanOutcome::kFeasible) fl.failure.reset();
   return report;
+}
+
+void FleetPlanner::HoldArcWhileFree(OwnerId f, map::ArcIndex arc, Ticks from, Ticks until,
+                                    ReplanReport& report) {
+  if (until < from) return;
+  const ResourceId r = table_.ArcResource(arc);
+  Ticks end = until;
+  for (const Hold& h : table_.Conflicts(r, from, until, f)) {
+    end = std::min(end, h.lo - 1);
+    const std::string& other = forklifts_[static_cast<size_t>(h.owner)].id;
+    if (std::find(report.crossing_forklifts.begin(), report.crossing_forklifts.end(), other) ==
+        report.crossing_forklifts.end()) {
+      report.crossing_forklifts.push_back(other);
+    }
+  }
+  if (end >= from) (void)table_.Reserve(r, from, end, f);
 }
 
 ReplanReport FleetPlanner::StandStill(OwnerId forklift, map::NodeIndex node, Ticks now,

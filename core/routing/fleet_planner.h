@@ -95,6 +95,17 @@ struct ReplanReport {
   std::vector<std::string> crossing_forklifts;
 };
 
+// Where a forklift being replanned is, beyond the node Replan names.
+struct ReplanStart {
+  // It is still driving to the node along this arc, `remaining_m` metres
+  // short of it: it holds the arc until it arrives (at its speed, once
+  // ready), and the new route starts at the node then.
+  std::optional<map::ArcIndex> arriving_on;
+  double remaining_m = 0.0;
+  // It cannot move before this time (stalled); at or before now: at once.
+  Ticks ready = 0;
+};
+
 class FleetPlanner {
  public:
   FleetPlanner(const map::WarehouseMap& map, const map::MotionModel& motion);
@@ -113,6 +124,13 @@ class FleetPlanner {
                                       std::optional<double> heading_deg,
                                       std::optional<Ticks> hold_until = std::nullopt);
   std::optional<OwnerId> FindForklift(absl::string_view id) const;
+
+  // The forklift's top speed and turn rate as a fraction of the motion
+  // model's, in (0, 1] (a forklift slowed down; 1 again when it recovers).
+  // Its plans from now on use it; a route already planned stays as it is
+  // (Replan plans it afresh). kNotFound, kInvalidArgument out of range.
+  absl::Status SetSpeedFactor(OwnerId forklift, double speed_factor);
+  double speed_factor(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].speed_factor; }
 
   // Takes a forklift out of service: its reservations are released and it no
   // longer appears in plans. Registering the id again brings it back.
@@ -148,10 +166,17 @@ class FleetPlanner {
   // ending the mission at its stop (the outcome says why). If the broken
   // sub-route cannot be replanned at all, the forklift stands at `node`, the
   // outcome says why, and crossing_forklifts names those that must be
-  // rerouted around it. Errors: kNotFound, kInvalidArgument.
+  // rerouted around it. `start` says whether it is still on its way to
+  // `node` along an arc, and whether it is stalled: the new route then
+  // starts at `node` when it can be there (and leaves when it is ready),
+  // and the arc stays held until then; forklifts whose holds on that arc
+  // it now overlaps are named in crossing_forklifts, to be rerouted.
+  // Later sub-routes are shifted only when the forklift's speed factor is
+  // the one they were planned with. Errors: kNotFound, kInvalidArgument.
   absl::StatusOr<ReplanReport> Replan(OwnerId forklift, map::NodeIndex node, Ticks now,
                                       std::optional<double> heading_deg, int next_stop,
                                       std::optional<map::ArcIndex> faulty_arc,
+                                      const ReplanStart& start = {},
                                       const SearchLimits& limits = {});
 
   // Operator closures. Planning after BlockArc avoids the arc; routes already
@@ -182,6 +207,8 @@ class FleetPlanner {
     Route route;  // empty: parked at `node`
     std::optional<std::string> failure;
     bool retired = false;
+    double speed_factor = 1.0;
+    double route_speed_factor = 1.0;  // the one `route` was planned with
   };
 
   // Parks `f` at `node` from `t` (until `until`, default for good), holding
@@ -194,6 +221,10 @@ class FleetPlanner {
   ReplanReport StandStill(OwnerId forklift, map::NodeIndex node, Ticks now,
                           std::optional<double> heading_deg, const PlanResult& failed,
                           ReplanReport report);
+  // Holds `arc` for `f` over [from, until], cut short before the first hold
+  // of another forklift; those forklifts are added to `report`'s crossing
+  // forklifts.
+  void HoldArcWhileFree(OwnerId f, map::ArcIndex arc, Ticks from, Ticks until, ReplanReport& report);
   // Forklifts likely in the way of `f`'s mission: those holding its start
   // node or a stop from `t` on, and those parked for good on its turn-free
   // shortest path.

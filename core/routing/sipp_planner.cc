@@ -1,6 +1,7 @@
 #include "core/routing/sipp_planner.h"
 
 #include <algorithm>
+#include <cmath>
 #include <deque>
 #include <limits>
 #include <queue>
@@ -147,6 +148,11 @@ Ticks SippPlanner::TurnTicks(double from_deg, double to_deg) const {
   return DurationToTicksCeil(map::HeadingDeltaDeg(from_deg, to_deg) / motion_.turn_rate_dps);
 }
 
+Ticks SippPlanner::Slowed(Ticks t, double speed_factor) {
+  if (speed_factor >= 1.0 || t <= 0) return t;
+  return static_cast<Ticks>(std::ceil(static_cast<double>(t) / speed_factor - 1e-9));
+}
+
 namespace {
 
 // Backward search from `goal`: BFS when every arc takes the same time, else
@@ -249,6 +255,10 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] start time ", request.start_time,
                                                    " ms is outside [0, horizon)"));
   }
+  if (!(request.speed_factor > 0.0 && request.speed_factor <= 1.0)) {
+    return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] speed factor ", request.speed_factor,
+                                                   " is not in (0, 1]"));
+  }
   if (too_many_ways_in_) {
     return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] map '", map_.name(),
                                                    "' has a node with 65533 or more ways in"));
@@ -313,6 +323,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     return origin + (rel + step - 1) / step * step;
   };
   const bool track_heading = count_turns || !motion_.turns_are_free();
+  const double factor = request.speed_factor;
 
   // A* potential: travel time to the next stop plus the rest of the chain.
   std::vector<Ticks> suffix(num_stops + 1, 0);
@@ -411,6 +422,8 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     const Ticks latest_departure = vgap.hi >= kForever ? kForever : vgap.hi - margin_;
     double cur_heading = 0.0;
     const bool has_heading = heading_of(cur, &cur_heading);
+    // Nothing happens before the forklift is ready (a stall).
+    const Ticks cur_t = std::max(cur.t, request.ready);
 
     // Serve the next stop here.
     const Stop& stop = request.stops[cur.stage];
@@ -423,12 +436,12 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
       Ticks turn = 0;
       if (stop.heading_deg && track_heading) {
         if (has_heading) {
-          turn = TurnTicks(cur_heading, *stop.heading_deg);
+          turn = TurnTicks(cur_heading, *stop.heading_deg, factor);
           if (map::HeadingDeltaDeg(cur_heading, *stop.heading_deg) > kTurnThresholdDeg) ++next.turns;
         }
         next.heading = kHeadingStation;
       }
-      next.t = cur.t + turn + stop.service;
+      next.t = cur_t + turn + stop.service;
       const bool last = cur.stage + 1u == num_stops;
       const bool fits = next.t <= latest_departure && (!last || !request.park_at_end || vgap.hi >= kForever);
       if (fits) {
@@ -444,11 +457,11 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
       Ticks turn = 0;
       bool turned = false;
       if (has_heading) {
-        turn = TurnTicks(cur_heading, move.heading_deg);
+        turn = TurnTicks(cur_heading, move.heading_deg, factor);
         turned = map::HeadingDeltaDeg(cur_heading, move.heading_deg) > kTurnThresholdDeg;
       }
-      const Ticks dur = arc_ticks_[static_cast<size_t>(move.arc)];
-      Ticks depart = RoundUp(cur.t + turn);
+      const Ticks dur = ArcTicks(move.arc, factor);
+      Ticks depart = RoundUp(cur_t + turn);
       if (depart > latest_departure) continue;
       const ResourceId ur = table.NodeResource(move.to);
       const ResourceId ar = table.ArcResource(move.arc);
@@ -506,7 +519,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     if (c == 0) {
       route.steps.push_back({l.node, l.t, l.t, -1});
     } else if (l.arc >= 0) {
-      route.steps.back().depart = l.t - arc_ticks_[static_cast<size_t>(l.arc)];
+      route.steps.back().depart = l.t - ArcTicks(l.arc, factor);
       route.steps.push_back({l.node, l.t, l.t, -1});
     } else {  // served a stop: the stage before this label
       const Label& prev = labels[static_cast<size_t>(l.parent)];
@@ -556,13 +569,13 @@ absl::StatusOr<PlanResult> SippPlanner::PlanShortest(
   // Time it with the motion model: turns, service, arcs.
   Route& route = result.route;
   std::optional<double> heading = request.start_heading_deg;
-  Ticks t = request.start_time;
+  Ticks t = std::max(request.start_time, request.ready);
   auto turn_to = [&](double h) {
-    if (heading) t += TurnTicks(*heading, h);
+    if (heading) t += TurnTicks(*heading, h, request.speed_factor);
     heading = h;
   };
   for (size_t k = 0; k < path.size(); ++k) {
-    RouteStep step{path[k].node, t, t, path[k].stop};
+    RouteStep step{path[k].node, k == 0 ? request.start_time : t, t, path[k].stop};
     if (k > 0) heading = map::HeadingDeg(map_.node(path[k - 1].node), map_.node(path[k].node));
     if (path[k].stop >= 0) {
       const Stop& stop = request.stops[static_cast<size_t>(path[k].stop)];
@@ -575,7 +588,7 @@ absl::StatusOr<PlanResult> SippPlanner::PlanShortest(
     }
     step.depart = t;
     route.steps.push_back(step);
-    if (k + 1 < path.size()) t += arc_ticks_[static_cast<size_t>(path[k + 1].arc_in)];
+    if (k + 1 < path.size()) t += ArcTicks(path[k + 1].arc_in, request.speed_factor);
   }
   route.turns = CountTurns(map_, route, request.start_heading_deg, request.stops);
   result.outcome = PlanOutcome::kFeasible;

@@ -67,6 +67,14 @@ struct MissionRequest {
   std::vector<Stop> stops;                  // at least one; the last is where it parks
   // Require that the forklift can stay at the last stop for good (it parks).
   bool park_at_end = true;
+  // It cannot leave the start node, nor serve a stop there, before this
+  // time (it is stalled); at or before start_time: no constraint. It holds
+  // the start node from start_time meanwhile.
+  Ticks ready = 0;
+  // Its top speed and turn rate as a fraction of the motion model's, in
+  // (0, 1] (a forklift slowed down): arcs and turns take 1/speed_factor as
+  // long. The A* potential stays the full-speed one, a lower bound.
+  double speed_factor = 1.0;
 };
 
 // Closed arcs and nodes (operator closures, faults). Planning avoids them.
@@ -127,6 +135,16 @@ class SippPlanner {
   Ticks ArcTicks(map::ArcIndex arc) const { return arc_ticks_[static_cast<size_t>(arc)]; }
   // Ticks to turn between two headings (0 when turning is free).
   Ticks TurnTicks(double from_deg, double to_deg) const;
+  // The same for a forklift at `speed_factor` of the model's speed (see
+  // MissionRequest::speed_factor; 1 gives the values above).
+  Ticks ArcTicks(map::ArcIndex arc, double speed_factor) const {
+    return Slowed(ArcTicks(arc), speed_factor);
+  }
+  Ticks TurnTicks(double from_deg, double to_deg, double speed_factor) const {
+    return Slowed(TurnTicks(from_deg, to_deg), speed_factor);
+  }
+  // `t` at `speed_factor` of the speed: t / speed_factor, rounded up.
+  static Ticks Slowed(Ticks t, double speed_factor);
 
   const map::WarehouseMap& map() const { return map_; }
   const map::MotionModel& motion() const { return motion_; }

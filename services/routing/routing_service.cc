@@ -154,6 +154,18 @@ grpc::Status RoutingService::Replan(Ctx*, const routing_v1::ReplanRequest* reque
     if (!arc.ok()) return rpc.Done(ToGrpcStatus(arc.status()));
     faulty = *arc;
   }
+  ::forklane::routing::ReplanStart start;
+  if (request->has_arriving_on()) {
+    absl::StatusOr<map::ArcIndex> arc = ArcFromProto(map_, request->arriving_on());
+    if (!arc.ok()) return rpc.Done(ToGrpcStatus(arc.status()));
+    start.arriving_on = *arc;
+    start.remaining_m = request->remaining_m();
+  }
+  if (request->ready_s() != 0.0) {
+    absl::StatusOr<Ticks> ready = TimeFromProto(request->ready_s(), "ready_s");
+    if (!ready.ok()) return rpc.Done(ToGrpcStatus(ready.status()));
+    start.ready = *ready;
+  }
   const std::optional<double> heading =
       request->has_heading() ? std::optional<double>(request->heading_deg()) : std::nullopt;
   absl::MutexLock lock(&mu_);
@@ -161,7 +173,7 @@ grpc::Status RoutingService::Replan(Ctx*, const routing_v1::ReplanRequest* reque
   if (!f.ok()) return rpc.Done(ToGrpcStatus(f.status()));
   const auto began = std::chrono::steady_clock::now();
   absl::StatusOr<::forklane::routing::ReplanReport> report =
-      fleet_.Replan(*f, *node, *now, heading, request->next_stop(), faulty);
+      fleet_.Replan(*f, *node, *now, heading, request->next_stop(), faulty, start);
   plan_seconds_->Observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count());
   if (!report.ok()) return rpc.Done(ToGrpcStatus(report.status()));
   replans_->Add({{"outcome", std::string(OutcomeLabel(report->outcome))}}).Increment();
@@ -174,6 +186,15 @@ grpc::Status RoutingService::Replan(Ctx*, const routing_v1::ReplanRequest* reque
   RouteToProto(map_, fleet_.route(*f), fleet_.stops(*f), request->forklift_id(), response->mutable_route());
   UpdateGauges();
   return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status RoutingService::SetSpeedFactor(Ctx*, const routing_v1::SetSpeedFactorRequest* request,
+                                            routing_v1::SetSpeedFactorResponse*) {
+  RpcScope rpc(metrics_, "SetSpeedFactor");
+  absl::MutexLock lock(&mu_);
+  absl::StatusOr<OwnerId> f = Forklift(request->forklift_id());
+  if (!f.ok()) return rpc.Done(ToGrpcStatus(f.status()));
+  return rpc.Done(ToGrpcStatus(fleet_.SetSpeedFactor(*f, request->speed_factor())));
 }
 
 grpc::Status RoutingService::ReleaseForklift(Ctx*, const routing_v1::ReleaseForkliftRequest* request,

@@ -36,6 +36,8 @@ class RoutingService final : public ::forklane::routing::v1::Routing::Service {
   grpc::Status PlanMission(Ctx*, const routing_v1::PlanMissionRequest*,
                            routing_v1::PlanMissionResponse*) override;
   grpc::Status Replan(Ctx*, const routing_v1::ReplanRequest*, routing_v1::ReplanResponse*) override;
+  grpc::Status SetSpeedFactor(Ctx*, const routing_v1::SetSpeedFactorRequest*,
+                              routing_v1::SetSpeedFactorResponse*) override;
   grpc::Status ReleaseForklift(Ctx*, const routing_v1::ReleaseForkliftRequest*,
                                routing_v1::ReleaseForkliftResponse*) override;
   grpc::Status GetRoute(Ctx*, const routing_v1::GetRouteRequest*, routing_v1::GetRouteResponse*) override;

@@ -380,5 +380,156 @@ TEST(ReplanTest, UnreachableStopParksForkliftWhereItStands) {
   EXPECT_DOUBLE_EQ(plan.forklifts[0].waypoints[0].arrive, 1.0);
 }
 
+// --- Where the forklift is: stalled, on an arc, slowed down. ---
+
+TEST_F(LadderReplanTest, ReplanRejectsArcThatDoesNotLeadToTheNode) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  ReplanStart start;
+  start.arriving_on = ArcOf(m_, "x3y0", "x4y0");
+  start.remaining_m = 0.5;
+  EXPECT_THAT(fleet_.Replan(f1_, NodeOf(m_, "x2y0"), 1500, 0.0, 0, std::nullopt, start),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("'x3y0' -> 'x4y0'")));
+  EXPECT_EQ(fleet_.route(f1_).end_time(), 14000);  // nothing changed
+}
+
+TEST_F(LadderReplanTest, ReplanRejectsNegativeRemainingDistance) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  ReplanStart start;
+  start.arriving_on = ArcOf(m_, "x1y0", "x2y0");
+  start.remaining_m = -1.0;
+  EXPECT_THAT(fleet_.Replan(f1_, NodeOf(m_, "x2y0"), 1500, 0.0, 0, std::nullopt, start),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("-1 m")));
+}
+
+// F1 stalls at x1y0 (1 s) until 4 s: the new route waits there until then,
+// and the later sub-routes are shifted by the 3 s.
+TEST_F(LadderReplanTest, StalledForkliftLeavesWhenReady) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  ReplanStart start;
+  start.ready = 4000;
+  absl::StatusOr<ReplanReport> report =
+      fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 0, std::nullopt, start);
+  ASSERT_THAT(report, IsOk());
+  ASSERT_EQ(report->outcome, PlanOutcome::kFeasible) << report->reason;
+  EXPECT_THAT(
+      TimelineOf(fleet_.route(f1_), m_),
+      ElementsAre("x1y0[1000,4000]", "x2y0[5000,7000]", "x3y0[8000,8000]", "x4y0[9000,9000]",
+                  "x4y1[10000,10000]", "x4y2[11000,13000]", "x3y2[14000,14000]", "x2y2[15000,15000]",
+                  "x1y2[16000,16000]", "x0y2[17000,17000]"));
+  EXPECT_EQ(report->delay, 3000);
+  EXPECT_EQ(report->legs_shifted, 2);
+  // It holds x1y0 from the replan on, through the stall.
+  const absl::Span<const Hold> held = fleet_.table().holds(fleet_.table().NodeResource(NodeOf(m_, "x1y0")));
+  ASSERT_EQ(held.size(), 1u);
+  EXPECT_EQ(held[0].lo, 1000);
+  EXPECT_EQ(held[0].hi, 4000);
+  ExpectCleanPlan();
+}
+
+// F1 stalls half-way along x1y0 -> x2y0 at 1.5 s, until 3 s: it reaches
+// x2y0 at 3.5 s (the last half metre at 1 m/s). Its new route starts there
+// then, and routing holds the arc it stands on until it arrives.
+TEST_F(LadderReplanTest, ForkliftOnAnArcHoldsTheArcUntilItArrives) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  const map::ArcIndex arc = ArcOf(m_, "x1y0", "x2y0");
+  ReplanStart start;
+  start.arriving_on = arc;
+  start.remaining_m = 0.5;
+  start.ready = 3000;
+  absl::StatusOr<ReplanReport> report =
+      fleet_.Replan(f1_, NodeOf(m_, "x2y0"), 1500, 0.0, 0, std::nullopt, start);
+  ASSERT_THAT(report, IsOk());
+  ASSERT_EQ(report->outcome, PlanOutcome::kFeasible) << report->reason;
+  const Route& route = fleet_.route(f1_);
+  ASSERT_FALSE(route.empty());
+  EXPECT_EQ(NodesOf(route, m_).front(), "x2y0");
+  EXPECT_EQ(route.steps.front().arrive, 3500);
+  EXPECT_EQ(route.steps.front().depart, 5500);  // loading takes 2 s
+  EXPECT_TRUE(report->crossing_forklifts.empty());
+  const absl::Span<const Hold> held = fleet_.table().holds(fleet_.table().ArcResource(arc));
+  ASSERT_EQ(held.size(), 1u);
+  EXPECT_EQ(held[0].owner, f1_);
+  EXPECT_EQ(held[0].lo, 1500);
+  EXPECT_EQ(held[0].hi, 3499);
+  ExpectCleanPlan();
+}
+
+// F2 was planned behind F1 through x1y0 -> x2y0 after F1 had left it. F1
+// now stands on that arc much longer (stalled until 6 s): routing keeps the
+// arc for F1 until F2's hold begins and names F2, which must be rerouted.
+TEST_F(LadderReplanTest, ForkliftOnAnArcNamesThoseWhoseHoldsItOverlaps) {
+  absl::StatusOr<OwnerId> f2 = fleet_.AddForklift("F2", NodeOf(m_, "x0y1"), 0, std::nullopt);
+  ASSERT_THAT(f2, IsOk());
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  Stop park;
+  park.node = NodeOf(m_, "x3y0");
+  absl::StatusOr<PlanResult> f2_plan = fleet_.PlanMission(*f2, {park}, 0, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(f2_plan, IsOk());
+  ASSERT_EQ(f2_plan->outcome, PlanOutcome::kFeasible) << f2_plan->reason;
+  ASSERT_TRUE(Drives(fleet_.route(*f2), m_, "x1y0", "x2y0"));
+  const map::ArcIndex arc = ArcOf(m_, "x1y0", "x2y0");
+  const Ticks f2_on_arc = fleet_.table().holds(fleet_.table().ArcResource(arc)).back().lo;
+  ASSERT_GT(f2_on_arc, 1500);
+  ASSERT_LT(f2_on_arc, 6500);
+
+  ReplanStart start;
+  start.arriving_on = arc;
+  start.remaining_m = 0.5;
+  start.ready = 6000;
+  absl::StatusOr<ReplanReport> report =
+      fleet_.Replan(f1_, NodeOf(m_, "x2y0"), 1500, 0.0, 0, std::nullopt, start);
+  ASSERT_THAT(report, IsOk());
+  EXPECT_THAT(report->crossing_forklifts, ElementsAre("F2"));
+  const absl::Span<const Hold> held = fleet_.table().holds(fleet_.table().ArcResource(arc));
+  ASSERT_GE(held.size(), 2u);
+  EXPECT_EQ(held[0].owner, f1_);
+  EXPECT_EQ(held[0].lo, 1500);
+  EXPECT_EQ(held[0].hi, f2_on_arc - 1);
+}
+
+TEST_F(LadderReplanTest, SetSpeedFactorRejectsValuesOutOfRange) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  EXPECT_THAT(fleet_.SetSpeedFactor(f1_, 0.0),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("'F1'")));
+  EXPECT_THAT(fleet_.SetSpeedFactor(f1_, 1.5),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("1.5")));
+  EXPECT_THAT(fleet_.SetSpeedFactor(7, 0.5), StatusIs(absl::StatusCode::kNotFound, HasSubstr("#7")));
+  EXPECT_DOUBLE_EQ(fleet_.speed_factor(f1_), 1.0);
+}
+
+// F1 slowed to half speed at x1y0: every arc now takes 2 s. The later
+// sub-routes were planned at full speed, so they are planned anew rather
+// than shifted; loading and unloading take as long as before.
+TEST_F(LadderReplanTest, SlowedForkliftIsReplannedAtItsSpeed) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  ASSERT_THAT(fleet_.SetSpeedFactor(f1_, 0.5), IsOk());
+  absl::StatusOr<ReplanReport> report =
+      fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 0, std::nullopt);
+  ASSERT_THAT(report, IsOk());
+  ASSERT_EQ(report->outcome, PlanOutcome::kFeasible) << report->reason;
+  EXPECT_THAT(
+      TimelineOf(fleet_.route(f1_), m_),
+      ElementsAre("x1y0[1000,1000]", "x2y0[3000,5000]", "x3y0[7000,7000]", "x4y0[9000,9000]",
+                  "x4y1[11000,11000]", "x4y2[13000,15000]", "x3y2[17000,17000]", "x2y2[19000,19000]",
+                  "x1y2[21000,21000]", "x0y2[23000,23000]"));
+  EXPECT_EQ(report->legs_shifted, 0);
+  EXPECT_EQ(report->legs_replanned, 3);
+  ExpectCleanPlan();
+}
+
+// A mission planned after the slow-down is planned at the forklift's speed.
+TEST_F(LadderReplanTest, SlowedForkliftsNextMissionIsPlannedAtItsSpeed) {
+  absl::StatusOr<OwnerId> f = fleet_.AddForklift("F1", NodeOf(m_, "x0y0"), 0, std::nullopt);
+  ASSERT_THAT(f, IsOk());
+  ASSERT_THAT(fleet_.SetSpeedFactor(*f, 0.25), IsOk());
+  Stop park;
+  park.node = NodeOf(m_, "x2y0");
+  absl::StatusOr<PlanResult> planned = fleet_.PlanMission(*f, {park}, 0, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(planned, IsOk());
+  ASSERT_EQ(planned->outcome, PlanOutcome::kFeasible) << planned->reason;
+  EXPECT_THAT(TimelineOf(fleet_.route(*f), m_),
+              ElementsAre("x0y0[0,0]", "x1y0[4000,4000]", "x2y0[8000,8000]"));
+}
+
 }  // namespace
 }  // namespace forklane::routing
