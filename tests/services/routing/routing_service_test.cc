@@ -2,6 +2,7 @@
 // reflection, every RPC's good path and documented errors, concurrent
 // planning checked by the independent conflict checker, the /metrics
 // endpoint (values and promtool's lint), and the binary's graceful shutdown.
+#include <cmath>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -187,6 +188,103 @@ TEST_F(RoutingServiceTest, DocumentedErrors) {
   release.set_forklift_id("ghost");
   v1::ReleaseForkliftResponse released;
   EXPECT_EQ(stub_->ReleaseForklift(Ctx().get(), release, &released).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+// A forklift slowed to half speed, stalled half-way along its first arc:
+// the new route starts at the node ahead when it can be there, at its
+// speed, and routing holds the arc it stands on until then.
+TEST_F(RoutingServiceTest, ReplansAStalledSlowForkliftFromTheArcItIsOn) {
+  ASSERT_TRUE(Register("F1", "D1").ok());
+  v1::PlanMissionResponse plan;
+  ASSERT_TRUE(stub_->PlanMission(Ctx().get(), Mission("F1", {"A-01", "dock-1"}), &plan).ok());
+  ASSERT_EQ(plan.outcome(), v1::PLAN_OUTCOME_FEASIBLE) << plan.reason();
+  const cv1::Waypoint& w0 = plan.route().waypoints(0);
+  const cv1::Waypoint& w1 = plan.route().waypoints(1);
+  const double length = std::hypot(map_->node(*map_->FindNode(w1.node())).x - map_->node(*map_->FindNode(w0.node())).x,
+                                    map_->node(*map_->FindNode(w1.node())).y - map_->node(*map_->FindNode(w0.node())).y);
+  v1::SetSpeedFactorRequest slow;
+  slow.set_forklift_id("F1");
+  slow.set_speed_factor(0.5);
+  v1::SetSpeedFactorResponse slowed;
+  ASSERT_TRUE(stub_->SetSpeedFactor(Ctx().get(), slow, &slowed).ok());
+
+  const double now = w0.depart_s() + 1.0;
+  v1::ReplanRequest replan;
+  replan.set_forklift_id("F1");
+  replan.set_node(w1.node());
+  replan.set_time_s(now);
+  replan.set_next_stop(0);
+  replan.mutable_arriving_on()->set_from(w0.node());
+  replan.mutable_arriving_on()->set_to(w1.node());
+  replan.set_remaining_m(length / 2);
+  replan.set_ready_s(now + 10.0);
+  v1::ReplanResponse replanned;
+  ASSERT_TRUE(stub_->Replan(Ctx().get(), replan, &replanned).ok());
+  ASSERT_EQ(replanned.outcome(), v1::PLAN_OUTCOME_FEASIBLE) << replanned.reason();
+  ASSERT_GE(replanned.route().waypoints_size(), 2);
+  EXPECT_EQ(replanned.route().waypoints(0).node(), w1.node());
+  // Ready 10 s from now, then half the arc at half of 1 m/s.
+  EXPECT_NEAR(replanned.route().waypoints(0).arrive_s(), now + 10.0 + length, 0.002);
+  // Every later arc takes twice its full-speed time.
+  const cv1::Waypoint& a = replanned.route().waypoints(0);
+  const cv1::Waypoint& b = replanned.route().waypoints(1);
+  const double ab = std::hypot(map_->node(*map_->FindNode(b.node())).x - map_->node(*map_->FindNode(a.node())).x,
+                               map_->node(*map_->FindNode(b.node())).y - map_->node(*map_->FindNode(a.node())).y);
+  EXPECT_NEAR(b.arrive_s() - a.depart_s(), 2 * ab, 0.002);
+
+  v1::ListReservationsRequest list;
+  list.set_forklift_id("F1");
+  v1::ListReservationsResponse holds;
+  ASSERT_TRUE(stub_->ListReservations(Ctx().get(), list, &holds).ok());
+  bool arc_held = false;
+  for (const cv1::Reservation& r : holds.reservations()) {
+    if (r.kind() != cv1::RESOURCE_KIND_ARC) continue;
+    const bool same = (r.arc().from() == w0.node() && r.arc().to() == w1.node()) ||
+                      (r.arc().from() == w1.node() && r.arc().to() == w0.node());
+    if (same && r.from_s() <= now + 1e-3 && r.to_s() >= now + 10.0 + length - 0.01) arc_held = true;
+  }
+  EXPECT_TRUE(arc_held) << holds.DebugString();
+}
+
+TEST_F(RoutingServiceTest, SpeedFactorAndReplanStartErrors) {
+  ASSERT_TRUE(Register("F1", "D1").ok());
+  v1::PlanMissionResponse plan;
+  ASSERT_TRUE(stub_->PlanMission(Ctx().get(), Mission("F1", {"A-01"}), &plan).ok());
+  ASSERT_EQ(plan.outcome(), v1::PLAN_OUTCOME_FEASIBLE) << plan.reason();
+  v1::SetSpeedFactorRequest slow;
+  slow.set_forklift_id("F1");
+  slow.set_speed_factor(0.0);
+  v1::SetSpeedFactorResponse slowed;
+  const grpc::Status zero = stub_->SetSpeedFactor(Ctx().get(), slow, &slowed);
+  EXPECT_EQ(zero.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(zero.error_message(), HasSubstr("speed factor"));
+  slow.set_forklift_id("ghost");
+  slow.set_speed_factor(0.5);
+  EXPECT_EQ(stub_->SetSpeedFactor(Ctx().get(), slow, &slowed).error_code(), grpc::StatusCode::NOT_FOUND);
+
+  v1::ReplanRequest replan;
+  replan.set_forklift_id("F1");
+  replan.set_node(plan.route().waypoints(1).node());
+  replan.set_time_s(1.0);
+  replan.set_next_stop(0);
+  replan.mutable_arriving_on()->set_from("D1");
+  replan.mutable_arriving_on()->set_to("nowhere");
+  v1::ReplanResponse replanned;
+  const grpc::Status unknown = stub_->Replan(Ctx().get(), replan, &replanned);
+  EXPECT_EQ(unknown.error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_THAT(unknown.error_message(), HasSubstr("nowhere"));
+  // An arc that does not lead to the node.
+  replan.set_node("D1");
+  replan.mutable_arriving_on()->set_from(plan.route().waypoints(1).node());
+  replan.mutable_arriving_on()->set_to(plan.route().waypoints(2).node());
+  const grpc::Status elsewhere = stub_->Replan(Ctx().get(), replan, &replanned);
+  EXPECT_EQ(elsewhere.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(elsewhere.error_message(), HasSubstr("'D1'"));
+  replan.clear_arriving_on();
+  replan.set_ready_s(-3);
+  const grpc::Status negative = stub_->Replan(Ctx().get(), replan, &replanned);
+  EXPECT_EQ(negative.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(negative.error_message(), HasSubstr("ready_s"));
 }
 
 TEST_F(RoutingServiceTest, ClosedArcIsAvoidedAndReopenedArcUsedAgain) {
