@@ -210,7 +210,7 @@ absl::StatusOr<PlanResult> FleetPlanner::PlanMission(OwnerId forklift, std::vect
   absl::StatusOr<PlanResult> result = planner_.Plan(request, table_, mode, blockages_, limits);
   if (result.ok() && result->outcome == PlanOutcome::kFeasible) {
     if (mode != PlannerMode::kShortest) {
-      FL_RETURN_IF_ERROR(ReserveRoute(result->route, forklift, planner_, true, table_));
+      FL_RETURN_IF_ERROR(ReserveRoute(result->route, forklift, planner_, true, table_, fl.speed_factor));
     }
     fl.route = result->route;
     fl.route_speed_factor = fl.speed_factor;
@@ -225,7 +225,7 @@ absl::StatusOr<PlanResult> FleetPlanner::PlanMission(OwnerId forklift, std::vect
   if (fl.route.empty()) {
     (void)Park(forklift, start, start_time, std::nullopt);
   } else {
-    (void)ReserveRoute(fl.route, forklift, planner_, true, table_);
+    (void)ReserveRoute(fl.route, forklift, planner_, true, table_, fl.route_speed_factor);
   }
   if (result.ok()) fl.failure = result->reason;
   return result;
@@ -341,7 +341,7 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
         current.outcomes[i] = r.outcome;
         if (r.outcome == PlanOutcome::kFeasible) {
           if (options.mode != PlannerMode::kShortest) {
-            FL_RETURN_IF_ERROR(ReserveRoute(r.route, item.forklift, planner_, true, table_));
+            FL_RETURN_IF_ERROR(ReserveRoute(r.route, item.forklift, planner_, true, table_, fl.speed_factor));
           }
           routes[i] = std::move(r.route);
           ++current.planned;
@@ -380,7 +380,8 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
           if (best_routes[i].empty()) continue;
           table_.ReleaseAll(items[i].forklift);
           if (options.mode != PlannerMode::kShortest) {
-            FL_RETURN_IF_ERROR(ReserveRoute(best_routes[i], items[i].forklift, planner_, true, table_));
+            const double factor = forklifts_[static_cast<size_t>(items[i].forklift)].speed_factor;
+            FL_RETURN_IF_ERROR(ReserveRoute(best_routes[i], items[i].forklift, planner_, true, table_, factor));
           }
         }
         for (size_t i = 0; i < n; ++i) {
@@ -473,6 +474,7 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
   const Route old = fl.route;
   const size_t num_stops = fl.stops.size();
   ReplanReport report;
+  report.start = t0;
   table_.ReleaseAll(forklift);
 
   // `fresh` is the new route; while later sub-routes are settled, none of it
@@ -489,7 +491,8 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
   // The arc it is still on stays held until it reaches `node`.
   auto hold_approach = [&](ReplanReport& r) {
     if (start.arriving_on) {
-      HoldArcWhileFree(forklift, *start.arriving_on, now, t0 - 1 + planner_.margin(), r);
+      HoldArcWhileFree(forklift, *start.arriving_on, now,
+                       t0 - 1 + SlowedHoldsFor(planner_.margin(), fl.speed_factor).margin, r);
     }
   };
   auto stand_still = [&](const PlanResult& failed) {
@@ -549,7 +552,7 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
     if (ok) {
       // The whole route so far must fit the table; nothing of this forklift
       // stays reserved while sub-routes are still being settled.
-      ok = ReserveRoute(candidate, forklift, planner_, true, table_).ok();
+      ok = ReserveRoute(candidate, forklift, planner_, true, table_, fl.speed_factor).ok();
       table_.ReleaseAll(forklift);
     }
     if (ok) {
@@ -561,7 +564,7 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
     Route head = fresh;
     head.steps.pop_back();
     if (!head.steps.empty()) {
-      FL_RETURN_IF_ERROR(ReserveRoute(head, forklift, planner_, false, table_));
+      FL_RETURN_IF_ERROR(ReserveRoute(head, forklift, planner_, false, table_, fl.speed_factor));
     }
     std::vector<Stop> leg_stops{fl.stops[j - 1], fl.stops[j]};
     const std::optional<double> h_in = ArrivalHeading(fresh, fresh.steps.size() - 1, heading_deg);
@@ -606,10 +609,10 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
     fresh.leg_ends.back() = base + again.route.leg_ends[0];
     fresh.leg_ends.push_back(base + again.route.leg_ends[1]);
   }
-  if (!ReserveRoute(fresh, forklift, planner_, true, table_).ok()) {
+  if (!ReserveRoute(fresh, forklift, planner_, true, table_, fl.speed_factor).ok()) {
     // The mission was cut short (a later sub-route failed) at a stop that was
     // not planned to be parked at: hold its node as long as it is free.
-    FL_RETURN_IF_ERROR(ReserveRoute(fresh, forklift, planner_, false, table_));
+    FL_RETURN_IF_ERROR(ReserveRoute(fresh, forklift, planner_, false, table_, fl.speed_factor));
     const RouteStep& last = fresh.steps.back();
     const Ticks until = HoldWhileFree(forklift, last.node, last.depart + planner_.margin() + 1, kForever);
     if (until < kForever) {

@@ -91,8 +91,12 @@ struct ReplanReport {
   Ticks delay = 0;         // new end time minus the old one
   // When the forklift is stuck where it stands: the forklifts whose routes
   // still pass through its node later. It holds the node only until the first
-  // of them comes; the caller must replan them around it.
+  // of them comes; the caller must replan them around it. Also those whose
+  // holds on the arc it is still on it now overlaps (see Replan).
   std::vector<std::string> crossing_forklifts;
+  // When the new route starts at the node (or it stands there from): later
+  // than now when it is still on its way there (ReplanStart::arriving_on).
+  Ticks start = 0;
 };
 
 // Where a forklift being replanned is, beyond the node Replan names.

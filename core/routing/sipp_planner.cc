@@ -324,6 +324,11 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
   };
   const bool track_heading = count_turns || !motion_.turns_are_free();
   const double factor = request.speed_factor;
+  // A slowed forklift keeps the same clearance in metres: its margin, and a
+  // lead before each arrival, stretch with its speed (SlowedHolds).
+  const SlowedHolds slowed = SlowedHoldsFor(margin_, factor);
+  const Ticks margin_f = slowed.margin;
+  const Ticks lead = slowed.lead;
 
   // A* potential: travel time to the next stop plus the rest of the chain.
   std::vector<Ticks> suffix(num_stops + 1, 0);
@@ -419,7 +424,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     }
     const ResourceId vr = table.NodeResource(cur.node);
     const Interval vgap = Gap(table.holds(vr), cur.gap);
-    const Ticks latest_departure = vgap.hi >= kForever ? kForever : vgap.hi - margin_;
+    const Ticks latest_departure = vgap.hi >= kForever ? kForever : vgap.hi - margin_f;
     double cur_heading = 0.0;
     const bool has_heading = heading_of(cur, &cur_heading);
     // Nothing happens before the forklift is ready (a stall).
@@ -468,24 +473,25 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
       absl::Span<const Hold> uholds = table.holds(ur);
       absl::Span<const Hold> aholds = table.holds(ar);
       Ticks arrive = depart + dur;
-      size_t j = table.FirstEndingAtOrAfter(ur, arrive);
-      if (j < uholds.size() && uholds[j].lo <= arrive) ++j;  // arrive falls inside hold j
+      // The node must be free from `lead` before the arrival on.
+      size_t j = table.FirstEndingAtOrAfter(ur, arrive - lead);
+      if (j < uholds.size() && uholds[j].lo <= arrive) ++j;  // hold j overlaps [arrive - lead, arrive]
       const uint16_t in_key = track_heading ? in_index_[static_cast<size_t>(cur.node)][mi] : kHeadingFree;
       for (; j <= uholds.size(); ++j) {
         const Interval ugap = Gap(uholds, j);
         if (ugap.lo > latest_departure + dur) break;
-        arrive = std::max(arrive, ugap.lo);
+        arrive = std::max(arrive, ugap.lo + lead);
         depart = RoundUp(arrive - dur);
         arrive = depart + dur;
         // Push the departure past every arc hold it would overlap.
         for (size_t k = table.FirstEndingAtOrAfter(ar, depart);
-             k < aholds.size() && aholds[k].lo <= arrive - 1 + margin_;) {
+             k < aholds.size() && aholds[k].lo <= arrive - 1 + margin_f;) {
           depart = RoundUp(aholds[k].hi + 1);
           arrive = depart + dur;
           k = table.FirstEndingAtOrAfter(ar, depart);
         }
         if (depart > latest_departure) break;
-        const Ticks ugap_last = ugap.hi >= kForever ? kForever : ugap.hi - margin_;
+        const Ticks ugap_last = ugap.hi >= kForever ? kForever : ugap.hi - margin_f;
         if (arrive > ugap_last) continue;  // try a later safe interval of `to`
         Label next;
         next.t = arrive;
@@ -617,8 +623,13 @@ int CountTurns(const map::WarehouseMap& map, const Route& route,
   return turns;
 }
 
+SlowedHolds SlowedHoldsFor(Ticks margin, double speed_factor) {
+  const Ticks stretched = SippPlanner::Slowed(margin, speed_factor);
+  return {stretched, stretched - margin};
+}
+
 absl::Status ReserveRoute(const Route& route, OwnerId forklift, const SippPlanner& planner,
-                          bool park, ReservationTable& table) {
+                          bool park, ReservationTable& table, double speed_factor) {
   struct Want {
     ResourceId r;
     Ticks lo;
@@ -627,11 +638,12 @@ absl::Status ReserveRoute(const Route& route, OwnerId forklift, const SippPlanne
   std::vector<Want> wants;
   wants.reserve(route.steps.size() * 2);
   const map::WarehouseMap& map = planner.map();
-  const Ticks m = planner.margin();
+  const SlowedHolds slowed = SlowedHoldsFor(planner.margin(), speed_factor);
+  const Ticks m = slowed.margin;
   for (size_t k = 0; k < route.steps.size(); ++k) {
     const RouteStep& s = route.steps[k];
     const bool last = k + 1 == route.steps.size();
-    wants.push_back({table.NodeResource(s.node), s.arrive,
+    wants.push_back({table.NodeResource(s.node), k == 0 ? s.arrive : s.arrive - slowed.lead,
                      last && park ? kForever : s.depart + m});
     if (!last) {
       const std::optional<map::ArcIndex> arc = map.FindArc(s.node, route.steps[k + 1].node);

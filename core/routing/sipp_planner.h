@@ -30,8 +30,9 @@
 //
 // Invariants of a route returned with outcome kFeasible (modes with time
 // windows): every hold it implies (node [arrive, depart + margin], arc
-// [depart, arrive - 1 + margin], last node [arrive, forever) when parking)
-// is free in the table passed in, it uses no blocked node or arc, and it is
+// [depart, arrive - 1 + margin], last node [arrive, forever) when parking;
+// stretched for a slowed forklift, see SlowedHolds) is free in the table
+// passed in, it uses no blocked node or arc, and it is
 // physically feasible under the motion model.
 #ifndef FORKLANE_CORE_ROUTING_SIPP_PLANNER_H_
 #define FORKLANE_CORE_ROUTING_SIPP_PLANNER_H_
@@ -182,11 +183,23 @@ class SippPlanner {
 int CountTurns(const map::WarehouseMap& map, const Route& route,
                std::optional<double> start_heading_deg, const std::vector<Stop>& stops);
 
+// The holds of a forklift at `speed_factor` of the model's speed (see
+// MissionRequest::speed_factor). The safety margin stands for a clearance
+// in metres at full speed, so a slowed forklift keeps it as margin /
+// speed_factor after it leaves a node or arc, and holds each node it drives
+// to from `lead` = that stretch minus the margin before its arrival (its
+// body reaches the node as long before). At full speed: the margin, lead 0.
+struct SlowedHolds {
+  Ticks margin = 0;
+  Ticks lead = 0;
+};
+SlowedHolds SlowedHoldsFor(Ticks margin, double speed_factor);
+
 // Reserves every hold the route implies for `forklift` (see the invariants
-// above; the last node for good when `park` is set). All or nothing: on
-// kAlreadyExists (a conflicting hold) the table is left as it was.
+// above and SlowedHolds; the last node for good when `park` is set). All or
+// nothing: on kAlreadyExists (a conflicting hold) the table is left as it was.
 absl::Status ReserveRoute(const Route& route, OwnerId forklift, const SippPlanner& planner,
-                          bool park, ReservationTable& table);
+                          bool park, ReservationTable& table, double speed_factor = 1.0);
 
 }  // namespace forklane::routing
 

@@ -248,6 +248,90 @@ TEST(SippPlannerTest, DrivesStraightDownFreeCorridor) {
   EXPECT_EQ(result->route.end_time(), 7000);
 }
 
+// --- A forklift slowed down, or stalled at its start. ---
+
+map::MotionModel MarginMotion() {
+  map::MotionModel motion = SlowTurnMotion();  // departures on a 1 ms grid
+  motion.safety_margin_seconds = 1.0;
+  return motion;
+}
+
+TEST(SippPlannerTest, RejectsSpeedFactorOutOfRange) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, MarginMotion());
+  MissionRequest request = Request(m, "A", {"C"});
+  request.speed_factor = 0.0;
+  EXPECT_THAT(planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("speed factor 0")));
+}
+
+TEST(SippPlannerTest, SlowedForkliftTakesLongerOnEveryArc) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, MarginMotion());
+  MissionRequest request = Request(m, "A", {"C"});
+  request.speed_factor = 0.5;
+  absl::StatusOr<PlanResult> result = planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m), ElementsAre("A[0,0]", "B[2000,2000]", "C[4000,4000]"));
+}
+
+// Another forklift holds B until 3 s. At full speed, the forklift from A
+// may arrive right after (3.001 s). At half speed its body reaches B as far
+// ahead in metres, that is twice as long before its arrival: it holds B
+// from the margin's stretch (2 s) minus the margin (1 s) before it arrives,
+// and twice the margin after it leaves.
+TEST(SippPlannerTest, SlowedForkliftKeepsItsClearanceInMetres) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, MarginMotion());
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "B")), 0, 3000, kOther), IsOk());
+  absl::StatusOr<PlanResult> full = planner.Plan(Request(m, "A", {"C"}), table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(full, IsOk());
+  ASSERT_EQ(full->outcome, PlanOutcome::kFeasible) << full->reason;
+  EXPECT_EQ(full->route.steps[1].arrive, 3001);
+
+  MissionRequest request = Request(m, "A", {"C"});
+  request.speed_factor = 0.5;
+  absl::StatusOr<PlanResult> slow = planner.Plan(request, table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(slow, IsOk());
+  ASSERT_EQ(slow->outcome, PlanOutcome::kFeasible) << slow->reason;
+  const RouteStep b = slow->route.steps[1];
+  EXPECT_EQ(b.arrive, 4001);
+  ASSERT_THAT(ReserveRoute(slow->route, kMe, planner, true, table, 0.5), IsOk());
+  const absl::Span<const Hold> held = table.holds(table.NodeResource(NodeOf(m, "B")));
+  ASSERT_EQ(held.size(), 2u);
+  EXPECT_EQ(held[1].owner, kMe);
+  EXPECT_EQ(held[1].lo, b.arrive - 1000);
+  EXPECT_EQ(held[1].hi, b.depart + 2000);
+}
+
+// Stalled at A until 2.5 s: it holds A from its start time and leaves then.
+TEST(SippPlannerTest, StalledForkliftLeavesWhenReady) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, MarginMotion());
+  MissionRequest request = Request(m, "A", {"C"}, 1000);
+  request.ready = 2500;
+  absl::StatusOr<PlanResult> result = planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << result->reason;
+  EXPECT_THAT(TimelineOf(result->route, m), ElementsAre("A[1000,2500]", "B[3500,3500]", "C[4500,4500]"));
+}
+
+// When another forklift needs its start node before it is ready, there is
+// no route: it cannot get out of the way.
+TEST(SippPlannerTest, StalledForkliftCannotLeaveBeforeAnotherComes) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, MarginMotion());
+  ReservationTable table = TableFor(m);
+  ASSERT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "A")), 3000, 4000, kOther), IsOk());
+  MissionRequest request = Request(m, "A", {"C"}, 0);
+  request.ready = 2500;  // it would have to leave by 2 s (the margin)
+  absl::StatusOr<PlanResult> result = planner.Plan(request, table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(result, IsOk());
+  EXPECT_EQ(result->outcome, PlanOutcome::kNoRouteInWindow) << TimelineOf(result->route, m).size();
+}
+
 TEST(SippPlannerTest, ArcTimeFollowsLengthAndSpeedLimit) {
   const map::WarehouseMap m =
       MapOrDie("limits",
