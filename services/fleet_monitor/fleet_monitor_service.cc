@@ -347,6 +347,9 @@ void FleetMonitorService::ReopenArcsOf(const fleet_v1::Fault& cleared) {
 grpc::Status FleetMonitorService::Replan(const std::string& id, const fleet::Decision& given,
                                          routing_v1::ReplanResponse* response) {
   fleet::Decision decision = given;
+  std::optional<std::pair<map::NodeIndex, map::NodeIndex>> arriving_on;
+  double remaining_m = 0.0;
+  double stalled_until_s = 0.0;
   {
     // A forklift well on its way along an arc replans from the node ahead,
     // which it reaches anyway, rather than from the one behind it (turning
@@ -363,6 +366,7 @@ grpc::Status FleetMonitorService::Replan(const std::string& id, const fleet::Dec
       const std::optional<map::ArcIndex> arc =
           ahead ? map_.FindArc(decision.replan_from, *ahead) : std::optional<map::ArcIndex>();
       bool mid_arc = false;  // on the arc's segment (within 1.5 m), more than 1 m from the node behind
+      double to_go = 0.0;    // metres to the node ahead
       if (ahead) {
         const map::Node& front = map_.node(*ahead);
         const double dx = front.x - behind.x, dy = front.y - behind.y;
@@ -371,12 +375,17 @@ grpc::Status FleetMonitorService::Replan(const std::string& id, const fleet::Dec
         const double t = len2 > 0 ? std::clamp((px * dx + py * dy) / len2, 0.0, 1.0) : 0.0;
         const double off = std::hypot(px - t * dx, py - t * dy);
         mid_arc = off < 1.5 && std::hypot(px, py) > 1.0;
+        to_go = (1.0 - t) * std::sqrt(len2);
       }
       if (mid_arc && arc && decision.faulty_arc != arc) {
         decision.heading_deg = map::HeadingDeg(behind, map_.node(*ahead));
+        // Routing holds the arc it is on until it gets to the node ahead.
+        arriving_on = {decision.replan_from, *ahead};
+        remaining_m = to_go;
         decision.replan_from = *ahead;
       }
     }
+    if (const auto r = records_.find(id); r != records_.end()) stalled_until_s = r->second.stalled_until_s;
   }
   routing_v1::ReplanRequest request;
   request.set_forklift_id(id);
@@ -385,6 +394,12 @@ grpc::Status FleetMonitorService::Replan(const std::string& id, const fleet::Dec
   request.set_has_heading(decision.heading_deg.has_value());
   request.set_heading_deg(decision.heading_deg.value_or(0.0));
   request.set_next_stop(decision.next_stop);
+  if (arriving_on) {
+    request.mutable_arriving_on()->set_from(map_.node(arriving_on->first).id);
+    request.mutable_arriving_on()->set_to(map_.node(arriving_on->second).id);
+    request.set_remaining_m(remaining_m);
+  }
+  if (stalled_until_s > request.time_s()) request.set_ready_s(stalled_until_s);
   if (decision.faulty_arc) {
     const map::Arc& arc = map_.arc(*decision.faulty_arc);
     request.mutable_faulty_arc()->set_from(map_.node(arc.from).id);
@@ -455,7 +470,13 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         routing_v1::PlanMissionRequest rest;
         rest.set_forklift_id(id);
         rest.set_mode(routing_v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS);
-        rest.set_start_time_s(TicksToSeconds(clock_.Now()));
+        // Not before it is at the node, and not while it is stalled.
+        double start = std::max(TicksToSeconds(clock_.Now()), response.start_s());
+        {
+          absl::ReaderMutexLock lock(&mu_);
+          if (const auto r = records_.find(id); r != records_.end()) start = std::max(start, r->second.stalled_until_s);
+        }
+        rest.set_start_time_s(start);
         for (int i = 0; i < old.leg_ends_size(); ++i) {
           if (old.first_stop() + i < decision.next_stop || old.leg_ends(i) >= old.waypoints_size()) continue;
           const common_v1::Waypoint& w = old.waypoints(old.leg_ends(i));
@@ -483,6 +504,19 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         (void)SendRoute(id, response.route());
         event.set_note(RerouteNote(decision.reason, response));
         spdlog::info("rerouted forklift={} {}", id, event.note());
+        if (depth == 0) {
+          // It now holds the arc it stands on longer than planned: those
+          // planned through that arc meanwhile go round it.
+          for (const std::string& other : response.crossing_forklifts()) {
+            if (other == id) continue;
+            absl::StatusOr<fleet::Decision> d;
+            {
+              absl::MutexLock lock(&mu_);
+              d = monitor_.RequestReroute(other, absl::StrCat("its route uses the arc where ", id, " stands"));
+            }
+            if (d.ok()) Act(other, *d, depth + 1);
+          }
+        }
         absl::ReaderMutexLock lock(&mu_);
         if (const std::optional<fleet::ForkliftSnapshot> snap = monitor_.SnapshotOf(id)) {
           *event.mutable_status() = StatusOf(*snap);
@@ -564,18 +598,31 @@ absl::Status FleetMonitorService::Handle(const std::string& id, const fleet_v1::
     default: break;
   }
   report.mission_done = progress.route_done();
+  if (progress.has_speed_factor() && !(progress.speed_factor() > 0.0 && progress.speed_factor() <= 1.0)) {
+    return absl::InvalidArgumentError(absl::StrCat("speed_factor must be in (0, 1], got ", progress.speed_factor()));
+  }
+  if (progress.has_stalled_until_s() && !(std::isfinite(progress.stalled_until_s()) && progress.stalled_until_s() >= 0.0)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("stalled_until_s must be a time >= 0, got ", progress.stalled_until_s()));
+  }
   for (const fleet_v1::NodeEvent& e : progress.node_events()) {
     if (!map_.FindNode(e.node())) return absl::NotFoundError(absl::StrCat("node_events: node '", e.node(), "' is not in the map"));
   }
   reports_->Increment();
   absl::StatusOr<fleet::Decision> decision;
   std::string finished_order;
+  std::optional<double> new_speed;  // its speed factor changed to this
   {
     absl::MutexLock lock(&mu_);
     decision = monitor_.Report(id, report);
     if (decision.ok()) {
       Record& r = records_[id];
       if (progress.has_battery() && std::isfinite(progress.battery())) r.battery = std::clamp(progress.battery(), 0.0, 1.0);
+      if (progress.has_speed_factor() && progress.speed_factor() != r.speed_factor) {
+        r.speed_factor = progress.speed_factor();
+        new_speed = r.speed_factor;
+      }
+      if (progress.has_stalled_until_s()) r.stalled_until_s = progress.stalled_until_s();
       for (const fleet_v1::NodeEvent& e : progress.node_events()) AddEvent(r, e);
       if (!progress.reached_node().empty()) r.last_node = progress.reached_node();
       if (!r.order_id.empty() && decision->status != fleet::TaskStatus::kDone && OrderFinished(id, r, progress)) {
@@ -586,6 +633,19 @@ absl::Status FleetMonitorService::Handle(const std::string& id, const fleet_v1::
     }
   }
   ReportDone(id, finished_order);
+  if (new_speed && routing_ != nullptr) {
+    // Routing plans it at its speed from now on (before any replan below).
+    routing_v1::SetSpeedFactorRequest request;
+    request.set_forklift_id(id);
+    request.set_speed_factor(*new_speed);
+    routing_v1::SetSpeedFactorResponse response;
+    const grpc::Status s = routing_->SetSpeedFactor(CallContext().get(), request, &response);
+    if (s.ok()) {
+      spdlog::info("speed factor forklift={} factor={}", id, *new_speed);
+    } else {
+      spdlog::error("set speed factor failed forklift={} message=\"{}\"", id, s.error_message());
+    }
+  }
   if (!decision.ok()) return decision.status();
   spdlog::debug("decision forklift={} status={} reason=\"{}\"", id,
                 std::string(fleet::TaskStatusName(decision->status)), decision->reason);

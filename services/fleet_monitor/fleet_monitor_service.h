@@ -107,6 +107,8 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
     std::vector<fleet_v1::Visit> trajectory;
     bool out_of_service = false;
     double battery = 1.0;  // as last reported
+    double speed_factor = 1.0;     // its top speed as a fraction of the fleet's, as last reported
+    double stalled_until_s = 0.0;  // its drive is stopped until then, as last reported
   };
 
   absl::Status Handle(const std::string& id, const fleet_v1::Progress& progress);
@@ -123,7 +125,8 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   // `depth` > 0: a reroute this one asked for (of a forklift crossing a
   // stuck one); it does not reroute others in turn.
   void Act(const std::string& id, const fleet::Decision& decision, int depth = 0) ABSL_LOCKS_EXCLUDED(mu_);
-  // Routing's Replan of `id` as `decision` says (closing its faulty arc).
+  // Routing's Replan of `id` as `decision` says (closing its faulty arc),
+  // from where it really is: on its way along an arc, or stalled.
   grpc::Status Replan(const std::string& id, const fleet::Decision& decision,
                       ::forklane::routing::v1::ReplanResponse* response) ABSL_LOCKS_EXCLUDED(mu_);
   absl::Status SendRoute(const std::string& id, const common_v1::Route& route) ABSL_LOCKS_EXCLUDED(mu_);

@@ -224,6 +224,8 @@ fleet_v1::ForkliftMessage ForkliftAgent::Report() {
   p->mutable_pose()->set_heading_deg(pose.heading_deg);
   p->set_problem(fleet_v1::PROBLEM_NONE);
   p->set_battery(body_->battery());
+  p->set_speed_factor(body_->speed_factor());
+  p->set_stalled_until_s(body_->stalled_until() > now ? TicksToSeconds(body_->stalled_until()) : 0.0);
   if (battery_ != nullptr) battery_->Set(body_->battery());
   for (const sim::NodeEvent& e : body_->TakeEvents()) {
     fleet_v1::NodeEvent* out = p->add_node_events();

@@ -65,6 +65,8 @@ class PhysicalBody final : public ForkliftBody {
     return out;
   }
   double battery() const override { return vehicle_.battery(); }
+  double speed_factor() const override { return vehicle_.speed_factor(); }
+  Ticks stalled_until() const override { return vehicle_.stalled_until(); }
   bool dead_and_still() const override { return vehicle_.dead() && vehicle_.speed() == 0.0; }
   std::vector<sim::TraceSample> TakeTrace() override { return vehicle_.TakeTrace(); }
 
@@ -150,6 +152,8 @@ class IdealBody final : public ForkliftBody {
   }
   std::optional<BodyProblem> TakeProblem() override { return std::nullopt; }
   double battery() const override { return 1.0; }
+  double speed_factor() const override { return 1.0; }
+  Ticks stalled_until() const override { return 0; }
   bool dead_and_still() const override { return frozen_.has_value(); }
   std::vector<sim::TraceSample> TakeTrace() override { return {}; }
 

@@ -56,6 +56,11 @@ class ForkliftBody {
   virtual std::vector<sim::NodeEvent> TakeEvents() = 0;
   virtual std::optional<BodyProblem> TakeProblem() = 0;
   virtual double battery() const = 0;
+  // Its drive as its own software knows it: the top speed it can reach now
+  // as a fraction of its nominal one, and until when it is stalled (at or
+  // before now: it is not).
+  virtual double speed_factor() const = 0;
+  virtual Ticks stalled_until() const = 0;
   // Dead (killed) and come to rest: it reports PROBLEM_FAULT once, then
   // nothing more.
   virtual bool dead_and_still() const = 0;

@@ -367,6 +367,7 @@ absl::Status Vehicle::SetSpeedFactor(double factor) {
   limits.max_speed_mps *= factor;
   limits.max_turn_rate_rps *= factor;
   FL_ASSIGN_OR_RETURN(kinematics_, Kinematics::Create(limits));
+  speed_factor_ = factor;
   next_replan_ = now_;
   return absl::OkStatus();
 }
@@ -617,7 +618,8 @@ void Vehicle::ReplanDrive(Ticks t) {
   const double seconds =
       SecondsToReach(plan->path_length_m, config_.node_tolerance_m, request.speed_mps,
                      request.max_speed_mps, EndSpeed(step_), a);
-  if (AddSeconds(t, seconds) > waypoint.latest) {
+  // A stalled drive moves again only at stall_until_.
+  if (AddSeconds(std::max(t, stall_until_), seconds) > waypoint.latest) {
     Report(NavProblem::kExceededTime, step_, from_node_, to, t);
   }
 }
@@ -648,7 +650,7 @@ void Vehicle::CheckNextArc(Ticks t) {
   }
   // Its earliest arrival: turn out, depart when planned (not before), drive.
   const double turn = TurnSeconds(std::abs(WrapAngle(OutHeading(step_) - est.theta)));
-  const Ticks departure = std::max(AddSeconds(t, turn), here.depart);
+  const Ticks departure = std::max(AddSeconds(std::max(t, stall_until_), turn), here.depart);
   const Ticks arrival =
       AddSeconds(departure, SecondsToReach(plan->path_length_m, config_.node_tolerance_m, 0.0,
                                            request.max_speed_mps, EndSpeed(step_ + 1),

@@ -197,9 +197,11 @@ class Vehicle {
   absl::Status RemoveObstacle(absl::string_view id);  // kNotFound for an unknown id
   // The drive brakes and does not move until `until`.
   void Stall(Ticks until);
+  Ticks stalled_until() const { return stall_until_; }
   // Physical max speed and turn rate scaled by `factor`; kInvalidArgument
   // unless factor is in (0, 1].
   absl::Status SetSpeedFactor(double factor);
+  double speed_factor() const { return speed_factor_; }
   // The battery falls linearly from its level now to `to_level` over `over`
   // ticks (at once when `over` is 0). kInvalidArgument unless `to_level` is
   // in [0, 1] and `over` >= 0.
@@ -298,6 +300,7 @@ class Vehicle {
   bool next_blocked_ = false;  // driving: no way along the arc after the node
 
   Ticks stall_until_ = 0;
+  double speed_factor_ = 1.0;
   bool dead_ = false;
   double battery_ = 1.0;
   std::optional<double> drain_to_;  // a DrainBattery in progress: its target

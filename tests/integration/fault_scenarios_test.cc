@@ -1,8 +1,7 @@
 // Closed-loop scenario tests of issue 4 (docs/faults.md): the paper's
 // warehouse of real binaries with PHYSICAL forklifts (the on-board stack of
 // docs/vehicle.md) at 40x, one injected fault per test through the gateway's
-// POST /v1/faults. A stalled and a slowed forklift have no test yet: both
-// fail now and then (docs/faults.md, "Known gaps"). Each asserts what the paper's loop promises: every order
+// POST /v1/faults. Each asserts what the paper's loop promises: every order
 // done (a killed forklift's by another), the executed trajectories pass the
 // independent checker, no two forklift bodies ever touched (their true
 // traces), and the reroutes, alerts, reassignments and charger trips that the
@@ -244,6 +243,55 @@ TEST_F(FaultScenarioTest, DrainedForkliftChargesAndWorksAgain) {
   }
   EXPECT_TRUE(charged) << forklift << " never went to the charger";
   EXPECT_GT(Metric("forklift-" + forklift, "forklane_forklift_battery"), 0.1);  // it charged
+}
+
+// A forklift stalls on its way for 60 s. Its drive says until when; routing
+// keeps it (and the arc it may stand on) there until then, shifts its
+// mission, and reroutes those planned through its place. It is neither taken
+// out of service nor replanned over and over while it stands.
+TEST_F(FaultScenarioTest, StalledForkliftIsWaitedForAndFinishesItsOrder) {
+  SubmitAll();
+  const auto [victim, order] = WaitInProgress();
+  ASSERT_FALSE(victim.empty());
+  Inject({{"kind", "FAULT_KIND_STALL_FORKLIFT"}, {"forkliftId", victim}, {"durationS", 60}});
+  const nlohmann::json list = ExpectAllDoneSafely();
+  for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
+    if (o.value("id", "") == order) {
+      EXPECT_EQ(o.value("forkliftId", ""), victim) << o.dump();
+    }
+  }
+  EXPECT_EQ(Metric("fleet", "forklane_fleet_alerts_total"), 0);
+  EXPECT_EQ(Metric("allocation", "forklane_allocation_reassignments_total"), 0);
+  const double late = Metric("forklift-" + victim,
+                             "forklane_forklift_problems_total{problem=\"PROBLEM_EXCEEDED_TIME\"}");
+  EXPECT_GE(late, 1);  // it said so
+  EXPECT_LE(late, 3) << "replanned over and over while stalled";
+  const double reroutes = Metric("fleet", "forklane_fleet_reroutes_total");
+  EXPECT_GE(reroutes, 1);
+  EXPECT_LE(reroutes, 8);
+}
+
+// A forklift slowed to 40 % of its speed mid-route: routing plans it at its
+// speed from then on, so it is late once (when it slows down), not on every
+// arc, and its next missions fit it too.
+TEST_F(FaultScenarioTest, SlowedForkliftIsPlannedAtItsSpeed) {
+  SubmitAll();
+  const auto [victim, order] = WaitInProgress();
+  ASSERT_FALSE(victim.empty());
+  Inject({{"kind", "FAULT_KIND_SLOW_FORKLIFT"}, {"forkliftId", victim}, {"speedFactor", 0.4}});
+  const nlohmann::json list = ExpectAllDoneSafely();
+  for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
+    if (o.value("id", "") == order) {
+      EXPECT_EQ(o.value("forkliftId", ""), victim) << o.dump();
+    }
+  }
+  EXPECT_EQ(Metric("fleet", "forklane_fleet_alerts_total"), 0);
+  EXPECT_EQ(Metric("allocation", "forklane_allocation_reassignments_total"), 0);
+  const double late = Metric("forklift-" + victim,
+                             "forklane_forklift_problems_total{problem=\"PROBLEM_EXCEEDED_TIME\"}");
+  EXPECT_GE(late, 1);
+  EXPECT_LE(late, 2) << "late on arc after arc: routing does not plan it at its speed";
+  EXPECT_GE(Metric("fleet", "forklane_fleet_reroutes_total"), 1);
 }
 
 }  // namespace
