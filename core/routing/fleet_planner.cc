@@ -95,13 +95,25 @@ std::vector<OwnerId> FleetPlanner::OthersHolding(map::NodeIndex node, Ticks from
   return owners;
 }
 
+void FleetPlanner::RegrowParkedHolds(OwnerId except) {
+  for (size_t i = 0; i < forklifts_.size(); ++i) {
+    Forklift& fl = forklifts_[i];
+    if (static_cast<OwnerId>(i) == except || fl.retired || !fl.route.empty() || fl.held_until >= fl.park_until || fl.held_until < fl.since) continue;
+    const Ticks from = fl.held_until + 1;
+    const Ticks end = HoldWhileFree(static_cast<OwnerId>(i), fl.node, from, fl.park_until);
+    if (end >= from) fl.held_until = end;
+  }
+}
+
 absl::Status FleetPlanner::Park(OwnerId f, map::NodeIndex node, Ticks t, std::optional<Ticks> until) {
   Forklift& fl = forklifts_[static_cast<size_t>(f)];
   fl.node = node;
   fl.since = t;
   fl.route = Route{};
   // Hold as long as nobody else needs the node (for good when it is free).
-  if (HoldWhileFree(f, node, t, until.value_or(kForever)) < t) {
+  fl.park_until = until.value_or(kForever);
+  fl.held_until = HoldWhileFree(f, node, t, fl.park_until);
+  if (fl.held_until < t) {
     return absl::AlreadyExistsError(absl::StrCat("node '", map_.node(node).id,
                                                  "' is held by another forklift at ",
                                                  TicksToSeconds(t), " s"));
@@ -160,6 +172,7 @@ absl::Status FleetPlanner::Retire(OwnerId forklift) {
   fl.route = Route{};
   fl.stops.clear();
   fl.retired = true;
+  RegrowParkedHolds(forklift);
   return absl::OkStatus();
 }
 
@@ -205,6 +218,7 @@ absl::StatusOr<PlanResult> FleetPlanner::PlanMission(OwnerId forklift, std::vect
 
   // Release its parked hold from the start time, then plan around the rest.
   table_.ReleaseAfter(forklift, start_time - 1);
+  RegrowParkedHolds(forklift);
   MissionRequest request{forklift, start, start_time, heading, stops, true};
   request.speed_factor = fl.speed_factor;
   absl::StatusOr<PlanResult> result = planner_.Plan(request, table_, mode, blockages_, limits);
@@ -476,6 +490,7 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
   ReplanReport report;
   report.start = t0;
   table_.ReleaseAll(forklift);
+  RegrowParkedHolds(forklift);
 
   // `fresh` is the new route; while later sub-routes are settled, none of it
   // is reserved, so that a sub-route replanned from a stop can start there.
@@ -507,6 +522,7 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
                                static_cast<size_t>(next_stop) + 1 == num_stops, leave));
   if (first.outcome != PlanOutcome::kFeasible) return stand_still(first);
   ++report.legs_replanned;
+  MeasureLeg(first.route, heading_deg, leave, fl.speed_factor, report);
   fresh = first.route;
   for (RouteStep& s : fresh.steps) {
     if (s.stop >= 0) s.stop = next_stop;
@@ -630,6 +646,28 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
   fl.since = t0;
   if (report.outcome == PlanOutcome::kFeasible) fl.failure.reset();
   return report;
+}
+
+void FleetPlanner::MeasureLeg(const Route& leg, std::optional<double> heading_deg, Ticks ready,
+                              double speed_factor, ReplanReport& report) const {
+  Ticks drive = 0, stood = 0, turning = 0;
+  std::optional<double> heading = heading_deg;
+  const std::vector<RouteStep>& steps = leg.steps;
+  for (size_t k = 0; k + 1 < steps.size(); ++k) {  // the last step serves the stop
+    const RouteStep& s = steps[k];
+    const RouteStep& next = steps[k + 1];
+    const std::optional<map::ArcIndex> arc = map_.FindArc(s.node, next.node);
+    if (arc) drive += planner_.ArcTicks(*arc, speed_factor);
+    const double out = map::HeadingDeg(map_.node(s.node), map_.node(next.node));
+    if (heading) turning += planner_.TurnTicks(*heading, out, speed_factor);
+    heading = out;
+    stood += s.depart - (k == 0 ? std::max(s.arrive, ready) : s.arrive);
+  }
+  const uint32_t shortest = (*planner_.TimeToGoal(steps.back().node))[static_cast<size_t>(steps.front().node)];
+  report.waited = std::max<Ticks>(0, stood - turning);
+  report.detour = shortest == SippPlanner::kUnreachableTime
+                      ? 0
+                      : std::max<Ticks>(0, drive - SippPlanner::Slowed(shortest, speed_factor));
 }
 
 void FleetPlanner::HoldArcWhileFree(OwnerId f, map::ArcIndex arc, Ticks from, Ticks until,

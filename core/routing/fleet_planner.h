@@ -97,6 +97,12 @@ struct ReplanReport {
   // When the new route starts at the node (or it stands there from): later
   // than now when it is still on its way there (ReplanStart::arriving_on).
   Ticks start = 0;
+  // How the replanned broken sub-route gets round the trouble (the search
+  // weighs both, so the cheaper wins): time standing on the way beyond its
+  // turns (waiting for others; a stall not counted), and driving time beyond
+  // the turn-free shortest path of the open map (a detour).
+  Ticks waited = 0;
+  Ticks detour = 0;
 };
 
 // Where a forklift being replanned is, beyond the node Replan names.
@@ -213,11 +219,22 @@ class FleetPlanner {
     bool retired = false;
     double speed_factor = 1.0;
     double route_speed_factor = 1.0;  // the one `route` was planned with
+    // Parked (no route) at `node` and wanting it until `park_until`, but held
+    // only until `held_until`, because another forklift was planned through
+    // it first (a forklift stuck where it stands): RegrowParkedHolds extends
+    // the hold again once that one is planned anew.
+    Ticks held_until = kForever;
+    Ticks park_until = kForever;
   };
 
   // Parks `f` at `node` from `t` (until `until`, default for good), holding
   // the node as long as nobody else has it reserved.
   absl::Status Park(OwnerId f, map::NodeIndex node, Ticks t, std::optional<Ticks> until);
+  // Extends the cut-short holds of parked forklifts (Forklift::held_until)
+  // as far as the table now lets them: called after a forklift's holds were
+  // released, before it is planned again, so that it is planned around a
+  // forklift that stands where it was to pass. `except` is left alone.
+  void RegrowParkedHolds(OwnerId except);
   // Reserves [from, until] on `node` for `f`, cut short before the first hold
   // of another forklift; returns the end reserved (from - 1 for none).
   Ticks HoldWhileFree(OwnerId f, map::NodeIndex node, Ticks from, Ticks until);
@@ -225,6 +242,10 @@ class FleetPlanner {
   ReplanReport StandStill(OwnerId forklift, map::NodeIndex node, Ticks now,
                           std::optional<double> heading_deg, const PlanResult& failed,
                           ReplanReport report);
+  // Fills report.waited and report.detour for the replanned broken
+  // sub-route `leg` (its start step stands until `ready` for a stall).
+  void MeasureLeg(const Route& leg, std::optional<double> heading_deg, Ticks ready, double speed_factor,
+                  ReplanReport& report) const;
   // Holds `arc` for `f` over [from, until], cut short before the first hold
   // of another forklift; those forklifts are added to `report`'s crossing
   // forklifts.

@@ -4,7 +4,7 @@ add_library(fl_fleet_monitor_service STATIC
 )
 target_link_libraries(fl_fleet_monitor_service
   PUBLIC fl_proto fl_service_common fl_fleet
-  PRIVATE fl_warnings)
+  PRIVATE fl_sim_navigation fl_warnings)
 add_library(forklane::fleet_monitor_service ALIAS fl_fleet_monitor_service)
 
 add_executable(forklane-fleet-monitor main.cc)

@@ -7,6 +7,7 @@
 #include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
+#include "sim/navigation/occupancy_grid.h"
 
 namespace forklane::services::fleet_monitor {
 namespace {
@@ -17,15 +18,6 @@ absl::Status NeedsForklift(const fleet_v1::Fault& fault) {
         absl::StrCat("fault: ", fleet_v1::FaultKind_Name(fault.kind()), " needs forklift_id"));
   }
   return absl::OkStatus();
-}
-
-double SegmentDistance(double px, double py, const map::Node& a, const map::Node& b) {
-  const double dx = b.x - a.x;
-  const double dy = b.y - a.y;
-  const double len2 = dx * dx + dy * dy;
-  double t = len2 > 0.0 ? ((px - a.x) * dx + (py - a.y) * dy) / len2 : 0.0;
-  t = std::clamp(t, 0.0, 1.0);
-  return std::hypot(px - (a.x + t * dx), py - (a.y + t * dy));
 }
 
 absl::Status CheckPosition(const map::WarehouseMap& map, const fleet_v1::Position& p) {
@@ -141,7 +133,10 @@ std::vector<map::ArcIndex> ArcsTouchedBy(const map::WarehouseMap& map, const fle
   const double reach = fault.radius_m() + kCorridorHalfWidthM;
   for (map::ArcIndex i = 0; i < map.num_arcs(); ++i) {
     const map::Arc& arc = map.arc(i);
-    if (SegmentDistance(fault.position().x(), fault.position().y(), map.node(arc.from), map.node(arc.to)) < reach) {
+    const sim::Point at{fault.position().x(), fault.position().y()};
+    const map::Node& a = map.node(arc.from);
+    const map::Node& b = map.node(arc.to);
+    if (sim::DistanceToSegment(at, {a.x, a.y}, {b.x, b.y}) < reach) {
       arcs.push_back(i);
     }
   }

@@ -68,6 +68,7 @@ class FaultBook {
   fleet_v1::Fault* KillOf(absl::string_view forklift_id);
   // Oldest first.
   std::vector<fleet_v1::Fault> Active() const;
+  size_t size() const { return faults_.size(); }
   std::vector<fleet_v1::Fault> World() const;
   // Removes the stalls whose duration is over at `now` and returns them.
   std::vector<fleet_v1::Fault> ExpireStalls(Ticks now);

@@ -38,8 +38,19 @@ std::unique_ptr<grpc::ClientContext> CallContext() {
 // sub-routes kept their paths and only wait longer; replanned ones were
 // searched again (waiting or another way, whichever arrives first).
 std::string RerouteNote(const std::string& reason, const routing_v1::ReplanResponse& r) {
+  // What the new sub-route does about it: routing's search weighed waiting
+  // against detours, and the cheaper one won.
+  std::string how;
+  const bool waits = r.wait_s() >= 0.05, detours = r.detour_s() >= 0.05;
+  if (waits && detours) {
+    how = absl::StrFormat("; it waits %.1f s and detours (+%.1f s of driving)", r.wait_s(), r.detour_s());
+  } else if (waits) {
+    how = absl::StrFormat("; it waits %.1f s rather than detour", r.wait_s());
+  } else if (detours) {
+    how = absl::StrFormat("; it detours (+%.1f s of driving) rather than wait", r.detour_s());
+  }
   return absl::StrCat(reason, ": ", r.legs_replanned(), " sub-routes replanned, ", r.legs_shifted(),
-                      " shifted, the mission ends ", absl::StrFormat("%+.1f", r.delay_s()), " s from before");
+                      " shifted, the mission ends ", absl::StrFormat("%+.1f", r.delay_s()), " s from before", how);
 }
 
 // The index of the last waypoint that unloads, -1 if none.
@@ -265,7 +276,7 @@ void FleetMonitorService::SendToAll(const fleet_v1::MonitorMessage& message, con
 }
 
 void FleetMonitorService::UpdateFaultGauges() {
-  faults_active_->Set(static_cast<double>(faults_.Active().size()));
+  faults_active_->Set(static_cast<double>(faults_.size()));
   closed_arcs_gauge_->Set(static_cast<double>(closed_arcs_.size()));
 }
 
@@ -299,18 +310,7 @@ void FleetMonitorService::LeaveWreck(const std::string& id) {
                wreck.position().x(), wreck.position().y(), to_close.size());
   // Routing first: a forklift told of the wreck may report it at once, and
   // its replan must avoid it.
-  if (routing_ == nullptr) to_close.clear();
-  for (map::ArcIndex arc : to_close) {
-    routing_v1::CloseArcRequest request;
-    request.mutable_arc()->set_from(map_.node(map_.arc(arc).from).id);
-    request.mutable_arc()->set_to(map_.node(map_.arc(arc).to).id);
-    routing_v1::CloseArcResponse response;
-    const grpc::Status s = routing_->CloseArc(CallContext().get(), request, &response);
-    if (!s.ok()) {
-      spdlog::error("close arc failed arc={}->{} message=\"{}\"", request.arc().from(), request.arc().to(),
-                    s.error_message());
-    }
-  }
+  SetArcsInRouting(to_close, /*open=*/false, wreck.id());
   fleet_v1::MonitorMessage message;
   *message.mutable_fault() = wreck;
   SendToAll(message, id);
@@ -329,17 +329,33 @@ void FleetMonitorService::ReopenArcsOf(const fleet_v1::Fault& cleared) {
     }
     UpdateFaultGauges();
   }
+  SetArcsInRouting(to_open, /*open=*/true, cleared.id());
+}
+
+void FleetMonitorService::SetArcsInRouting(const std::vector<map::ArcIndex>& arcs, bool open,
+                                           const std::string& fault_id) {
   if (routing_ == nullptr) return;
-  for (map::ArcIndex arc : to_open) {
-    routing_v1::OpenArcRequest request;
-    request.mutable_arc()->set_from(map_.node(map_.arc(arc).from).id);
-    request.mutable_arc()->set_to(map_.node(map_.arc(arc).to).id);
-    routing_v1::OpenArcResponse response;
-    const grpc::Status s = routing_->OpenArc(CallContext().get(), request, &response);
-    if (s.ok()) {
-      spdlog::info("arc reopened arc={}->{} fault={}", request.arc().from(), request.arc().to(), cleared.id());
+  for (map::ArcIndex arc : arcs) {
+    common_v1::ArcRef ref;
+    ref.set_from(map_.node(map_.arc(arc).from).id);
+    ref.set_to(map_.node(map_.arc(arc).to).id);
+    grpc::Status s;
+    if (open) {
+      routing_v1::OpenArcRequest request;
+      *request.mutable_arc() = ref;
+      routing_v1::OpenArcResponse response;
+      s = routing_->OpenArc(CallContext().get(), request, &response);
     } else {
-      spdlog::error("open arc failed arc={}->{} message=\"{}\"", request.arc().from(), request.arc().to(), s.error_message());
+      routing_v1::CloseArcRequest request;
+      *request.mutable_arc() = ref;
+      routing_v1::CloseArcResponse response;
+      s = routing_->CloseArc(CallContext().get(), request, &response);
+    }
+    if (s.ok()) {
+      spdlog::info("arc {} arc={}->{} fault={}", open ? "reopened" : "closed", ref.from(), ref.to(), fault_id);
+    } else {
+      spdlog::error("{} arc failed arc={}->{} fault={} message=\"{}\"", open ? "open" : "close", ref.from(),
+                    ref.to(), fault_id, s.error_message());
     }
   }
 }

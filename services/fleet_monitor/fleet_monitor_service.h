@@ -141,6 +141,9 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   void LeaveWreck(const std::string& id) ABSL_LOCKS_EXCLUDED(mu_);
   // Opens in routing the arcs that a cleared world fault had closed.
   void ReopenArcsOf(const fleet_v1::Fault& cleared) ABSL_LOCKS_EXCLUDED(mu_);
+  // Opens (or closes) `arcs` in routing, logging each with the fault's id.
+  void SetArcsInRouting(const std::vector<map::ArcIndex>& arcs, bool open, const std::string& fault_id)
+      ABSL_LOCKS_EXCLUDED(mu_);
   void UpdateFaultGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   fleet_v1::ForkliftStatus StatusOf(const fleet::ForkliftSnapshot& snapshot) const
       ABSL_SHARED_LOCKS_REQUIRED(mu_);

@@ -184,6 +184,8 @@ grpc::Status RoutingService::Replan(Ctx*, const routing_v1::ReplanRequest* reque
   response->set_delay_s(TicksToSeconds(report->delay));
   for (const std::string& id : report->crossing_forklifts) response->add_crossing_forklifts(id);
   response->set_start_s(TicksToSeconds(report->start));
+  response->set_wait_s(TicksToSeconds(report->waited));
+  response->set_detour_s(TicksToSeconds(report->detour));
   RouteToProto(map_, fleet_.route(*f), fleet_.stops(*f), request->forklift_id(), response->mutable_route());
   UpdateGauges();
   return rpc.Done(grpc::Status::OK);

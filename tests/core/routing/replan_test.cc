@@ -241,7 +241,28 @@ TEST_F(LadderReplanTest, ReplanAvoidsFaultyArcAndShiftsLaterLegs) {
   EXPECT_GE(report->legs_shifted, 1);
   EXPECT_EQ(report->delay, route.end_time() - old_end);
   EXPECT_EQ(report->delay, 6000);
+  // It went round: 7 s of driving instead of 1 s, and no waiting.
+  EXPECT_EQ(report->detour, 6000);
+  EXPECT_EQ(report->waited, 0);
   ExpectCleanPlan();
+}
+
+// F1 is late at x1y0 (3 s) and F2 stands on its load station x2y0 over
+// [4.5, 8] s: every way into x2y0 ends there, so F1 waits at x1y0 until F2
+// is gone (to 8 s on the 1 s grid) rather than detour; the report says so.
+TEST_F(LadderReplanTest, ReplanSaysItWaitsWhenWaitingIsCheaper) {
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  ASSERT_THAT(fleet_.AddForklift("F2", NodeOf(m_, "x2y0"), 4500, std::nullopt, 8000), IsOk());
+  absl::StatusOr<ReplanReport> report =
+      fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 3000, 0.0, 0, std::nullopt);
+  ASSERT_THAT(report, IsOk());
+  ASSERT_EQ(report->outcome, PlanOutcome::kFeasible) << report->reason;
+  EXPECT_THAT(NodesOf(fleet_.route(f1_), m_).front(), "x1y0");
+  EXPECT_EQ(fleet_.route(f1_).steps[1].arrive, 9000);
+  EXPECT_EQ(report->waited, 5000);
+  EXPECT_EQ(report->detour, 0);
+  // (No fleet check here: the exported plan shows F2 standing for good, not
+  // only over its hold.)
 }
 
 TEST_F(LadderReplanTest, ReplanOnSecondLegShiftsTheLastLeg) {
@@ -485,6 +506,42 @@ TEST_F(LadderReplanTest, ForkliftOnAnArcNamesThoseWhoseHoldsItOverlaps) {
   EXPECT_EQ(held[0].owner, f1_);
   EXPECT_EQ(held[0].lo, 1500);
   EXPECT_EQ(held[0].hi, f2_on_arc - 1);
+}
+
+// F1 stalls at x1y0 for long, where F2 is planned to pass at 2 s: there is
+// no way for F1 before F2 comes, so F1 stands there, held only until F2's
+// hold, and F2 is named. Replanned, F2 must go round F1: F1's hold grows
+// back to "for good" as soon as F2's old holds are released.
+TEST_F(LadderReplanTest, StuckForkliftsHoldGrowsBackWhenTheOneCrossingItIsReplanned) {
+  absl::StatusOr<OwnerId> f2 = fleet_.AddForklift("F2", NodeOf(m_, "x0y1"), 0, std::nullopt);
+  ASSERT_THAT(f2, IsOk());
+  ASSERT_NO_FATAL_FAILURE(PlanF1());
+  Stop park;
+  park.node = NodeOf(m_, "x3y0");
+  absl::StatusOr<PlanResult> f2_plan = fleet_.PlanMission(*f2, {park}, 0, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(f2_plan, IsOk());
+  ASSERT_EQ(f2_plan->outcome, PlanOutcome::kFeasible) << f2_plan->reason;
+  ASSERT_THAT(NodesOf(fleet_.route(*f2), m_), ::testing::Contains("x1y0"));
+
+  ReplanStart stalled;
+  stalled.ready = 100000;
+  absl::StatusOr<ReplanReport> stuck =
+      fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 0, std::nullopt, stalled);
+  ASSERT_THAT(stuck, IsOk());
+  EXPECT_EQ(stuck->outcome, PlanOutcome::kNoRouteInWindow);
+  EXPECT_THAT(stuck->crossing_forklifts, ElementsAre("F2"));
+  const ResourceId x1y0 = fleet_.table().NodeResource(NodeOf(m_, "x1y0"));
+  ASSERT_LT(fleet_.table().holds(x1y0).front().hi, kForever);  // cut short before F2
+
+  absl::StatusOr<ReplanReport> around = fleet_.Replan(*f2, NodeOf(m_, "x0y1"), 500, std::nullopt, 0, std::nullopt);
+  ASSERT_THAT(around, IsOk());
+  ASSERT_EQ(around->outcome, PlanOutcome::kFeasible) << around->reason;
+  EXPECT_THAT(NodesOf(fleet_.route(*f2), m_), ::testing::Not(::testing::Contains("x1y0")));
+  const absl::Span<const Hold> held = fleet_.table().holds(x1y0);
+  ASSERT_FALSE(held.empty());
+  EXPECT_EQ(held.back().owner, f1_);
+  EXPECT_EQ(held.back().hi, kForever);
+  for (const Hold& h : held) EXPECT_EQ(h.owner, f1_);
 }
 
 TEST_F(LadderReplanTest, SetSpeedFactorRejectsValuesOutOfRange) {
