@@ -509,6 +509,10 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         response.set_outcome(planned.outcome());
         response.set_reason(planned.reason());
         *response.mutable_route() = planned.route();
+        response.set_legs_replanned(rest.stops_size());
+        if (planned.route().waypoints_size() > 0 && old.waypoints_size() > 0) {
+          response.set_delay_s(planned.route().waypoints().rbegin()->arrive_s() - old.waypoints().rbegin()->arrive_s());
+        }
       }
       if (s.ok() && response.outcome() == routing_v1::PLAN_OUTCOME_FEASIBLE) {
         absl::StatusOr<routing::Route> route = RouteFromProto(map_, response.route());
