@@ -485,12 +485,16 @@ grpc::Status AllocationService::ReleaseForklift(Ctx*, const allocation_v1::Relea
   if (!t.ok()) return rpc.Done(ToGrpcStatus(t.status()));
   absl::MutexLock lock(&mu_);
   std::vector<Move> moves;
+  // A release must not fail on a caller's clock a little behind ours (the
+  // order went in progress "later"): it then counts at its orders' last event.
+  Ticks at = *t;
   for (const OrderRecord& r : book_.List()) {
     if (Unfinished(r) && *r.forklift == request->forklift_id()) {
       moves.push_back({r.order.id, OrderState::kQueued, std::nullopt});
+      at = std::max(at, r.history.back().time);
     }
   }
-  if (absl::Status s = ApplyMoves(moves, *t); !s.ok()) return rpc.Done(ToGrpcStatus(s));
+  if (absl::Status s = ApplyMoves(moves, at); !s.ok()) return rpc.Done(ToGrpcStatus(s));
   reassignments_->Increment(static_cast<double>(moves.size()));
   for (const Move& m : moves) response->add_requeued_orders(m.order_id);
   return rpc.Done(grpc::Status::OK);

@@ -32,6 +32,7 @@ class FaultScenarioTest : public WarehouseTest {
     options.physical = true;
     options.margin_s = kBodyMarginS;
     options.time_scale = 40.0;
+    options.silence_timeout_s = 40.0;  // one wall second: no forklift starved out of service
   }
 
   // POST /v1/faults; the reply (with its id).

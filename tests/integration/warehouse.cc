@@ -79,7 +79,8 @@ bool Warehouse::Start(std::string* error) {
                            clock));
   Spawn("fleet", with({Binary("forklane-fleet-monitor"), "--listen", fleet(), metrics,
                        Address(ports_["fleet_metrics"]), "--map", options_.map_path, "--routing", routing(),
-                       "--allocation", allocation(), "--drain_seconds", "0.5"},
+                       "--allocation", allocation(), "--drain_seconds", "0.5", "--silence_timeout",
+                       absl::StrCat(options_.silence_timeout_s)},
                       clock));
   Spawn("gateway", with({Binary("forklane-gateway"), "--listen", gateway_grpc(), "--http_listen",
                          Address(gateway_http_port()), metrics, Address(ports_["gateway_metrics"]),

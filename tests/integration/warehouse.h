@@ -29,6 +29,10 @@ struct WarehouseOptions {
   // its true trace to <log_dir>/trace-<id>.csv; ideal ones otherwise.
   bool physical = false;
   double margin_s = 1.0;  // routing's --margin
+  // The fleet monitor's --silence_timeout, warehouse seconds. At a high time
+  // scale a loaded machine may starve a forklift process for a moment: 10 s
+  // at 40x is a quarter of a wall second.
+  double silence_timeout_s = 10.0;
 };
 
 class Warehouse {

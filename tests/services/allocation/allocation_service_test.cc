@@ -618,6 +618,30 @@ TEST_F(AllocationServiceTest, ReleasingAForkliftRequeuesItsUnfinishedOrders) {
             grpc::StatusCode::INVALID_ARGUMENT);
 }
 
+// The fleet monitor's clock may be a few milliseconds behind allocation's:
+// a release dated before the order's last event still requeues it (at that
+// event's time), so that no order of a forklift taken out is lost.
+TEST_F(AllocationServiceTest, ReleaseDatedBeforeTheLastEventStillRequeues) {
+  ASSERT_TRUE(Submit(Request("r-1", "A-01", "dock-1")).ok());
+  v1::AssignOrdersResponse assigned;
+  ASSERT_TRUE(Assign({{"F1", "D1"}}, &assigned).ok());
+  ASSERT_EQ(assigned.assignments_size(), 1);
+  const std::string order = assigned.assignments(0).order_id();
+  ASSERT_TRUE(Report(order, v1::ORDER_STATE_IN_PROGRESS, "F1", 10).ok());
+  v1::ReleaseForkliftRequest release;
+  release.set_forklift_id("F1");
+  release.set_time_s(9.4);
+  v1::ReleaseForkliftResponse released;
+  const grpc::Status s = stub_->ReleaseForklift(Ctx().get(), release, &released);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  EXPECT_THAT(std::vector<std::string>(released.requeued_orders().begin(), released.requeued_orders().end()),
+              ElementsAre(order));
+  const v1::Order requeued = Get(order);
+  EXPECT_EQ(requeued.state(), v1::ORDER_STATE_QUEUED);
+  ASSERT_GE(requeued.history_size(), 1);
+  EXPECT_DOUBLE_EQ(requeued.history(requeued.history_size() - 1).time_s(), 10.0);
+}
+
 TEST_F(AllocationServiceTest, OrdersSurviveARestartOnTheSameDatabase) {
   const std::string path = ::testing::TempDir() + "/allocation_restart_" + std::to_string(getpid()) + ".db";
   for (const char* suffix : {"", "-wal", "-shm"}) unlink((path + suffix).c_str());
