@@ -12,7 +12,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkgconf ccache git \
   libspdlog-dev prometheus-cpp-dev libcpp-httplib-dev libsqlite3-dev prometheus \
   golang-github-gogo-googleapis-dev libeigen3-dev python3 time
 
-.PHONY: all deps build test bench run plan plan-modes clean help
+.PHONY: all deps build test bench run plan plan-modes clean help up down
 
 all: build
 
@@ -23,6 +23,8 @@ help:
 	@echo "make run     run the paper's whole warehouse (services + 6 forklifts) until Ctrl-C"
 	@echo "make plan   plan the paper's scenario offline (forklane-plan) and draw it"
 	@echo "make bench   run the planner benchmarks (MovingAI maps in $(MOVINGAI))"
+	@echo "make up      the paper's warehouse in containers (docker compose; docs/deployment.md)"
+	@echo "make down    stop and remove those containers (their volumes stay)"
 
 deps:
 	@missing=$$(for p in $(DEB_PACKAGES); do dpkg-query -W -f='$${Status}\n' $$p 2>/dev/null | grep -q '^install ok installed' || echo $$p; done); \
@@ -67,3 +69,18 @@ bench: build
 
 clean:
 	rm -rf $(BUILD)
+
+# The warehouse in containers (docker-compose.yml, docs/deployment.md), with
+# whichever of `docker compose` (v2) and `docker-compose` (1.29) exists.
+COMPOSE = $(shell if docker compose version >/dev/null 2>&1; then echo "docker compose"; \
+  elif command -v docker-compose >/dev/null 2>&1; then echo docker-compose; fi)
+NO_COMPOSE := neither 'docker compose' nor 'docker-compose' found (apt-get install docker.io docker-compose)
+
+up:
+	@test -n "$(COMPOSE)" || { echo "up: $(NO_COMPOSE)"; exit 1; }
+	$(COMPOSE) -p forklane up -d --build
+	@echo "up: gateway REST on http://$${FORKLANE_HTTP_PORT:-127.0.0.1:8080}, Prometheus on http://$${FORKLANE_PROMETHEUS_PORT:-127.0.0.1:9090}"
+
+down:
+	@test -n "$(COMPOSE)" || { echo "down: $(NO_COMPOSE)"; exit 1; }
+	$(COMPOSE) -p forklane down
