@@ -427,6 +427,19 @@ grpc::Status FleetMonitorService::Replan(const std::string& id, const fleet::Dec
   return routing_->Replan(CallContext().get(), request, response);
 }
 
+void FleetMonitorService::RerouteCrossing(const std::string& id, const routing_v1::ReplanResponse& response,
+                                          const std::string& reason) {
+  for (const std::string& other : response.crossing_forklifts()) {
+    if (other == id) continue;
+    absl::StatusOr<fleet::Decision> d;
+    {
+      absl::MutexLock lock(&mu_);
+      d = monitor_.RequestReroute(other, reason);
+    }
+    if (d.ok()) Act(other, *d, /*depth=*/1);
+  }
+}
+
 void FleetMonitorService::Act(const std::string& id, const fleet::Decision& decision, int depth) {
   fleet_v1::FleetEvent event;
   event.set_time_s(TicksToSeconds(clock_.Now()));
@@ -464,15 +477,7 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         // Stuck behind forklifts whose windows close every way (a dead-end
         // aisle): routing now holds it where it stands, so those forklifts
         // are rerouted around it first, and then it is tried again.
-        for (const std::string& other : response.crossing_forklifts()) {
-          if (other == id) continue;
-          absl::StatusOr<fleet::Decision> d;
-          {
-            absl::MutexLock lock(&mu_);
-            d = monitor_.RequestReroute(other, absl::StrCat("its route crosses ", id, ", which is stuck"));
-          }
-          if (d.ok()) Act(other, *d, depth + 1);
-        }
+        RerouteCrossing(id, response, absl::StrCat("its route crosses ", id, ", which is stuck"));
         spdlog::info("replan forklift={} after rerouting {} crossing forklifts", id,
                      response.crossing_forklifts_size());
         // Routing ended its mission where it stands: the rest is planned
@@ -524,19 +529,9 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         (void)SendRoute(id, response.route());
         event.set_note(RerouteNote(decision.reason, response));
         spdlog::info("rerouted forklift={} {}", id, event.note());
-        if (depth == 0) {
-          // It now holds the arc it stands on longer than planned: those
-          // planned through that arc meanwhile go round it.
-          for (const std::string& other : response.crossing_forklifts()) {
-            if (other == id) continue;
-            absl::StatusOr<fleet::Decision> d;
-            {
-              absl::MutexLock lock(&mu_);
-              d = monitor_.RequestReroute(other, absl::StrCat("its route uses the arc where ", id, " stands"));
-            }
-            if (d.ok()) Act(other, *d, depth + 1);
-          }
-        }
+        // It now holds the arc it stands on longer than planned: those
+        // planned through that arc meanwhile go round it.
+        if (depth == 0) RerouteCrossing(id, response, absl::StrCat("its route uses the arc where ", id, " stands"));
         absl::ReaderMutexLock lock(&mu_);
         if (const std::optional<fleet::ForkliftSnapshot> snap = monitor_.SnapshotOf(id)) {
           *event.mutable_status() = StatusOf(*snap);

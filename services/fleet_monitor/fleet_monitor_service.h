@@ -125,6 +125,10 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   // `depth` > 0: a reroute this one asked for (of a forklift crossing a
   // stuck one); it does not reroute others in turn.
   void Act(const std::string& id, const fleet::Decision& decision, int depth = 0) ABSL_LOCKS_EXCLUDED(mu_);
+  // Reroutes (at depth 1) every forklift routing named in `response` as
+  // crossing `id`, with `reason`.
+  void RerouteCrossing(const std::string& id, const ::forklane::routing::v1::ReplanResponse& response,
+                       const std::string& reason) ABSL_LOCKS_EXCLUDED(mu_);
   // Routing's Replan of `id` as `decision` says (closing its faulty arc),
   // from where it really is: on its way along an arc, or stalled.
   grpc::Status Replan(const std::string& id, const fleet::Decision& decision,
