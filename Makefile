@@ -76,8 +76,16 @@ COMPOSE = $(shell if docker compose version >/dev/null 2>&1; then echo "docker c
   elif command -v docker-compose >/dev/null 2>&1; then echo docker-compose; fi)
 NO_COMPOSE := neither 'docker compose' nor 'docker-compose' found (apt-get install docker.io docker-compose)
 
+BASE_IMAGE = $${FORKLANE_BASE_IMAGE:-debian:bookworm-slim}
+
+# The base image is pulled where a registry answers, else made from Debian's
+# archive (deploy/make-base-image.sh, as root, 2 to 3 minutes, once).
 up:
 	@test -n "$(COMPOSE)" || { echo "up: $(NO_COMPOSE)"; exit 1; }
+	@docker info >/dev/null 2>&1 || { echo "up: no Docker engine answers (start it: systemctl start docker, or as root: dockerd &)"; exit 1; }
+	@docker image inspect "$(BASE_IMAGE)" >/dev/null 2>&1 || timeout 60 docker pull -q "$(BASE_IMAGE)" >/dev/null 2>&1 || \
+	  { echo "up: $(BASE_IMAGE) cannot be pulled: making it from Debian's archive (deploy/make-base-image.sh)"; \
+	    deploy/make-base-image.sh --name "$(BASE_IMAGE)"; }
 	$(COMPOSE) -p forklane up -d --build
 	@echo "up: gateway REST on http://$${FORKLANE_HTTP_PORT:-127.0.0.1:8080}, Prometheus on http://$${FORKLANE_PROMETHEUS_PORT:-127.0.0.1:9090}"
 

@@ -14,7 +14,8 @@
 #      fleet monitor lists its wreck, tows wrecks away as an operator does, and
 #      asserts that its order is queued again, done by another forklift, and
 #      counted (reassignments >= 1, completed 24);
-#   6. `compose down -v`, also when a step fails.
+#   6. `compose down -v`, also when a step fails, and stops the dockerd it
+#      started, if it started one.
 # It prints the time of every step. With no Docker engine it fails loudly,
 # unless FORKLANE_SKIP_DOCKER=1.
 set -euo pipefail
@@ -141,6 +142,23 @@ install_packages() {
     bash -c "apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends $*"
 }
 
+# The dockerd this test started, if any: stopped on every exit, so that no
+# engine outlives the test that needed it.
+DOCKERD_PID=""
+stop_dockerd() {
+  [[ -n $DOCKERD_PID ]] || return 0
+  kill "$DOCKERD_PID" 2>/dev/null || true
+  local _
+  for _ in $(seq 40); do
+    kill -0 "$DOCKERD_PID" 2>/dev/null || break
+    sleep 0.5
+  done
+  if kill -0 "$DOCKERD_PID" 2>/dev/null; then kill -9 "$DOCKERD_PID" 2>/dev/null || true; fi
+  echo "$PROGRAM: stopped the dockerd it started (pid $DOCKERD_PID)"
+  DOCKERD_PID=""
+}
+trap stop_dockerd EXIT
+
 # --- 1. tools, engine, images ------------------------------------------------
 step "tools"
 missing=()
@@ -164,6 +182,7 @@ if ! docker info >/dev/null 2>&1; then
   if command -v dockerd >/dev/null && [[ $(id -u) -eq 0 ]]; then
     say "no engine answers: starting dockerd (log: /var/log/forklane-e2e-dockerd.log)"
     setsid dockerd >/var/log/forklane-e2e-dockerd.log 2>&1 </dev/null &
+    DOCKERD_PID=$!
     for _ in $(seq 60); do
       docker info >/dev/null 2>&1 && break
       sleep 0.5
@@ -248,6 +267,7 @@ cleanup() {
     fi
   fi
   if [[ $status -eq 0 && $KEEP_LOGS -eq 0 ]]; then rm -rf "$LOGS"; fi
+  stop_dockerd
   exit "$status"
 }
 trap cleanup EXIT
