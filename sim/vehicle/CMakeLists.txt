@@ -3,6 +3,7 @@
 # fault injection and its executed trace (docs/vehicle.md).
 add_library(fl_sim_vehicle STATIC
   vehicle.cc
+  protective_field.cc
   trace.cc
 )
 target_link_libraries(fl_sim_vehicle

@@ -159,6 +159,7 @@ absl::Status VehicleConfig::Validate() const {
   FL_RETURN_IF_ERROR(odometry.Validate());
   FL_RETURN_IF_ERROR(sensor.Validate());
   FL_RETURN_IF_ERROR(grid.Validate());
+  FL_RETURN_IF_ERROR(protective_field.Validate());
   const double period_ms = control_period_s * kTicksPerSecond;
   if (!(control_period_s >= 0.001 && control_period_s <= 1.0) ||
       std::abs(period_ms - std::round(period_ms)) > 1e-6) {
@@ -394,6 +395,16 @@ absl::Status Vehicle::DrainBattery(double to_level, Ticks over) {
 
 void Vehicle::Kill() { dead_ = true; }
 
+void Vehicle::SenseBody(OtherBody body) {
+  for (OtherBody& known : others_) {
+    if (known.id == body.id) {
+      if (body.time >= known.time) known = std::move(body);
+      return;
+    }
+  }
+  others_.push_back(std::move(body));
+}
+
 // --- Simulation ----------------------------------------------------------
 
 void Vehicle::AdvanceTo(Ticks t) {
@@ -410,6 +421,22 @@ void Vehicle::Tick() {
   }
   if (!can_drive) command = {};  // brake
   const double dt = TicksToSeconds(period_);
+  if (command.v > 0.0) {
+    // The protective field: no faster than lets it stop short of a body ahead.
+    std::erase_if(others_, [&](const OtherBody& b) { return t - b.time > config_.protective_field.forget_after; });
+    const double limit = ProtectiveSpeedLimit(ekf_.mean(), config_.footprint, others_, t,
+                                              kinematics_.limits().max_accel_mps2, dt, config_.protective_field);
+    if (limit < command.v) {
+      command.omega *= limit / command.v;  // the same curve, slower
+      command.v = limit;
+      if (!field_active_) ++field_activations_;
+      field_active_ = true;
+    } else {
+      field_active_ = false;
+    }
+  } else if (mode_ != Mode::kDriving) {
+    field_active_ = false;
+  }
   const StepResult moved = kinematics_.Step(truth_, command, dt);
   truth_ = moved.state;
   if (!dead_) {

@@ -93,6 +93,7 @@
 #include "sim/navigation/local_planner.h"
 #include "sim/navigation/occupancy_grid.h"
 #include "sim/route_follower.h"
+#include "sim/vehicle/protective_field.h"
 #include "sim/vehicle/trace.h"
 
 namespace forklane::sim {
@@ -121,6 +122,7 @@ struct VehicleConfig {
   OdometryNoise odometry;
   SensorConfig sensor;
   GridConfig grid = DefaultVehicleGrid();
+  ProtectiveFieldConfig protective_field;
   uint64_t seed = 1;                  // everything random derives from it
   double control_period_s = 0.05;     // a whole number of ms in [1 ms, 1 s]
   double replan_period_s = 0.5;       // PlanLocal (A*) re-run; >= control_period_s
@@ -209,6 +211,16 @@ class Vehicle {
   // Dead: brakes to a stop, never moves again, no events, no problems.
   void Kill();
   bool dead() const { return dead_; }
+
+  // Another forklift's body as its safety scanner senses it (newer than the
+  // last sensing of the same id, else ignored): while driving, the forklift
+  // never goes faster than lets it stop config.protective_field.clearance_m
+  // short of a body ahead (protective_field.h). A body not sensed again for
+  // forget_after is dropped.
+  void SenseBody(OtherBody body);
+  // Whether the field holds its speed down now, and how many times it began to.
+  bool protective_field_active() const { return field_active_; }
+  int64_t protective_field_activations() const { return field_activations_; }
 
   // The true pose at its creation and at every control step since, not yet
   // taken (call it regularly: it grows by one sample per control period).
@@ -305,6 +317,10 @@ class Vehicle {
   double battery_ = 1.0;
   std::optional<double> drain_to_;  // a DrainBattery in progress: its target
   double drain_per_tick_ = 0.0;
+
+  std::vector<OtherBody> others_;  // sensed, by id
+  bool field_active_ = false;
+  int64_t field_activations_ = 0;
 
   std::vector<NodeEvent> events_;
   std::deque<ProblemReport> problems_;

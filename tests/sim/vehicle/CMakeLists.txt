@@ -1,5 +1,5 @@
 fl_add_test(sim_vehicle_test
-  SOURCES vehicle_test.cc trace_test.cc
+  SOURCES vehicle_test.cc trace_test.cc protective_field_test.cc
   LIBS fl_sim_vehicle fl_routing fl_map)
 
 # CPU per 1000 s of warehouse time (docs/vehicle.md); not a ctest test.

@@ -414,6 +414,53 @@ TEST_F(VehicleTest, AStallMidArcReportsExceededTimeAndItResumesAfter) {
       TicksToSeconds(route.steps.back().arrive));
 }
 
+// The protective field (sim/vehicle/protective_field.h). A forklift stands
+// stalled in aisle 2 at (15, 9), facing east, while this one drives the aisle
+// from B-01 (9, 9) to M-09 (25, 9) behind it: it stops short of it, never
+// touching it, is late and says so; once the other has gone it drives on.
+TEST_F(VehicleTest, ProtectiveFieldStopsItShortOfABodyAheadUntilItHasGone) {
+  const routing::Route route = AlongAisleTwo("M-09");
+  Vehicle vehicle = MakeVehicle("B-01", 0.0);
+  vehicle.SetRoute(route, 0);
+  const Pose2D other{15.0, 9.0, 0.0};
+  Recording run;
+  double closest = std::numeric_limits<double>::infinity();
+  for (Ticks t = 0; t < 20 * kTicksPerSecond; t += kSlice) {
+    vehicle.SenseBody({"F2", other, 0.0, t, Footprint{}});  // as the monitor relays it, at every report
+    RunUntil(vehicle, t + kSlice, run);
+    closest = std::min(closest, FootprintDistance(vehicle.true_pose(), Footprint{}, other, Footprint{}));
+  }
+  EXPECT_TRUE(vehicle.protective_field_active());
+  EXPECT_EQ(vehicle.protective_field_activations(), 1);
+  EXPECT_LT(std::abs(vehicle.speed()), 1e-6);
+  EXPECT_GT(closest, 0.3);  // the 0.5 m clearance, less the estimate's error
+  EXPECT_LT(closest, 1.0);  // and no farther than it needs
+  EXPECT_THAT(ProblemsOf(run), ::testing::Contains(NavProblem::kExceededTime));
+  // It has gone (sensed far off, then no more): the forklift drives on.
+  vehicle.SenseBody({"F2", {60.0, 9.0, 0.0}, 0.0, 20 * kTicksPerSecond, Footprint{}});
+  RunUntil(vehicle, 45 * kTicksPerSecond, run);
+  EXPECT_FALSE(vehicle.protective_field_active());
+  EXPECT_TRUE(vehicle.route_done());
+  EXPECT_LE(DistanceTo(vehicle.true_pose(), NodeAt("M-09")), 0.15);
+  std::printf("[vehicle] protective field: stopped %.2f m short of a stalled body ahead\n", closest);
+}
+
+// A body in the next aisle, or behind it, does not slow it: on time, no field.
+TEST_F(VehicleTest, ProtectiveFieldIgnoresBodiesBesideAndBehind) {
+  const routing::Route route = AlongAisleTwo("M-09");
+  Vehicle vehicle = MakeVehicle("B-01", 0.0);
+  vehicle.SetRoute(route, 0);
+  Recording run;
+  for (Ticks t = 0; t < route.end_time() + 2 * kTicksPerSecond; t += kSlice) {
+    vehicle.SenseBody({"F2", {15.0, 13.0, 0.0}, 0.0, t, Footprint{}});  // aisle 3, 4 m aside
+    vehicle.SenseBody({"F3", {5.0, 9.0, 0.0}, 0.0, t, Footprint{}});    // behind its start
+    RunUntil(vehicle, t + kSlice, run);
+  }
+  EXPECT_EQ(vehicle.protective_field_activations(), 0);
+  EXPECT_TRUE(vehicle.route_done());
+  EXPECT_THAT(ProblemsOf(run), ::testing::IsEmpty());
+}
+
 TEST_F(VehicleTest, HalfSpeedMakesItLateAndReportsExceededTime) {
   const routing::Route route = AlongAisleTwo("M-09");
   Vehicle vehicle = MakeVehicle("B-01", 0.0);
