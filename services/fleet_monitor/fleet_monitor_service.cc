@@ -18,6 +18,13 @@ namespace {
 namespace routing_v1 = ::forklane::routing::v1;
 namespace allocation_v1 = ::forklane::allocation::v1;
 
+// A forklift whose pose is this close to a node stands at it.
+constexpr double kAtNodeM = 1.0;
+// Forklifts this close (centre to centre) are told of each other's bodies
+// (BodySeen): beyond the reach of their protective fields (12 m), with room
+// for both to move between two reports.
+constexpr double kBodyRelayRangeM = 20.0;
+
 fleet_v1::ForkliftState StateToProto(fleet::ForkliftState state) {
   switch (state) {
     case fleet::ForkliftState::kIdle: return fleet_v1::FORKLIFT_STATE_IDLE;
@@ -125,6 +132,7 @@ FleetMonitorService::FleetMonitorService(const map::WarehouseMap& map, const fle
 FleetMonitorService::~FleetMonitorService() { Stop(); }
 
 void FleetMonitorService::Stop() {
+  stopping_ = true;
   events_.Stop();
   absl::MutexLock lock(&mu_);
   for (auto& [id, session] : sessions_) session->context->TryCancel();
@@ -316,6 +324,61 @@ void FleetMonitorService::LeaveWreck(const std::string& id) {
   SendToAll(message, id);
 }
 
+void FleetMonitorService::RelayBody(const std::string& id, const fleet_v1::Progress& progress) {
+  const fleet_v1::Pose& pose = progress.pose();
+  if (!progress.has_pose() || !std::isfinite(pose.x()) || !std::isfinite(pose.y()) ||
+      !std::isfinite(pose.heading_deg())) {
+    return;
+  }
+  std::vector<std::shared_ptr<Session>> near;
+  {
+    absl::MutexLock lock(&mu_);
+    Record& r = records_[id];
+    r.position = {pose.x(), pose.y()};
+    for (const auto& [other, session] : sessions_) {
+      if (other == id) continue;
+      const auto o = records_.find(other);
+      if (o == records_.end() || !o->second.position) continue;
+      if (std::hypot(o->second.position->first - pose.x(), o->second.position->second - pose.y()) <= kBodyRelayRangeM) {
+        near.push_back(session);
+      }
+    }
+  }
+  if (near.empty()) return;
+  fleet_v1::MonitorMessage message;
+  fleet_v1::BodySeen* body = message.mutable_body_seen();
+  body->set_forklift_id(id);
+  *body->mutable_pose() = pose;
+  body->set_speed_mps(progress.has_speed_mps() && std::isfinite(progress.speed_mps()) ? progress.speed_mps() : 0.0);
+  body->set_time_s(progress.time_s() > 0 ? progress.time_s() : TicksToSeconds(clock_.Now()));
+  for (const std::shared_ptr<Session>& session : near) (void)Send(*session, message);
+}
+
+void FleetMonitorService::EndSession(const std::string& id) {
+  absl::ReaderMutexLock lock(&mu_);
+  if (const auto it = sessions_.find(id); it != sessions_.end()) {
+    spdlog::info("ending the link of forklift={}: it comes back through a new Hello", id);
+    it->second->context->TryCancel();
+  }
+}
+
+void FleetMonitorService::TowWreckOf(const std::string& id, absl::string_view why) {
+  absl::StatusOr<fleet_v1::Fault> wreck;
+  {
+    absl::MutexLock lock(&mu_);
+    const fleet_v1::Fault* kill = faults_.KillOf(id);
+    if (kill == nullptr) return;
+    wreck = faults_.Remove(kill->id());
+    if (!wreck.ok()) return;
+    UpdateFaultGauges();
+  }
+  spdlog::info("wreck towed forklift={} fault={} ({})", id, wreck->id(), std::string(why));
+  fleet_v1::MonitorMessage message;
+  message.set_fault_cleared(wreck->id());
+  if (IsWorldFault(*wreck)) ReopenArcsOf(*wreck);
+  SendToAll(message, id);
+}
+
 void FleetMonitorService::ReopenArcsOf(const fleet_v1::Fault& cleared) {
   std::vector<map::ArcIndex> to_open;
   {
@@ -401,7 +464,17 @@ grpc::Status FleetMonitorService::Replan(const std::string& id, const fleet::Dec
         decision.replan_from = *ahead;
       }
     }
-    if (const auto r = records_.find(id); r != records_.end()) stalled_until_s = r->second.stalled_until_s;
+    if (const auto r = records_.find(id); r != records_.end()) {
+      stalled_until_s = r->second.stalled_until_s;
+      // Standing at the node it replans from, it turns from where it faces
+      // (perhaps half-way through a turn), not from the arc it came in on:
+      // a plan that underestimates its turn makes it late again at once.
+      const map::Node& from = map_.node(decision.replan_from);
+      if (!arriving_on && r->second.heading_deg && snap && snap->position &&
+          std::hypot(snap->position->x - from.x, snap->position->y - from.y) <= kAtNodeM) {
+        decision.heading_deg = *r->second.heading_deg;
+      }
+    }
   }
   routing_v1::ReplanRequest request;
   request.set_forklift_id(id);
@@ -546,6 +619,7 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
       {
         absl::MutexLock lock(&mu_);
         out = monitor_.TakeOutOfService(id, why);
+        if (out.ok()) records_[id].stuck = true;  // sound, but hemmed in: back once a fault clears
       }
       if (out.ok()) {
         Act(id, *out);
@@ -559,6 +633,18 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
       alerts_->Increment();
       spdlog::warn("operator alert forklift={} reason=\"{}\"", id, decision.reason);
       event.set_alert(absl::StrCat("forklift ", id, " out of service: ", decision.reason));
+      // If it can still hear: it stands where it is, for its reservations
+      // are released below.
+      std::shared_ptr<Session> session;
+      {
+        absl::ReaderMutexLock lock(&mu_);
+        if (const auto it = sessions_.find(id); it != sessions_.end()) session = it->second;
+      }
+      if (session != nullptr) {
+        fleet_v1::MonitorMessage stop;
+        stop.mutable_stop()->set_reason(absl::StrCat("out of service: ", decision.reason));
+        (void)Send(*session, stop);
+      }
       {
         absl::MutexLock lock(&mu_);
         Record& r = records_[id];
@@ -624,6 +710,7 @@ absl::Status FleetMonitorService::Handle(const std::string& id, const fleet_v1::
     if (!map_.FindNode(e.node())) return absl::NotFoundError(absl::StrCat("node_events: node '", e.node(), "' is not in the map"));
   }
   reports_->Increment();
+  RelayBody(id, progress);
   absl::StatusOr<fleet::Decision> decision;
   std::string finished_order;
   std::optional<double> new_speed;  // its speed factor changed to this
@@ -638,6 +725,7 @@ absl::Status FleetMonitorService::Handle(const std::string& id, const fleet_v1::
         new_speed = r.speed_factor;
       }
       if (progress.has_stalled_until_s()) r.stalled_until_s = progress.stalled_until_s();
+      if (progress.has_pose() && std::isfinite(progress.pose().heading_deg())) r.heading_deg = progress.pose().heading_deg();
       for (const fleet_v1::NodeEvent& e : progress.node_events()) AddEvent(r, e);
       if (!progress.reached_node().empty()) r.last_node = progress.reached_node();
       if (!r.order_id.empty() && decision->status != fleet::TaskStatus::kDone && OrderFinished(id, r, progress)) {
@@ -694,6 +782,34 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
       return rpc.Done(ToGrpcStatus(absl::AlreadyExistsError(absl::StrCat("forklift '", id, "' is already connected"))));
     }
   }
+  // A forklift back after a lost link starts afresh where it stands: it
+  // stopped when its link went (ForkliftAgent), so the route it had is not
+  // followed any more. Its reservations go, its order goes back to the queue
+  // (never lost), and a wreck it left while it was out is towed away: it is
+  // there, and it speaks.
+  bool known = false;
+  std::string lost_order;
+  {
+    absl::ReaderMutexLock lock(&mu_);
+    const auto r = records_.find(id);
+    if (r != records_.end()) {
+      known = true;
+      lost_order = r->second.order_id;
+    }
+  }
+  if (known) {
+    if (!lost_order.empty()) {
+      spdlog::warn("forklift back mid-order forklift={} order={}: its order goes back to the queue", id, lost_order);
+    }
+    ReleaseInAllocation(id);
+    if (routing_ != nullptr) {
+      routing_v1::ReleaseForkliftRequest release;
+      release.set_forklift_id(id);
+      routing_v1::ReleaseForkliftResponse released;
+      (void)routing_->ReleaseForklift(CallContext().get(), release, &released);
+    }
+    TowWreckOf(id, "it is back");
+  }
   // Routing knows the forklift before the fleet listing shows it, so that a
   // dispatcher that sees it idle can plan for it at once.
   if (routing_ != nullptr) {
@@ -705,7 +821,7 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
     request.set_heading_deg(first.hello().pose().heading_deg());
     routing_v1::RegisterForkliftResponse response;
     const grpc::Status s = routing_->RegisterForklift(CallContext().get(), request, &response);
-    if (!s.ok() && s.error_code() != grpc::StatusCode::ALREADY_EXISTS) {
+    if (!s.ok() && (known || s.error_code() != grpc::StatusCode::ALREADY_EXISTS)) {
       spdlog::warn("routing registration failed forklift={} code={} message=\"{}\"", id, s.error_code(),
                    s.error_message());
     }
@@ -728,8 +844,10 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
     Record& r = records_[id];
     if (r.home_node.empty()) r.home_node = first.hello().node();
     r.last_node = first.hello().node();
-    r.order_id.clear();  // a route from before the lost link is not followed any more
+    r.order_id.clear();  // released above
     r.out_of_service = false;
+    r.stuck = false;
+    r.heading_deg = first.hello().pose().heading_deg();
     if (first.hello().has_battery() && std::isfinite(first.hello().battery())) r.battery = std::clamp(first.hello().battery(), 0.0, 1.0);
     fleet_v1::NodeEvent arrived;
     arrived.set_node(first.hello().node());
@@ -756,12 +874,22 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
       spdlog::debug("progress rejected forklift={} error=\"{}\"", id, std::string(s.message()));
     }
   }
+  absl::StatusOr<fleet::Decision> lost = absl::CancelledError("the monitor stops");
   {
     absl::MutexLock lock(&mu_);
     const auto it = sessions_.find(id);
-    if (it != sessions_.end() && it->second == session) sessions_.erase(it);
+    if (it != sessions_.end() && it->second == session) {
+      sessions_.erase(it);
+      // Without its link it stands where it is (ForkliftAgent) and follows
+      // no route: at once out of service, its reservations and its order
+      // released, its body a wreck, until it connects again.
+      if (!stopping_) {
+        lost = monitor_.TakeOutOfService(id, absl::StrCat("forklift '", id, "' lost its link to the fleet monitor"));
+      }
+    }
   }
   spdlog::info("forklift disconnected forklift={}", id);
+  if (lost.ok()) Act(id, *lost);
   return rpc.Done(grpc::Status::OK);
 }
 
@@ -834,7 +962,12 @@ void FleetMonitorService::CheckSilence() {
     stalls_over = faults_.ExpireStalls(clock_.Now());
     if (!stalls_over.empty()) UpdateFaultGauges();
   }
-  for (const fleet::ForkliftDecision& d : silent) Act(d.forklift, d.decision);
+  for (const fleet::ForkliftDecision& d : silent) {
+    Act(d.forklift, d.decision);
+    // Its link is ended: if it was only slow, it comes back through a new
+    // Hello, from where it stands, and starts afresh (Connect).
+    EndSession(d.forklift);
+  }
   for (const fleet_v1::Fault& f : stalls_over) {
     spdlog::info("fault over fault={} kind={} forklift={}", f.id(), fleet_v1::FaultKind_Name(f.kind()), f.forklift_id());
   }
@@ -906,11 +1039,30 @@ grpc::Status FleetMonitorService::ClearFault(grpc::ServerContext*, const fleet_v
   spdlog::info("fault cleared fault={} kind={}", response->id(), fleet_v1::FaultKind_Name(response->kind()));
   fleet_v1::MonitorMessage message;
   message.set_fault_cleared(response->id());
+  std::vector<std::string> back;  // forklifts that come back into service now
   if (IsWorldFault(*response)) {
     ReopenArcsOf(*response);
     SendToAll(message);
+    // Forklifts taken out only because no route was left (behind a wreck,
+    // say) try again: the way may be clear now.
+    absl::ReaderMutexLock lock(&mu_);
+    for (const auto& [id, r] : records_) {
+      if (r.out_of_service && r.stuck && id != response->forklift_id()) back.push_back(id);
+    }
   } else if (target != nullptr) {
     (void)Send(*target, message);
+  }
+  if (response->kind() == fleet_v1::FAULT_KIND_KILL_FORKLIFT) {
+    // The wreck of a forklift that still speaks is towed: it comes back too.
+    absl::ReaderMutexLock lock(&mu_);
+    const auto r = records_.find(response->forklift_id());
+    if (r != records_.end() && r->second.out_of_service) back.push_back(response->forklift_id());
+  }
+  for (const std::string& id : back) {
+    TowWreckOf(id, absl::StrCat("fault ", response->id(), " cleared"));
+    // Its link is ended: if it still speaks, it comes back into service
+    // through a new Hello from where it stands (Connect).
+    EndSession(id);
   }
   return rpc.Done(grpc::Status::OK);
 }

@@ -31,8 +31,11 @@
 #ifndef FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_
 #define FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_
 
+#include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/container/flat_hash_set.h"
@@ -90,6 +93,7 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
 
  private:
   using Stream = grpc::ServerReaderWriter<fleet_v1::MonitorMessage, fleet_v1::ForkliftMessage>;
+  std::atomic<bool> stopping_{false};  // Stop() was called: streams end, forklifts stay as they are
   struct Session {
     Stream* stream = nullptr;
     grpc::ServerContext* context = nullptr;
@@ -109,6 +113,9 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
     double battery = 1.0;  // as last reported
     double speed_factor = 1.0;     // its top speed as a fraction of the fleet's, as last reported
     double stalled_until_s = 0.0;  // its drive is stopped until then, as last reported
+    std::optional<double> heading_deg;  // of its pose, as last reported
+    bool stuck = false;  // out of service only because routing found no way for it
+    std::optional<std::pair<double, double>> position;  // x, y as last reported
   };
 
   absl::Status Handle(const std::string& id, const fleet_v1::Progress& progress);
@@ -122,6 +129,15 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   void ReportDone(const std::string& id, const std::string& order_id);
   // Tells task allocation that the forklift is out of service.
   void ReleaseInAllocation(const std::string& id);
+  // Removes the wreck (KILL_FORKLIFT fault) of `id`, if any: its arcs reopen
+  // and every other forklift is told. `why` goes to the log.
+  void TowWreckOf(const std::string& id, absl::string_view why) ABSL_LOCKS_EXCLUDED(mu_);
+  // Cancels the stream of `id`, if connected; a forklift still alive
+  // reconnects (ForkliftAgent) and starts afresh (Connect).
+  void EndSession(const std::string& id) ABSL_LOCKS_EXCLUDED(mu_);
+  // Tells the forklifts near `id` of its body as `progress` reports it
+  // (BodySeen, for their protective fields), and keeps its position.
+  void RelayBody(const std::string& id, const ::forklane::fleet::v1::Progress& progress) ABSL_LOCKS_EXCLUDED(mu_);
   // `depth` > 0: a reroute this one asked for (of a forklift crossing a
   // stuck one); it does not reroute others in turn.
   void Act(const std::string& id, const fleet::Decision& decision, int depth = 0) ABSL_LOCKS_EXCLUDED(mu_);

@@ -2,7 +2,9 @@
 // per forklift; compares progress with the planned time windows; reroutes
 // (status 1, through the routing service) or takes a forklift out of service
 // (status 2); streams fleet events. Stops gracefully on SIGTERM/SIGINT.
+#include <algorithm>
 #include <atomic>
+#include <cmath>
 #include <iostream>
 #include <string>
 #include <thread>
@@ -31,6 +33,9 @@ ABSL_FLAG(double, clock_epoch, 0.0,
           "Unix time at which the warehouse clock read 0 (shared by all processes); 0: now");
 ABSL_FLAG(double, lateness_tolerance, 5.0, "Warehouse seconds a forklift may be late before a reroute");
 ABSL_FLAG(double, silence_timeout, 10.0, "Warehouse seconds of silence before status 2");
+ABSL_FLAG(double, silence_min_wall, 2.0,
+          "Wall-clock seconds of silence that are never taken for a lost forklift, whatever the time scale "
+          "(a link's hiccup is in wall time: at 40x, 10 warehouse seconds are a quarter of a wall second)");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
@@ -58,11 +63,16 @@ int main(int argc, char** argv) {
       svc::MakeWarehouseClock(absl::GetFlag(FLAGS_time_scale), absl::GetFlag(FLAGS_clock_epoch));
   if (!clock.ok()) return Fail(clock.status());
   forklane::fleet::MonitorConfig config;
-  if (!(absl::GetFlag(FLAGS_lateness_tolerance) >= 0) || !(absl::GetFlag(FLAGS_silence_timeout) > 0)) {
-    return Fail(absl::InvalidArgumentError("--lateness_tolerance must be >= 0 and --silence_timeout > 0"));
+  if (!(absl::GetFlag(FLAGS_lateness_tolerance) >= 0) || !(absl::GetFlag(FLAGS_silence_timeout) > 0) ||
+      !(absl::GetFlag(FLAGS_silence_min_wall) >= 0) || !std::isfinite(absl::GetFlag(FLAGS_silence_min_wall))) {
+    return Fail(absl::InvalidArgumentError(
+        "--lateness_tolerance must be >= 0, --silence_timeout > 0 and --silence_min_wall a number >= 0"));
   }
   config.lateness_tolerance = forklane::DurationToTicksCeil(absl::GetFlag(FLAGS_lateness_tolerance));
-  config.silence_timeout = forklane::DurationToTicksCeil(absl::GetFlag(FLAGS_silence_timeout));
+  // The timeout in warehouse seconds, but never less than the wall floor.
+  const double silence_s = std::max(absl::GetFlag(FLAGS_silence_timeout),
+                                    absl::GetFlag(FLAGS_silence_min_wall) * absl::GetFlag(FLAGS_time_scale));
+  config.silence_timeout = forklane::DurationToTicksCeil(silence_s);
 
   std::shared_ptr<forklane::routing::v1::Routing::StubInterface> routing;
   if (!absl::GetFlag(FLAGS_routing).empty()) {
@@ -87,8 +97,9 @@ int main(int argc, char** argv) {
       svc::ServerRunner::Start({absl::GetFlag(FLAGS_listen), {"forklane.fleet.v1.FleetMonitor"}}, {&service});
   if (!server.ok()) return Fail(server.status());
   (*server)->SetServing(true);
-  spdlog::info("serving map={} grpc_port={} metrics_port={} routing={}", warehouse->name(), (*server)->port(),
-               metrics.port(), absl::GetFlag(FLAGS_routing).empty() ? "none" : absl::GetFlag(FLAGS_routing));
+  spdlog::info("serving map={} grpc_port={} metrics_port={} routing={} silence_timeout_s={:g}", warehouse->name(),
+               (*server)->port(), metrics.port(),
+               absl::GetFlag(FLAGS_routing).empty() ? "none" : absl::GetFlag(FLAGS_routing), silence_s);
   std::atomic<bool> running{true};
   std::thread silence([&] {
     while (running.load()) {

@@ -1,5 +1,6 @@
 #include "services/forklift_sim/forklift_agent.h"
 
+#include <cmath>
 #include <thread>
 
 #include "grpcpp/create_channel.h"
@@ -74,6 +75,11 @@ ForkliftAgent::ForkliftAgent(const map::WarehouseMap& map, const fleet::Clock& c
                  .Help("Faults of the simulated world received from the fleet monitor.")
                  .Register(r)
                  .Add({});
+  field_ = &prometheus::BuildCounter()
+                .Name("forklane_forklift_protective_field_total")
+                .Help("Times its protective field began to hold its speed down for a body ahead.")
+                .Register(r)
+                .Add({});
   battery_ = &prometheus::BuildGauge()
                   .Name("forklane_forklift_battery")
                   .Help("Battery level, 0..1.")
@@ -89,9 +95,10 @@ void ForkliftAgent::Stop() {
 }
 
 void ForkliftAgent::Run() {
-  absl::Duration backoff = absl::Milliseconds(100);
+  const absl::Duration first_backoff = absl::Milliseconds(100);
+  absl::Duration backoff = first_backoff;
   while (!stopping_) {
-    Session();
+    if (Session()) backoff = first_backoff;  // it was connected: the next try is quick again
     if (stopping_) break;
     {
       absl::MutexLock lock(&mu_);
@@ -105,7 +112,7 @@ void ForkliftAgent::Run() {
   }
 }
 
-void ForkliftAgent::Session() {
+bool ForkliftAgent::Session() {
   grpc::ChannelArguments args;
   args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 10000);
   args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 5000);
@@ -116,7 +123,7 @@ void ForkliftAgent::Session() {
   grpc::ClientContext context;  // no deadline: the stream lives as long as the forklift
   {
     absl::MutexLock lock(&mu_);
-    if (stopping_) return;
+    if (stopping_) return false;
     context_ = &context;
   }
   auto stream = stub->Connect(&context);
@@ -136,7 +143,7 @@ void ForkliftAgent::Session() {
     (void)stream->Finish();
     absl::MutexLock lock(&mu_);
     context_ = nullptr;
-    return;
+    return false;
   }
   spdlog::info("connected forklift={} fleet={}", config_.id, config_.fleet_address);
   if (connects_ != nullptr) {
@@ -169,10 +176,19 @@ void ForkliftAgent::Session() {
     context_->TryCancel();
   }
   reader.join();
-  (void)stream->Finish();
+  const grpc::Status status = stream->Finish();
   absl::MutexLock lock(&mu_);
   context_ = nullptr;
-  spdlog::info("disconnected forklift={}", config_.id);
+  spdlog::info("disconnected forklift={} code={} message=\"{}\"", config_.id, static_cast<int>(status.error_code()),
+               status.error_message());
+  if (!stopping_ && !death_reported_) {
+    // Without its link it drives no further: the monitor may release its
+    // reservations while it cannot hear, and plans it afresh when it is back.
+    body_->SetRoute(routing::Route{}, clock_.Now());
+    done_reported_ = true;
+    spdlog::warn("forklift={} stands where it is until its link is back", config_.id);
+  }
+  return true;
 }
 
 void ForkliftAgent::OnMessage(const fleet_v1::MonitorMessage& message) {
@@ -205,6 +221,19 @@ void ForkliftAgent::OnMessage(const fleet_v1::MonitorMessage& message) {
   } else if (message.has_fault_cleared()) {
     body_->ClearFault(message.fault_cleared(), now);
     spdlog::info("fault cleared forklift={} fault={}", config_.id, message.fault_cleared());
+  } else if (message.has_body_seen()) {
+    const fleet_v1::BodySeen& seen = message.body_seen();
+    if (seen.forklift_id() == config_.id || !std::isfinite(seen.pose().x()) || !std::isfinite(seen.pose().y()) ||
+        !std::isfinite(seen.pose().heading_deg()) || !std::isfinite(seen.speed_mps()) ||
+        !std::isfinite(seen.time_s())) {
+      return;
+    }
+    sim::OtherBody body;
+    body.id = seen.forklift_id();
+    body.pose = {seen.pose().x(), seen.pose().y(), sim::DegToRad(seen.pose().heading_deg())};
+    body.speed_mps = seen.speed_mps();
+    body.time = SecondsToTicks(seen.time_s());
+    body_->SenseBody(body, now);
   }
 }
 
@@ -226,7 +255,17 @@ fleet_v1::ForkliftMessage ForkliftAgent::Report() {
   p->set_battery(body_->battery());
   p->set_speed_factor(body_->speed_factor());
   p->set_stalled_until_s(body_->stalled_until() > now ? TicksToSeconds(body_->stalled_until()) : 0.0);
+  p->set_speed_mps(body_->speed_mps());
   if (battery_ != nullptr) battery_->Set(body_->battery());
+  if (field_ != nullptr) {
+    const int64_t activations = body_->protective_field_activations();
+    if (activations > field_counted_) {
+      field_->Increment(static_cast<double>(activations - field_counted_));
+      spdlog::warn("protective field forklift={} slowed it for a body ahead (x={:.2f} y={:.2f})", config_.id, pose.x,
+                   pose.y);
+      field_counted_ = activations;
+    }
+  }
   for (const sim::NodeEvent& e : body_->TakeEvents()) {
     fleet_v1::NodeEvent* out = p->add_node_events();
     out->set_node(map_.node(e.node).id);

@@ -2,8 +2,8 @@
 // stream, says Hello, drives the routes that come down with its body
 // (forklift_body.h: the physical on-board stack, or the ideal follower) and
 // reports its progress at a fixed rate: pose, node events, the problems its
-// local navigation found (Table II), its battery. Faults from the monitor go
-// to the body. If the link drops it reconnects, with backoff, until Stop();
+// local navigation found (Table II), its battery, its speed. Faults from the
+// monitor, and the bodies of other forklifts nearby (BodySeen), go to the body. If the link drops it reconnects, with backoff, until Stop();
 // a killed forklift reports PROBLEM_FAULT once it has come to rest, then
 // closes its stream for good (its process lives on, silent, until stopped).
 // With a trace path it appends its true pose at every simulated step to
@@ -15,7 +15,10 @@
 // forklane_forklift_progress_reports_total,
 // forklane_forklift_node_events_total{event="arrived"|"departed"},
 // forklane_forklift_problems_total{problem}, forklane_forklift_faults_total
-// (faults received), forklane_forklift_battery (gauge).
+// (faults received), forklane_forklift_protective_field_total (times its
+// protective field began to slow it for a body ahead),
+// forklane_forklift_battery (gauge). If the link drops it stands where it is
+// (the monitor plans it afresh when it is back).
 #ifndef FORKLANE_SERVICES_FORKLIFT_SIM_FORKLIFT_AGENT_H_
 #define FORKLANE_SERVICES_FORKLIFT_SIM_FORKLIFT_AGENT_H_
 
@@ -66,8 +69,9 @@ class ForkliftAgent {
   // The progress report of now (advances the body); writes the trace.
   ::forklane::fleet::v1::ForkliftMessage Report() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void OnMessage(const ::forklane::fleet::v1::MonitorMessage& message) ABSL_LOCKS_EXCLUDED(mu_);
-  // One connected session; returns when the stream ends or Stop() is called.
-  void Session();
+  // One session; returns when the stream ends or Stop() is called: true if
+  // it was connected (its Hello went out). After a lost link the body stops.
+  bool Session();
 
   const map::WarehouseMap& map_;
   const fleet::Clock& clock_;
@@ -91,6 +95,8 @@ class ForkliftAgent {
   prometheus::Family<prometheus::Counter>* problems_ = nullptr;
   prometheus::Counter* faults_ = nullptr;
   prometheus::Gauge* battery_ = nullptr;
+  prometheus::Counter* field_ = nullptr;
+  int64_t field_counted_ = 0;  // protective field activations counted in field_
 };
 
 }  // namespace forklane::services::forklift_sim

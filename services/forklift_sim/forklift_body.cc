@@ -67,6 +67,12 @@ class PhysicalBody final : public ForkliftBody {
   double battery() const override { return vehicle_.battery(); }
   double speed_factor() const override { return vehicle_.speed_factor(); }
   Ticks stalled_until() const override { return vehicle_.stalled_until(); }
+  double speed_mps() const override { return vehicle_.speed(); }
+  void SenseBody(const sim::OtherBody& body, Ticks now) override {
+    vehicle_.AdvanceTo(now);
+    vehicle_.SenseBody(body);
+  }
+  int64_t protective_field_activations() const override { return vehicle_.protective_field_activations(); }
   bool dead_and_still() const override { return vehicle_.dead() && vehicle_.speed() == 0.0; }
   std::vector<sim::TraceSample> TakeTrace() override { return vehicle_.TakeTrace(); }
 
@@ -154,6 +160,9 @@ class IdealBody final : public ForkliftBody {
   double battery() const override { return 1.0; }
   double speed_factor() const override { return 1.0; }
   Ticks stalled_until() const override { return 0; }
+  double speed_mps() const override { return 0.0; }  // (its pose is its plan: nothing to extrapolate)
+  void SenseBody(const sim::OtherBody&, Ticks now) override { Advance(now); }
+  int64_t protective_field_activations() const override { return 0; }
   bool dead_and_still() const override { return frozen_.has_value(); }
   std::vector<sim::TraceSample> TakeTrace() override { return {}; }
 

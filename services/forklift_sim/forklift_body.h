@@ -61,6 +61,14 @@ class ForkliftBody {
   // before now: it is not).
   virtual double speed_factor() const = 0;
   virtual Ticks stalled_until() const = 0;
+  // Its speed along its heading now, m/s.
+  virtual double speed_mps() const = 0;
+  // Another forklift's body, sensed (BodySeen from the monitor): the
+  // physical body's protective field keeps it from running into it; the
+  // ideal one senses nothing.
+  virtual void SenseBody(const sim::OtherBody& body, Ticks now) = 0;
+  // How many times its protective field began to hold its speed down.
+  virtual int64_t protective_field_activations() const = 0;
   // Dead (killed) and come to rest: it reports PROBLEM_FAULT once, then
   // nothing more.
   virtual bool dead_and_still() const = 0;

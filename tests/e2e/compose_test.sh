@@ -46,8 +46,8 @@ dockerd). Environment:
   FORKLANE_COMPOSE              the compose command (default: 'docker compose'
                                 if it works, else docker-compose)
   FORKLANE_E2E_TIME_SCALE       warehouse seconds per wall second (default 20,
-                                as make run; the fleet monitor's 10 s silence
-                                timeout is 0.5 wall seconds then)
+                                as make run; the fleet monitor's silence
+                                timeout is never below 2 wall seconds)
   FORKLANE_E2E_PROJECT          compose project name (default forklane-e2e)
   FORKLANE_BASE_IMAGE           base image (default debian:bookworm-slim; made
                                 with deploy/make-base-image.sh when absent)

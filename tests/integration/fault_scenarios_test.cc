@@ -275,8 +275,7 @@ TEST_F(FaultScenarioTest, StalledForkliftIsWaitedForAndFinishesItsOrder) {
 // A forklift slowed to 40 % of its speed before its first order: its drive
 // reports the factor, routing plans every mission of it at that speed with
 // its clearance stretched, so it is not late arc after arc, and it works
-// among the others without touching them. (A slow-down while driving, with
-// others close behind, is not tested: docs/faults.md, "Known gaps".)
+// among the others without touching them.
 TEST_F(FaultScenarioTest, SlowedForkliftIsPlannedAtItsSpeed) {
   const std::string victim = warehouse_->scenario().forklifts.front().id;
   WaitFleetUp();
@@ -294,6 +293,26 @@ TEST_F(FaultScenarioTest, SlowedForkliftIsPlannedAtItsSpeed) {
   const double late = Metric("forklift-" + victim,
                              "forklane_forklift_problems_total{problem=\"PROBLEM_EXCEEDED_TIME\"}");
   EXPECT_LE(late, 1) << "late arc after arc: routing does not plan it at its speed";
+}
+
+// A forklift slowed to 30 % of its speed while it drives an order, with the
+// others about: those that come up behind it are held back by their
+// protective fields (they sense its body) until routing has replanned them,
+// so no two bodies touch; every order is done.
+TEST_F(FaultScenarioTest, SlowedWhileDrivingTheOnesBehindKeepClear) {
+  SubmitAll();
+  const auto [victim, order] = WaitInProgress();
+  ASSERT_FALSE(victim.empty());
+  Inject({{"kind", "FAULT_KIND_SLOW_FORKLIFT"}, {"forkliftId", victim}, {"speedFactor", 0.3}});
+  const nlohmann::json list = ExpectAllDoneSafely();
+  for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
+    if (o.value("id", "") == order) {
+      EXPECT_EQ(o.value("forkliftId", ""), victim) << "the slowed forklift lost its order: " << o.dump();
+    }
+  }
+  EXPECT_EQ(Metric("fleet", "forklane_fleet_alerts_total"), 0);
+  std::cerr << "protective field activations: " << ForkliftsTotal("forklane_forklift_protective_field_total")
+            << ", reroutes: " << Metric("fleet", "forklane_fleet_reroutes_total") << "\n";
 }
 
 }  // namespace

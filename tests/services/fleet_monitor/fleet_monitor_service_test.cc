@@ -93,6 +93,26 @@ class FleetMonitorServiceTest : public ::testing::Test {
     }
     return false;
   }
+  // The next message on `link` other than a nearby body (BodySeen).
+  static bool ReadSkippingBodies(Link& link, fleet_v1::MonitorMessage* m) {
+    while (link.stream->Read(m)) {
+      if (!m->has_body_seen()) return true;
+    }
+    return false;
+  }
+  // Waits until the monitor has the report of `id` at `time_s`.
+  bool WaitReported(const std::string& id, double time_s) {
+    for (int i = 0; i < 100; ++i) {
+      fleet_v1::ListForkliftsResponse resp;
+      if (stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &resp).ok()) {
+        for (const auto& f : resp.forklifts()) {
+          if (f.forklift_id() == id && f.last_report_s() >= time_s) return true;
+        }
+      }
+      absl::SleepFor(absl::Milliseconds(20));
+    }
+    return false;
+  }
   routing_v1::PlanMissionResponse PlanMission(const std::string& id, std::vector<std::string> stations) {
     routing_v1::PlanMissionRequest req;
     req.set_forklift_id(id);
@@ -246,9 +266,12 @@ TEST_F(FleetMonitorServiceTest, FaultRaisesAnAlertAndTakesTheForkliftOut) {
   const std::string metrics = Scrape();
   EXPECT_THAT(metrics, HasSubstr("forklane_fleet_alerts_total 1"));
   EXPECT_THAT(metrics, HasSubstr(R"(forklane_fleet_forklifts{state="out_of_service"} 1)"));
+  fleet_v1::MonitorMessage told;  // its reservations are gone: it is told to stand
+  ASSERT_TRUE(link.stream->Read(&told));
+  ASSERT_TRUE(told.has_stop());
+  EXPECT_THAT(told.stop().reason(), HasSubstr("out of service"));
   watch_ctx->TryCancel();
-  link.stream->WritesDone();
-  EXPECT_TRUE(link.stream->Finish().ok());
+  EXPECT_TRUE(Close(link).ok());
 }
 
 // Status 1 that routing cannot serve becomes status 2: the only arc out of the
@@ -277,9 +300,11 @@ TEST_F(FleetMonitorServiceTest, ForkliftThatCannotBeReroutedIsTakenOut) {
   ASSERT_EQ(list.forklifts_size(), 1);
   EXPECT_EQ(list.forklifts(0).state(), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
   EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_alerts_total 1"));
+  fleet_v1::MonitorMessage told;
+  ASSERT_TRUE(link.stream->Read(&told));
+  EXPECT_TRUE(told.has_stop());
   watch_ctx->TryCancel();
-  link.stream->WritesDone();
-  EXPECT_TRUE(link.stream->Finish().ok());
+  EXPECT_TRUE(Close(link).ok());
 }
 
 // The listing says where each forklift is, where it came from and what it
@@ -340,8 +365,7 @@ TEST_F(FleetMonitorServiceTest, SilentForkliftIsTakenOutOnce) {
   service_->CheckSilence();
   service_->CheckSilence();
   EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_alerts_total 1"));
-  link.stream->WritesDone();
-  EXPECT_TRUE(link.stream->Finish().ok());
+  EXPECT_EQ(Close(link).error_code(), grpc::StatusCode::CANCELLED);  // the monitor ended its link
 }
 
 TEST_F(FleetMonitorServiceTest, MetricsPassPromtool) {
@@ -429,7 +453,8 @@ TEST_F(FleetMonitorServiceTest, ForkliftFaultGoesToThatForkliftAlone) {
   ASSERT_TRUE(stub_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &list).ok());
   ASSERT_EQ(list.faults_size(), 1);
   EXPECT_EQ(list.faults(0).kind(), fleet_v1::FAULT_KIND_OBSTACLE);
-  for (Link* link : {&f1, &f2}) EXPECT_TRUE(Close(*link).ok());
+  // Both were silent for 21 s meanwhile: taken out, their links ended.
+  for (Link* link : {&f1, &f2}) EXPECT_EQ(Close(*link).error_code(), grpc::StatusCode::CANCELLED);
 }
 
 TEST_F(FleetMonitorServiceTest, BadFaultsAreRefusedAndNothingIsKept) {
@@ -486,7 +511,63 @@ TEST_F(FleetMonitorServiceTest, DeadForkliftLeavesAWreckThatClosesItsArcsUntilCl
   EXPECT_EQ(m.fault_cleared(), cleared.id());
   EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_closed_arcs 0"));
   EXPECT_EQ(PlanMission("F2", {"depot-1"}).outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE);
-  for (Link* link : {&f1, &f2}) EXPECT_TRUE(Close(*link).ok());
+  // F1 still speaks: with its wreck towed, its link is ended so that it comes
+  // back through a new Hello.
+  EXPECT_EQ(Close(f1).error_code(), grpc::StatusCode::CANCELLED);
+  EXPECT_TRUE(Close(f2).ok());
+  Link again = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  fleet_v1::ListForkliftsResponse list;
+  ASSERT_TRUE(stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
+  for (const auto& f : list.forklifts()) {
+    if (f.forklift_id() == "F1") {
+      EXPECT_EQ(f.state(), fleet_v1::FORKLIFT_STATE_IDLE);
+    }
+  }
+  EXPECT_TRUE(Close(again).ok());
+}
+
+// A forklift silent past the timeout is told to stop and its link is ended;
+// when it connects again it is back in service where it says it is, and the
+// wreck it left is towed (its arcs reopen, the others are told).
+TEST_F(FleetMonitorServiceTest, SilentForkliftIsStoppedAndComesBackWhenItConnectsAgain) {
+  Link f1 = Connect("F1", "D1");
+  Link f2 = Connect("F2", "D2");
+  ASSERT_TRUE(WaitListed("F1"));
+  ASSERT_TRUE(WaitListed("F2"));
+  clock_.AdvanceSeconds(1);
+  Progress(f1, 1.0, "D1");  // where its wreck will be
+  ASSERT_TRUE(WaitReported("F1", 1.0));
+  clock_.AdvanceSeconds(6);
+  Progress(f2, 7.0, "D2");  // F2 speaks, F1 does not
+  ASSERT_TRUE(WaitReported("F2", 7.0));
+  clock_.AdvanceSeconds(5);
+  service_->CheckSilence();  // F1 silent for 11 s
+  fleet_v1::MonitorMessage m;
+  ASSERT_TRUE(ReadSkippingBodies(f1, &m));
+  ASSERT_TRUE(m.has_stop());
+  EXPECT_EQ(Close(f1).error_code(), grpc::StatusCode::CANCELLED);  // its link is ended
+  ASSERT_TRUE(ReadSkippingBodies(f2, &m));  // F2 is told of F1's wreck
+  ASSERT_EQ(m.fault().kind(), fleet_v1::FAULT_KIND_KILL_FORKLIFT);
+  const std::string wreck = m.fault().id();
+  EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_closed_arcs 1"));
+  routing_v1::GetRouteRequest get;
+  get.set_forklift_id("F1");
+  routing_v1::GetRouteResponse route;
+  EXPECT_EQ(routing_->GetRoute(Ctx().get(), get, &route).error_code(), grpc::StatusCode::NOT_FOUND);
+
+  Link back = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));  // also in routing again
+  ASSERT_TRUE(ReadSkippingBodies(f2, &m));
+  EXPECT_EQ(m.fault_cleared(), wreck);
+  fleet_v1::ListFaultsResponse faults;
+  ASSERT_TRUE(stub_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok());
+  EXPECT_EQ(faults.faults_size(), 0);
+  const std::string metrics = Scrape();
+  EXPECT_THAT(metrics, HasSubstr("forklane_fleet_closed_arcs 0"));
+  EXPECT_THAT(metrics, HasSubstr(R"(forklane_fleet_forklifts{state="idle"} 2)"));
+  EXPECT_EQ(PlanMission("F1", {"A-01"}).outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE);
+  for (Link* link : {&back, &f2}) EXPECT_TRUE(Close(*link).ok());
 }
 
 TEST(FleetMonitorBinaryTest, MissingMapIsAnError) {

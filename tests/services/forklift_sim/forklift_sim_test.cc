@@ -7,6 +7,7 @@
 
 #include <chrono>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -67,6 +68,7 @@ class ForkliftSimTest : public ::testing::Test {
     fleet_ = fleet_v1::FleetMonitor::NewStub(grpc::CreateChannel(fleet_server_->target(), grpc::InsecureChannelCredentials()));
   }
   void TearDown() override {
+    if (forklift_ && forklift_->started()) kill(forklift_->pid(), SIGCONT);  // a paused one hears SIGTERM
     StopForklift(SIGTERM);
     if (fleet_service_) fleet_service_->Stop();
     if (fleet_server_) fleet_server_->Shutdown(absl::Seconds(1));
@@ -97,6 +99,15 @@ class ForkliftSimTest : public ::testing::Test {
       absl::SleepFor(absl::Milliseconds(25));
     }
     return false;
+  }
+
+  std::optional<fleet_v1::ForkliftStatus> StatusOf(const std::string& id) {
+    fleet_v1::ListForkliftsResponse list;
+    if (!fleet_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok()) return std::nullopt;
+    for (const auto& f : list.forklifts()) {
+      if (f.forklift_id() == id) return f;
+    }
+    return std::nullopt;
   }
 
   double epoch_ = 0;
@@ -255,6 +266,65 @@ TEST_F(ForkliftSimTest, KilledForkliftIsTakenOutOfServiceWithAnAlert) {
   EXPECT_TRUE(alerted);
   EXPECT_THAT(event.alert(), ::testing::HasSubstr("F1"));
   watch_ctx->TryCancel();
+}
+
+
+// A forklift that goes silent mid-route (its process paused) is taken out of
+// service, leaves a wreck and has its link ended; once it runs again it
+// reconnects, stands where it is (it drives no further without a link), its
+// wreck is towed and it is back in service, idle, known to routing there.
+TEST_F(ForkliftSimTest, SilentForkliftComesBackIntoServiceAndStandsUntilPlannedAgain) {
+  StartForklift("F1", "D1", {"--motion", "physical"});
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  routing_v1::PlanMissionRequest plan;
+  plan.set_forklift_id("F1");
+  plan.set_mode(routing_v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS);
+  plan.set_start_time_s(TicksToSeconds(clock_->Now()) + 1.0);
+  plan.add_stops()->set_station("D-06");
+  routing_v1::PlanMissionResponse planned;
+  ASSERT_TRUE(routing_->PlanMission(Ctx().get(), plan, &planned).ok());
+  ASSERT_EQ(planned.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE) << planned.reason();
+  fleet_v1::DispatchRequest dispatch;
+  *dispatch.mutable_route() = planned.route();
+  dispatch.set_order_id("o-1");
+  fleet_v1::DispatchResponse dispatched;
+  ASSERT_TRUE(fleet_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_MOVING, absl::Seconds(10)));
+  absl::SleepFor(absl::Milliseconds(300));  // well on its way (6 warehouse seconds)
+
+  ASSERT_EQ(kill(forklift_->pid(), SIGSTOP), 0);
+  absl::SleepFor(absl::Milliseconds(700));  // 14 warehouse seconds: past the 10 s silence timeout
+  fleet_service_->CheckSilence();
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE, absl::Seconds(2)));
+  fleet_v1::ListFaultsResponse faults;
+  ASSERT_TRUE(fleet_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok());
+  ASSERT_EQ(faults.faults_size(), 1);
+  EXPECT_EQ(faults.faults(0).kind(), fleet_v1::FAULT_KIND_KILL_FORKLIFT);
+  EXPECT_TRUE(faults.faults(0).has_position());  // its wreck, where it was last seen
+
+  ASSERT_EQ(kill(forklift_->pid(), SIGCONT), 0);
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  absl::SleepFor(absl::Milliseconds(300));  // a few reports since its Hello
+  std::optional<fleet_v1::ForkliftStatus> back = StatusOf("F1");
+  ASSERT_TRUE(back.has_value());
+  EXPECT_TRUE(back->order_id().empty());  // the order is not its any more
+  EXPECT_NE(back->last_node(), "D-06");   // it did not drive on to the end
+  ASSERT_TRUE(fleet_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok());
+  EXPECT_EQ(faults.faults_size(), 0);  // the wreck is towed: it is back
+  routing_v1::GetRouteRequest get;
+  get.set_forklift_id("F1");
+  routing_v1::GetRouteResponse route;
+  EXPECT_TRUE(routing_->GetRoute(Ctx().get(), get, &route).ok());  // routing knows it again (not retired)
+
+  // It stands: 20 warehouse seconds later it has not moved.
+  absl::SleepFor(absl::Seconds(1));
+  std::optional<fleet_v1::ForkliftStatus> later = StatusOf("F1");
+  ASSERT_TRUE(later.has_value());
+  EXPECT_EQ(later->state(), fleet_v1::FORKLIFT_STATE_IDLE);
+  EXPECT_NEAR(later->pose().x(), back->pose().x(), 0.05);
+  EXPECT_NEAR(later->pose().y(), back->pose().y(), 0.05);
+  const std::string metrics = prometheus::TextSerializer().Serialize(fleet_metrics_->registry().Collect());
+  EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_alerts_total 1"));
 }
 
 }  // namespace

@@ -341,8 +341,13 @@ class GatewayTest : public ::testing::Test {
     }
     return false;
   }
+  // Ends the link, reading what the monitor still sent (a forklift taken
+  // out of service is told to stop).
   static void Hangup(Link& link) {
     link.stream->WritesDone();
+    fleet_v1::MonitorMessage unread;
+    while (link.stream->Read(&unread)) {
+    }
     EXPECT_TRUE(link.stream->Finish().ok());
   }
   static void Fault(Link& link) {
