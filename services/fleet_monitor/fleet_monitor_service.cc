@@ -645,29 +645,52 @@ void FleetMonitorService::Act(const std::string& id, const fleet::Decision& deci
         stop.mutable_stop()->set_reason(absl::StrCat("out of service: ", decision.reason));
         (void)Send(*session, stop);
       }
-      {
-        absl::MutexLock lock(&mu_);
-        Record& r = records_[id];
-        r.out_of_service = true;
-        r.order_id.clear();
-        if (!r.trajectory.empty() && !r.trajectory.back().has_depart()) {
-          r.trajectory.back().set_has_depart(true);
-          r.trajectory.back().set_depart_s(event.time_s());
-        }
-      }
-      ReleaseInAllocation(id);
-      if (routing_ != nullptr) {
-        routing_v1::ReleaseForkliftRequest release;
-        release.set_forklift_id(id);
-        routing_v1::ReleaseForkliftResponse released;
-        (void)routing_->ReleaseForklift(CallContext().get(), release, &released);
-      }
+      Release(id, event.time_s());
       LeaveWreck(id);
       break;
     }
   }
   {
     absl::MutexLock lock(&mu_);
+    UpdateGauges();
+  }
+  Publish(std::move(event));
+}
+
+void FleetMonitorService::Release(const std::string& id, double time_s) {
+  {
+    absl::MutexLock lock(&mu_);
+    Record& r = records_[id];
+    r.out_of_service = true;
+    r.order_id.clear();
+    if (!r.trajectory.empty() && !r.trajectory.back().has_depart()) {
+      r.trajectory.back().set_has_depart(true);
+      r.trajectory.back().set_depart_s(time_s);
+    }
+  }
+  ReleaseInAllocation(id);
+  if (routing_ != nullptr) {
+    routing_v1::ReleaseForkliftRequest release;
+    release.set_forklift_id(id);
+    routing_v1::ReleaseForkliftResponse released;
+    (void)routing_->ReleaseForklift(CallContext().get(), release, &released);
+  }
+}
+
+void FleetMonitorService::SignOff(const std::string& id, const std::string& reason) {
+  fleet_v1::FleetEvent event;
+  event.set_time_s(TicksToSeconds(clock_.Now()));
+  event.set_forklift_id(id);
+  {
+    absl::MutexLock lock(&mu_);
+    if (!monitor_.TakeOutOfService(id, absl::StrCat("signed off: ", reason)).ok()) return;
+  }
+  spdlog::info("forklift signed off forklift={} reason=\"{}\"", id, reason);
+  Release(id, event.time_s());
+  event.set_note(absl::StrCat("signed off (", reason, "): out of service until it connects again"));
+  {
+    absl::MutexLock lock(&mu_);
+    if (const std::optional<fleet::ForkliftSnapshot> snap = monitor_.SnapshotOf(id)) *event.mutable_status() = StatusOf(*snap);
     UpdateGauges();
   }
   Publish(std::move(event));
@@ -868,7 +891,12 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
     (void)Send(*session, m);
   }
   fleet_v1::ForkliftMessage message;
+  std::optional<std::string> goodbye;  // it signed off, and why
   while (stream->Read(&message)) {
+    if (message.has_goodbye()) {
+      goodbye = message.goodbye().reason().empty() ? "no reason given" : message.goodbye().reason();
+      continue;
+    }
     if (!message.has_progress()) continue;
     if (absl::Status s = Handle(id, message.progress()); !s.ok()) {
       spdlog::debug("progress rejected forklift={} error=\"{}\"", id, std::string(s.message()));
@@ -883,13 +911,15 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
       // Without its link it stands where it is (ForkliftAgent) and follows
       // no route: at once out of service, its reservations and its order
       // released, its body a wreck, until it connects again.
-      if (!stopping_) {
+      if (!stopping_ && !goodbye) {
         lost = monitor_.TakeOutOfService(id, absl::StrCat("forklift '", id, "' lost its link to the fleet monitor"));
       }
     }
   }
   spdlog::info("forklift disconnected forklift={}", id);
   if (lost.ok()) Act(id, *lost);
+  // Going off duty on purpose: out of service too, but no alert and no wreck.
+  if (goodbye && !stopping_) SignOff(id, *goodbye);
   return rpc.Done(grpc::Status::OK);
 }
 

@@ -135,6 +135,12 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   // Cancels the stream of `id`, if connected; a forklift still alive
   // reconnects (ForkliftAgent) and starts afresh (Connect).
   void EndSession(const std::string& id) ABSL_LOCKS_EXCLUDED(mu_);
+  // Out of service (marked so, its trajectory closed at `time_s`) and
+  // released in task allocation (its orders queued again) and routing.
+  void Release(const std::string& id, double time_s) ABSL_LOCKS_EXCLUDED(mu_);
+  // A forklift that said Goodbye before its stream ended: out of service and
+  // released, with a fleet event but no alert and no wreck.
+  void SignOff(const std::string& id, const std::string& reason) ABSL_LOCKS_EXCLUDED(mu_);
   // Tells the forklifts near `id` of its body as `progress` reports it
   // (BodySeen, for their protective fields), and keeps its position.
   void RelayBody(const std::string& id, const ::forklane::fleet::v1::Progress& progress) ABSL_LOCKS_EXCLUDED(mu_);

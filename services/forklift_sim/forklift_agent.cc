@@ -1,5 +1,6 @@
 #include "services/forklift_sim/forklift_agent.h"
 
+#include <chrono>
 #include <cmath>
 #include <thread>
 
@@ -91,7 +92,9 @@ ForkliftAgent::ForkliftAgent(const map::WarehouseMap& map, const fleet::Clock& c
 void ForkliftAgent::Stop() {
   stopping_ = true;
   absl::MutexLock lock(&mu_);
-  if (context_ != nullptr) context_->TryCancel();
+  // Linked: the session says Goodbye and closes its stream within a report
+  // period. Not (yet): the attempt is cancelled.
+  if (context_ != nullptr && !linked_) context_->TryCancel();
 }
 
 void ForkliftAgent::Run() {
@@ -145,6 +148,10 @@ bool ForkliftAgent::Session() {
     context_ = nullptr;
     return false;
   }
+  {
+    absl::MutexLock lock(&mu_);
+    linked_ = true;
+  }
   spdlog::info("connected forklift={} fleet={}", config_.id, config_.fleet_address);
   if (connects_ != nullptr) {
     connects_->Increment();
@@ -169,7 +176,16 @@ bool ForkliftAgent::Session() {
     if (last) break;  // dead: the rest is silence
     std::this_thread::sleep_for(absl::ToChronoNanoseconds(config_.report_period));
   }
+  if (stopping_ && open) {
+    // Off duty on purpose: not a lost link.
+    fleet_v1::ForkliftMessage bye;
+    bye.mutable_goodbye()->set_reason("shut down");
+    (void)stream->Write(bye);
+  }
   stream->WritesDone();
+  // The monitor ends its side once it has read all: let it, for a moment,
+  // so that a Goodbye is not lost to the cancellation below.
+  for (int i = 0; i < 100 && open && stopping_; ++i) std::this_thread::sleep_for(std::chrono::milliseconds(10));
   if (connected_ != nullptr) connected_->Set(0);
   {
     absl::MutexLock lock(&mu_);
@@ -179,6 +195,7 @@ bool ForkliftAgent::Session() {
   const grpc::Status status = stream->Finish();
   absl::MutexLock lock(&mu_);
   context_ = nullptr;
+  linked_ = false;
   spdlog::info("disconnected forklift={} code={} message=\"{}\"", config_.id, static_cast<int>(status.error_code()),
                status.error_message());
   if (!stopping_ && !death_reported_) {

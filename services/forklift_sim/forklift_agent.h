@@ -84,6 +84,7 @@ class ForkliftAgent {
   bool done_reported_ ABSL_GUARDED_BY(mu_) = true;
   bool death_reported_ ABSL_GUARDED_BY(mu_) = false;  // dead: its last report is sent
   grpc::ClientContext* context_ ABSL_GUARDED_BY(mu_) = nullptr;
+  bool linked_ ABSL_GUARDED_BY(mu_) = false;  // its Hello went out on the stream of context_
 
   // All null without metrics.
   prometheus::Gauge* connected_ = nullptr;

@@ -570,6 +570,52 @@ TEST_F(FleetMonitorServiceTest, SilentForkliftIsStoppedAndComesBackWhenItConnect
   for (Link* link : {&back, &f2}) EXPECT_TRUE(Close(*link).ok());
 }
 
+// A forklift whose stream ends without a Goodbye lost its link: status 2 at
+// once (it stands where it is), an alert and a wreck where it was. One that
+// says Goodbye first signs off: out of service too, released, but no alert
+// and no wreck.
+TEST_F(FleetMonitorServiceTest, LostLinkIsStatusTwoButAGoodbyeSignsOffQuietly) {
+  Link f1 = Connect("F1", "D1");
+  Link f2 = Connect("F2", "D2");
+  ASSERT_TRUE(WaitListed("F1"));
+  ASSERT_TRUE(WaitListed("F2"));
+  clock_.AdvanceSeconds(1);
+  Progress(f1, 1.0, "D1");
+  Progress(f2, 1.0, "D2");
+  ASSERT_TRUE(WaitReported("F1", 1.0));
+  ASSERT_TRUE(WaitReported("F2", 1.0));
+
+  fleet_v1::ForkliftMessage bye;
+  bye.mutable_goodbye()->set_reason("shift over");
+  ASSERT_TRUE(f2.stream->Write(bye));
+  EXPECT_TRUE(Close(f2).ok());
+  EXPECT_TRUE(Close(f1).ok());  // no Goodbye
+  auto state_of = [&](const std::string& id) {
+    fleet_v1::ListForkliftsResponse list;
+    EXPECT_TRUE(stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
+    for (const auto& f : list.forklifts()) {
+      if (f.forklift_id() == id) return f.state();
+    }
+    return fleet_v1::FORKLIFT_STATE_UNSPECIFIED;
+  };
+  for (int i = 0; i < 100 && (state_of("F1") != fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE ||
+                              state_of("F2") != fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
+       ++i) {
+    absl::SleepFor(absl::Milliseconds(20));
+  }
+  EXPECT_EQ(state_of("F1"), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
+  EXPECT_EQ(state_of("F2"), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
+  EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_alerts_total 1"));  // F1's alone
+  fleet_v1::ListFaultsResponse faults;
+  ASSERT_TRUE(stub_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok());
+  ASSERT_EQ(faults.faults_size(), 1);  // F1's wreck, none of F2
+  EXPECT_EQ(faults.faults(0).forklift_id(), "F1");
+  routing_v1::GetRouteRequest get;
+  get.set_forklift_id("F2");
+  routing_v1::GetRouteResponse route;
+  EXPECT_EQ(routing_->GetRoute(Ctx().get(), get, &route).error_code(), grpc::StatusCode::NOT_FOUND);  // released
+}
+
 TEST(FleetMonitorBinaryTest, MissingMapIsAnError) {
   const forklane::testing::CommandResult run =
       forklane::testing::RunCommand(absl::StrCat(FL_FLEET_MONITOR_BINARY, " --listen 127.0.0.1:0"));

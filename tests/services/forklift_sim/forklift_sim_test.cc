@@ -269,6 +269,21 @@ TEST_F(ForkliftSimTest, KilledForkliftIsTakenOutOfServiceWithAnAlert) {
 }
 
 
+// Stopped on purpose (SIGTERM), a forklift says Goodbye: the monitor takes
+// it out of service without an alert and without a wreck.
+TEST_F(ForkliftSimTest, ShutDownForkliftSignsOffWithoutAnAlert) {
+  StartForklift("F1", "D1", {"--motion", "physical"});
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  const int status = StopForklift(SIGTERM);
+  EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE, absl::Seconds(5)));
+  fleet_v1::ListFaultsResponse faults;
+  ASSERT_TRUE(fleet_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok());
+  EXPECT_EQ(faults.faults_size(), 0);
+  const std::string metrics = prometheus::TextSerializer().Serialize(fleet_metrics_->registry().Collect());
+  EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_alerts_total 0"));
+}
+
 // A forklift that goes silent mid-route (its process paused) is taken out of
 // service, leaves a wreck and has its link ended; once it runs again it
 // reconnects, stands where it is (it drives no further without a link), its
