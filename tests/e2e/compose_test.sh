@@ -14,7 +14,10 @@
 #      fleet monitor lists its wreck, tows wrecks away as an operator does, and
 #      asserts that its order is queued again, done by another forklift, and
 #      counted (reassignments >= 1, completed 24);
-#   6. `compose down -v`, also when a step fails, and stops the dockerd it
+#   6. crashes another forklift (SIGKILL of its main process, which Docker's
+#      restart policy answers) and asserts that the monitor raised an alert for
+#      its lost link and that, restarted, it is back in service with no wreck;
+#   7. `compose down -v`, also when a step fails, and stops the dockerd it
 #      started, if it started one.
 # It prints the time of every step. With no Docker engine it fails loudly,
 # unless FORKLANE_SKIP_DOCKER=1.
@@ -373,7 +376,38 @@ logged completed-2 "the completed-orders counter does not equal the 24 submitted
   python3 "$CLIENT" query --prometheus "$PROMETHEUS" --expr 'sum(forklane_allocation_orders_completed_total)' --equals 24
 pass "$(cat "$LOGS/completed-2.log")"
 
-# --- 6. down ---------------------------------------------------------------------
+# --- 6. a forklift crashed: restarted, back in service --------------------------
+step "forklift crashed, restarted, back in service"
+# Not `docker kill` (a container stopped by hand stays down): its main process
+# killed from the host, as a crash, which the restart policy answers.
+crashed=""
+for id in F1 F2 F3 F4 F5 F6; do
+  [[ $id != "$victim" ]] && { crashed="$id"; break; }
+done
+crash_container="${forklift_container[$crashed]}"
+logged idle-3 "forklift $crashed is not idle after the second round" \
+  python3 "$CLIENT" wait-back --gateway "$GATEWAY" --forklift "$crashed" --timeout 120
+logged alerts-before "the fleet monitor's alert counter cannot be read" \
+  python3 "$CLIENT" query --prometheus "$PROMETHEUS" --expr 'sum(forklane_fleet_alerts_total)' --at-least 0
+alerts_before="$(sed 's/.*= //' "$LOGS/alerts-before.log")"
+restarts_before="$(docker inspect -f '{{.RestartCount}}' "$crash_container")"
+kill -9 "$(docker inspect -f '{{.State.Pid}}' "$crash_container")"
+say "crashed forklift-${crashed,,} ($crashed): its main process killed with SIGKILL"
+deadline=$((SECONDS + 60))
+until [[ $(docker inspect -f '{{.RestartCount}}' "$crash_container") -gt $restarts_before &&
+  $(docker inspect -f '{{.State.Running}}' "$crash_container") == true ]]; do
+  [[ $SECONDS -lt $deadline ]] || fail "forklift-${crashed,,} was not restarted within 60 s (restart: unless-stopped)"
+  sleep 0.5
+done
+pass "forklift-${crashed,,} restarted by Docker (restart count $(docker inspect -f '{{.RestartCount}}' "$crash_container"))"
+logged crash-alert "the fleet monitor raised no alert for the crashed forklift's lost link" \
+  python3 "$CLIENT" query --prometheus "$PROMETHEUS" --expr 'sum(forklane_fleet_alerts_total)' \
+  --at-least "$((alerts_before + 1))"
+logged back "the restarted forklift did not come back into service" \
+  python3 "$CLIENT" wait-back --gateway "$GATEWAY" --forklift "$crashed"
+pass "$(cat "$LOGS/back.log") (alerts: $(sed 's/.*= //' "$LOGS/crash-alert.log"))"
+
+# --- 7. down ---------------------------------------------------------------------
 step "compose down -v"
 logged down "compose down -v failed" compose down -v --remove-orphans
 STARTED=0

@@ -210,6 +210,23 @@ def cmd_check_reassigned(args):
           f"done by {order['forkliftId']} instead of {args.victim}; out of service: {' '.join(out)}")
 
 
+def cmd_wait_back(args):
+    """Waits until --forklift is listed in service again (idle) with no wreck
+    of its own: it came back through a new Hello after its process restarted."""
+    def probe():
+        fleet = {f.get("id"): f for f in request("GET", f"{args.gateway}/v1/fleet").get("forklifts", [])}
+        state = fleet.get(args.forklift, {}).get("state", "unknown")
+        if state != "FORKLIFT_STATE_IDLE":
+            raise CheckFailed(f"{args.forklift} is {state}")
+        left = [i for i, forklift in wrecks(args.gateway).items() if forklift == args.forklift]
+        if left:
+            raise CheckFailed(f"{args.forklift} is idle but its wreck {' '.join(left)} is still listed")
+        return fleet[args.forklift].get("lastNode", "?")
+
+    node = poll(f"{args.forklift} back in service", args.timeout, 0.2, probe)
+    print(f"{args.forklift} back in service, idle at {node}, no wreck of it listed")
+
+
 def cmd_targets(args):
     """Waits until Prometheus has exactly --expect active targets, all up."""
     def probe():
@@ -280,6 +297,9 @@ def main():
             gateway=True)
     p.add_argument("--order", required=True)
     p.add_argument("--victim", required=True, help="id of the killed forklift")
+    p = add("wait-back", cmd_wait_back, "wait until a forklift is in service (idle) again, its wreck gone",
+            gateway=True, timeout=60)
+    p.add_argument("--forklift", required=True)
     p = add("targets", cmd_targets, "wait until exactly N Prometheus targets are active and up",
             prometheus=True, timeout=90)
     p.add_argument("--expect", type=int, required=True)
