@@ -669,11 +669,18 @@ void FleetMonitorService::Release(const std::string& id, double time_s) {
     }
   }
   ReleaseInAllocation(id);
-  if (routing_ != nullptr) {
-    routing_v1::ReleaseForkliftRequest release;
-    release.set_forklift_id(id);
-    routing_v1::ReleaseForkliftResponse released;
-    (void)routing_->ReleaseForklift(CallContext().get(), release, &released);
+  ReleaseInRouting(id);
+}
+
+void FleetMonitorService::ReleaseInRouting(const std::string& id) {
+  if (routing_ == nullptr) return;
+  routing_v1::ReleaseForkliftRequest release;
+  release.set_forklift_id(id);
+  routing_v1::ReleaseForkliftResponse released;
+  const grpc::Status s = routing_->ReleaseForklift(CallContext().get(), release, &released);
+  if (!s.ok() && s.error_code() != grpc::StatusCode::NOT_FOUND) {
+    spdlog::error("release in routing failed forklift={} code={} message=\"{}\"", id, static_cast<int>(s.error_code()),
+                  s.error_message());
   }
 }
 
@@ -825,12 +832,7 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
       spdlog::warn("forklift back mid-order forklift={} order={}: its order goes back to the queue", id, lost_order);
     }
     ReleaseInAllocation(id);
-    if (routing_ != nullptr) {
-      routing_v1::ReleaseForkliftRequest release;
-      release.set_forklift_id(id);
-      routing_v1::ReleaseForkliftResponse released;
-      (void)routing_->ReleaseForklift(CallContext().get(), release, &released);
-    }
+    ReleaseInRouting(id);
     TowWreckOf(id, "it is back");
   }
   // Routing knows the forklift before the fleet listing shows it, so that a

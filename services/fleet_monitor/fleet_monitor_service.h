@@ -129,6 +129,8 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   void ReportDone(const std::string& id, const std::string& order_id);
   // Tells task allocation that the forklift is out of service.
   void ReleaseInAllocation(const std::string& id);
+  // Tells routing that the forklift is out of service (its reservations go).
+  void ReleaseInRouting(const std::string& id);
   // Removes the wreck (KILL_FORKLIFT fault) of `id`, if any: its arcs reopen
   // and every other forklift is told. `why` goes to the log.
   void TowWreckOf(const std::string& id, absl::string_view why) ABSL_LOCKS_EXCLUDED(mu_);
