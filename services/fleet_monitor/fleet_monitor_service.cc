@@ -812,9 +812,9 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
       return rpc.Done(ToGrpcStatus(absl::AlreadyExistsError(absl::StrCat("forklift '", id, "' is already connected"))));
     }
   }
-  // A forklift back after a lost link starts afresh where it stands: it
-  // stopped when its link went (ForkliftAgent), so the route it had is not
-  // followed any more. Its reservations go, its order goes back to the queue
+  // A forklift starts afresh where it stands, and one back after a lost
+  // link too: it stopped when its link went (ForkliftAgent), so the route it
+  // had is not followed any more. Its reservations go, its order goes back to the queue
   // (never lost), and a wreck it left while it was out is towed away: it is
   // there, and it speaks.
   bool known = false;
@@ -827,14 +827,14 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
       lost_order = r->second.order_id;
     }
   }
-  if (known) {
-    if (!lost_order.empty()) {
-      spdlog::warn("forklift back mid-order forklift={} order={}: its order goes back to the queue", id, lost_order);
-    }
-    ReleaseInAllocation(id);
-    ReleaseInRouting(id);
-    TowWreckOf(id, "it is back");
+  if (!lost_order.empty()) {
+    spdlog::warn("forklift back mid-order forklift={} order={}: its order goes back to the queue", id, lost_order);
   }
+  // Also when this monitor does not know it (it restarted): allocation and
+  // routing may still hold an order and reservations of its earlier life.
+  ReleaseInAllocation(id);
+  ReleaseInRouting(id);
+  if (known) TowWreckOf(id, "it is back");
   // Routing knows the forklift before the fleet listing shows it, so that a
   // dispatcher that sees it idle can plan for it at once.
   if (routing_ != nullptr) {
@@ -846,7 +846,7 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
     request.set_heading_deg(first.hello().pose().heading_deg());
     routing_v1::RegisterForkliftResponse response;
     const grpc::Status s = routing_->RegisterForklift(CallContext().get(), request, &response);
-    if (!s.ok() && (known || s.error_code() != grpc::StatusCode::ALREADY_EXISTS)) {
+    if (!s.ok()) {
       spdlog::warn("routing registration failed forklift={} code={} message=\"{}\"", id, s.error_code(),
                    s.error_message());
     }

@@ -616,6 +616,30 @@ TEST_F(FleetMonitorServiceTest, LostLinkIsStatusTwoButAGoodbyeSignsOffQuietly) {
   EXPECT_EQ(routing_->GetRoute(Ctx().get(), get, &route).error_code(), grpc::StatusCode::NOT_FOUND);  // released
 }
 
+// A monitor that restarted does not know the forklifts that connect to it,
+// but routing may still hold reservations of their earlier life: a Hello
+// starts the forklift afresh there too, parked where it says it stands.
+TEST_F(FleetMonitorServiceTest, HelloDropsReservationsOfAnEarlierLife) {
+  routing_v1::RegisterForkliftRequest reg;
+  reg.set_forklift_id("F1");
+  reg.set_node("D1");
+  routing_v1::RegisterForkliftResponse registered;
+  ASSERT_TRUE(routing_->RegisterForklift(Ctx().get(), reg, &registered).ok());
+  ASSERT_EQ(PlanMission("F1", {"A-01"}).outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE);  // before "the restart"
+  routing_v1::GetRouteRequest get;
+  get.set_forklift_id("F1");
+  routing_v1::GetRouteResponse before;
+  ASSERT_TRUE(routing_->GetRoute(Ctx().get(), get, &before).ok());
+  ASSERT_GT(before.route().waypoints_size(), 1);
+
+  Link link = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  routing_v1::GetRouteResponse after;
+  ASSERT_TRUE(routing_->GetRoute(Ctx().get(), get, &after).ok());
+  EXPECT_EQ(after.route().waypoints_size(), 0) << "the old route is still reserved";
+  EXPECT_TRUE(Close(link).ok());
+}
+
 TEST(FleetMonitorBinaryTest, MissingMapIsAnError) {
   const forklane::testing::CommandResult run =
       forklane::testing::RunCommand(absl::StrCat(FL_FLEET_MONITOR_BINARY, " --listen 127.0.0.1:0"));
