@@ -159,6 +159,14 @@ absl::StatusOr<WarehouseMap> WarehouseMap::Create(std::string name, std::vector<
       return absl::InvalidArgumentError(
           absl::StrCat("station '", spec.id, "' has a non-finite heading"));
     }
+    if (spec.kind == StationKind::kCharger &&
+        map.nodes_[static_cast<size_t>(node->second)].kind != NodeKind::kCharger) {
+      // Forklifts charge at nodes of kind charger: one sent here would never charge.
+      return absl::InvalidArgumentError(absl::StrCat(
+          "charger station '", spec.id, "' is on node '", spec.node, "' of kind '",
+          NodeKindName(map.nodes_[static_cast<size_t>(node->second)].kind),
+          "'; a charger station needs a node of kind 'charger'"));
+    }
     if (!map.station_by_id_.emplace(spec.id, map.stations_.size()).second) {
       return absl::InvalidArgumentError(absl::StrCat("duplicate station id '", spec.id, "'"));
     }

@@ -180,6 +180,15 @@ TEST(WarehouseMapTest, RejectsStationOnNodeNoArcEnters) {
                        HasSubstr("station 'D1' is on node 'a', which no arc reaches")));
 }
 
+// A forklift charges only at a node of kind charger (docs/vehicle.md): a
+// charger station elsewhere would send forklifts where they never charge.
+TEST(WarehouseMapTest, RejectsChargerStationOnANodeThatIsNoCharger) {
+  EXPECT_THAT(WarehouseMap::Create("m", ThreeNodes(), TwoArcs(),
+                                   {{"CH-1", "b", StationKind::kCharger, std::nullopt}}),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("charger station 'CH-1' is on node 'b' of kind '")));
+}
+
 TEST(WarehouseMapTest, RejectsDuplicateStationId) {
   EXPECT_THAT(WarehouseMap::Create("m", ThreeNodes(), TwoArcs(),
                                    {{"S", "b", StationKind::kLoading, std::nullopt},
