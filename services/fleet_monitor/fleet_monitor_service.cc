@@ -817,15 +817,10 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
   // had is not followed any more. Its reservations go, its order goes back to the queue
   // (never lost), and a wreck it left while it was out is towed away: it is
   // there, and it speaks.
-  bool known = false;
   std::string lost_order;
   {
     absl::ReaderMutexLock lock(&mu_);
-    const auto r = records_.find(id);
-    if (r != records_.end()) {
-      known = true;
-      lost_order = r->second.order_id;
-    }
+    if (const auto r = records_.find(id); r != records_.end()) lost_order = r->second.order_id;
   }
   if (!lost_order.empty()) {
     spdlog::warn("forklift back mid-order forklift={} order={}: its order goes back to the queue", id, lost_order);
@@ -834,7 +829,7 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, Stream* 
   // routing may still hold an order and reservations of its earlier life.
   ReleaseInAllocation(id);
   ReleaseInRouting(id);
-  if (known) TowWreckOf(id, "it is back");
+  TowWreckOf(id, "it is back");  // if it left one
   // Routing knows the forklift before the fleet listing shows it, so that a
   // dispatcher that sees it idle can plan for it at once.
   if (routing_ != nullptr) {

@@ -115,7 +115,9 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
     double stalled_until_s = 0.0;  // its drive is stopped until then, as last reported
     std::optional<double> heading_deg;  // of its pose, as last reported
     bool stuck = false;  // out of service only because routing found no way for it
-    std::optional<std::pair<double, double>> position;  // x, y as last reported
+    // x, y as last reported, also out of service (the core's snapshot stops
+    // following it then, but its body still counts for the others: BodySeen).
+    std::optional<std::pair<double, double>> position;
   };
 
   absl::Status Handle(const std::string& id, const fleet_v1::Progress& progress);

@@ -3,7 +3,8 @@
 // (forklift_body.h: the physical on-board stack, or the ideal follower) and
 // reports its progress at a fixed rate: pose, node events, the problems its
 // local navigation found (Table II), its battery, its speed. Faults from the
-// monitor, and the bodies of other forklifts nearby (BodySeen), go to the body. If the link drops it reconnects, with backoff, until Stop();
+// monitor, and the bodies of other forklifts nearby (BodySeen), go to the
+// body. If the link drops it reconnects, with backoff, until Stop();
 // a killed forklift reports PROBLEM_FAULT once it has come to rest, then
 // closes its stream for good (its process lives on, silent, until stopped).
 // With a trace path it appends its true pose at every simulated step to

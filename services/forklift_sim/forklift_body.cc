@@ -160,7 +160,7 @@ class IdealBody final : public ForkliftBody {
   double battery() const override { return 1.0; }
   double speed_factor() const override { return 1.0; }
   Ticks stalled_until() const override { return 0; }
-  double speed_mps() const override { return 0.0; }  // (its pose is its plan: nothing to extrapolate)
+  double speed_mps() const override { return 0.0; }  // not modelled: its relayed poses are not carried forward
   void SenseBody(const sim::OtherBody&, Ticks now) override { Advance(now); }
   int64_t protective_field_activations() const override { return 0; }
   bool dead_and_still() const override { return frozen_.has_value(); }

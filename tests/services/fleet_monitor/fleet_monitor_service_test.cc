@@ -93,6 +93,15 @@ class FleetMonitorServiceTest : public ::testing::Test {
     }
     return false;
   }
+  // The state the monitor lists `id` in (UNSPECIFIED when not listed).
+  fleet_v1::ForkliftState StateOf(const std::string& id) {
+    fleet_v1::ListForkliftsResponse list;
+    EXPECT_TRUE(stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
+    for (const auto& f : list.forklifts()) {
+      if (f.forklift_id() == id) return f.state();
+    }
+    return fleet_v1::FORKLIFT_STATE_UNSPECIFIED;
+  }
   // The next message on `link` other than a nearby body (BodySeen).
   static bool ReadSkippingBodies(Link& link, fleet_v1::MonitorMessage* m) {
     while (link.stream->Read(m)) {
@@ -517,13 +526,7 @@ TEST_F(FleetMonitorServiceTest, DeadForkliftLeavesAWreckThatClosesItsArcsUntilCl
   EXPECT_TRUE(Close(f2).ok());
   Link again = Connect("F1", "D1");
   ASSERT_TRUE(WaitListed("F1"));
-  fleet_v1::ListForkliftsResponse list;
-  ASSERT_TRUE(stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
-  for (const auto& f : list.forklifts()) {
-    if (f.forklift_id() == "F1") {
-      EXPECT_EQ(f.state(), fleet_v1::FORKLIFT_STATE_IDLE);
-    }
-  }
+  EXPECT_EQ(StateOf("F1"), fleet_v1::FORKLIFT_STATE_IDLE);
   EXPECT_TRUE(Close(again).ok());
 }
 
@@ -590,21 +593,13 @@ TEST_F(FleetMonitorServiceTest, LostLinkIsStatusTwoButAGoodbyeSignsOffQuietly) {
   ASSERT_TRUE(f2.stream->Write(bye));
   EXPECT_TRUE(Close(f2).ok());
   EXPECT_TRUE(Close(f1).ok());  // no Goodbye
-  auto state_of = [&](const std::string& id) {
-    fleet_v1::ListForkliftsResponse list;
-    EXPECT_TRUE(stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
-    for (const auto& f : list.forklifts()) {
-      if (f.forklift_id() == id) return f.state();
-    }
-    return fleet_v1::FORKLIFT_STATE_UNSPECIFIED;
-  };
-  for (int i = 0; i < 100 && (state_of("F1") != fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE ||
-                              state_of("F2") != fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
+  for (int i = 0; i < 100 && (StateOf("F1") != fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE ||
+                              StateOf("F2") != fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
        ++i) {
     absl::SleepFor(absl::Milliseconds(20));
   }
-  EXPECT_EQ(state_of("F1"), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
-  EXPECT_EQ(state_of("F2"), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
+  EXPECT_EQ(StateOf("F1"), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
+  EXPECT_EQ(StateOf("F2"), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
   EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_alerts_total 1"));  // F1's alone
   fleet_v1::ListFaultsResponse faults;
   ASSERT_TRUE(stub_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok());
