@@ -44,25 +44,17 @@ absl::Status CheckPositive(absl::string_view field, double value, bool infinity_
                    infinity_allowed ? "> 0 (or inf)" : "finite and > 0", ", got ", value));
 }
 
-Point2D Sub(const Point2D& a, const Point2D& b) { return {a.x - b.x, a.y - b.y}; }
-double Dot(const Point2D& a, const Point2D& b) { return a.x * b.x + a.y * b.y; }
-
-// Distance from `p` to the segment [a, b].
-double PointSegmentDistance(const Point2D& p, const Point2D& a, const Point2D& b) {
-  const Point2D ab = Sub(b, a);
-  const Point2D ap = Sub(p, a);
-  const double len2 = Dot(ab, ab);
-  const double t = len2 > 0.0 ? std::clamp(Dot(ap, ab) / len2, 0.0, 1.0) : 0.0;
-  return std::hypot(ap.x - t * ab.x, ap.y - t * ab.y);
-}
+// Points as vectors: the difference a - b and the dot product.
+map::Point Sub(const map::Point& a, const map::Point& b) { return {a.x - b.x, a.y - b.y}; }
+double Dot(const map::Point& a, const map::Point& b) { return a.x * b.x + a.y * b.y; }
 
 // True when the projections of the two convex polygons onto the normals of
 // `edges_of`'s edges all overlap (touching counts as overlapping).
-bool ProjectionsOverlap(const std::array<Point2D, 4>& edges_of, const std::array<Point2D, 4>& a,
-                        const std::array<Point2D, 4>& b) {
+bool ProjectionsOverlap(const std::array<map::Point, 4>& edges_of,
+                        const std::array<map::Point, 4>& a, const std::array<map::Point, 4>& b) {
   for (size_t i = 0; i < 4; ++i) {
-    const Point2D edge = Sub(edges_of[(i + 1) % 4], edges_of[i]);
-    const Point2D axis{-edge.y, edge.x};
+    const map::Point edge = Sub(edges_of[(i + 1) % 4], edges_of[i]);
+    const map::Point axis{-edge.y, edge.x};
     double min_a = std::numeric_limits<double>::infinity();
     double max_a = -min_a;
     double min_b = min_a;
@@ -141,28 +133,28 @@ StepResult Kinematics::Step(const ForkliftState& state, const VelocityCommand& c
   return result;
 }
 
-std::array<Point2D, 4> FootprintCorners(const Pose2D& pose, const Footprint& footprint) {
+std::array<map::Point, 4> FootprintCorners(const Pose2D& pose, const Footprint& footprint) {
   const double c = std::cos(pose.theta);
   const double s = std::sin(pose.theta);
   const double hl = 0.5 * footprint.length;
   const double hw = 0.5 * footprint.width;
   const auto corner = [&](double along, double left) {
-    return Point2D{pose.x + along * c - left * s, pose.y + along * s + left * c};
+    return map::Point{pose.x + along * c - left * s, pose.y + along * s + left * c};
   };
   return {corner(hl, hw), corner(-hl, hw), corner(-hl, -hw), corner(hl, -hw)};
 }
 
 double FootprintDistance(const Pose2D& a, const Footprint& footprint_a, const Pose2D& b,
                          const Footprint& footprint_b) {
-  const std::array<Point2D, 4> pa = FootprintCorners(a, footprint_a);
-  const std::array<Point2D, 4> pb = FootprintCorners(b, footprint_b);
+  const std::array<map::Point, 4> pa = FootprintCorners(a, footprint_a);
+  const std::array<map::Point, 4> pb = FootprintCorners(b, footprint_b);
   if (ProjectionsOverlap(pa, pa, pb) && ProjectionsOverlap(pb, pa, pb)) return 0.0;
   // Disjoint convex polygons: the nearest points include a vertex of one.
   double best = std::numeric_limits<double>::infinity();
   for (size_t i = 0; i < 4; ++i) {
     for (size_t k = 0; k < 4; ++k) {
-      best = std::min(best, PointSegmentDistance(pa[i], pb[k], pb[(k + 1) % 4]));
-      best = std::min(best, PointSegmentDistance(pb[i], pa[k], pa[(k + 1) % 4]));
+      best = std::min(best, map::DistanceToSegment(pa[i], pb[k], pb[(k + 1) % 4]));
+      best = std::min(best, map::DistanceToSegment(pb[i], pa[k], pa[(k + 1) % 4]));
     }
   }
   return best;

@@ -28,6 +28,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/map/geometry.h"
 #include "core/map/motion_model.h"
 
 namespace forklane::sim {
@@ -114,14 +115,9 @@ struct Footprint {
   double width = 1.2;   // metres
 };
 
-struct Point2D {
-  double x = 0.0;
-  double y = 0.0;
-};
-
 // The body's corners at `pose`, counter-clockwise from front-left:
 // front-left, rear-left, rear-right, front-right.
-std::array<Point2D, 4> FootprintCorners(const Pose2D& pose, const Footprint& footprint);
+std::array<map::Point, 4> FootprintCorners(const Pose2D& pose, const Footprint& footprint);
 
 // The minimum distance between two bodies, 0 when they touch or overlap
 // (separating-axis test, then the nearest vertex-edge pair).

@@ -69,7 +69,7 @@ double Octile(Cell a, Cell b, double res) {
 
 double PolylineLength(const std::vector<Point>& points) {
   double length = 0.0;
-  for (size_t i = 1; i < points.size(); ++i) length += Distance(points[i - 1], points[i]);
+  for (size_t i = 1; i < points.size(); ++i) length += map::Distance(points[i - 1], points[i]);
   return length;
 }
 

@@ -26,7 +26,7 @@ bool IsFinite(Point p) { return std::isfinite(p.x) && std::isfinite(p.y); }
 
 double DistanceToShape(const ObstacleShape& shape, Point p) {
   if (const auto* circle = std::get_if<CircleObstacle>(&shape)) {
-    return std::max(0.0, Distance(p, circle->centre) - circle->radius_m);
+    return std::max(0.0, map::Distance(p, circle->centre) - circle->radius_m);
   }
   const auto& box = std::get<BoxObstacle>(shape);
   const double dx = std::max({0.0, box.min.x - p.x, p.x - box.max.x});
@@ -67,17 +67,6 @@ absl::Status ValidateShape(absl::string_view id, const ObstacleShape& shape) {
 
 }  // namespace
 
-double Distance(Point a, Point b) { return std::hypot(a.x - b.x, a.y - b.y); }
-
-double DistanceToSegment(Point p, Point a, Point b) {
-  const double dx = b.x - a.x;
-  const double dy = b.y - a.y;
-  const double len2 = dx * dx + dy * dy;
-  if (len2 == 0.0) return Distance(p, a);
-  const double t = std::clamp(((p.x - a.x) * dx + (p.y - a.y) * dy) / len2, 0.0, 1.0);
-  return Distance(p, {a.x + t * dx, a.y + t * dy});
-}
-
 absl::Status GridConfig::Validate() const {
   FL_RETURN_IF_ERROR(CheckField(std::isfinite(resolution_m) && resolution_m > 0.0, "resolution_m",
                                 "a finite number > 0 m", resolution_m));
@@ -92,8 +81,9 @@ absl::Status GridConfig::Validate() const {
 }
 
 bool Corridor::Contains(Point p) const {
-  return DistanceToSegment(p, a, b) <= half_width_m + kEpsilon ||
-         Distance(p, a) <= end_radius_m + kEpsilon || Distance(p, b) <= end_radius_m + kEpsilon;
+  return map::DistanceToSegment(p, a, b) <= half_width_m + kEpsilon ||
+         map::Distance(p, a) <= end_radius_m + kEpsilon ||
+         map::Distance(p, b) <= end_radius_m + kEpsilon;
 }
 
 absl::StatusOr<OccupancyGrid> OccupancyGrid::Build(const map::WarehouseMap& map,
@@ -187,7 +177,7 @@ void OccupancyGrid::Rasterize(const map::WarehouseMap& map) {
     const Point b{map.node(arc.to).x, map.node(arc.to).y};
     for_cells_in({std::min(a.x, b.x) - hw, std::min(a.y, b.y) - hw},
                  {std::max(a.x, b.x) + hw, std::max(a.y, b.y) + hw}, [&](Cell c) {
-                   if (DistanceToSegment(CellToWorld(c), a, b) <= hw + kEpsilon) {
+                   if (map::DistanceToSegment(CellToWorld(c), a, b) <= hw + kEpsilon) {
                      map_occupied_[Index(c)] = 0;
                    }
                  });
@@ -196,7 +186,7 @@ void OccupancyGrid::Rasterize(const map::WarehouseMap& map) {
   for (const map::Node& node : map.nodes()) {
     const Point p{node.x, node.y};
     for_cells_in({p.x - r, p.y - r}, {p.x + r, p.y + r}, [&](Cell c) {
-      if (Distance(CellToWorld(c), p) <= r + kEpsilon) map_occupied_[Index(c)] = 0;
+      if (map::Distance(CellToWorld(c), p) <= r + kEpsilon) map_occupied_[Index(c)] = 0;
     });
   }
 }

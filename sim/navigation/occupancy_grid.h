@@ -43,17 +43,14 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "core/map/geometry.h"
 #include "core/map/warehouse_map.h"
 
 namespace forklane::sim {
 
-// A position in the warehouse frame, metres.
-struct Point {
-  double x = 0.0;
-  double y = 0.0;
-
-  friend bool operator==(const Point&, const Point&) = default;
-};
+// A position in the warehouse frame, metres: the map's point
+// (core/map/geometry.h, with Distance and DistanceToSegment).
+using Point = map::Point;
 
 // Column x, row y; (0, 0) is the cell at the grid's origin (lowest x and y).
 struct Cell {
@@ -63,9 +60,9 @@ struct Cell {
   friend bool operator==(const Cell&, const Cell&) = default;
 };
 
-double Distance(Point a, Point b);
-// Distance from p to the segment a-b.
-double DistanceToSegment(Point p, Point a, Point b);
+// Transitional: services/fleet_monitor/faults.cc still calls
+// sim::DistanceToSegment. Remove once it calls map::DistanceToSegment.
+using map::DistanceToSegment;
 
 struct GridConfig {
   double resolution_m = 0.1;      // cell side, > 0

@@ -7,6 +7,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/common/status_macros.h"
+#include "core/map/geometry.h"
 
 namespace forklane::sim {
 namespace {
@@ -569,7 +570,7 @@ void Vehicle::CheckArrival() {
   const Pose2D est = ekf_.mean();
   const map::NodeIndex node = route_.steps[static_cast<size_t>(step_)].node;
   const Point at = NodePoint(node);
-  bool arrived = Distance({est.x, est.y}, at) <= config_.node_tolerance_m;
+  bool arrived = map::Distance({est.x, est.y}, at) <= config_.node_tolerance_m;
   // Abreast of the node but further off it than the tolerance: arrived too.
   if (!arrived && !blocked_ && path_.size() >= 2) arrived = Remaining({est.x, est.y}) <= 0.0;
   if (!arrived) return;
@@ -761,22 +762,20 @@ void Vehicle::SetPath(std::vector<Point> path) {
   if (path_.size() == 1) path_.push_back(path_.front());
   path_prefix_.assign(path_.size(), 0.0);
   for (size_t i = 1; i < path_.size(); ++i) {
-    path_prefix_[i] = path_prefix_[i - 1] + Distance(path_[i - 1], path_[i]);
+    path_prefix_[i] = path_prefix_[i - 1] + map::Distance(path_[i - 1], path_[i]);
   }
   path_segment_ = 0;
   path_along_ = 0.0;
 }
 
 double Vehicle::Remaining(Point p) {
-  // Projection parameter of p on segment i (unclamped) and p's distance to it.
+  // Projection parameter of p on segment i (unclamped) and p's distance to
+  // it. A segment of length 0 counts as passed (1, not the map's 0), so the
+  // walk below always moves on from it.
   const auto project = [&](size_t i, double* distance) {
-    const Point a = path_[i];
-    const Point b = path_[i + 1];
-    const double len2 = (b.x - a.x) * (b.x - a.x) + (b.y - a.y) * (b.y - a.y);
-    const double u =
-        len2 > 0.0 ? ((p.x - a.x) * (b.x - a.x) + (p.y - a.y) * (b.y - a.y)) / len2 : 1.0;
-    *distance = DistanceToSegment(p, a, b);
-    return u;
+    const map::SegmentProjection on = map::ProjectOntoSegment(p, path_[i], path_[i + 1]);
+    *distance = on.distance;
+    return path_[i] == path_[i + 1] ? 1.0 : on.t_unclamped;
   };
   const size_t last = path_.size() - 2;  // the last segment
   double distance = 0.0;

@@ -172,7 +172,7 @@ class FootprintTest : public ::testing::Test {
 };
 
 TEST_F(FootprintTest, CornersFollowThePose) {
-  const std::array<Point2D, 4> c = FootprintCorners({10.0, 5.0, kPi / 2.0}, body_);
+  const std::array<map::Point, 4> c = FootprintCorners({10.0, 5.0, kPi / 2.0}, body_);
   // Facing +y: front-left is at (10 - 0.6, 5 + 1).
   EXPECT_NEAR(c[0].x, 9.4, kExact);
   EXPECT_NEAR(c[0].y, 6.0, kExact);

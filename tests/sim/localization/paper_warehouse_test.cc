@@ -33,14 +33,14 @@ using testing::SimulatedForklift;
 // estimate and knows its own speed from its wheels.
 class LegDriver {
  public:
-  LegDriver(std::vector<Point2D> corners, const ForkliftLimits& limits)
+  LegDriver(std::vector<map::Point> corners, const ForkliftLimits& limits)
       : corners_(std::move(corners)), limits_(limits) {}
 
   bool done() const { return next_ >= corners_.size(); }
 
   VelocityCommand Command(const Pose2D& estimate, double wheel_speed) {
-    const Point2D& from = corners_[next_ - 1];
-    const Point2D& to = corners_[next_];
+    const map::Point& from = corners_[next_ - 1];
+    const map::Point& to = corners_[next_];
     const double lx = to.x - from.x;
     const double ly = to.y - from.y;
     const double length = std::hypot(lx, ly);
@@ -71,7 +71,7 @@ class LegDriver {
   }
 
  private:
-  std::vector<Point2D> corners_;
+  std::vector<map::Point> corners_;
   ForkliftLimits limits_;
   size_t next_ = 1;
 };
@@ -92,7 +92,7 @@ TEST(PaperWarehouseLocalizationTest, PositionErrorStaysSmallAlongTheAisles) {
     const std::optional<map::ArcIndex> arc = m.FindArc(a, b);
     ASSERT_TRUE(arc.has_value() && m.CanTraverse(*arc, a)) << loop[i] << " -> " << loop[i + 1];
   }
-  std::vector<Point2D> corners;
+  std::vector<map::Point> corners;
   for (absl::string_view id : {"W-03", "E-03", "E-21", "W-21", "W-03"}) {
     const map::Node& n = m.node(*m.FindNode(id));
     corners.push_back({n.x, n.y});
