@@ -136,8 +136,8 @@ StepResult Kinematics::Step(const ForkliftState& state, const VelocityCommand& c
 std::array<map::Point, 4> FootprintCorners(const Pose2D& pose, const Footprint& footprint) {
   const double c = std::cos(pose.theta);
   const double s = std::sin(pose.theta);
-  const double hl = 0.5 * footprint.length;
-  const double hw = 0.5 * footprint.width;
+  const double hl = 0.5 * footprint.length_m;
+  const double hw = 0.5 * footprint.width_m;
   const auto corner = [&](double along, double left) {
     return map::Point{pose.x + along * c - left * s, pose.y + along * s + left * c};
   };

@@ -28,6 +28,7 @@
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
+#include "core/map/dimensions.h"
 #include "core/map/geometry.h"
 #include "core/map/motion_model.h"
 
@@ -108,12 +109,10 @@ class Kinematics {
   ForkliftLimits limits_;
 };
 
-// The forklift's body: a rectangle centred on the pose, `length` along the
-// heading. Defaults: 2.0 x 1.2 m, a counterbalanced pallet forklift.
-struct Footprint {
-  double length = 2.0;  // metres
-  double width = 1.2;   // metres
-};
+// The forklift's body: a rectangle centred on the pose, `length_m` along the
+// heading. Defaults: 2.0 x 1.2 m, a counterbalanced pallet forklift
+// (core/map/dimensions.h).
+using Footprint = map::Footprint;
 
 // The body's corners at `pose`, counter-clockwise from front-left:
 // front-left, rear-left, rear-right, front-right.

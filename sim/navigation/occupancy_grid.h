@@ -43,6 +43,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "core/map/dimensions.h"
 #include "core/map/geometry.h"
 #include "core/map/warehouse_map.h"
 
@@ -66,8 +67,11 @@ using map::DistanceToSegment;
 
 struct GridConfig {
   double resolution_m = 0.1;      // cell side, > 0
-  double corridor_width_m = 2.4;  // free width centred on every arc, > 0
-  double node_radius_m = 1.2;     // free disc at every node, >= 0
+  // Free width centred on every arc, > 0 (core/map/dimensions.h).
+  double corridor_width_m = map::kCorridorWidthM;
+  // Free disc at every node, >= 0: the corridor's half width, so that turning
+  // at a node never needs more room than the aisle.
+  double node_radius_m = map::kCorridorWidthM / 2.0;
   double margin_m = 1.0;          // occupied border beyond the free space, >= 0
   double robot_radius_m = 0.5;    // forklift body as a disc (configuration space), >= 0
 

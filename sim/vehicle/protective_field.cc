@@ -43,10 +43,10 @@ double ProtectiveSpeedLimit(const Pose2D& pose, const Footprint& footprint, absl
     // (of its bounding box in this one's frame).
     const double dc = std::abs(std::cos(other.pose.theta - pose.theta));
     const double ds = std::abs(std::sin(other.pose.theta - pose.theta));
-    const double half_along = 0.5 * (other.footprint.length * dc + other.footprint.width * ds);
-    const double half_across = 0.5 * (other.footprint.length * ds + other.footprint.width * dc);
-    if (std::abs(lateral) >= 0.5 * footprint.width + half_across + config.side_margin_m) continue;
-    const double gap = along - half_along - 0.5 * footprint.length;  // its front to the other's near side
+    const double half_along = 0.5 * (other.footprint.length_m * dc + other.footprint.width_m * ds);
+    const double half_across = 0.5 * (other.footprint.length_m * ds + other.footprint.width_m * dc);
+    if (std::abs(lateral) >= 0.5 * footprint.width_m + half_across + config.side_margin_m) continue;
+    const double gap = along - half_along - 0.5 * footprint.length_m;  // its front to the other's near side
     const double room = gap - config.clearance_m;
     if (room <= 0.0) return 0.0;
     // v * reaction + v^2 / (2 a) = room, for the largest v >= 0.

@@ -22,6 +22,7 @@
 #include "absl/status/status.h"
 #include "absl/types/span.h"
 #include "core/common/time.h"
+#include "core/map/dimensions.h"
 #include "sim/localization/kinematics.h"
 
 namespace forklane::sim {
@@ -39,7 +40,8 @@ struct ProtectiveFieldConfig {
   bool enabled = true;
   double clearance_m = 0.5;    // it stops this far short of a body ahead; >= 0
   double side_margin_m = 0.3;  // a body this far beside its lane still counts; >= 0
-  double range_m = 12.0;       // bodies farther than this (centre to centre) are not seen; > 0
+  // Bodies farther than this (centre to centre) are not seen; > 0 (core/map/dimensions.h).
+  double range_m = map::kProtectiveFieldRangeM;
   double max_extrapolation_s = 1.0;  // a sensed pose is carried forward at most this long; >= 0
   Ticks forget_after = 10000;  // a body not sensed again for this long is dropped; > 0
 

@@ -14,6 +14,7 @@
 #include "absl/strings/strip.h"
 #include "core/common/json_reader.h"
 #include "core/common/status_macros.h"
+#include "core/map/dimensions.h"
 
 namespace forklane::sim {
 namespace {
@@ -111,9 +112,9 @@ BodyDistance MinBodyDistance(const std::vector<std::vector<TraceSample>>& traces
   if (live.size() < 2) return best;
   best.time = start;
   step = std::max<Ticks>(step, 1);
-  // Two bodies whose centres are further apart than this plus the best
-  // distance so far cannot beat it.
-  const double diameter = std::hypot(footprint.length, footprint.width);
+  // Two bodies whose centres are further apart than this (the body's
+  // diagonal) plus the best distance so far cannot beat it.
+  const double diameter = 2.0 * map::HalfDiagonal(footprint);
   std::vector<Pose2D> poses(live.size());
   for (Ticks t = start;; t = std::min(t + step, until)) {
     for (size_t i = 0; i < live.size(); ++i) poses[i] = cursors[i].At(t);

@@ -136,7 +136,8 @@ Ticks AddSeconds(Ticks t, double seconds) {
 
 GridConfig DefaultVehicleGrid() {
   GridConfig grid;
-  grid.robot_radius_m = 0.8;
+  // Half the default body's width plus 0.2 m for swerving errors: 0.8 m.
+  grid.robot_radius_m = Footprint{}.width_m / 2.0 + 0.2;
   return grid;
 }
 
@@ -151,11 +152,11 @@ absl::Status VehicleConfig::Validate() const {
   if (!std::isfinite(limits.max_angular_accel_rps2)) {
     return InvalidConfig("limits.max_angular_accel_rps2", "finite", limits.max_angular_accel_rps2);
   }
-  if (!(footprint.length > 0.0) || !std::isfinite(footprint.length)) {
-    return InvalidConfig("footprint.length", "finite and > 0 m", footprint.length);
+  if (!(footprint.length_m > 0.0) || !std::isfinite(footprint.length_m)) {
+    return InvalidConfig("footprint.length_m", "finite and > 0 m", footprint.length_m);
   }
-  if (!(footprint.width > 0.0) || !std::isfinite(footprint.width)) {
-    return InvalidConfig("footprint.width", "finite and > 0 m", footprint.width);
+  if (!(footprint.width_m > 0.0) || !std::isfinite(footprint.width_m)) {
+    return InvalidConfig("footprint.width_m", "finite and > 0 m", footprint.width_m);
   }
   FL_RETURN_IF_ERROR(odometry.Validate());
   FL_RETURN_IF_ERROR(sensor.Validate());

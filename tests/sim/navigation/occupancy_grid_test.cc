@@ -1,5 +1,6 @@
 #include "sim/navigation/occupancy_grid.h"
 
+#include "core/map/dimensions.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/sim/navigation/nav_test_maps.h"
@@ -175,6 +176,13 @@ TEST_F(GridTest, RejectsAnInvertedBox) {
 TEST_F(GridTest, AnObstacleOffTheGridChangesNothing) {
   ASSERT_THAT(grid_.AddObstacle("far", CircleObstacle{{100.0, 100.0}, 1.0}), IsOk());
   EXPECT_FALSE(grid_.Blocked(At(5.0, 0.0)));
+}
+
+TEST(GridConfigTest, TheCorridorIsTheFleetsAndTheNodeDiscsHalfOfIt) {
+  const GridConfig config;
+  EXPECT_EQ(config.corridor_width_m, map::kCorridorWidthM);
+  EXPECT_EQ(config.corridor_width_m, 2.4);
+  EXPECT_EQ(config.node_radius_m, 1.2);
 }
 
 TEST(GridBuildTest, RejectsANonPositiveResolution) {

@@ -7,6 +7,7 @@
 #include <limits>
 #include <vector>
 
+#include "core/map/dimensions.h"
 #include "gtest/gtest.h"
 #include "tests/testing/status_matchers.h"
 
@@ -86,6 +87,11 @@ TEST(ProtectiveFieldTest, DisabledItNeverLimits) {
   ProtectiveFieldConfig off;
   off.enabled = false;
   EXPECT_EQ(Limit({At(2.0, 0.0)}, 0, 0.0, off), kInf);
+}
+
+TEST(ProtectiveFieldTest, TheDefaultRangeIsTheFleetsFieldRange) {
+  EXPECT_EQ(ProtectiveFieldConfig{}.range_m, map::kProtectiveFieldRangeM);
+  EXPECT_EQ(ProtectiveFieldConfig{}.range_m, 12.0);
 }
 
 TEST(ProtectiveFieldTest, ConfigRangesAreChecked) {

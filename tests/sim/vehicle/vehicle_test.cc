@@ -17,6 +17,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "absl/strings/string_view.h"
+#include "core/map/dimensions.h"
 #include "core/map/map_json.h"
 #include "core/routing/fleet_planner.h"
 #include "gmock/gmock.h"
@@ -666,6 +667,15 @@ TEST_F(VehicleTest, AnotherSeedGivesAnotherTrace) {
 // --- Configuration ---------------------------------------------------------
 
 TEST(VehicleConfigTest, TheDefaultsAreValid) { EXPECT_THAT(VehicleConfig{}.Validate(), IsOk()); }
+
+TEST(VehicleConfigTest, TheDefaultBodyAndItsGridAreTheFleets) {
+  const VehicleConfig config;
+  EXPECT_EQ(config.footprint.length_m, map::Footprint{}.length_m);
+  EXPECT_EQ(config.footprint.width_m, map::Footprint{}.width_m);
+  EXPECT_EQ(config.grid.corridor_width_m, map::kCorridorWidthM);
+  EXPECT_EQ(config.grid.robot_radius_m, 0.8);  // half the body's 1.2 m width + 0.2 m
+  EXPECT_EQ(config.protective_field.range_m, map::kProtectiveFieldRangeM);
+}
 
 TEST(VehicleConfigTest, RejectsAControlPeriodOfNoWholeMilliseconds) {
   VehicleConfig config;
