@@ -1,10 +1,12 @@
 add_library(fl_fleet_monitor_service STATIC
   fleet_monitor_service.cc
-  faults.cc
+  convert.cc
+  grpc_ports.cc
+  session_registry.cc
 )
 target_link_libraries(fl_fleet_monitor_service
   PUBLIC fl_proto fl_service_common fl_fleet
-  PRIVATE fl_sim_navigation fl_warnings)
+  PRIVATE fl_warnings)
 add_library(forklane::fleet_monitor_service ALIAS fl_fleet_monitor_service)
 
 add_executable(forklane-fleet-monitor main.cc)

@@ -1,6 +1,6 @@
-fl_add_test(fleet_monitor_service_test SOURCES fleet_monitor_service_test.cc
+fl_add_test(fleet_monitor_service_test SOURCES fleet_monitor_service_test.cc session_registry_test.cc
   LIBS fl_fleet_monitor_service fl_routing_service fl_map PkgConfig::HTTPLIB)
 add_dependencies(fleet_monitor_service_test forklane-fleet-monitor)
 target_compile_definitions(fleet_monitor_service_test PRIVATE
   FL_FLEET_MONITOR_BINARY="$<TARGET_FILE:forklane-fleet-monitor>" FL_PROMTOOL="${FL_PROMTOOL}")
-fl_add_test(fleet_monitor_faults_test SOURCES faults_test.cc LIBS fl_fleet_monitor_service fl_map)
+fl_add_test(fleet_monitor_convert_test SOURCES convert_test.cc LIBS fl_fleet_monitor_service fl_map)

@@ -28,6 +28,7 @@ namespace {
 
 using ::testing::HasSubstr;
 namespace routing_v1 = ::forklane::routing::v1;
+namespace common_v1 = ::forklane::common::v1;
 
 class FleetMonitorServiceTest : public ::testing::Test {
  protected:
@@ -407,7 +408,7 @@ TEST_F(FleetMonitorServiceTest, WorldFaultReachesEveryForkliftAndLaterOnesUntilC
   fleet_v1::Fault injected;
   ASSERT_TRUE(stub_->InjectFault(Ctx().get(), ObstacleAt(11.0, 3.0), &injected).ok());
   EXPECT_EQ(injected.id(), "fault-1");
-  EXPECT_DOUBLE_EQ(injected.radius_m(), kDefaultObstacleRadiusM);
+  EXPECT_DOUBLE_EQ(injected.radius_m(), fleet::kDefaultObstacleRadiusM);
   for (Link* link : {&f1, &f2}) {
     fleet_v1::MonitorMessage m;
     ASSERT_TRUE(link->stream->Read(&m));
@@ -506,7 +507,7 @@ TEST_F(FleetMonitorServiceTest, DeadForkliftLeavesAWreckThatClosesItsArcsUntilCl
   const map::Node& d1 = map_->node(*map_->FindNode("D1"));
   EXPECT_DOUBLE_EQ(m.fault().position().x(), d1.x);
   EXPECT_DOUBLE_EQ(m.fault().position().y(), d1.y);
-  EXPECT_DOUBLE_EQ(m.fault().radius_m(), kWreckRadiusM);
+  EXPECT_DOUBLE_EQ(m.fault().radius_m(), fleet::WreckRadiusM());
   EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_closed_arcs 1"));  // D1's only arc, to W-06
   // Routing avoids the wreck: nobody can reach depot-1 now.
   routing_v1::PlanMissionResponse blocked = PlanMission("F2", {"depot-1"});

@@ -1,17 +1,18 @@
-// Fault validation and the fault book (services/fleet_monitor/faults.h) on
-// the paper warehouse.
-#include "services/fleet_monitor/faults.h"
+// Fault validation and the fault book (core/fleet/faults.h) on the paper
+// warehouse.
+#include "core/fleet/faults.h"
 
 #include <algorithm>
 #include <limits>
 #include <string>
 
+#include "core/map/dimensions.h"
 #include "core/map/map_json.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/testing/status_matchers.h"
 
-namespace forklane::services::fleet_monitor {
+namespace forklane::fleet {
 namespace {
 
 using ::forklane::testing::IsOk;
@@ -26,88 +27,86 @@ class FaultsTest : public ::testing::Test {
     ASSERT_TRUE(m.ok()) << m.status();
     map_ = std::make_unique<map::WarehouseMap>(std::move(*m));
   }
-  static fleet_v1::Fault Kind(fleet_v1::FaultKind kind) {
-    fleet_v1::Fault f;
-    f.set_kind(kind);
+  static Fault Kind(FaultKind kind) {
+    Fault f;
+    f.kind = kind;
     return f;
   }
   std::unique_ptr<map::WarehouseMap> map_;
 };
 
 TEST_F(FaultsTest, UnspecifiedKindIsRefused) {
-  EXPECT_THAT(NormalizeFault(*map_, fleet_v1::Fault()),
+  EXPECT_THAT(NormalizeFault(*map_, Fault()),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("kind must be one of")));
 }
 
 TEST_F(FaultsTest, CallerMayNotSetTheId) {
-  fleet_v1::Fault f = Kind(fleet_v1::FAULT_KIND_KILL_FORKLIFT);
-  f.set_forklift_id("F1");
-  f.set_id("fault-9");
+  Fault f = Kind(FaultKind::kKillForklift);
+  f.forklift_id = "F1";
+  f.id = "fault-9";
   EXPECT_THAT(NormalizeFault(*map_, f), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("'fault-9'")));
 }
 
 TEST_F(FaultsTest, BlockArcNeedsAnArcOfTheMap) {
-  fleet_v1::Fault f = Kind(fleet_v1::FAULT_KIND_BLOCK_ARC);
+  Fault f = Kind(FaultKind::kBlockArc);
   EXPECT_THAT(NormalizeFault(*map_, f), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("needs arc")));
-  f.mutable_arc()->set_from("D1");
-  f.mutable_arc()->set_to("nowhere");
+  f.arc_from = "D1";
+  f.arc_to = "nowhere";
   EXPECT_THAT(NormalizeFault(*map_, f), StatusIs(absl::StatusCode::kNotFound, HasSubstr("'nowhere'")));
-  f.mutable_arc()->set_to("A-01");  // both nodes exist, no arc joins them
+  f.arc_to = "A-01";  // both nodes exist, no arc joins them
   EXPECT_THAT(NormalizeFault(*map_, f), StatusIs(absl::StatusCode::kNotFound, HasSubstr("'D1' -> 'A-01'")));
-  f.mutable_arc()->set_to("W-06");
+  f.arc_to = "W-06";
   EXPECT_THAT(NormalizeFault(*map_, f), IsOk());
 }
 
 TEST_F(FaultsTest, ObstacleGetsTheDefaultRadiusAndMustBeOnTheMap) {
-  fleet_v1::Fault f = Kind(fleet_v1::FAULT_KIND_OBSTACLE);
+  Fault f = Kind(FaultKind::kObstacle);
   EXPECT_THAT(NormalizeFault(*map_, f), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("needs position")));
-  f.mutable_position()->set_x(5.0);
-  f.mutable_position()->set_y(21.0);
-  absl::StatusOr<fleet_v1::Fault> ok = NormalizeFault(*map_, f);
+  f.position = FaultPosition{5.0, 21.0};
+  absl::StatusOr<Fault> ok = NormalizeFault(*map_, f);
   ASSERT_THAT(ok.status(), IsOk());
-  EXPECT_DOUBLE_EQ(ok->radius_m(), kDefaultObstacleRadiusM);
-  f.mutable_position()->set_x(500.0);
+  EXPECT_DOUBLE_EQ(ok->radius_m, kDefaultObstacleRadiusM);
+  f.position->x = 500.0;
   EXPECT_THAT(NormalizeFault(*map_, f), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("outside map")));
-  f.mutable_position()->set_x(std::numeric_limits<double>::quiet_NaN());
+  f.position->x = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THAT(NormalizeFault(*map_, f), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("finite")));
 }
 
 TEST_F(FaultsTest, ForkliftFaultsNeedTheirFields) {
-  for (fleet_v1::FaultKind kind : {fleet_v1::FAULT_KIND_STALL_FORKLIFT, fleet_v1::FAULT_KIND_KILL_FORKLIFT,
-                                   fleet_v1::FAULT_KIND_SLOW_FORKLIFT, fleet_v1::FAULT_KIND_DRAIN_BATTERY}) {
+  for (FaultKind kind : {FaultKind::kStallForklift, FaultKind::kKillForklift,
+                                   FaultKind::kSlowForklift, FaultKind::kDrainBattery}) {
     EXPECT_THAT(NormalizeFault(*map_, Kind(kind)),
                 StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("needs forklift_id")))
-        << fleet_v1::FaultKind_Name(kind);
+        << FaultKindName(kind);
   }
-  fleet_v1::Fault stall = Kind(fleet_v1::FAULT_KIND_STALL_FORKLIFT);
-  stall.set_forklift_id("F1");
+  Fault stall = Kind(FaultKind::kStallForklift);
+  stall.forklift_id = "F1";
   EXPECT_THAT(NormalizeFault(*map_, stall), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("duration_s > 0")));
-  fleet_v1::Fault slow = Kind(fleet_v1::FAULT_KIND_SLOW_FORKLIFT);
-  slow.set_forklift_id("F1");
-  slow.set_speed_factor(1.5);
+  Fault slow = Kind(FaultKind::kSlowForklift);
+  slow.forklift_id = "F1";
+  slow.speed_factor = 1.5;
   EXPECT_THAT(NormalizeFault(*map_, slow), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("(0, 1)")));
-  slow.set_speed_factor(0.5);
+  slow.speed_factor = 0.5;
   EXPECT_THAT(NormalizeFault(*map_, slow), IsOk());
 }
 
 TEST_F(FaultsTest, DrainGetsItsDefaults) {
-  fleet_v1::Fault f = Kind(fleet_v1::FAULT_KIND_DRAIN_BATTERY);
-  f.set_forklift_id("F1");
-  absl::StatusOr<fleet_v1::Fault> ok = NormalizeFault(*map_, f);
+  Fault f = Kind(FaultKind::kDrainBattery);
+  f.forklift_id = "F1";
+  absl::StatusOr<Fault> ok = NormalizeFault(*map_, f);
   ASSERT_THAT(ok.status(), IsOk());
-  EXPECT_DOUBLE_EQ(ok->battery_level(), kDefaultDrainLevel);
-  EXPECT_DOUBLE_EQ(ok->drain_s(), kDefaultDrainSeconds);
-  f.set_battery_level(1.0);
+  EXPECT_DOUBLE_EQ(ok->battery_level, kDefaultDrainLevel);
+  EXPECT_DOUBLE_EQ(ok->drain_s, kDefaultDrainSeconds);
+  f.battery_level = 1.0;
   EXPECT_THAT(NormalizeFault(*map_, f), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("battery_level")));
 }
 
 TEST_F(FaultsTest, ArcsTouchedByAnObstacleAreTheOnesWhoseCorridorItStandsIn) {
   const map::Node& a = map_->node(*map_->FindNode("A-01"));
   const map::Node& b = map_->node(*map_->FindNode("A-02"));
-  fleet_v1::Fault f = Kind(fleet_v1::FAULT_KIND_OBSTACLE);
-  f.mutable_position()->set_x((a.x + b.x) / 2);
-  f.mutable_position()->set_y((a.y + b.y) / 2);
-  f.set_radius_m(0.3);
+  Fault f = Kind(FaultKind::kObstacle);
+  f.position = FaultPosition{(a.x + b.x) / 2, (a.y + b.y) / 2};
+  f.radius_m = 0.3;
   const std::vector<map::ArcIndex> arcs = ArcsTouchedBy(*map_, f);
   const map::ArcIndex between = *map_->FindArc(*map_->FindNode("A-01"), *map_->FindNode("A-02"));
   EXPECT_THAT(arcs, ::testing::Contains(between));
@@ -118,34 +117,43 @@ TEST_F(FaultsTest, ArcsTouchedByAnObstacleAreTheOnesWhoseCorridorItStandsIn) {
                 std::find(std::begin(ends), std::end(ends), x.to) != std::end(ends))
         << map_->node(x.from).id << " -> " << map_->node(x.to).id;
   }
-  EXPECT_TRUE(ArcsTouchedBy(*map_, Kind(fleet_v1::FAULT_KIND_STALL_FORKLIFT)).empty());
+  EXPECT_TRUE(ArcsTouchedBy(*map_, Kind(FaultKind::kStallForklift)).empty());
 }
 
 TEST_F(FaultsTest, BookNumbersListsRemovesAndExpiresStalls) {
   FaultBook book;
-  fleet_v1::Fault stall = Kind(fleet_v1::FAULT_KIND_STALL_FORKLIFT);
-  stall.set_forklift_id("F1");
-  stall.set_duration_s(10.0);
-  fleet_v1::Fault kill = Kind(fleet_v1::FAULT_KIND_KILL_FORKLIFT);
-  kill.set_forklift_id("F2");
-  const fleet_v1::Fault first = book.Add(stall, 5 * kTicksPerSecond);
-  const fleet_v1::Fault second = book.Add(kill, 6 * kTicksPerSecond);
-  EXPECT_EQ(first.id(), "fault-1");
-  EXPECT_EQ(second.id(), "fault-2");
-  EXPECT_DOUBLE_EQ(first.injected_s(), 5.0);
+  Fault stall = Kind(FaultKind::kStallForklift);
+  stall.forklift_id = "F1";
+  stall.duration_s = 10.0;
+  Fault kill = Kind(FaultKind::kKillForklift);
+  kill.forklift_id = "F2";
+  const Fault first = book.Add(stall, 5 * kTicksPerSecond);
+  const Fault second = book.Add(kill, 6 * kTicksPerSecond);
+  EXPECT_EQ(first.id, "fault-1");
+  EXPECT_EQ(second.id, "fault-2");
+  EXPECT_EQ(first.injected, 5 * kTicksPerSecond);
   EXPECT_TRUE(book.World().empty());  // a kill is a wreck only once its position is known
   ASSERT_NE(book.KillOf("F2"), nullptr);
-  book.KillOf("F2")->mutable_position()->set_x(1.0);
+  book.KillOf("F2")->position = FaultPosition{1.0, 0.0};
   EXPECT_EQ(book.World().size(), 1u);
   EXPECT_TRUE(book.ExpireStalls(14 * kTicksPerSecond).empty());
-  const std::vector<fleet_v1::Fault> over = book.ExpireStalls(15 * kTicksPerSecond);
+  const std::vector<Fault> over = book.ExpireStalls(15 * kTicksPerSecond);
   ASSERT_EQ(over.size(), 1u);
-  EXPECT_EQ(over[0].id(), "fault-1");
+  EXPECT_EQ(over[0].id, "fault-1");
   EXPECT_THAT(book.Remove("fault-1").status(), StatusIs(absl::StatusCode::kNotFound, HasSubstr("'fault-1'")));
   EXPECT_THAT(book.Remove("bogus").status(), StatusIs(absl::StatusCode::kNotFound));
   EXPECT_THAT(book.Remove("fault-2").status(), IsOk());
   EXPECT_TRUE(book.Active().empty());
 }
 
+// The distances derived from the fleet's dimensions (core/map/dimensions.h)
+// are the ones the monitor always used.
+TEST(FaultDistancesTest, WreckCoversTheBodyAndTheCorridorIsHalfItsWidth) {
+  EXPECT_DOUBLE_EQ(WreckRadiusM(), 1.2);  // half the 2.0 x 1.2 m diagonal (1.17 m), rounded up
+  EXPECT_GE(WreckRadiusM(), map::HalfDiagonal(map::Footprint{}));
+  EXPECT_DOUBLE_EQ(CorridorHalfWidthM(), 1.2);
+  EXPECT_DOUBLE_EQ(CorridorHalfWidthM(), map::kCorridorWidthM / 2);
+}
+
 }  // namespace
-}  // namespace forklane::services::fleet_monitor
+}  // namespace forklane::fleet

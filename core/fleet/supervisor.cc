@@ -1,0 +1,840 @@
+#include "core/fleet/supervisor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <utility>
+
+#include "absl/strings/str_cat.h"
+#include "absl/strings/str_format.h"
+#include "core/map/dimensions.h"
+#include "core/map/geometry.h"
+
+namespace forklane::fleet {
+namespace {
+
+// A forklift whose pose is this close to a node stands at it.
+constexpr double kAtNodeM = 1.0;
+// A forklift is on its way along an arc when its pose is within this of the
+// arc's segment and farther than kLeftNodeM from the node behind it.
+constexpr double kOnArcM = 1.5;
+constexpr double kLeftNodeM = 1.0;
+// Forklifts this close (centre to centre) are told of each other's bodies:
+// beyond the reach of their protective fields, with room for both to move
+// between two reports (8 m: two forklifts at 2 m/s for 2 s).
+constexpr double kBodyRelaySlackM = 8.0;
+double BodyRelayRangeM() { return map::kProtectiveFieldRangeM + kBodyRelaySlackM; }
+
+LogLine Log(LogLevel level, std::string text) { return LogLine{level, std::move(text)}; }
+
+// How a reroute went, in words: why, then what routing changed. Shifted
+// sub-routes kept their paths and only wait longer; replanned ones were
+// searched again (waiting or another way, whichever arrives first).
+std::string RerouteNote(const std::string& reason, const ReplanResult& r) {
+  // What the new sub-route does about it: routing's search weighed waiting
+  // against detours, and the cheaper one won.
+  std::string how;
+  const bool waits = r.wait_s >= 0.05, detours = r.detour_s >= 0.05;
+  if (waits && detours) {
+    how = absl::StrFormat("; it waits %.1f s and detours (+%.1f s of driving)", r.wait_s, r.detour_s);
+  } else if (waits) {
+    how = absl::StrFormat("; it waits %.1f s rather than detour", r.wait_s);
+  } else if (detours) {
+    how = absl::StrFormat("; it detours (+%.1f s of driving) rather than wait", r.detour_s);
+  }
+  return absl::StrCat(reason, ": ", r.legs_replanned, " sub-routes replanned, ", r.legs_shifted,
+                      " shifted, the mission ends ", absl::StrFormat("%+.1f", r.delay_s), " s from before", how);
+}
+
+int StateIndex(ForkliftState state) { return static_cast<int>(state); }
+
+}  // namespace
+
+absl::string_view LogLevelName(LogLevel level) {
+  switch (level) {
+    case LogLevel::kDebug: return "debug";
+    case LogLevel::kInfo: return "info";
+    case LogLevel::kWarn: return "warn";
+    case LogLevel::kError: return "error";
+  }
+  return "info";
+}
+
+int DispatchedRoute::LastUnloadStep() const {
+  int step = -1;
+  for (size_t k = 0; k < actions.size(); ++k) {
+    if (actions[k].action == plan::Action::kUnload) step = static_cast<int>(k);
+  }
+  return step;
+}
+
+Supervisor::Supervisor(const map::WarehouseMap& map, const Clock& clock, MonitorConfig config, RoutingPort* routing,
+                       AllocationPort* allocation)
+    : map_(map), clock_(clock), config_(config), routing_(routing), allocation_(allocation), monitor_(map, config) {}
+
+void Supervisor::Stop() {
+  absl::MutexLock lock(&mu_);
+  stopping_ = true;
+}
+
+SupervisorStats Supervisor::stats() const {
+  absl::ReaderMutexLock lock(&mu_);
+  return stats_;
+}
+
+void Supervisor::UpdateGauges() {
+  stats_.forklifts = {};
+  for (const ForkliftSnapshot& s : monitor_.Snapshot()) ++stats_.forklifts[static_cast<size_t>(StateIndex(s.state))];
+}
+
+void Supervisor::UpdateFaultGauges() {
+  stats_.faults_active = static_cast<int>(faults_.size());
+  stats_.closed_arcs = static_cast<int>(closed_arcs_.size());
+}
+
+ForkliftView Supervisor::ViewOf(const ForkliftSnapshot& s) const {
+  ForkliftView view;
+  view.id = s.id;
+  view.state = s.state;
+  view.position = s.position;
+  view.last_report = s.last_seen;
+  view.lateness_s = s.lateness_s;
+  if (const auto r = records_.find(s.id); r != records_.end()) {
+    if (r->second.connected && s.state != ForkliftState::kIdle) view.route = r->second.route;
+    view.last_node = r->second.last_node;
+    view.home_node = r->second.home_node;
+    view.order_id = r->second.order_id;
+    view.last_done_order_id = r->second.last_done_order_id;
+    view.battery = r->second.battery;
+  }
+  return view;
+}
+
+std::optional<ForkliftView> Supervisor::ViewOf(const std::string& id) const {
+  const std::optional<ForkliftSnapshot> s = monitor_.SnapshotOf(id);
+  if (!s) return std::nullopt;
+  return ViewOf(*s);
+}
+
+std::vector<ForkliftView> Supervisor::Fleet() const {
+  absl::ReaderMutexLock lock(&mu_);
+  std::vector<ForkliftView> out;
+  for (const ForkliftSnapshot& s : monitor_.Snapshot()) out.push_back(ViewOf(s));
+  return out;
+}
+
+std::vector<Trajectory> Supervisor::Trajectories() const {
+  absl::ReaderMutexLock lock(&mu_);
+  std::vector<Trajectory> out;
+  out.reserve(records_.size());
+  for (const auto& [id, r] : records_) out.push_back({id, r.trajectory, r.out_of_service});
+  std::sort(out.begin(), out.end(), [](const Trajectory& a, const Trajectory& b) { return a.forklift < b.forklift; });
+  return out;
+}
+
+std::vector<Fault> Supervisor::ActiveFaults() const {
+  absl::ReaderMutexLock lock(&mu_);
+  return faults_.Active();
+}
+
+std::vector<std::string> Supervisor::ConnectedBut(absl::string_view except) const {
+  std::vector<std::string> ids;
+  for (const auto& [id, r] : records_) {
+    if (r.connected && id != except) ids.push_back(id);
+  }
+  std::sort(ids.begin(), ids.end());
+  return ids;
+}
+
+void Supervisor::SendRouteTo(const std::string& id, DispatchedRoute route, Out& out) {
+  const auto it = records_.find(id);
+  if (it == records_.end() || !it->second.connected) return;
+  it->second.route = route;
+  out.push_back(SendRoute{id, std::move(route), ++it->second.directives});
+}
+
+void Supervisor::AddEvent(Record& r, const NodeEvent& event) {
+  const bool open = !r.trajectory.empty() && !r.trajectory.back().depart;
+  if (!event.departed) {
+    if (open && r.trajectory.back().node == event.node) return;  // still there (a new route starts here)
+    r.trajectory.push_back({event.node, event.time, std::nullopt});
+    return;
+  }
+  if (open && r.trajectory.back().node == event.node) r.trajectory.back().depart = event.time;
+}
+
+bool Supervisor::OrderFinished(const std::string& id, const Record& r, const ForkliftReport& report) const {
+  if (r.order_done_step < 0) return false;  // done with the route
+  const std::optional<ForkliftSnapshot> s = monitor_.SnapshotOf(id);
+  if (!s || s->next_step < 0) return false;
+  const int reached = s->next_step - 1;
+  if (reached > r.order_done_step) return true;
+  if (reached < r.order_done_step) return false;
+  if (!r.connected || static_cast<size_t>(r.order_done_step) >= r.route.route.steps.size()) return false;
+  const map::NodeIndex dock = r.route.route.steps[static_cast<size_t>(r.order_done_step)].node;
+  for (const NodeEvent& e : report.node_events) {
+    if (e.departed && e.node == dock) return true;  // the unload is over: it leaves the dock
+  }
+  return false;
+}
+
+// --- Ports, with what they change here --------------------------------------
+
+void Supervisor::ReportDone(const std::string& id, const std::string& order_id) {
+  if (allocation_ == nullptr || order_id.empty()) return;
+  if (allocation_->ReportOrderDone(order_id, id, Now()).ok()) {
+    absl::MutexLock lock(&mu_);
+    ++stats_.orders_done;
+  }
+}
+
+void Supervisor::ReleaseInAllocation(const std::string& id) {
+  if (allocation_ != nullptr) (void)allocation_->ReleaseForklift(id, Now());
+}
+
+void Supervisor::ReleaseInRouting(const std::string& id) {
+  if (routing_ != nullptr) (void)routing_->ReleaseForklift(id);
+}
+
+void Supervisor::SetArcsInRouting(const std::vector<map::ArcIndex>& arcs, bool open, const std::string& fault_id) {
+  if (routing_ == nullptr) return;
+  for (map::ArcIndex arc : arcs) (void)routing_->SetArcOpen(arc, open, fault_id);
+}
+
+void Supervisor::Release(const std::string& id, Ticks time) {
+  {
+    absl::MutexLock lock(&mu_);
+    Record& r = records_[id];
+    r.out_of_service = true;
+    r.order_id.clear();
+    if (!r.trajectory.empty() && !r.trajectory.back().depart) r.trajectory.back().depart = time;
+  }
+  ReleaseInAllocation(id);
+  ReleaseInRouting(id);
+}
+
+// --- Wrecks -----------------------------------------------------------------
+
+void Supervisor::LeaveWreck(const std::string& id, Out& out) {
+  Fault wreck;
+  std::vector<map::ArcIndex> to_close;
+  std::vector<std::string> others;
+  {
+    absl::MutexLock lock(&mu_);
+    const std::optional<ForkliftSnapshot> snap = monitor_.SnapshotOf(id);
+    if (!snap || !snap->position) return;
+    Fault* kill = faults_.KillOf(id);
+    if (kill != nullptr && kill->position) return;  // already there
+    if (kill == nullptr) {  // it went silent or could not be moved: nobody injected its end
+      Fault f;
+      f.kind = FaultKind::kKillForklift;
+      f.forklift_id = id;
+      faults_.Add(std::move(f), Now());
+      ++stats_.faults_injected[static_cast<size_t>(FaultKind::kKillForklift)];
+      kill = faults_.KillOf(id);
+    }
+    kill->position = FaultPosition{snap->position->x, snap->position->y};
+    kill->radius_m = WreckRadiusM();
+    wreck = *kill;
+    for (map::ArcIndex arc : ArcsTouchedBy(map_, wreck)) {
+      if (closed_arcs_.insert(arc).second) to_close.push_back(arc);
+    }
+    UpdateFaultGauges();
+    others = ConnectedBut(id);
+  }
+  out.push_back(Log(LogLevel::kWarn, absl::StrFormat("wreck left forklift=%s fault=%s x=%.2f y=%.2f arcs_closed=%d", id,
+                                                     wreck.id, wreck.position->x, wreck.position->y,
+                                                     to_close.size())));
+  // Routing first: a forklift told of the wreck may report it at once, and
+  // its replan must avoid it (the commands are carried out after this call).
+  SetArcsInRouting(to_close, /*open=*/false, wreck.id);
+  out.push_back(SendFault{std::move(others), std::move(wreck), /*targeted=*/false});
+}
+
+void Supervisor::TowWreckOf(const std::string& id, absl::string_view why, Out& out) {
+  absl::StatusOr<Fault> wreck;
+  std::vector<std::string> others;
+  {
+    absl::MutexLock lock(&mu_);
+    const Fault* kill = faults_.KillOf(id);
+    if (kill == nullptr) return;
+    wreck = faults_.Remove(kill->id);
+    if (!wreck.ok()) return;
+    UpdateFaultGauges();
+    others = ConnectedBut(id);
+  }
+  out.push_back(Log(LogLevel::kInfo, absl::StrCat("wreck towed forklift=", id, " fault=", wreck->id, " (", why, ")")));
+  if (IsWorldFault(*wreck)) ReopenArcsOf(*wreck);
+  out.push_back(SendFaultCleared{std::move(others), wreck->id});
+}
+
+void Supervisor::ReopenArcsOf(const Fault& cleared) {
+  std::vector<map::ArcIndex> to_open;
+  {
+    absl::MutexLock lock(&mu_);
+    absl::flat_hash_set<map::ArcIndex> still_blocked;
+    for (const Fault& f : faults_.World()) {
+      for (map::ArcIndex arc : ArcsTouchedBy(map_, f)) still_blocked.insert(arc);
+    }
+    for (map::ArcIndex arc : ArcsTouchedBy(map_, cleared)) {
+      if (!still_blocked.contains(arc) && closed_arcs_.erase(arc) > 0) to_open.push_back(arc);
+    }
+    UpdateFaultGauges();
+  }
+  SetArcsInRouting(to_open, /*open=*/true, cleared.id);
+}
+
+// --- Bodies -----------------------------------------------------------------
+
+void Supervisor::RelayBody(const std::string& id, const ForkliftReport& report, Out& out) {
+  if (!report.pose || !std::isfinite(report.pose->x) || !std::isfinite(report.pose->y) ||
+      !std::isfinite(report.pose->heading_deg)) {
+    return;
+  }
+  const Pose& pose = *report.pose;
+  BodySeen body;
+  {
+    absl::MutexLock lock(&mu_);
+    records_[id].position = Position{pose.x, pose.y};
+    const double range = BodyRelayRangeM();
+    for (const auto& [other, r] : records_) {
+      if (other == id || !r.connected || !r.position) continue;
+      if (std::hypot(r.position->x - pose.x, r.position->y - pose.y) <= range) body.to.push_back(other);
+    }
+  }
+  if (body.to.empty()) return;
+  std::sort(body.to.begin(), body.to.end());
+  body.forklift = id;
+  body.pose = pose;
+  body.speed_mps = report.speed_mps && std::isfinite(*report.speed_mps) ? *report.speed_mps : 0.0;
+  body.time = report.time.value_or(Now());
+  out.push_back(std::move(body));
+}
+
+// --- Status 1 ---------------------------------------------------------------
+
+absl::StatusOr<ReplanResult> Supervisor::Replan(const std::string& id, const Decision& given) {
+  ReplanQuery query;
+  query.forklift = id;
+  query.heading_deg = given.heading_deg;
+  query.node = given.replan_from;
+  query.next_stop = given.next_stop;
+  query.faulty_arc = given.faulty_arc;
+  query.time = Now();
+  {
+    // A forklift well on its way along an arc replans from the node ahead,
+    // which it reaches anyway, rather than from the one behind it (turning
+    // back on the arc, against its direction if it is one-way) - unless that
+    // very arc is the faulty one.
+    absl::MutexLock lock(&mu_);
+    const std::optional<ForkliftSnapshot> snap = monitor_.SnapshotOf(id);
+    const auto r = records_.find(id);
+    const bool connected = r != records_.end() && r->second.connected;
+    if (snap && snap->position && snap->next_step > 0 && connected &&
+        static_cast<size_t>(snap->next_step) < r->second.route.route.steps.size()) {
+      const map::Node& behind = map_.node(given.replan_from);
+      const map::NodeIndex ahead = r->second.route.route.steps[static_cast<size_t>(snap->next_step)].node;
+      const std::optional<map::ArcIndex> arc = map_.FindArc(given.replan_from, ahead);
+      const map::Node& front = map_.node(ahead);
+      const map::SegmentProjection on = map::ProjectOntoSegment({snap->position->x, snap->position->y},
+                                                                {behind.x, behind.y}, {front.x, front.y});
+      const bool mid_arc =
+          on.distance < kOnArcM && std::hypot(snap->position->x - behind.x, snap->position->y - behind.y) > kLeftNodeM;
+      if (mid_arc && arc && given.faulty_arc != arc) {
+        query.heading_deg = map::HeadingDeg(behind, front);
+        // Routing holds the arc it is on until it gets to the node ahead.
+        query.arriving_on = {given.replan_from, ahead};
+        query.remaining_m = (1.0 - on.t_clamped) * std::hypot(front.x - behind.x, front.y - behind.y);
+        query.node = ahead;
+      }
+    }
+    if (r != records_.end()) {
+      // Standing at the node it replans from, it turns from where it faces
+      // (perhaps half-way through a turn), not from the arc it came in on:
+      // a plan that underestimates its turn makes it late again at once.
+      const map::Node& from = map_.node(query.node);
+      if (!query.arriving_on && r->second.heading_deg && snap && snap->position &&
+          std::hypot(snap->position->x - from.x, snap->position->y - from.y) <= kAtNodeM) {
+        query.heading_deg = *r->second.heading_deg;
+      }
+      if (r->second.stalled_until_s > TicksToSeconds(query.time)) {
+        query.ready = SecondsToTicks(r->second.stalled_until_s);
+      }
+    }
+    if (given.faulty_arc) {
+      closed_arcs_.insert(*given.faulty_arc);  // routing closes it with the replan
+      UpdateFaultGauges();
+    }
+  }
+  return routing_->Replan(query);
+}
+
+absl::StatusOr<ReplanResult> Supervisor::PlanRest(const std::string& id, const Decision& decision,
+                                                  const ReplanResult& stuck) {
+  MissionQuery rest;
+  rest.forklift = id;
+  DispatchedRoute old;
+  {
+    absl::ReaderMutexLock lock(&mu_);
+    const auto r = records_.find(id);
+    if (r != records_.end()) {
+      if (r->second.connected) old = r->second.route;
+      // Not before it is at the node, and not while it is stalled.
+      rest.start = std::max({Now(), stuck.start, SecondsToTicks(r->second.stalled_until_s)});
+    } else {
+      rest.start = std::max(Now(), stuck.start);
+    }
+  }
+  const routing::Route& was = old.route;
+  for (size_t i = 0; i < was.leg_ends.size(); ++i) {
+    const size_t end = was.leg_ends[i];
+    if (was.first_stop + static_cast<int>(i) < decision.next_stop || end >= was.steps.size()) continue;
+    MissionStop stop;
+    if (end < old.actions.size() && !old.actions[end].station.empty()) {
+      stop.station = old.actions[end].station;
+    } else {
+      stop.node = was.steps[end].node;
+    }
+    rest.stops.push_back(std::move(stop));
+  }
+  absl::StatusOr<MissionResult> planned = routing_->PlanMission(rest);
+  if (!planned.ok()) return planned.status();
+  ReplanResult result;
+  result.outcome = planned->outcome;
+  result.reason = planned->reason;
+  result.route = std::move(planned->route);
+  result.legs_replanned = static_cast<int>(rest.stops.size());
+  if (!result.route.empty() && !was.empty()) {
+    result.delay_s = TicksToSeconds(result.route.route.steps.back().arrive - was.steps.back().arrive);
+  }
+  return result;
+}
+
+void Supervisor::RerouteCrossing(const std::string& id, const std::vector<std::string>& crossing,
+                                 const std::string& reason, Out& out) {
+  for (const std::string& other : crossing) {
+    if (other == id) continue;
+    absl::StatusOr<Decision> d;
+    {
+      absl::MutexLock lock(&mu_);
+      d = monitor_.RequestReroute(other, reason);
+    }
+    if (d.ok()) Act(other, *d, /*depth=*/1, out);
+  }
+}
+
+void Supervisor::Reroute(const std::string& id, const Decision& decision, int depth, FleetEvent& event, Out& out) {
+  absl::StatusOr<ReplanResult> result = Replan(id, decision);
+  if (depth == 0 && result.ok() && result->outcome != routing::PlanOutcome::kFeasible &&
+      !result->crossing_forklifts.empty()) {
+    // Stuck behind forklifts whose windows close every way (a dead-end
+    // aisle): routing now holds it where it stands, so those forklifts are
+    // rerouted around it first, and then it is tried again: routing ended
+    // its mission where it stands, so the rest is planned afresh from there.
+    RerouteCrossing(id, result->crossing_forklifts, absl::StrCat("its route crosses ", id, ", which is stuck"), out);
+    out.push_back(Log(LogLevel::kInfo, absl::StrCat("replan forklift=", id, " after rerouting ",
+                                                    result->crossing_forklifts.size(), " crossing forklifts")));
+    result = PlanRest(id, decision, *result);
+  }
+  if (result.ok() && result->outcome == routing::PlanOutcome::kFeasible) {
+    {
+      absl::MutexLock lock(&mu_);
+      (void)monitor_.AssignRoute(id, result->route.route);
+      records_[id].order_done_step = result->route.LastUnloadStep();
+      SendRouteTo(id, result->route, out);
+    }
+    event.note = RerouteNote(decision.reason, *result);
+    out.push_back(Log(LogLevel::kInfo, absl::StrCat("rerouted forklift=", id, " ", event.note)));
+    // It now holds the arc it stands on longer than planned: those planned
+    // through that arc meanwhile go round it.
+    if (depth == 0) {
+      RerouteCrossing(id, result->crossing_forklifts, absl::StrCat("its route uses the arc where ", id, " stands"),
+                      out);
+    }
+    absl::ReaderMutexLock lock(&mu_);
+    event.status = ViewOf(id);
+    return;
+  }
+  // Routing could not move it: status 2, the operator must, and its orders
+  // go to other forklifts.
+  const std::string why = absl::StrCat("cannot be rerouted (",
+                                       result.ok() ? result->reason : std::string(result.status().message()),
+                                       "): ", decision.reason);
+  absl::StatusOr<Decision> taken_out;
+  {
+    absl::MutexLock lock(&mu_);
+    taken_out = monitor_.TakeOutOfService(id, why);
+    if (taken_out.ok()) records_[id].stuck = true;  // sound, but hemmed in: back once a fault clears
+  }
+  if (taken_out.ok()) {
+    TakeOut(id, *taken_out, event, out);
+    return;
+  }
+  event.alert = absl::StrCat("forklift ", id, " ", why);
+  absl::MutexLock lock(&mu_);
+  ++stats_.alerts;
+}
+
+// --- Status 2 ---------------------------------------------------------------
+
+void Supervisor::TakeOut(const std::string& id, const Decision& decision, FleetEvent& event, Out& out) {
+  out.push_back(Log(LogLevel::kWarn, absl::StrCat("operator alert forklift=", id, " reason=\"", decision.reason, "\"")));
+  event.alert = absl::StrCat("forklift ", id, " out of service: ", decision.reason);
+  {
+    // If it can still hear: it stands where it is, for its reservations
+    // are released below.
+    absl::MutexLock lock(&mu_);
+    ++stats_.alerts;
+    const auto r = records_.find(id);
+    if (r != records_.end() && r->second.connected) {
+      out.push_back(StopForklift{id, absl::StrCat("out of service: ", decision.reason), ++r->second.directives});
+    }
+  }
+  Release(id, event.time);
+  LeaveWreck(id, out);
+}
+
+void Supervisor::Act(const std::string& id, const Decision& decision, int depth, Out& out) {
+  FleetEvent event;
+  event.time = Now();
+  event.forklift = id;
+  switch (decision.status) {
+    case TaskStatus::kOk:
+      return;
+    case TaskStatus::kDone: {
+      std::string order_id;
+      {
+        absl::MutexLock lock(&mu_);
+        Record& r = records_[id];
+        order_id = std::move(r.order_id);
+        r.order_id.clear();
+        if (!order_id.empty()) r.last_done_order_id = order_id;
+      }
+      ReportDone(id, order_id);
+      absl::ReaderMutexLock lock(&mu_);
+      event.status = ViewOf(id);
+      break;
+    }
+    case TaskStatus::kReroute: {
+      {
+        absl::MutexLock lock(&mu_);
+        ++stats_.reroutes;
+      }
+      out.push_back(Log(LogLevel::kInfo, absl::StrCat("reroute forklift=", id, " reason=\"", decision.reason, "\"")));
+      if (routing_ == nullptr) {
+        event.alert = absl::StrCat("forklift ", id, " needs a new route, but no routing service is configured: ",
+                                   decision.reason);
+        absl::MutexLock lock(&mu_);
+        ++stats_.alerts;
+        break;
+      }
+      Reroute(id, decision, depth, event, out);
+      break;
+    }
+    case TaskStatus::kOperator:
+      TakeOut(id, decision, event, out);
+      break;
+  }
+  {
+    absl::MutexLock lock(&mu_);
+    UpdateGauges();
+  }
+  out.push_back(PublishEvent{std::move(event)});
+}
+
+void Supervisor::SignOff(const std::string& id, const std::string& reason, Out& out) {
+  FleetEvent event;
+  event.time = Now();
+  event.forklift = id;
+  {
+    absl::MutexLock lock(&mu_);
+    if (!monitor_.TakeOutOfService(id, absl::StrCat("signed off: ", reason)).ok()) return;
+  }
+  out.push_back(Log(LogLevel::kInfo, absl::StrCat("forklift signed off forklift=", id, " reason=\"", reason, "\"")));
+  Release(id, event.time);
+  event.note = absl::StrCat("signed off (", reason, "): out of service until it connects again");
+  {
+    absl::MutexLock lock(&mu_);
+    event.status = ViewOf(id);
+    UpdateGauges();
+  }
+  out.push_back(PublishEvent{std::move(event)});
+}
+
+// --- Events -----------------------------------------------------------------
+
+absl::StatusOr<Commands> Supervisor::Connect(const Hello& hello) {
+  const std::string& id = hello.forklift;
+  if (id.empty()) return absl::InvalidArgumentError("hello: forklift_id is required");
+  if (hello.node < 0 || hello.node >= map_.num_nodes()) {
+    return absl::InvalidArgumentError(absl::StrCat("hello: node index ", hello.node, " is not in map '", map_.name(), "'"));
+  }
+  Out out;
+  std::string lost_order;
+  {
+    absl::ReaderMutexLock lock(&mu_);
+    if (const auto r = records_.find(id); r != records_.end()) {
+      if (r->second.connected) return absl::AlreadyExistsError(absl::StrCat("forklift '", id, "' is already connected"));
+      lost_order = r->second.order_id;
+    }
+  }
+  // A forklift starts afresh where it stands, and one back after a lost
+  // link too: it stopped when its link went, so the route it had is not
+  // followed any more. Its reservations go, its order goes back to the
+  // queue (never lost), and a wreck it left while it was out is towed away:
+  // it is there, and it speaks. Also when this monitor does not know it (it
+  // restarted): allocation and routing may still hold an order and
+  // reservations of its earlier life.
+  if (!lost_order.empty()) {
+    out.push_back(Log(LogLevel::kWarn, absl::StrCat("forklift back mid-order forklift=", id, " order=", lost_order,
+                                                    ": its order goes back to the queue")));
+  }
+  ReleaseInAllocation(id);
+  ReleaseInRouting(id);
+  TowWreckOf(id, "it is back", out);
+  // Routing knows the forklift before the fleet listing shows it, so that a
+  // dispatcher that sees it idle can plan for it at once.
+  if (routing_ != nullptr) (void)routing_->RegisterForklift(id, hello.node, Now(), hello.heading_deg);
+  absl::MutexLock lock(&mu_);
+  Record& r = records_[id];
+  if (r.connected) return absl::AlreadyExistsError(absl::StrCat("forklift '", id, "' is already connected"));
+  absl::Status registered = monitor_.Register(id, Now());
+  if (registered.code() == absl::StatusCode::kAlreadyExists) {  // back after a lost link
+    (void)monitor_.Remove(id);
+    registered = monitor_.Register(id, Now());
+  }
+  if (!registered.ok()) return registered;
+  r.connected = true;
+  if (r.home_node == map::kNoNode) r.home_node = hello.node;
+  r.last_node = hello.node;
+  r.order_id.clear();  // released above
+  r.out_of_service = false;
+  r.stuck = false;
+  r.heading_deg = hello.heading_deg;
+  if (hello.battery && std::isfinite(*hello.battery)) r.battery = std::clamp(*hello.battery, 0.0, 1.0);
+  AddEvent(r, {hello.node, /*departed=*/false, Now()});
+  UpdateGauges();
+  for (Fault& f : faults_.World()) {
+    if (f.forklift_id == id) continue;  // its own wreck
+    out.push_back(SendFault{{id}, std::move(f), /*targeted=*/false});
+  }
+  return out;
+}
+
+Commands Supervisor::Disconnect(const std::string& id, const std::optional<std::string>& goodbye) {
+  Out out;
+  absl::StatusOr<Decision> lost = absl::CancelledError("the monitor stops");
+  bool sign_off = false;
+  {
+    absl::MutexLock lock(&mu_);
+    const auto r = records_.find(id);
+    if (r == records_.end() || !r->second.connected) return out;
+    r->second.connected = false;
+    if (stopping_) return out;
+    // Without its link it stands where it is and follows no route: at once
+    // out of service, its reservations and its order released, its body a
+    // wreck, until it connects again.
+    if (!goodbye) {
+      lost = monitor_.TakeOutOfService(id, absl::StrCat("forklift '", id, "' lost its link to the fleet monitor"));
+    } else {
+      sign_off = true;
+    }
+  }
+  if (lost.ok()) Act(id, *lost, /*depth=*/0, out);
+  // Going off duty on purpose: out of service too, but no alert and no wreck.
+  if (sign_off) SignOff(id, *goodbye, out);
+  return out;
+}
+
+Supervisor::ReportOutcome Supervisor::Report(const std::string& id, const ForkliftReport& report) {
+  ReportOutcome result;
+  Out& out = result.commands;
+  if (report.speed_factor && !(*report.speed_factor > 0.0 && *report.speed_factor <= 1.0)) {
+    result.status = absl::InvalidArgumentError(absl::StrCat("speed_factor must be in (0, 1], got ", *report.speed_factor));
+    return result;
+  }
+  if (report.stalled_until_s && !(std::isfinite(*report.stalled_until_s) && *report.stalled_until_s >= 0.0)) {
+    result.status =
+        absl::InvalidArgumentError(absl::StrCat("stalled_until_s must be a time >= 0, got ", *report.stalled_until_s));
+    return result;
+  }
+  ProgressReport progress;
+  progress.time = report.time.value_or(Now());
+  if (report.pose) {
+    progress.x = report.pose->x;
+    progress.y = report.pose->y;
+  }
+  progress.reached_node = report.reached_node;
+  progress.problem = report.problem;
+  progress.arc_from = report.arc_from;
+  progress.arc_to = report.arc_to;
+  progress.mission_done = report.route_done;
+  {
+    absl::MutexLock lock(&mu_);
+    ++stats_.reports;
+  }
+  RelayBody(id, report, out);
+  absl::StatusOr<Decision> decision;
+  std::string finished_order;
+  std::optional<double> new_speed;  // its speed factor changed to this
+  {
+    absl::MutexLock lock(&mu_);
+    decision = monitor_.Report(id, progress);
+    if (decision.ok()) {
+      Record& r = records_[id];
+      if (report.battery && std::isfinite(*report.battery)) r.battery = std::clamp(*report.battery, 0.0, 1.0);
+      if (report.speed_factor && *report.speed_factor != r.speed_factor) {
+        r.speed_factor = *report.speed_factor;
+        new_speed = r.speed_factor;
+      }
+      if (report.stalled_until_s) r.stalled_until_s = *report.stalled_until_s;
+      if (report.pose && std::isfinite(report.pose->heading_deg)) r.heading_deg = report.pose->heading_deg;
+      for (const NodeEvent& e : report.node_events) AddEvent(r, e);
+      if (report.reached_node) r.last_node = *report.reached_node;
+      if (!r.order_id.empty() && decision->status != TaskStatus::kDone && OrderFinished(id, r, report)) {
+        finished_order = std::move(r.order_id);
+        r.order_id.clear();
+        r.last_done_order_id = finished_order;
+      }
+    }
+  }
+  ReportDone(id, finished_order);
+  // Routing plans it at its speed from now on (before any replan below).
+  if (new_speed && routing_ != nullptr) (void)routing_->SetSpeedFactor(id, *new_speed);
+  if (!decision.ok()) {
+    result.status = decision.status();
+    return result;
+  }
+  if (decision->status == TaskStatus::kOk) return result;
+  out.push_back(Log(LogLevel::kDebug, absl::StrCat("decision forklift=", id, " status=", TaskStatusName(decision->status),
+                                                   " reason=\"", decision->reason, "\"")));
+  {
+    absl::MutexLock lock(&mu_);
+    acting_.insert(id);
+  }
+  Act(id, *decision, /*depth=*/0, out);
+  absl::MutexLock lock(&mu_);
+  acting_.erase(id);
+  return result;
+}
+
+absl::StatusOr<Commands> Supervisor::Dispatch(const std::string& id, DispatchedRoute route, std::string order_id) {
+  absl::MutexLock lock(&mu_);
+  const auto r = records_.find(id);
+  if (r == records_.end() || !r->second.connected) {
+    return absl::NotFoundError(absl::StrCat("forklift '", id, "' is not connected"));
+  }
+  if (route.actions.size() != route.route.steps.size()) {
+    return absl::InvalidArgumentError(absl::StrCat("route of forklift '", id, "': ", route.actions.size(),
+                                                   " step actions for ", route.route.steps.size(), " steps"));
+  }
+  if (absl::Status s = monitor_.AssignRoute(id, route.route); !s.ok()) return s;
+  r->second.order_id = std::move(order_id);
+  r->second.order_done_step = route.LastUnloadStep();
+  UpdateGauges();
+  Out out;
+  SendRouteTo(id, std::move(route), out);
+  return out;
+}
+
+Commands Supervisor::Tick() {
+  Out out;
+  std::vector<ForkliftDecision> silent;
+  std::vector<Fault> stalls_over;
+  {
+    absl::MutexLock lock(&mu_);
+    silent = monitor_.CheckSilence(Now(), acting_);
+    stalls_over = faults_.ExpireStalls(Now());
+    if (!stalls_over.empty()) UpdateFaultGauges();
+  }
+  for (const ForkliftDecision& d : silent) {
+    Act(d.forklift, d.decision, /*depth=*/0, out);
+    // Its link is ended: if it was only slow, it comes back through a new
+    // Hello, from where it stands, and starts afresh (Connect).
+    out.push_back(EndLink{d.forklift});
+  }
+  for (const Fault& f : stalls_over) {
+    out.push_back(Log(LogLevel::kInfo, absl::StrCat("fault over fault=", f.id, " kind=", FaultKindName(f.kind),
+                                                    " forklift=", f.forklift_id)));
+  }
+  return out;
+}
+
+absl::StatusOr<Supervisor::FaultOutcome> Supervisor::InjectFault(Fault request) {
+  absl::StatusOr<Fault> fault = NormalizeFault(map_, std::move(request));
+  if (!fault.ok()) return fault.status();
+  FaultOutcome result;
+  std::vector<std::string> to;
+  const bool targeted = !fault->forklift_id.empty();
+  {
+    absl::MutexLock lock(&mu_);
+    if (targeted) {
+      const auto r = records_.find(fault->forklift_id);
+      if (r == records_.end() || !r->second.connected) {
+        return absl::NotFoundError(absl::StrCat("fault: forklift '", fault->forklift_id, "' is not connected"));
+      }
+      if (faults_.KillOf(fault->forklift_id) != nullptr || r->second.out_of_service) {
+        return absl::FailedPreconditionError(
+            absl::StrCat("fault: forklift '", fault->forklift_id, "' is out of service (killed or a wreck)"));
+      }
+      to.push_back(fault->forklift_id);
+    } else {
+      to = ConnectedBut("");
+    }
+    result.fault = faults_.Add(*std::move(fault), Now());
+    ++stats_.faults_injected[static_cast<size_t>(result.fault.kind)];
+    UpdateFaultGauges();
+  }
+  result.commands.push_back(Log(LogLevel::kWarn, absl::StrCat("fault injected fault=", result.fault.id, " kind=",
+                                                              FaultKindName(result.fault.kind),
+                                                              " forklift=", result.fault.forklift_id)));
+  result.commands.push_back(SendFault{std::move(to), result.fault, targeted});
+  return result;
+}
+
+absl::StatusOr<Supervisor::FaultOutcome> Supervisor::ClearFault(const std::string& id) {
+  FaultOutcome result;
+  Out& out = result.commands;
+  std::vector<std::string> target;
+  {
+    absl::MutexLock lock(&mu_);
+    absl::StatusOr<Fault> fault = faults_.Remove(id);
+    if (!fault.ok()) return fault.status();
+    result.fault = *std::move(fault);
+    UpdateFaultGauges();
+    if (!IsWorldFault(result.fault) && !result.fault.forklift_id.empty()) {
+      const auto r = records_.find(result.fault.forklift_id);
+      if (r != records_.end() && r->second.connected) target.push_back(result.fault.forklift_id);
+    }
+  }
+  const Fault& cleared = result.fault;
+  out.push_back(Log(LogLevel::kInfo, absl::StrCat("fault cleared fault=", cleared.id, " kind=", FaultKindName(cleared.kind))));
+  std::vector<std::string> back;  // forklifts that come back into service now
+  if (IsWorldFault(cleared)) {
+    ReopenArcsOf(cleared);
+    absl::ReaderMutexLock lock(&mu_);
+    out.push_back(SendFaultCleared{ConnectedBut(""), cleared.id});
+    // Forklifts taken out only because no route was left (behind a wreck,
+    // say) try again: the way may be clear now.
+    for (const auto& [fid, r] : records_) {
+      if (r.out_of_service && r.stuck && fid != cleared.forklift_id) back.push_back(fid);
+    }
+    std::sort(back.begin(), back.end());
+  } else if (!target.empty()) {
+    out.push_back(SendFaultCleared{std::move(target), cleared.id});
+  }
+  if (cleared.kind == FaultKind::kKillForklift) {
+    // The wreck of a forklift that still speaks is towed: it comes back too.
+    absl::ReaderMutexLock lock(&mu_);
+    const auto r = records_.find(cleared.forklift_id);
+    if (r != records_.end() && r->second.out_of_service) back.push_back(cleared.forklift_id);
+  }
+  for (const std::string& fid : back) {
+    TowWreckOf(fid, absl::StrCat("fault ", cleared.id, " cleared"), out);
+    // Its link is ended: if it still speaks, it comes back into service
+    // through a new Hello from where it stands (Connect).
+    out.push_back(EndLink{fid});
+  }
+  return result;
+}
+
+}  // namespace forklane::fleet

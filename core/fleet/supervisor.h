@@ -1,0 +1,358 @@
+// -----------------------------------------------------------------------------
+// File: supervisor.h
+// -----------------------------------------------------------------------------
+//
+// Fleet supervision: the decisions of the fleet monitor (Vivaldini et al.
+// 2010, Steps 4-6), free of any middleware. The Supervisor follows every
+// forklift through its life (a Hello, progress reports, a Goodbye or a lost
+// link, the ticks of the clock) and the operator's faults, and answers each
+// event with commands for the forklifts and the operator: send this route,
+// stop, a body seen nearby, a fault notice, a fleet event (a state change,
+// an alert), a link to end, a log line. It never writes to a stream: the
+// service (services/fleet_monitor/) carries the commands out, in order.
+//
+// It owns the core's ProgressMonitor (status 0/1/2 from the time windows),
+// the record of each forklift beyond its link (home, last node, order,
+// battery, drive, executed trajectory, the last route sent), the book of
+// faults and wrecks, the arcs closed in routing for them, order completion
+// and the policy (docs/fleet-monitor.md):
+//   * status 1 (late, a blocked arc, an obstacle): routing's Replan from
+//     where the forklift really is (mid-arc: from the node ahead), and the
+//     forklifts crossing it rerouted in turn; a forklift stuck behind others
+//     has those rerouted first and its remaining stops planned afresh;
+//   * status 2 (a fault, silence, a lost link, no route left): stop it,
+//     release it in routing and task allocation (its orders are queued
+//     again), leave its wreck (a fault the others are told of, its arcs
+//     closed in routing), alert the operator;
+//   * a Goodbye signs off (out of service, no alert, no wreck); a new Hello
+//     starts a forklift afresh where it stands (its order requeued, its old
+//     reservations dropped, its wreck towed);
+//   * clearing a world fault reopens its arcs and brings back the forklifts
+//     it had hemmed in; clearing a wreck brings back its forklift.
+// It reaches routing and task allocation only through the ports (ports.h).
+//
+// Thread-safe: calls for different forklifts may run at once (a forklift's
+// own events come one at a time, from its stream). The state is guarded by
+// one mutex, which is never held across a port call: a slow replan of one
+// forklift does not hold up the reports of the others. Times are warehouse
+// ticks (ms) of `clock`.
+#ifndef FORKLANE_CORE_FLEET_SUPERVISOR_H_
+#define FORKLANE_CORE_FLEET_SUPERVISOR_H_
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
+#include "absl/status/status.h"
+#include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "absl/synchronization/mutex.h"
+#include "core/common/time.h"
+#include "core/fleet/clock.h"
+#include "core/fleet/faults.h"
+#include "core/fleet/ports.h"
+#include "core/fleet/progress_monitor.h"
+#include "core/map/warehouse_map.h"
+
+namespace forklane::fleet {
+
+// --- Events in -------------------------------------------------------------
+
+struct Pose {
+  double x = 0.0;  // metres
+  double y = 0.0;
+  double heading_deg = 0.0;  // counter-clockwise from +x
+};
+
+// The first message of a forklift's link.
+struct Hello {
+  std::string forklift;
+  map::NodeIndex node = map::kNoNode;  // where it stands
+  double heading_deg = 0.0;
+  std::optional<double> battery;  // 0..1; absent: unknown (taken as full)
+};
+
+// The forklift arrived at (or departed from) a node, at its own clock.
+struct NodeEvent {
+  map::NodeIndex node = map::kNoNode;
+  bool departed = false;
+  Ticks time = 0;
+};
+
+// One progress report, its node ids resolved (services/fleet_monitor/convert.h).
+struct ForkliftReport {
+  std::optional<Ticks> time;  // warehouse time of the observation; absent: now
+  std::optional<Pose> pose;
+  std::optional<map::NodeIndex> reached_node;
+  Problem problem = Problem::kNone;
+  map::NodeIndex arc_from = map::kNoNode;  // kBlockedArc
+  map::NodeIndex arc_to = map::kNoNode;
+  bool route_done = false;
+  std::optional<double> battery;            // absent: unchanged
+  std::vector<NodeEvent> node_events;       // since the last report, oldest first
+  std::optional<double> speed_factor;       // its drive's top speed now, in (0, 1]
+  std::optional<double> stalled_until_s;    // its drive is stopped until then
+  std::optional<double> speed_mps;          // along its heading
+};
+
+// --- What the supervisor knows ----------------------------------------------
+
+// A forklift as the fleet listing shows it.
+struct ForkliftView {
+  std::string id;
+  ForkliftState state = ForkliftState::kIdle;
+  std::optional<Position> position;  // of its last report (not followed out of service)
+  Ticks last_report = 0;
+  double lateness_s = 0.0;
+  std::optional<DispatchedRoute> route;  // the last sent, while connected and not idle
+  map::NodeIndex last_node = map::kNoNode;
+  map::NodeIndex home_node = map::kNoNode;  // of its first Hello
+  std::string order_id;                     // the order its route serves, until done
+  std::string last_done_order_id;
+  double battery = 1.0;
+};
+
+// A state change, an alert or both, for the operator (WatchFleet).
+struct FleetEvent {
+  Ticks time = 0;
+  std::string forklift;
+  std::optional<ForkliftView> status;  // the state it changed to
+  std::string alert;                   // status 2: an operator alert, in words
+  std::string note;                    // why and what routing did
+};
+
+// The executed trajectory of a forklift, from its NodeEvents: each visit
+// holds its node during [arrive, depart]; the last one of a forklift in
+// service has no depart yet.
+struct Visit {
+  map::NodeIndex node = map::kNoNode;
+  Ticks arrive = 0;
+  std::optional<Ticks> depart;
+};
+struct Trajectory {
+  std::string forklift;
+  std::vector<Visit> visits;
+  bool out_of_service = false;
+};
+
+// Counts since the start (counters) and the state now (gauges).
+struct SupervisorStats {
+  int64_t reports = 0;       // progress reports accepted for checking
+  int64_t reroutes = 0;      // status 1 decisions acted on
+  int64_t alerts = 0;        // operator alerts raised
+  int64_t orders_done = 0;   // orders task allocation recorded as done
+  std::array<int64_t, kNumFaultKinds> faults_injected{};  // by FaultKind, wrecks included
+  std::array<int, 4> forklifts{};  // by ForkliftState
+  int faults_active = 0;
+  int closed_arcs = 0;  // closed in routing for a fault or a wreck
+};
+
+// --- Commands out -----------------------------------------------------------
+//
+// Directives to one forklift (a route, a stop) carry a sequence number that
+// grows with every directive to it: one older than the last delivered is
+// stale (two threads may carry out their commands in either order) and must
+// be dropped.
+
+struct SendRoute {
+  std::string forklift;
+  DispatchedRoute route;
+  int64_t seq = 0;
+};
+struct StopForklift {  // stand still where you are
+  std::string forklift;
+  std::string reason;
+  int64_t seq = 0;
+};
+// Another forklift's body near `to` (the simulator's stand-in for their
+// safety scanners).
+struct BodySeen {
+  std::vector<std::string> to;
+  std::string forklift;
+  Pose pose;
+  double speed_mps = 0.0;
+  Ticks time = 0;
+};
+struct SendFault {
+  std::vector<std::string> to;
+  Fault fault;
+  bool targeted = false;  // the fault of the forklift `to` names alone (its loss is an error)
+};
+struct SendFaultCleared {
+  std::vector<std::string> to;
+  std::string fault_id;
+};
+// Ends the forklift's link: if it still speaks, it comes back through a new
+// Hello.
+struct EndLink {
+  std::string forklift;
+};
+struct PublishEvent {
+  FleetEvent event;
+};
+enum class LogLevel { kDebug, kInfo, kWarn, kError };
+struct LogLine {
+  LogLevel level = LogLevel::kInfo;
+  std::string text;  // "event phrase key=value ..."
+};
+
+using Command =
+    std::variant<SendRoute, StopForklift, BodySeen, SendFault, SendFaultCleared, EndLink, PublishEvent, LogLine>;
+using Commands = std::vector<Command>;
+
+class Supervisor {
+ public:
+  // `routing` may be null (status 1 is then an alert: nothing can be
+  // replanned), `allocation` too (no order states reported). `map`, `clock`
+  // and the ports must outlive the supervisor.
+  Supervisor(const map::WarehouseMap& map, const Clock& clock, MonitorConfig config, RoutingPort* routing,
+             AllocationPort* allocation);
+
+  Supervisor(const Supervisor&) = delete;
+  Supervisor& operator=(const Supervisor&) = delete;
+
+  const MonitorConfig& config() const { return config_; }
+
+  // A forklift's link opens with `hello`: it starts afresh where it stands
+  // (an order it still had is requeued, its reservations of any earlier
+  // life dropped, its wreck towed), registered in routing there, idle; the
+  // world's faults are sent to it. Errors: kInvalidArgument for an empty id
+  // or a node off the map, kAlreadyExists while it is connected.
+  absl::StatusOr<Commands> Connect(const Hello& hello);
+
+  // Its link ended: after a Goodbye (`goodbye` says why) it signs off; else
+  // it lost its link (status 2). Nothing is decided after Stop().
+  Commands Disconnect(const std::string& forklift, const std::optional<std::string>& goodbye);
+
+  struct ReportOutcome {
+    absl::Status status;  // why the report was refused (commands may still come: a body seen)
+    Commands commands;
+  };
+  // A progress report of a connected forklift. Refused with kInvalidArgument
+  // for a speed factor outside (0, 1], a stalled-until time that is not a
+  // time >= 0, and the ProgressMonitor's errors (out of service: kFailed-
+  // Precondition; older than the last report: kInvalidArgument).
+  ReportOutcome Report(const std::string& forklift, const ForkliftReport& report);
+
+  // Sends a route to a connected forklift, for `order_id` ("" for none):
+  // the order is done once its last unload is. Errors: kNotFound when not
+  // connected, and ProgressMonitor::AssignRoute's.
+  absl::StatusOr<Commands> Dispatch(const std::string& forklift, DispatchedRoute route, std::string order_id);
+
+  // The clock ticked: silent forklifts are taken out (status 2, their links
+  // ended) and stalls whose time is over end. Call it periodically.
+  Commands Tick();
+
+  struct FaultOutcome {
+    Fault fault;  // as stored (injected) or as it was (cleared)
+    Commands commands;
+  };
+  // Injects a fault into the simulated world (NormalizeFault first): a world
+  // fault goes to every connected forklift, a forklift's fault to it alone.
+  // Errors: NormalizeFault's; kNotFound for a forklift that is not
+  // connected; kFailedPrecondition for one out of service.
+  absl::StatusOr<FaultOutcome> InjectFault(Fault fault);
+  // Ends a fault; kNotFound for an unknown or cleared id.
+  absl::StatusOr<FaultOutcome> ClearFault(const std::string& id);
+
+  // The monitor stops: links that end now are its own shutdown, not lost.
+  void Stop();
+
+  // Every forklift known, in id order.
+  std::vector<ForkliftView> Fleet() const;
+  std::vector<Trajectory> Trajectories() const;  // in id order
+  std::vector<Fault> ActiveFaults() const;       // oldest first
+  SupervisorStats stats() const;
+
+ private:
+  // What the supervisor keeps of a forklift beyond the ProgressMonitor.
+  struct Record {
+    bool connected = false;
+    map::NodeIndex home_node = map::kNoNode;  // of its first Hello
+    map::NodeIndex last_node = map::kNoNode;  // the last node reached (or of the last Hello)
+    std::string order_id;      // the order its current route serves, until done
+    int order_done_step = -1;  // the route step whose service (the last unload) finishes it
+    std::string last_done_order_id;
+    std::vector<Visit> trajectory;
+    bool out_of_service = false;
+    double battery = 1.0;
+    double speed_factor = 1.0;     // as last reported
+    double stalled_until_s = 0.0;  // as last reported
+    std::optional<double> heading_deg;
+    bool stuck = false;  // out of service only because routing found no way for it
+    // x, y as last reported, also out of service (its body still counts for
+    // the others: BodySeen).
+    std::optional<Position> position;
+    DispatchedRoute route;  // the last route sent
+    int64_t directives = 0;  // routes and stops sent so far (their sequence)
+  };
+  // The commands of one call, in the order they must be carried out.
+  using Out = Commands;
+
+  static void AddEvent(Record& r, const NodeEvent& event);
+  bool OrderFinished(const std::string& id, const Record& r, const ForkliftReport& report) const
+      ABSL_SHARED_LOCKS_REQUIRED(mu_);
+  void Act(const std::string& id, const Decision& decision, int depth, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  void Reroute(const std::string& id, const Decision& decision, int depth, FleetEvent& event, Out& out)
+      ABSL_LOCKS_EXCLUDED(mu_);
+  void RerouteCrossing(const std::string& id, const std::vector<std::string>& crossing, const std::string& reason,
+                       Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  absl::StatusOr<ReplanResult> Replan(const std::string& id, const Decision& decision) ABSL_LOCKS_EXCLUDED(mu_);
+  // The stuck forklift's remaining stops planned afresh from where it stands.
+  absl::StatusOr<ReplanResult> PlanRest(const std::string& id, const Decision& decision,
+                                        const ReplanResult& stuck) ABSL_LOCKS_EXCLUDED(mu_);
+  void TakeOut(const std::string& id, const Decision& decision, FleetEvent& event, Out& out)
+      ABSL_LOCKS_EXCLUDED(mu_);
+  void SignOff(const std::string& id, const std::string& reason, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  // Out of service (its trajectory closed at `time`) and released in task
+  // allocation (its orders queued again) and routing.
+  void Release(const std::string& id, Ticks time) ABSL_LOCKS_EXCLUDED(mu_);
+  void ReleaseInAllocation(const std::string& id) ABSL_LOCKS_EXCLUDED(mu_);
+  void ReleaseInRouting(const std::string& id) ABSL_LOCKS_EXCLUDED(mu_);
+  void ReportDone(const std::string& id, const std::string& order_id) ABSL_LOCKS_EXCLUDED(mu_);
+  void LeaveWreck(const std::string& id, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  void TowWreckOf(const std::string& id, absl::string_view why, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  void ReopenArcsOf(const Fault& cleared) ABSL_LOCKS_EXCLUDED(mu_);
+  void SetArcsInRouting(const std::vector<map::ArcIndex>& arcs, bool open, const std::string& fault_id)
+      ABSL_LOCKS_EXCLUDED(mu_);
+  // The route as the last one sent to `id` (and a command), if connected.
+  void SendRouteTo(const std::string& id, DispatchedRoute route, Out& out) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  std::vector<std::string> ConnectedBut(absl::string_view except) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
+  void RelayBody(const std::string& id, const ForkliftReport& report, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  std::optional<ForkliftView> ViewOf(const std::string& id) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
+  ForkliftView ViewOf(const ForkliftSnapshot& snapshot) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
+  void UpdateGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void UpdateFaultGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  Ticks Now() const { return clock_.Now(); }
+
+  const map::WarehouseMap& map_;
+  const Clock& clock_;
+  const MonitorConfig config_;
+  RoutingPort* const routing_;
+  AllocationPort* const allocation_;
+
+  mutable absl::Mutex mu_;
+  bool stopping_ ABSL_GUARDED_BY(mu_) = false;
+  ProgressMonitor monitor_ ABSL_GUARDED_BY(mu_);
+  absl::flat_hash_map<std::string, Record> records_ ABSL_GUARDED_BY(mu_);
+  FaultBook faults_ ABSL_GUARDED_BY(mu_);
+  // Forklifts whose report is being acted on (a replan may take a while):
+  // their next report waits on the link, so they are not silent.
+  absl::flat_hash_set<std::string> acting_ ABSL_GUARDED_BY(mu_);
+  // Arcs closed in routing because a forklift reported them blocked or a
+  // wreck stands in them; reopened when the fault behind them is cleared.
+  absl::flat_hash_set<map::ArcIndex> closed_arcs_ ABSL_GUARDED_BY(mu_);
+  SupervisorStats stats_ ABSL_GUARDED_BY(mu_);
+};
+
+// "debug", "info", "warn", "error".
+absl::string_view LogLevelName(LogLevel level);
+
+}  // namespace forklane::fleet
+
+#endif  // FORKLANE_CORE_FLEET_SUPERVISOR_H_

@@ -1,0 +1,869 @@
+// The fleet supervisor (core/fleet/supervisor.h) with a fake clock and
+// in-memory ports: every status-1 and status-2 case of the fleet monitor,
+// each asserting the commands the supervisor returns and what it asked of
+// routing and task allocation.
+#include "core/fleet/supervisor.h"
+
+#include <algorithm>
+#include <memory>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "absl/strings/match.h"
+#include "absl/strings/str_cat.h"
+#include "gmock/gmock.h"
+#include "gtest/gtest.h"
+#include "tests/testing/fake_clock.h"
+#include "tests/testing/fleet_ports.h"
+#include "tests/testing/map_fixtures.h"
+#include "tests/testing/status_matchers.h"
+
+namespace forklane::fleet {
+namespace {
+
+using ::forklane::testing::FakeAllocationPort;
+using ::forklane::testing::FakeClock;
+using ::forklane::testing::FakeRoutingPort;
+using ::forklane::testing::IsOk;
+using ::forklane::testing::StatusIs;
+using ::testing::Contains;
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+using ::testing::IsEmpty;
+using ::testing::Not;
+using ::testing::Optional;
+
+constexpr Ticks kS = kTicksPerSecond;
+
+// Two depots and a loop of 10 m arcs:
+//
+//   D2(0,10) --- F(10,10) --- E(20,10) dock-E (unloading)
+//                              |
+//   D1(0,0) ---- A(10,0) ---- B(20,0) ---- C(30,0) load-C (loading)
+//
+// and, far off, a third depot D3(60,0) - G(50,0) - C.
+map::WarehouseMap TestMap() {
+  return testing::MapOrDie(
+      "loop",
+      {{"D1", 0, 0, map::NodeKind::kDepot},
+       {"A", 10, 0, map::NodeKind::kAisle},
+       {"B", 20, 0, map::NodeKind::kIntersection},
+       {"C", 30, 0, map::NodeKind::kShelf},
+       {"E", 20, 10, map::NodeKind::kUnloading},
+       {"F", 10, 10, map::NodeKind::kAisle},
+       {"D2", 0, 10, map::NodeKind::kDepot},
+       {"G", 50, 0, map::NodeKind::kAisle},
+       {"D3", 60, 0, map::NodeKind::kDepot}},
+      {{"D1", "A", std::nullopt, true, std::nullopt}, {"A", "B", std::nullopt, true, std::nullopt}, {"B", "C", std::nullopt, true, std::nullopt}, {"B", "E", std::nullopt, true, std::nullopt}, {"E", "F", std::nullopt, true, std::nullopt}, {"F", "D2", std::nullopt, true, std::nullopt}, {"C", "G", std::nullopt, true, std::nullopt}, {"G", "D3", std::nullopt, true, std::nullopt}},
+      {{"load-C", "C", map::StationKind::kLoading, std::nullopt},
+       {"dock-E", "E", map::StationKind::kUnloading, std::nullopt},
+       {"depot-1", "D1", map::StationKind::kDepot, std::nullopt},
+       {"depot-2", "D2", map::StationKind::kDepot, std::nullopt},
+       {"depot-3", "D3", map::StationKind::kDepot, std::nullopt}});
+}
+
+// One waypoint of a test route: node, arrival and departure (seconds), the
+// stop served there (-1: none) and its action.
+struct Wp {
+  const char* node;
+  double arrive_s;
+  double depart_s;
+  int stop = -1;
+  plan::Action action = plan::Action::kNone;
+  const char* station = "";
+};
+
+// Pulls out the commands of one kind, in order.
+template <typename T>
+std::vector<T> All(const Commands& commands) {
+  std::vector<T> out;
+  for (const Command& c : commands) {
+    if (const T* t = std::get_if<T>(&c)) out.push_back(*t);
+  }
+  return out;
+}
+
+std::vector<std::string> Alerts(const Commands& commands) {
+  std::vector<std::string> out;
+  for (const PublishEvent& p : All<PublishEvent>(commands)) {
+    if (!p.event.alert.empty()) out.push_back(p.event.alert);
+  }
+  return out;
+}
+
+class SupervisorTest : public ::testing::Test {
+ protected:
+  SupervisorTest() : map_(TestMap()), routing_(map_) { Reset(&routing_); }
+
+  static MonitorConfig Config() {
+    MonitorConfig config;
+    config.lateness_tolerance = 5 * kS;
+    config.silence_timeout = 10 * kS;
+    return config;
+  }
+  // A fresh supervisor (with `routing`, null for none).
+  void Reset(RoutingPort* routing) {
+    supervisor_ = std::make_unique<Supervisor>(map_, clock_, Config(), routing, &allocation_);
+  }
+
+  map::NodeIndex N(absl::string_view id) const { return testing::NodeOf(map_, id); }
+  std::string Name(map::NodeIndex n) const { return map_.node(n).id; }
+
+  Commands Connect(const std::string& id, absl::string_view node) {
+    absl::StatusOr<Commands> c = supervisor_->Connect({id, N(node), 0.0, std::nullopt});
+    EXPECT_THAT(c.status(), IsOk()) << id;
+    return c.ok() ? *c : Commands();
+  }
+
+  DispatchedRoute Route(const std::vector<Wp>& wps) const {
+    DispatchedRoute r;
+    for (size_t k = 0; k < wps.size(); ++k) {
+      const Wp& w = wps[k];
+      r.route.steps.push_back({N(w.node), SecondsToTicks(w.arrive_s), SecondsToTicks(w.depart_s), w.stop});
+      r.actions.push_back({w.action, w.station});
+      if (w.stop >= 0) r.route.leg_ends.push_back(k);
+    }
+    return r;
+  }
+  // F1's order from D1: load at C (stop 0), unload at E (stop 1), home to D1 (stop 2).
+  DispatchedRoute Mission() const {
+    return Route({{"D1", 0, 0},
+                  {"A", 10, 10},
+                  {"B", 20, 20},
+                  {"C", 30, 35, 0, plan::Action::kLoad, "load-C"},
+                  {"B", 45, 45},
+                  {"E", 55, 60, 1, plan::Action::kUnload, "dock-E"},
+                  {"B", 70, 70},
+                  {"A", 80, 80},
+                  {"D1", 90, 90, 2}});
+  }
+  // F2's way home from D2 through F and E to C.
+  DispatchedRoute Errand() const {
+    return Route({{"D2", 0, 0}, {"F", 10, 10}, {"E", 20, 20}, {"B", 30, 30}, {"C", 40, 40, 0}});
+  }
+  // A feasible replan answer: a route from `from` at `at_s` to D1.
+  ReplanResult Replanned(const char* from, double at_s, double wait_s = 0, double detour_s = 0) const {
+    ReplanResult r;
+    r.route = Route({{from, at_s, at_s}, {"D1", at_s + 10, at_s + 10, 0}});
+    r.legs_replanned = 1;
+    r.legs_shifted = 2;
+    r.delay_s = 8.0;
+    r.wait_s = wait_s;
+    r.detour_s = detour_s;
+    return r;
+  }
+
+  void Dispatch(const std::string& id, DispatchedRoute route, std::string order = "") {
+    absl::StatusOr<Commands> c = supervisor_->Dispatch(id, std::move(route), std::move(order));
+    ASSERT_THAT(c.status(), IsOk());
+  }
+
+  // A report at `t_s` standing at node `at` (its position), naming it as
+  // reached when `reached`.
+  ForkliftReport At(double t_s, absl::string_view at, bool reached = true, double heading_deg = 0.0) const {
+    ForkliftReport r;
+    r.time = SecondsToTicks(t_s);
+    const map::Node& n = map_.node(N(at));
+    r.pose = Pose{n.x, n.y, heading_deg};
+    if (reached) r.reached_node = N(at);
+    return r;
+  }
+  ForkliftReport AtXY(double t_s, double x, double y, double heading_deg = 0.0) const {
+    ForkliftReport r;
+    r.time = SecondsToTicks(t_s);
+    r.pose = Pose{x, y, heading_deg};
+    return r;
+  }
+  Supervisor::ReportOutcome Report(const std::string& id, const ForkliftReport& report, double now_s) {
+    clock_.Advance(SecondsToTicks(now_s) - clock_.Now());
+    return supervisor_->Report(id, report);
+  }
+  // Sets the clock to `now_s`.
+  void Now(double now_s) { clock_.Advance(SecondsToTicks(now_s) - clock_.Now()); }
+
+  std::optional<ForkliftView> View(const std::string& id) const {
+    for (ForkliftView& v : supervisor_->Fleet()) {
+      if (v.id == id) return v;
+    }
+    return std::nullopt;
+  }
+  std::vector<std::string> Arcs(const std::vector<std::string>& calls, absl::string_view verb) const {
+    std::vector<std::string> out;
+    for (const std::string& c : calls) {
+      if (absl::StartsWith(c, verb)) out.push_back(c);
+    }
+    return out;
+  }
+
+  FakeClock clock_;
+  map::WarehouseMap map_;
+  FakeRoutingPort routing_;
+  FakeAllocationPort allocation_;
+  std::unique_ptr<Supervisor> supervisor_;
+};
+
+// --- Links ------------------------------------------------------------------
+
+TEST_F(SupervisorTest, HelloStartsTheForkliftInRoutingAndAConnectedOneIsRefused) {
+  EXPECT_THAT(supervisor_->Connect({"", N("D1"), 0.0, std::nullopt}).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(supervisor_->Connect({"F1", map::kNoNode, 0.0, std::nullopt}).status(),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  Now(2);
+  const Commands c = Connect("F1", "D1");
+  EXPECT_THAT(All<SendFault>(c), IsEmpty());
+  // Reservations and orders of an earlier life go first, then it is parked.
+  EXPECT_THAT(routing_.calls, ElementsAre("release F1", "register F1 at D1 t=2000 heading=0"));
+  EXPECT_THAT(allocation_.calls, ElementsAre("release F1"));
+  EXPECT_THAT(supervisor_->Connect({"F1", N("D1"), 0.0, std::nullopt}).status(),
+              StatusIs(absl::StatusCode::kAlreadyExists));
+  const std::optional<ForkliftView> v = View("F1");
+  ASSERT_TRUE(v.has_value());
+  EXPECT_EQ(v->state, ForkliftState::kIdle);
+  EXPECT_EQ(Name(v->home_node), "D1");
+  EXPECT_EQ(Name(v->last_node), "D1");
+  EXPECT_EQ(supervisor_->stats().forklifts[static_cast<size_t>(ForkliftState::kIdle)], 1);
+}
+
+TEST_F(SupervisorTest, ALaterForkliftIsToldOfTheWorldFaultsButNotOfOnesOwn) {
+  Connect("F1", "D1");
+  Fault obstacle;
+  obstacle.kind = FaultKind::kObstacle;
+  obstacle.position = FaultPosition{25, 0};
+  ASSERT_THAT(supervisor_->InjectFault(obstacle).status(), IsOk());
+  Fault stall;
+  stall.kind = FaultKind::kStallForklift;
+  stall.forklift_id = "F1";
+  stall.duration_s = 5;
+  ASSERT_THAT(supervisor_->InjectFault(stall).status(), IsOk());
+  const std::vector<SendFault> told = All<SendFault>(Connect("F2", "D2"));
+  ASSERT_EQ(told.size(), 1u);
+  EXPECT_THAT(told[0].to, ElementsAre("F2"));
+  EXPECT_EQ(told[0].fault.kind, FaultKind::kObstacle);
+}
+
+TEST_F(SupervisorTest, DispatchSendsTheRouteToAConnectedForkliftOnly) {
+  EXPECT_THAT(supervisor_->Dispatch("F1", Mission(), "o-1").status(), StatusIs(absl::StatusCode::kNotFound));
+  Connect("F1", "D1");
+  EXPECT_THAT(supervisor_->Dispatch("F1", DispatchedRoute(), "o-1").status(),
+              StatusIs(absl::StatusCode::kInvalidArgument));
+  absl::StatusOr<Commands> sent = supervisor_->Dispatch("F1", Mission(), "o-1");
+  ASSERT_THAT(sent.status(), IsOk());
+  const std::vector<SendRoute> routes = All<SendRoute>(*sent);
+  ASSERT_EQ(routes.size(), 1u);
+  EXPECT_EQ(routes[0].forklift, "F1");
+  EXPECT_EQ(routes[0].route.route.steps.size(), 9u);
+  EXPECT_EQ(routes[0].seq, 1);
+  const std::optional<ForkliftView> v = View("F1");
+  EXPECT_EQ(v->state, ForkliftState::kMoving);
+  EXPECT_EQ(v->order_id, "o-1");
+  ASSERT_TRUE(v->route.has_value());
+  EXPECT_EQ(v->route->route.steps.size(), 9u);
+}
+
+// --- Status 1 ---------------------------------------------------------------
+
+TEST_F(SupervisorTest, LateForkliftIsReplannedAndWaitsRatherThanDetours) {
+  Connect("F1", "D1");
+  Dispatch("F1", Mission(), "o-1");
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    return Replanned("D1", TicksToSeconds(q.time), /*wait_s=*/4.0);
+  };
+  // Still at D1 at 30 s: A was due at 10 s, 5 s of tolerance.
+  const Supervisor::ReportOutcome out = Report("F1", At(30, "D1", /*reached=*/false), 30);
+  ASSERT_THAT(out.status, IsOk());
+  ASSERT_EQ(routing_.replans.size(), 1u);
+  const ReplanQuery& q = routing_.replans[0];
+  EXPECT_EQ(Name(q.node), "D1");
+  EXPECT_EQ(q.time, 30 * kS);
+  EXPECT_EQ(q.next_stop, 0);
+  EXPECT_THAT(q.heading_deg, Optional(0.0));  // standing at D1: from where it faces
+  EXPECT_FALSE(q.faulty_arc.has_value());
+  EXPECT_FALSE(q.arriving_on.has_value());
+  const std::vector<SendRoute> routes = All<SendRoute>(out.commands);
+  ASSERT_EQ(routes.size(), 1u);
+  EXPECT_EQ(routes[0].forklift, "F1");
+  EXPECT_EQ(routes[0].seq, 2);
+  EXPECT_EQ(routes[0].route.route.steps[0].arrive, 30 * kS);
+  const std::vector<PublishEvent> events = All<PublishEvent>(out.commands);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_THAT(events[0].event.note, HasSubstr("late by 20.000 s at node A: 1 sub-routes replanned, 2 shifted"));
+  EXPECT_THAT(events[0].event.note, HasSubstr("it waits 4.0 s rather than detour"));
+  ASSERT_TRUE(events[0].event.status.has_value());
+  EXPECT_EQ(events[0].event.status->state, ForkliftState::kMoving);
+  EXPECT_EQ(supervisor_->stats().reroutes, 1);
+  EXPECT_EQ(supervisor_->stats().alerts, 0);
+  // The new route is the one followed: on time there, no second reroute.
+  EXPECT_THAT(All<SendRoute>(Report("F1", At(40, "D1"), 40).commands), IsEmpty());
+}
+
+TEST_F(SupervisorTest, LateForkliftThatDetoursIsToldSo) {
+  Connect("F1", "D1");
+  Dispatch("F1", Mission());
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    return Replanned("D1", TicksToSeconds(q.time), 0.0, /*detour_s=*/12.5);
+  };
+  const std::vector<PublishEvent> events = All<PublishEvent>(Report("F1", At(30, "D1", false), 30).commands);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_THAT(events[0].event.note, HasSubstr("it detours (+12.5 s of driving) rather than wait"));
+}
+
+TEST_F(SupervisorTest, BlockedArcIsClosedWithTheReplan) {
+  Connect("F1", "D1");
+  Dispatch("F1", Mission());
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    return Replanned("A", TicksToSeconds(q.time));
+  };
+  ForkliftReport r = At(10, "A");
+  r.problem = Problem::kBlockedArc;
+  r.arc_from = N("A");
+  r.arc_to = N("B");
+  const Commands c = Report("F1", r, 10).commands;
+  ASSERT_EQ(routing_.replans.size(), 1u);
+  EXPECT_EQ(Name(routing_.replans[0].node), "A");
+  ASSERT_TRUE(routing_.replans[0].faulty_arc.has_value());
+  EXPECT_EQ(routing_.ArcName(*routing_.replans[0].faulty_arc), "A-B");
+  EXPECT_EQ(supervisor_->stats().closed_arcs, 1);
+  const std::vector<PublishEvent> events = All<PublishEvent>(c);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_THAT(events[0].event.note, HasSubstr("arc A -> B blocked"));
+  EXPECT_EQ(All<SendRoute>(c).size(), 1u);
+}
+
+TEST_F(SupervisorTest, ObstacleClosesTheArcBeingDrivenAndReplansFromTheNodeBehind) {
+  Connect("F1", "D1");
+  Dispatch("F1", Mission());
+  ASSERT_THAT(Report("F1", At(10, "A"), 10).status, IsOk());
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    return Replanned("A", TicksToSeconds(q.time));
+  };
+  ForkliftReport r = AtXY(12, 12, 0);  // 2 m along A-B, which is the faulty arc: it turns back
+  r.problem = Problem::kObstacle;
+  ASSERT_THAT(Report("F1", r, 12).status, IsOk());
+  ASSERT_EQ(routing_.replans.size(), 1u);
+  EXPECT_EQ(Name(routing_.replans[0].node), "A");
+  EXPECT_FALSE(routing_.replans[0].arriving_on.has_value());
+  ASSERT_TRUE(routing_.replans[0].faulty_arc.has_value());
+  EXPECT_EQ(routing_.ArcName(*routing_.replans[0].faulty_arc), "A-B");
+}
+
+TEST_F(SupervisorTest, ForkliftOnItsWayAlongAnArcIsReplannedFromTheNodeAhead) {
+  Connect("F1", "D1");
+  Dispatch("F1", Mission());
+  ASSERT_THAT(Report("F1", At(10, "A"), 10).status, IsOk());
+  routing_.on_replan = [&](const ReplanQuery&) -> absl::StatusOr<ReplanResult> {
+    return Replanned("B", 31);
+  };
+  // 5 m along A-B at 26 s: B was due at 20 s.
+  ASSERT_THAT(Report("F1", AtXY(26, 15, 0.3), 26).status, IsOk());
+  ASSERT_EQ(routing_.replans.size(), 1u);
+  const ReplanQuery& q = routing_.replans[0];
+  EXPECT_EQ(Name(q.node), "B");
+  ASSERT_TRUE(q.arriving_on.has_value());
+  EXPECT_EQ(Name(q.arriving_on->first), "A");
+  EXPECT_EQ(Name(q.arriving_on->second), "B");
+  EXPECT_NEAR(q.remaining_m, 5.0, 1e-9);
+  EXPECT_THAT(q.heading_deg, Optional(0.0));  // along A -> B
+  EXPECT_EQ(q.next_stop, 0);
+}
+
+TEST_F(SupervisorTest, ForkliftStandingAtTheNodeTurnsFromItsReportedHeading) {
+  Connect("F1", "D1");
+  Dispatch("F1", Mission());
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    return Replanned("D1", TicksToSeconds(q.time));
+  };
+  ASSERT_THAT(Report("F1", AtXY(30, 0.3, 0.2, /*heading_deg=*/45), 30).status, IsOk());
+  ASSERT_EQ(routing_.replans.size(), 1u);
+  EXPECT_THAT(routing_.replans[0].heading_deg, Optional(45.0));
+}
+
+TEST_F(SupervisorTest, StalledForkliftIsReplannedFromWhenItCanMoveAndASlowOneAtItsSpeedFirst) {
+  Connect("F1", "D1");
+  Dispatch("F1", Mission());
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    return Replanned("D1", TicksToSeconds(q.time));
+  };
+  ForkliftReport r = At(30, "D1", false);
+  r.stalled_until_s = 42.5;
+  r.speed_factor = 0.5;
+  ASSERT_THAT(Report("F1", r, 30).status, IsOk());
+  ASSERT_EQ(routing_.replans.size(), 1u);
+  EXPECT_THAT(routing_.replans[0].ready, Optional(42500));
+  // Routing plans it at its speed before the replan.
+  EXPECT_THAT(Arcs(routing_.calls, "speed"), ElementsAre("speed F1 0.5"));
+  const auto speed = std::find(routing_.calls.begin(), routing_.calls.end(), "speed F1 0.5");
+  const auto replan = std::find(routing_.calls.begin(), routing_.calls.end(), "replan F1 from D1");
+  EXPECT_LT(speed, replan);
+  // An unchanged factor is not sent again.
+  ForkliftReport again = At(40, "D1", false);
+  again.speed_factor = 0.5;
+  (void)Report("F1", again, 40);
+  EXPECT_EQ(Arcs(routing_.calls, "speed").size(), 1u);
+}
+
+TEST_F(SupervisorTest, ForkliftsPlannedThroughTheArcARerouteHoldsAreReroutedInTurn) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Dispatch("F1", Mission());
+  Dispatch("F2", Errand());
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    ReplanResult r = q.forklift == "F1" ? Replanned("D1", 30) : Replanned("D2", 30);
+    if (q.forklift == "F1") r.crossing_forklifts = {"F2"};
+    return r;
+  };
+  const Commands c = Report("F1", At(30, "D1", false), 30).commands;
+  EXPECT_THAT(routing_.calls, Contains("replan F2 from D2"));
+  const std::vector<SendRoute> routes = All<SendRoute>(c);
+  ASSERT_EQ(routes.size(), 2u);
+  EXPECT_EQ(routes[0].forklift, "F1");
+  EXPECT_EQ(routes[1].forklift, "F2");
+  const std::vector<PublishEvent> events = All<PublishEvent>(c);
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_EQ(events[0].event.forklift, "F2");
+  EXPECT_THAT(events[0].event.note, HasSubstr("its route uses the arc where F1 stands"));
+  EXPECT_EQ(supervisor_->stats().reroutes, 2);
+}
+
+TEST_F(SupervisorTest, StuckForkliftHasTheCrossingOnesReroutedFirstThenItsRestPlannedAfresh) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Dispatch("F1", Mission(), "o-1");
+  Dispatch("F2", Errand());
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    if (q.forklift == "F2") return Replanned("D2", 30);
+    ReplanResult stuck;
+    stuck.outcome = routing::PlanOutcome::kNoRouteInWindow;
+    stuck.reason = "the windows of others close every way";
+    stuck.crossing_forklifts = {"F2"};
+    stuck.start = 31 * kS;
+    return stuck;
+  };
+  routing_.on_mission = [&](const MissionQuery&) -> absl::StatusOr<MissionResult> {
+    MissionResult m;
+    m.route = Route({{"D1", 31, 31},
+                     {"A", 41, 41},
+                     {"B", 51, 51},
+                     {"C", 61, 66, 0, plan::Action::kLoad, "load-C"},
+                     {"B", 76, 76},
+                     {"E", 86, 91, 1, plan::Action::kUnload, "dock-E"},
+                     {"B", 101, 101},
+                     {"A", 111, 111},
+                     {"D1", 121, 121, 2}});
+    return m;
+  };
+  const Commands c = Report("F1", At(30, "D1", false), 30).commands;
+  // F2 first, then F1's remaining stops from where it stands, not before it can start.
+  EXPECT_THAT(routing_.calls, ::testing::IsSupersetOf({"replan F1 from D1", "replan F2 from D2", "mission F1"}));
+  ASSERT_EQ(routing_.missions.size(), 1u);
+  const MissionQuery& m = routing_.missions[0];
+  EXPECT_EQ(m.start, 31 * kS);
+  ASSERT_EQ(m.stops.size(), 3u);
+  EXPECT_EQ(m.stops[0].station, "load-C");
+  EXPECT_EQ(m.stops[1].station, "dock-E");
+  EXPECT_EQ(m.stops[2].station, "");  // the depot: a node, no service
+  EXPECT_EQ(Name(m.stops[2].node), "D1");
+  const std::vector<SendRoute> routes = All<SendRoute>(c);
+  ASSERT_EQ(routes.size(), 2u);
+  EXPECT_EQ(routes[0].forklift, "F2");
+  EXPECT_EQ(routes[1].forklift, "F1");
+  EXPECT_EQ(routes[1].route.route.steps.back().arrive, 121 * kS);
+  const std::vector<PublishEvent> events = All<PublishEvent>(c);
+  ASSERT_EQ(events.size(), 2u);
+  EXPECT_THAT(events[0].event.note, HasSubstr("its route crosses F1, which is stuck"));
+  EXPECT_THAT(events[1].event.note, HasSubstr("3 sub-routes replanned, 0 shifted, the mission ends +31.0 s"));
+  EXPECT_EQ(View("F1")->order_id, "o-1");  // it still serves its order
+  EXPECT_THAT(Alerts(c), IsEmpty());
+}
+
+TEST_F(SupervisorTest, StuckForkliftWithNoWayLeftIsTakenOutAndComesBackWhenAFaultClears) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  ASSERT_THAT(Report("F2", At(1, "D2"), 1).status, IsOk());
+  Dispatch("F1", Mission(), "o-1");
+  allocation_.held["F1"] = {"o-1"};
+  routing_.on_replan = [&](const ReplanQuery&) -> absl::StatusOr<ReplanResult> {
+    ReplanResult stuck;
+    stuck.outcome = routing::PlanOutcome::kNoRouteInWindow;
+    stuck.reason = "boxed in";
+    return stuck;
+  };
+  const Commands c = Report("F1", At(30, "D1", false), 30).commands;
+  ASSERT_THAT(Alerts(c), ElementsAre("forklift F1 out of service: cannot be rerouted (boxed in): "
+                                     "late by 20.000 s at node A"));
+  const std::vector<StopForklift> stops = All<StopForklift>(c);
+  ASSERT_EQ(stops.size(), 1u);
+  EXPECT_EQ(stops[0].forklift, "F1");
+  EXPECT_EQ(View("F1")->state, ForkliftState::kOutOfService);
+  EXPECT_THAT(allocation_.calls, Contains("release F1").Times(2));  // at its Hello, and now
+  // Its wreck stands at D1: the others are told, its arc is closed.
+  const std::vector<SendFault> wreck = All<SendFault>(c);
+  ASSERT_EQ(wreck.size(), 1u);
+  EXPECT_THAT(wreck[0].to, ElementsAre("F2"));
+  EXPECT_EQ(wreck[0].fault.kind, FaultKind::kKillForklift);
+  EXPECT_THAT(Arcs(routing_.calls, "close"), ElementsAre("close D1-A fault-1"));
+
+  // An operator clears another fault: the hemmed-in forklift is tried again.
+  Fault block;
+  block.kind = FaultKind::kBlockArc;
+  block.arc_from = "E";
+  block.arc_to = "F";
+  absl::StatusOr<Supervisor::FaultOutcome> injected = supervisor_->InjectFault(block);
+  ASSERT_THAT(injected.status(), IsOk());
+  absl::StatusOr<Supervisor::FaultOutcome> cleared = supervisor_->ClearFault(injected->fault.id);
+  ASSERT_THAT(cleared.status(), IsOk());
+  const std::vector<SendFaultCleared> notices = All<SendFaultCleared>(cleared->commands);
+  ASSERT_EQ(notices.size(), 2u);
+  EXPECT_EQ(notices[0].fault_id, injected->fault.id);
+  EXPECT_EQ(notices[1].fault_id, "fault-1");  // its wreck is towed
+  EXPECT_THAT(notices[1].to, ElementsAre("F2"));
+  EXPECT_THAT(Arcs(routing_.calls, "open"), ElementsAre("open D1-A fault-1"));
+  const std::vector<EndLink> ended = All<EndLink>(cleared->commands);
+  ASSERT_EQ(ended.size(), 1u);
+  EXPECT_EQ(ended[0].forklift, "F1");  // it comes back through a new Hello
+}
+
+TEST_F(SupervisorTest, WithoutRoutingALateForkliftIsAnAlert) {
+  Reset(nullptr);
+  Connect("F1", "D1");
+  Dispatch("F1", Mission());
+  const Commands c = Report("F1", At(30, "D1", false), 30).commands;
+  EXPECT_THAT(Alerts(c), ElementsAre(HasSubstr("needs a new route, but no routing service is configured")));
+  EXPECT_THAT(All<SendRoute>(c), IsEmpty());
+  EXPECT_EQ(supervisor_->stats().alerts, 1);
+}
+
+// --- Status 2 ---------------------------------------------------------------
+
+TEST_F(SupervisorTest, FaultyForkliftIsStoppedReleasedAndLeavesAWreck) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Dispatch("F1", Mission(), "o-1");
+  allocation_.held["F1"] = {"o-1"};
+  ASSERT_THAT(Report("F1", At(10, "A"), 10).status, IsOk());
+  ForkliftReport r = At(11, "A", false);
+  r.problem = Problem::kFault;
+  const Commands c = Report("F1", r, 11).commands;
+  ASSERT_THAT(Alerts(c), ElementsAre("forklift F1 out of service: forklift 'F1' reported a fault at (10, 0)"));
+  const std::vector<StopForklift> stops = All<StopForklift>(c);
+  ASSERT_EQ(stops.size(), 1u);
+  EXPECT_THAT(stops[0].reason, HasSubstr("out of service"));
+  EXPECT_GT(stops[0].seq, 1);  // after its route
+  EXPECT_THAT(routing_.calls, Contains("release F1").Times(2));
+  EXPECT_THAT(allocation_.calls, Contains("release F1").Times(2));
+  const std::vector<SendFault> wreck = All<SendFault>(c);
+  ASSERT_EQ(wreck.size(), 1u);
+  EXPECT_THAT(wreck[0].to, ElementsAre("F2"));
+  EXPECT_EQ(wreck[0].fault.forklift_id, "F1");
+  ASSERT_TRUE(wreck[0].fault.position.has_value());
+  EXPECT_DOUBLE_EQ(wreck[0].fault.position->x, 10.0);
+  EXPECT_DOUBLE_EQ(wreck[0].fault.radius_m, WreckRadiusM());
+  EXPECT_THAT(Arcs(routing_.calls, "close"), ElementsAre("close D1-A fault-1", "close A-B fault-1"));
+  const SupervisorStats stats = supervisor_->stats();
+  EXPECT_EQ(stats.alerts, 1);
+  EXPECT_EQ(stats.closed_arcs, 2);
+  EXPECT_EQ(stats.faults_active, 1);
+  EXPECT_EQ(stats.faults_injected[static_cast<size_t>(FaultKind::kKillForklift)], 1);
+  EXPECT_EQ(stats.forklifts[static_cast<size_t>(ForkliftState::kOutOfService)], 1);
+  const std::optional<ForkliftView> v = View("F1");
+  EXPECT_EQ(v->order_id, "");
+  // Out of service, its reports are refused; its trajectory ends when it was taken out.
+  EXPECT_THAT(Report("F1", At(12, "A"), 12).status, StatusIs(absl::StatusCode::kFailedPrecondition));
+  const std::vector<Trajectory> t = supervisor_->Trajectories();
+  ASSERT_EQ(t.size(), 2u);
+  EXPECT_TRUE(t[0].out_of_service);
+  ASSERT_FALSE(t[0].visits.empty());
+  EXPECT_THAT(t[0].visits.back().depart, Optional(11 * kS));
+}
+
+TEST_F(SupervisorTest, SilentForkliftIsTakenOutOnceItsLinkEndedAndItsWreckLeft) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  ASSERT_THAT(Report("F1", At(1, "D1"), 1).status, IsOk());
+  ASSERT_THAT(Report("F2", At(7, "D2"), 7).status, IsOk());
+  Now(11);  // F1 silent for 10 s exactly: not yet
+  EXPECT_THAT(supervisor_->Tick(), IsEmpty());
+  Now(12);
+  const Commands c = supervisor_->Tick();
+  ASSERT_THAT(Alerts(c), ElementsAre("forklift F1 out of service: forklift 'F1' silent for 11.000 s"));
+  EXPECT_EQ(All<StopForklift>(c).size(), 1u);
+  const std::vector<EndLink> ended = All<EndLink>(c);
+  ASSERT_EQ(ended.size(), 1u);
+  EXPECT_EQ(ended[0].forklift, "F1");
+  EXPECT_EQ(All<SendFault>(c).size(), 1u);  // its wreck, to F2
+  Now(13);
+  EXPECT_THAT(Alerts(supervisor_->Tick()), IsEmpty());  // once
+  EXPECT_EQ(supervisor_->stats().alerts, 1);
+}
+
+TEST_F(SupervisorTest, ForkliftWhoseReportIsBeingActedOnIsNotSilent) {
+  Connect("F1", "D1");
+  Dispatch("F1", Mission());
+  Commands during;
+  routing_.on_replan = [&](const ReplanQuery&) -> absl::StatusOr<ReplanResult> {
+    Now(60);  // the replan takes long; its next report waits on the link meanwhile
+    during = supervisor_->Tick();
+    return Replanned("D1", 60);
+  };
+  ASSERT_THAT(Report("F1", At(30, "D1", false), 30).status, IsOk());
+  EXPECT_THAT(during, IsEmpty());
+  EXPECT_EQ(View("F1")->state, ForkliftState::kMoving);
+  Now(61);  // done acting: its silence counts again (last report at 30 s)
+  EXPECT_THAT(Alerts(supervisor_->Tick()), ElementsAre(HasSubstr("silent for 31.000 s")));
+}
+
+TEST_F(SupervisorTest, LostLinkIsStatusTwoAtOnce) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Dispatch("F1", Mission(), "o-1");
+  ASSERT_THAT(Report("F1", At(1, "D1", false), 1).status, IsOk());
+  Now(2);
+  const Commands c = supervisor_->Disconnect("F1", std::nullopt);
+  EXPECT_THAT(Alerts(c), ElementsAre(HasSubstr("'F1' lost its link to the fleet monitor")));
+  EXPECT_THAT(All<StopForklift>(c), IsEmpty());  // it cannot hear
+  const std::vector<SendFault> wreck = All<SendFault>(c);
+  ASSERT_EQ(wreck.size(), 1u);
+  EXPECT_THAT(wreck[0].to, ElementsAre("F2"));
+  EXPECT_EQ(View("F1")->state, ForkliftState::kOutOfService);
+  EXPECT_THAT(allocation_.calls, Contains("release F1").Times(2));
+  // A second end of the same link changes nothing.
+  EXPECT_THAT(supervisor_->Disconnect("F1", std::nullopt), IsEmpty());
+}
+
+TEST_F(SupervisorTest, GoodbyeSignsOffWithoutAnAlertOrAWreck) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  ASSERT_THAT(Report("F1", At(1, "D1"), 1).status, IsOk());
+  const Commands c = supervisor_->Disconnect("F1", std::string("shift over"));
+  EXPECT_THAT(Alerts(c), IsEmpty());
+  EXPECT_THAT(All<SendFault>(c), IsEmpty());
+  const std::vector<PublishEvent> events = All<PublishEvent>(c);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_EQ(events[0].event.note, "signed off (shift over): out of service until it connects again");
+  ASSERT_TRUE(events[0].event.status.has_value());
+  EXPECT_EQ(events[0].event.status->state, ForkliftState::kOutOfService);
+  EXPECT_THAT(routing_.calls, Contains("release F1").Times(2));
+  EXPECT_EQ(supervisor_->stats().alerts, 0);
+  EXPECT_TRUE(supervisor_->ActiveFaults().empty());
+}
+
+TEST_F(SupervisorTest, LinksThatEndWhileTheMonitorStopsAreNotLost) {
+  Connect("F1", "D1");
+  supervisor_->Stop();
+  EXPECT_THAT(supervisor_->Disconnect("F1", std::nullopt), IsEmpty());
+  EXPECT_EQ(View("F1")->state, ForkliftState::kIdle);
+}
+
+TEST_F(SupervisorTest, ForkliftBackAfterALostLinkStartsAfreshAndItsWreckIsTowed) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Dispatch("F1", Mission(), "o-1");
+  ASSERT_THAT(Report("F1", At(1, "D1", false), 1).status, IsOk());
+  (void)supervisor_->Disconnect("F1", std::nullopt);
+  ASSERT_EQ(supervisor_->ActiveFaults().size(), 1u);
+  routing_.calls.clear();
+  allocation_.calls.clear();
+  Now(20);
+  const Commands back = Connect("F1", "D1");
+  EXPECT_THAT(allocation_.calls, ElementsAre("release F1"));
+  EXPECT_THAT(routing_.calls, ElementsAre("release F1", "open D1-A fault-1", "register F1 at D1 t=20000 heading=0"));
+  const std::vector<SendFaultCleared> towed = All<SendFaultCleared>(back);
+  ASSERT_EQ(towed.size(), 1u);
+  EXPECT_EQ(towed[0].fault_id, "fault-1");
+  EXPECT_THAT(towed[0].to, ElementsAre("F2"));
+  EXPECT_TRUE(supervisor_->ActiveFaults().empty());
+  EXPECT_EQ(supervisor_->stats().closed_arcs, 0);
+  const std::optional<ForkliftView> v = View("F1");
+  EXPECT_EQ(v->state, ForkliftState::kIdle);
+  EXPECT_EQ(v->order_id, "");
+  EXPECT_FALSE(v->route.has_value());
+  const std::vector<Trajectory> t = supervisor_->Trajectories();
+  ASSERT_FALSE(t[0].out_of_service);
+  EXPECT_EQ(t[0].visits.back().arrive, 20 * kS);  // where it says it stands, from now
+}
+
+TEST_F(SupervisorTest, ClearingTheWreckOfAKilledForkliftBringsItBack) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Fault kill;
+  kill.kind = FaultKind::kKillForklift;
+  kill.forklift_id = "F1";
+  absl::StatusOr<Supervisor::FaultOutcome> injected = supervisor_->InjectFault(kill);
+  ASSERT_THAT(injected.status(), IsOk());
+  const std::vector<SendFault> to_it = All<SendFault>(injected->commands);
+  ASSERT_EQ(to_it.size(), 1u);
+  EXPECT_THAT(to_it[0].to, ElementsAre("F1"));
+  EXPECT_TRUE(to_it[0].targeted);
+  ForkliftReport dead = At(3, "D1", false);
+  dead.problem = Problem::kFault;
+  const Commands c = Report("F1", dead, 3).commands;
+  const std::vector<SendFault> wreck = All<SendFault>(c);
+  ASSERT_EQ(wreck.size(), 1u);
+  EXPECT_EQ(wreck[0].fault.id, injected->fault.id);  // the same fault, now with its position
+  EXPECT_TRUE(wreck[0].fault.position.has_value());
+  EXPECT_EQ(supervisor_->stats().faults_injected[static_cast<size_t>(FaultKind::kKillForklift)], 1);
+
+  absl::StatusOr<Supervisor::FaultOutcome> cleared = supervisor_->ClearFault(injected->fault.id);
+  ASSERT_THAT(cleared.status(), IsOk());
+  EXPECT_THAT(Arcs(routing_.calls, "open"), ElementsAre(absl::StrCat("open D1-A ", injected->fault.id)));
+  const std::vector<SendFaultCleared> notices = All<SendFaultCleared>(cleared->commands);
+  ASSERT_EQ(notices.size(), 1u);
+  EXPECT_THAT(notices[0].to, ElementsAre("F1", "F2"));
+  const std::vector<EndLink> ended = All<EndLink>(cleared->commands);
+  ASSERT_EQ(ended.size(), 1u);
+  EXPECT_EQ(ended[0].forklift, "F1");
+  EXPECT_THAT(supervisor_->ClearFault(injected->fault.id).status(), StatusIs(absl::StatusCode::kNotFound));
+}
+
+// --- Orders -----------------------------------------------------------------
+
+TEST_F(SupervisorTest, OrderIsDoneWhenTheForkliftLeavesItsLastUnload) {
+  Connect("F1", "D1");
+  Dispatch("F1", Mission(), "o-1");
+  for (auto [t, node] : std::vector<std::pair<double, const char*>>{{10, "A"}, {20, "B"}, {30, "C"}, {45, "B"}}) {
+    ASSERT_THAT(Report("F1", At(t, node), t).status, IsOk());
+  }
+  ASSERT_THAT(Report("F1", At(55, "E"), 55).status, IsOk());
+  EXPECT_THAT(allocation_.calls, Not(Contains(HasSubstr("done"))));  // still unloading
+  ForkliftReport leaving = At(61, "E", false);
+  leaving.node_events = {{N("E"), /*departed=*/true, 60 * kS}};
+  ASSERT_THAT(Report("F1", leaving, 61).status, IsOk());
+  EXPECT_THAT(allocation_.calls, Contains("done o-1 by F1 t=61000"));
+  EXPECT_EQ(supervisor_->stats().orders_done, 1);
+  const std::optional<ForkliftView> v = View("F1");
+  EXPECT_EQ(v->order_id, "");
+  EXPECT_EQ(v->last_done_order_id, "o-1");
+  EXPECT_EQ(v->state, ForkliftState::kMoving);  // on its way home
+}
+
+TEST_F(SupervisorTest, RouteDoneFinishesTheOrderAndTheForkliftIsIdle) {
+  Connect("F1", "D1");
+  Dispatch("F1", Route({{"D1", 0, 0}, {"A", 10, 10, 0, plan::Action::kUnload, "dock-E"}}), "o-2");
+  allocation_.done_status = absl::UnavailableError("allocation is down");
+  ForkliftReport done = At(12, "A");
+  done.route_done = true;
+  const Commands c = Report("F1", done, 12).commands;
+  EXPECT_THAT(allocation_.calls, Contains("done o-2 by F1 t=12000"));
+  EXPECT_EQ(supervisor_->stats().orders_done, 0);  // not recorded there
+  const std::vector<PublishEvent> events = All<PublishEvent>(c);
+  ASSERT_EQ(events.size(), 1u);
+  ASSERT_TRUE(events[0].event.status.has_value());
+  EXPECT_EQ(events[0].event.status->state, ForkliftState::kIdle);
+  EXPECT_EQ(events[0].event.status->last_done_order_id, "o-2");
+}
+
+TEST_F(SupervisorTest, TrajectoryFollowsTheNodeEvents) {
+  Connect("F1", "D1");
+  Dispatch("F1", Mission());
+  ForkliftReport r = At(10, "A");
+  r.node_events = {{N("D1"), true, 1 * kS}, {N("A"), false, 10 * kS}};
+  ASSERT_THAT(Report("F1", r, 10).status, IsOk());
+  const std::vector<Trajectory> t = supervisor_->Trajectories();
+  ASSERT_EQ(t.size(), 1u);
+  ASSERT_EQ(t[0].visits.size(), 2u);
+  EXPECT_EQ(Name(t[0].visits[0].node), "D1");
+  EXPECT_THAT(t[0].visits[0].depart, Optional(1 * kS));
+  EXPECT_EQ(Name(t[0].visits[1].node), "A");
+  EXPECT_EQ(t[0].visits[1].arrive, 10 * kS);
+  EXPECT_FALSE(t[0].visits[1].depart.has_value());
+}
+
+// --- Reports, bodies, faults --------------------------------------------------
+
+TEST_F(SupervisorTest, BadReportsAreRefusedWithoutEffect) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  ASSERT_THAT(Report("F2", At(1, "D2"), 1).status, IsOk());
+  ForkliftReport fast = At(2, "D1");
+  fast.speed_factor = 1.5;
+  Supervisor::ReportOutcome out = Report("F1", fast, 2);
+  EXPECT_THAT(out.status, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("speed_factor")));
+  EXPECT_THAT(out.commands, IsEmpty());  // not even its body is relayed
+  ForkliftReport stalled = At(2, "D1");
+  stalled.stalled_until_s = -1;
+  EXPECT_THAT(Report("F1", stalled, 2).status, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("stalled")));
+  EXPECT_EQ(supervisor_->stats().reports, 1);
+  EXPECT_THAT(routing_.calls, Not(Contains(HasSubstr("speed"))));
+  // Older than the last report: refused by the progress monitor.
+  EXPECT_THAT(Report("F2", At(0.5, "D2"), 2).status, StatusIs(absl::StatusCode::kInvalidArgument));
+}
+
+TEST_F(SupervisorTest, BodiesAreRelayedToTheForkliftsInRange) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Connect("F3", "D3");
+  ASSERT_THAT(Report("F2", At(1, "D2"), 1).status, IsOk());  // 10 m from D1
+  ASSERT_THAT(Report("F3", At(1, "D3"), 1).status, IsOk());  // 60 m from D1
+  ForkliftReport r = AtXY(2, 1.0, 0.5, 90.0);
+  r.speed_mps = 0.8;
+  const std::vector<BodySeen> seen = All<BodySeen>(Report("F1", r, 2).commands);
+  ASSERT_EQ(seen.size(), 1u);
+  EXPECT_THAT(seen[0].to, ElementsAre("F2"));
+  EXPECT_EQ(seen[0].forklift, "F1");
+  EXPECT_DOUBLE_EQ(seen[0].pose.x, 1.0);
+  EXPECT_DOUBLE_EQ(seen[0].pose.heading_deg, 90.0);
+  EXPECT_DOUBLE_EQ(seen[0].speed_mps, 0.8);
+  EXPECT_EQ(seen[0].time, 2 * kS);
+}
+
+TEST_F(SupervisorTest, ForkliftFaultsGoToThatForkliftAndWorldFaultsToAll) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Fault stall;
+  stall.kind = FaultKind::kStallForklift;
+  stall.forklift_id = "F9";
+  stall.duration_s = 20;
+  EXPECT_THAT(supervisor_->InjectFault(stall).status(),
+              StatusIs(absl::StatusCode::kNotFound, HasSubstr("'F9' is not connected")));
+  EXPECT_THAT(supervisor_->InjectFault(Fault()).status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  stall.forklift_id = "F1";
+  absl::StatusOr<Supervisor::FaultOutcome> mine = supervisor_->InjectFault(stall);
+  ASSERT_THAT(mine.status(), IsOk());
+  EXPECT_EQ(mine->fault.id, "fault-1");
+  ASSERT_EQ(All<SendFault>(mine->commands).size(), 1u);
+  EXPECT_THAT(All<SendFault>(mine->commands)[0].to, ElementsAre("F1"));
+  Fault obstacle;
+  obstacle.kind = FaultKind::kObstacle;
+  obstacle.position = FaultPosition{15, 0};
+  absl::StatusOr<Supervisor::FaultOutcome> world = supervisor_->InjectFault(obstacle);
+  ASSERT_THAT(world.status(), IsOk());
+  EXPECT_DOUBLE_EQ(world->fault.radius_m, kDefaultObstacleRadiusM);
+  EXPECT_THAT(All<SendFault>(world->commands)[0].to, ElementsAre("F1", "F2"));
+  EXPECT_EQ(supervisor_->stats().faults_active, 2);
+  // The stall ends by itself once its time is over.
+  ASSERT_THAT(Report("F1", At(10, "D1"), 10).status, IsOk());
+  ASSERT_THAT(Report("F2", At(10, "D2"), 10).status, IsOk());
+  Now(20);
+  (void)supervisor_->Tick();
+  ASSERT_EQ(supervisor_->ActiveFaults().size(), 1u);
+  EXPECT_EQ(supervisor_->ActiveFaults()[0].kind, FaultKind::kObstacle);
+  EXPECT_EQ(supervisor_->stats().faults_active, 1);
+  // A forklift out of service takes no fault of its own.
+  ForkliftReport dead = At(21, "D1");
+  dead.problem = Problem::kFault;
+  (void)Report("F1", dead, 21);
+  EXPECT_THAT(supervisor_->InjectFault(stall).status(), StatusIs(absl::StatusCode::kFailedPrecondition));
+}
+
+TEST_F(SupervisorTest, ClearingAWorldFaultTellsEveryoneAndAForkliftFaultItsForklift) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Fault slow;
+  slow.kind = FaultKind::kSlowForklift;
+  slow.forklift_id = "F2";
+  slow.speed_factor = 0.5;
+  absl::StatusOr<Supervisor::FaultOutcome> injected = supervisor_->InjectFault(slow);
+  ASSERT_THAT(injected.status(), IsOk());
+  absl::StatusOr<Supervisor::FaultOutcome> cleared = supervisor_->ClearFault(injected->fault.id);
+  ASSERT_THAT(cleared.status(), IsOk());
+  EXPECT_EQ(cleared->fault.kind, FaultKind::kSlowForklift);
+  const std::vector<SendFaultCleared> notices = All<SendFaultCleared>(cleared->commands);
+  ASSERT_EQ(notices.size(), 1u);
+  EXPECT_THAT(notices[0].to, ElementsAre("F2"));
+  EXPECT_THAT(All<EndLink>(cleared->commands), IsEmpty());
+}
+
+}  // namespace
+}  // namespace forklane::fleet
