@@ -61,10 +61,6 @@ struct Cell {
   friend bool operator==(const Cell&, const Cell&) = default;
 };
 
-// Transitional: services/fleet_monitor/faults.cc still calls
-// sim::DistanceToSegment. Remove once it calls map::DistanceToSegment.
-using map::DistanceToSegment;
-
 struct GridConfig {
   double resolution_m = 0.1;      // cell side, > 0
   // Free width centred on every arc, > 0 (core/map/dimensions.h).
