@@ -1,4 +1,5 @@
 add_library(fl_service_common STATIC
+  client.cc
   grpc_status.cc
   logging.cc
   metrics.cc
