@@ -1,6 +1,5 @@
 #include "services/allocation/allocation_service.h"
 
-#include <chrono>
 #include <cstdint>
 #include <utility>
 
@@ -11,6 +10,7 @@
 #include "absl/strings/strip.h"
 #include "core/allocation/allocator.h"
 #include "core/common/status_macros.h"
+#include "services/common/client.h"
 #include "services/common/grpc_status.h"
 #include "spdlog/spdlog.h"
 
@@ -129,9 +129,7 @@ AllocationService::TravelTable AllocationService::FetchTravel(const std::vector<
   for (map::NodeIndex n : from) request.add_from(map_.node(n).id);
   for (map::NodeIndex n : to) request.add_to(map_.node(n).id);
   ::forklane::routing::v1::TravelTimesResponse response;
-  grpc::ClientContext ctx;
-  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
-  const grpc::Status s = routing_->TravelTimes(&ctx, request, &response);
+  const grpc::Status s = routing_->TravelTimes(DeadlineContext(absl::Seconds(5)).get(), request, &response);
   if (!s.ok() || response.seconds_size() != static_cast<int>(from.size() * to.size())) {
     spdlog::warn("routing TravelTimes failed, using in-process travel times: code={} message=\"{}\"",
                  static_cast<int>(s.error_code()), s.error_message());

@@ -8,6 +8,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/common/time.h"
+#include "services/common/client.h"
 #include "spdlog/spdlog.h"
 
 namespace forklane::services::allocation {
@@ -62,11 +63,7 @@ Dispatcher::Dispatcher(const map::WarehouseMap& map, const fleet::Clock& clock, 
                         .Add({});
 }
 
-std::unique_ptr<grpc::ClientContext> Dispatcher::Call() const {
-  auto ctx = std::make_unique<grpc::ClientContext>();
-  ctx->set_deadline(std::chrono::system_clock::now() + absl::ToChronoNanoseconds(config_.rpc_timeout));
-  return ctx;
-}
+std::unique_ptr<grpc::ClientContext> Dispatcher::Call() const { return DeadlineContext(config_.rpc_timeout); }
 
 bool Dispatcher::HeldBack(const std::string& key) const {
   const auto it = backoff_.find(key);

@@ -15,10 +15,10 @@
 #include "core/common/cli.h"
 #include "core/fleet/clock.h"
 #include "core/map/map_json.h"
-#include "grpcpp/create_channel.h"
 #include "services/allocation/allocation_service.h"
 #include "services/allocation/dispatcher.h"
 #include "services/allocation/order_store.h"
+#include "services/common/client.h"
 #include "services/common/logging.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
@@ -102,9 +102,11 @@ int main(int argc, char** argv) {
   absl::StatusOr<std::unique_ptr<forklane::services::allocation::AllocationService>> service =
       forklane::services::allocation::AllocationService::Create(*warehouse, motion, **store, metrics);
   if (!service.ok()) return Fail(service.status());
+  // One channel to routing, for travel times and for the dispatcher's plans.
+  std::shared_ptr<grpc::Channel> routing_channel;
   if (!absl::GetFlag(FLAGS_routing).empty()) {  // travel times from routing (before any call is served)
-    (*service)->SetRouting(forklane::routing::v1::Routing::NewStub(
-        grpc::CreateChannel(absl::GetFlag(FLAGS_routing), grpc::InsecureChannelCredentials())));
+    routing_channel = forklane::services::MakeChannel(absl::GetFlag(FLAGS_routing));
+    (*service)->SetRouting(forklane::routing::v1::Routing::NewStub(routing_channel));
   }
   absl::StatusOr<std::unique_ptr<forklane::services::ServerRunner>> server = forklane::services::ServerRunner::Start(
       {absl::GetFlag(FLAGS_listen), {"forklane.allocation.v1.TaskAllocation"}}, {service->get()});
@@ -131,16 +133,9 @@ int main(int argc, char** argv) {
         forklane::services::MakeWarehouseClock(absl::GetFlag(FLAGS_time_scale), absl::GetFlag(FLAGS_clock_epoch));
     if (!made.ok()) return Fail(made.status());
     clock.emplace(*made);
-    grpc::ChannelArguments args;
-    args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 10000);
-    args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 5000);
     dispatcher = std::make_unique<forklane::services::allocation::Dispatcher>(
-        *warehouse, *clock, **service,
-        forklane::routing::v1::Routing::NewStub(
-            grpc::CreateCustomChannel(routing_address, grpc::InsecureChannelCredentials(), args)),
-        forklane::fleet::v1::FleetMonitor::NewStub(
-            grpc::CreateCustomChannel(fleet_address, grpc::InsecureChannelCredentials(), args)),
-        metrics, config);
+        *warehouse, *clock, **service, forklane::routing::v1::Routing::NewStub(routing_channel),
+        forklane::fleet::v1::FleetMonitor::NewStub(forklane::services::MakeChannel(fleet_address)), metrics, config);
     dispatch_thread = std::thread([&] { dispatcher->Run(); });
   }
   (*server)->SetServing(true);

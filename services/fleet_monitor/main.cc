@@ -14,7 +14,7 @@
 #include "core/common/cli.h"
 #include "core/fleet/clock.h"
 #include "core/map/map_json.h"
-#include "grpcpp/create_channel.h"
+#include "services/common/client.h"
 #include "services/common/logging.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
@@ -76,19 +76,11 @@ int main(int argc, char** argv) {
 
   std::shared_ptr<forklane::routing::v1::Routing::StubInterface> routing;
   if (!absl::GetFlag(FLAGS_routing).empty()) {
-    grpc::ChannelArguments args;
-    args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 10000);
-    args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 5000);
-    routing = forklane::routing::v1::Routing::NewStub(grpc::CreateCustomChannel(
-        absl::GetFlag(FLAGS_routing), grpc::InsecureChannelCredentials(), args));
+    routing = forklane::routing::v1::Routing::NewStub(svc::MakeChannel(absl::GetFlag(FLAGS_routing)));
   }
   std::shared_ptr<forklane::allocation::v1::TaskAllocation::StubInterface> allocation;
   if (!absl::GetFlag(FLAGS_allocation).empty()) {
-    grpc::ChannelArguments args;
-    args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 10000);
-    args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 5000);
-    allocation = forklane::allocation::v1::TaskAllocation::NewStub(grpc::CreateCustomChannel(
-        absl::GetFlag(FLAGS_allocation), grpc::InsecureChannelCredentials(), args));
+    allocation = forklane::allocation::v1::TaskAllocation::NewStub(svc::MakeChannel(absl::GetFlag(FLAGS_allocation)));
   }
   svc::Metrics metrics("fleet_monitor");
   if (absl::Status s = metrics.Expose(absl::GetFlag(FLAGS_metrics_listen)); !s.ok()) return Fail(s);

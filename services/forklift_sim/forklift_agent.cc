@@ -4,7 +4,7 @@
 #include <cmath>
 #include <thread>
 
-#include "grpcpp/create_channel.h"
+#include "services/common/client.h"
 #include "services/common/route_proto.h"
 #include "spdlog/spdlog.h"
 
@@ -116,13 +116,12 @@ void ForkliftAgent::Run() {
 }
 
 bool ForkliftAgent::Session() {
-  grpc::ChannelArguments args;
-  args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 10000);
-  args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 5000);
-  args.SetInt(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
-  args.SetInt(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);
-  auto stub = fleet_v1::FleetMonitor::NewStub(
-      grpc::CreateCustomChannel(config_.fleet_address, grpc::InsecureChannelCredentials(), args));
+  // The services' keepalive, but pinging also while no call is open and with
+  // no limit on pings between data frames.
+  ChannelOptions options;
+  options.keepalive_permit_without_calls = true;
+  options.max_pings_without_data = 0;
+  auto stub = fleet_v1::FleetMonitor::NewStub(MakeChannel(config_.fleet_address, options));
   grpc::ClientContext context;  // no deadline: the stream lives as long as the forklift
   {
     absl::MutexLock lock(&mu_);

@@ -1,14 +1,12 @@
 #include "services/gateway/gateway_service.h"
 
-#include <algorithm>
-#include <chrono>
 #include <utility>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
 #include "core/common/time.h"
-#include "grpcpp/create_channel.h"
+#include "services/common/client.h"
 #include "services/common/grpc_status.h"
 #include "services/gateway/convert.h"
 
@@ -29,18 +27,13 @@ grpc::Status InvalidArgument(absl::string_view message) {
 }  // namespace
 
 Backends ConnectBackends(const std::string& allocation, const std::string& fleet, const std::string& routing) {
-  grpc::ChannelArguments args;
-  args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 10000);
-  args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 5000);
-  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 200);
-  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 5000);
-  auto channel = [&args](const std::string& target) {
-    return grpc::CreateCustomChannel(target, grpc::InsecureChannelCredentials(), args);
-  };
+  ChannelOptions options;
+  options.initial_reconnect_backoff = absl::Milliseconds(200);
+  options.max_reconnect_backoff = absl::Seconds(5);
   Backends backends;
-  backends.allocation = allocation_v1::TaskAllocation::NewStub(channel(allocation));
-  backends.fleet = fleet_v1::FleetMonitor::NewStub(channel(fleet));
-  backends.routing = routing_v1::Routing::NewStub(channel(routing));
+  backends.allocation = allocation_v1::TaskAllocation::NewStub(MakeChannel(allocation, options));
+  backends.fleet = fleet_v1::FleetMonitor::NewStub(MakeChannel(fleet, options));
+  backends.routing = routing_v1::Routing::NewStub(MakeChannel(routing, options));
   return backends;
 }
 
@@ -49,11 +42,8 @@ GatewayService::GatewayService(Backends backends, const fleet::Clock& clock, abs
     : backends_(std::move(backends)), clock_(clock), rpc_timeout_(rpc_timeout), hub_(hub), metrics_(metrics) {}
 
 std::unique_ptr<grpc::ClientContext> GatewayService::CallContext(const Ctx* incoming) const {
-  auto context = std::make_unique<grpc::ClientContext>();
-  std::chrono::system_clock::time_point deadline = absl::ToChronoTime(absl::Now() + rpc_timeout_);
-  if (incoming != nullptr) deadline = std::min(deadline, incoming->deadline());
-  context->set_deadline(deadline);
-  return context;
+  return DeadlineContext(rpc_timeout_,
+                         incoming != nullptr ? absl::FromChrono(incoming->deadline()) : absl::InfiniteFuture());
 }
 
 grpc::Status GatewayService::SubmitOrder(Ctx* ctx, const gateway_v1::SubmitOrderRequest* request,
