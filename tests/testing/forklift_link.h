@@ -3,12 +3,13 @@
 #ifndef FORKLANE_TESTS_TESTING_FORKLIFT_LINK_H_
 #define FORKLANE_TESTS_TESTING_FORKLIFT_LINK_H_
 
-#include <chrono>
 #include <memory>
 #include <string>
 
+#include "absl/time/time.h"
 #include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
 #include "grpcpp/client_context.h"
+#include "services/common/client.h"
 
 namespace forklane::testing {
 
@@ -23,8 +24,7 @@ struct ForkliftLink {
 inline ForkliftLink ConnectForklift(::forklane::fleet::v1::FleetMonitor::StubInterface& monitor,
                                     const std::string& id, const std::string& node, int seconds = 10) {
   ForkliftLink link;
-  link.ctx = std::make_unique<grpc::ClientContext>();
-  link.ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(seconds));
+  link.ctx = ::forklane::services::DeadlineContext(absl::Seconds(seconds));
   link.stream = monitor.Connect(link.ctx.get());
   ::forklane::fleet::v1::ForkliftMessage hello;
   hello.mutable_hello()->set_forklift_id(id);

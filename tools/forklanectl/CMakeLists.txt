@@ -1,2 +1,2 @@
 add_executable(forklanectl forklanectl.cc)
-target_link_libraries(forklanectl PRIVATE fl_proto fl_cli fl_warnings absl::flags absl::time)
+target_link_libraries(forklanectl PRIVATE fl_service_common fl_cli fl_warnings absl::flags absl::time)

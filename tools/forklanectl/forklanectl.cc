@@ -11,8 +11,7 @@
 #include "absl/flags/flag.h"
 #include "absl/time/time.h"
 #include "core/common/cli.h"
-#include "grpc/health/v1/health.grpc.pb.h"
-#include "grpcpp/create_channel.h"
+#include "services/common/client.h"
 
 ABSL_FLAG(std::string, addr, "127.0.0.1:50052", "Server address, host:port");
 ABSL_FLAG(std::string, service, "", "Service name to check (empty: the whole server)");
@@ -21,21 +20,16 @@ ABSL_FLAG(absl::Duration, timeout, absl::Seconds(1), "Deadline of the call (e.g.
 namespace {
 
 int Health() {
-  auto channel = grpc::CreateChannel(absl::GetFlag(FLAGS_addr), grpc::InsecureChannelCredentials());
-  auto stub = grpc::health::v1::Health::NewStub(channel);
-  grpc::ClientContext ctx;
-  ctx.set_deadline(absl::ToChronoTime(absl::Now() + absl::GetFlag(FLAGS_timeout)));
-  grpc::health::v1::HealthCheckRequest request;
-  request.set_service(absl::GetFlag(FLAGS_service));
-  grpc::health::v1::HealthCheckResponse response;
-  const grpc::Status status = stub->Check(&ctx, request, &response);
+  const forklane::services::HealthClient health(absl::GetFlag(FLAGS_addr));
+  const absl::StatusOr<forklane::services::HealthClient::ServingStatus> status =
+      health.Check(absl::GetFlag(FLAGS_service), absl::GetFlag(FLAGS_timeout));
   if (!status.ok()) {
-    std::cerr << "forklanectl: health check of " << absl::GetFlag(FLAGS_addr) << " failed: "
-              << status.error_message() << " (code " << status.error_code() << ")\n";
+    std::cerr << "forklanectl: " << status.status().message() << " (code " << static_cast<int>(status.status().code())
+              << ")\n";
     return 1;
   }
-  std::cout << grpc::health::v1::HealthCheckResponse::ServingStatus_Name(response.status()) << "\n";
-  return response.status() == grpc::health::v1::HealthCheckResponse::SERVING ? 0 : 2;
+  std::cout << grpc::health::v1::HealthCheckResponse::ServingStatus_Name(*status) << "\n";
+  return *status == grpc::health::v1::HealthCheckResponse::SERVING ? 0 : 2;
 }
 
 }  // namespace

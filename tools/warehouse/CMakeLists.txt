@@ -19,5 +19,5 @@ target_link_libraries(fl_warehouse
   PRIVATE fl_common fl_warnings PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 
 add_executable(forklane-warehouse forklane_warehouse.cc)
-target_link_libraries(forklane-warehouse PRIVATE fl_warehouse fl_cli fl_warnings absl::flags
+target_link_libraries(forklane-warehouse PRIVATE fl_warehouse fl_service_common fl_cli fl_warnings absl::flags
   absl::str_format)

@@ -15,7 +15,6 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -44,8 +43,7 @@
 #include "core/plan/plan_json.h"
 #include "core/plan/plan_svg.h"
 #include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
-#include "grpc/health/v1/health.grpc.pb.h"
-#include "grpcpp/create_channel.h"
+#include "services/common/client.h"
 #include "tools/warehouse/executed_plan.h"
 #include "tools/warehouse/gateway_client.h"
 #include "tools/warehouse/metrics_text.h"
@@ -93,6 +91,7 @@ forklane::map::MotionModel CheckMotion(bool physical) {
 bool Physical() { return absl::GetFlag(FLAGS_motion) == "physical"; }
 
 namespace wh = forklane::warehouse;
+namespace svc = forklane::services;
 namespace fleet_v1 = forklane::fleet::v1;
 
 constexpr char kProgram[] = "forklane-warehouse";
@@ -157,23 +156,10 @@ absl::Status WriteFile(const std::string& path, const std::string& contents) {
   return absl::OkStatus();
 }
 
-// A channel to a local service that reconnects quickly while it starts
-// (gRPC's default backoff after a refused connection is a second or more).
+// Channels to the local services reconnect quickly while they start (gRPC's
+// default backoff after a refused connection is a second or more).
 std::shared_ptr<grpc::Channel> LocalChannel(int port) {
-  grpc::ChannelArguments args;
-  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 100);
-  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 100);
-  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 500);
-  return grpc::CreateCustomChannel(Address(port), grpc::InsecureChannelCredentials(), args);
-}
-
-// SERVING on the standard health service (the whole server).
-bool IsServing(grpc::health::v1::Health::Stub& stub) {
-  grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::milliseconds(300));
-  grpc::health::v1::HealthCheckResponse response;
-  return stub.Check(&context, grpc::health::v1::HealthCheckRequest(), &response).ok() &&
-         response.status() == grpc::health::v1::HealthCheckResponse::SERVING;
+  return svc::MakeChannel(Address(port), svc::LocalStartupChannelOptions());
 }
 
 class Launcher {
@@ -374,7 +360,7 @@ std::optional<int> Launcher::StartServices() {
                             "--routing", Address(services_.routing.grpc_port)};
   struct Pending {
     Service* service;
-    std::unique_ptr<grpc::health::v1::Health::Stub> health;
+    svc::HealthClient health;
   };
   std::vector<Pending> pending;
   for (Service* service : services_.all()) {
@@ -392,13 +378,13 @@ std::optional<int> Launcher::StartServices() {
       children_.StopAll();
       return 1;
     }
-    pending.push_back({service, grpc::health::v1::Health::NewStub(LocalChannel(service->grpc_port))});
+    pending.push_back({service, svc::HealthClient(Address(service->grpc_port), svc::LocalStartupChannelOptions())});
   }
   const absl::Duration limit = absl::Seconds(absl::GetFlag(FLAGS_startup_timeout));
   const absl::Time deadline = absl::Now() + limit;
   while (!pending.empty()) {
     std::erase_if(pending, [this](Pending& p) {
-      if (!IsServing(*p.health)) return false;
+      if (!p.health.Probe("", absl::Milliseconds(300)).ok()) return false;  // the whole server
       Service& s = *p.service;
       Say(absl::StrFormat("  %-13s serving on %s (metrics %s)%s", s.name, Address(s.grpc_port),
                           Address(s.metrics_port),
@@ -465,10 +451,9 @@ std::optional<int> Launcher::StartForklifts() {
   const absl::Time deadline = absl::Now() + limit;
   std::vector<std::string> missing;
   while (true) {
-    grpc::ClientContext context;
-    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(1));
+    const std::unique_ptr<grpc::ClientContext> context = svc::DeadlineContext(absl::Seconds(1));
     fleet_v1::ListForkliftsResponse listed;
-    const bool ok = fleet_stub_->ListForklifts(&context, fleet_v1::ListForkliftsRequest(), &listed).ok();
+    const bool ok = fleet_stub_->ListForklifts(context.get(), fleet_v1::ListForkliftsRequest(), &listed).ok();
     missing.clear();
     for (const wh::ForkliftSpec& forklift : scenario_.forklifts) {
       bool found = false;
@@ -618,11 +603,10 @@ int Launcher::Summarize() {
   summary.reroutes = ScrapeMetric(services_.fleet, "forklane_fleet_reroutes_total");
   summary.reassignments = ScrapeMetric(services_.allocation, "forklane_allocation_reassignments_total");
 
-  grpc::ClientContext context;
-  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  const std::unique_ptr<grpc::ClientContext> context = svc::DeadlineContext(absl::Seconds(10));
   fleet_v1::GetTrajectoriesResponse trajectories;
   const grpc::Status got =
-      fleet_stub_->GetTrajectories(&context, fleet_v1::GetTrajectoriesRequest(), &trajectories);
+      fleet_stub_->GetTrajectories(context.get(), fleet_v1::GetTrajectoriesRequest(), &trajectories);
   std::string files;
   if (!got.ok()) {
     Complain(absl::StrCat("cannot check the run: GetTrajectories of the fleet monitor failed: ",
