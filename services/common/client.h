@@ -25,7 +25,7 @@ namespace forklane::services {
 // connection when the ping is not answered within 5 s (so a dead peer shows
 // within about 15 s and the channel reconnects). ServerRunner accepts client
 // pings every 5 s, so keepalive_time must stay >= 5 s. A zero reconnect field
-// keeps gRPC's default.
+// keeps gRPC's default; gRPC raises a reconnect value under 0.1 s to 0.1 s.
 struct ChannelOptions {
   // Quiet time on the connection before a keepalive ping. Zero or infinite:
   // no pings (gRPC's default for clients). GRPC_ARG_KEEPALIVE_TIME_MS.
@@ -37,7 +37,7 @@ struct ChannelOptions {
   // dead peer between streams). GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS.
   bool keepalive_permit_without_calls = false;
   // Pings allowed without a data frame in between: -1 keeps gRPC's default
-  // (2, after which an idle stream stops pinging), 0 means no limit.
+  // (2; further pings wait until data is sent), 0 means no limit.
   // GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA.
   int max_pings_without_data = -1;
   // Wait after the first failed connection attempt (gRPC: 1 s, then x1.6 with
