@@ -4,6 +4,7 @@
 #include <thread>
 #include <utility>
 
+#include "services/common/client.h"
 #include "services/common/grpc_status.h"
 #include "services/fleet_monitor/convert.h"
 #include "spdlog/spdlog.h"
@@ -13,11 +14,8 @@ namespace {
 
 namespace allocation_v1 = ::forklane::allocation::v1;
 
-std::unique_ptr<grpc::ClientContext> CallContext() {
-  auto ctx = std::make_unique<grpc::ClientContext>();
-  ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
-  return ctx;
-}
+// Every call to routing and allocation has 5 s.
+std::unique_ptr<grpc::ClientContext> CallContext() { return DeadlineContext(absl::Seconds(5)); }
 
 }  // namespace
 

@@ -20,8 +20,8 @@
 // protective field began to slow it for a body ahead),
 // forklane_forklift_battery (gauge). If the link drops it stands where it is
 // (the monitor plans it afresh when it is back).
-#ifndef FORKLANE_SERVICES_FORKLIFT_SIM_FORKLIFT_AGENT_H_
-#define FORKLANE_SERVICES_FORKLIFT_SIM_FORKLIFT_AGENT_H_
+#ifndef FORKLANE_FORKLIFT_FORKLIFT_AGENT_H_
+#define FORKLANE_FORKLIFT_FORKLIFT_AGENT_H_
 
 #include <atomic>
 #include <cstdio>
@@ -35,9 +35,9 @@
 #include "core/map/warehouse_map.h"
 #include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
 #include "services/common/metrics.h"
-#include "services/forklift_sim/forklift_body.h"
+#include "forklift/forklift_body.h"
 
-namespace forklane::services::forklift_sim {
+namespace forklane::forklift {
 
 struct AgentConfig {
   std::string id;
@@ -57,7 +57,7 @@ class ForkliftAgent {
   // file cannot be written.
   static absl::StatusOr<std::unique_ptr<ForkliftAgent>> Create(const map::WarehouseMap& map,
                                                                const fleet::Clock& clock, AgentConfig config,
-                                                               Metrics* metrics = nullptr);
+                                                               services::Metrics* metrics = nullptr);
 
   // Runs until Stop() (call it from another thread). Returns after the link
   // is closed.
@@ -66,7 +66,7 @@ class ForkliftAgent {
 
  private:
   ForkliftAgent(const map::WarehouseMap& map, const fleet::Clock& clock, AgentConfig config,
-                std::unique_ptr<ForkliftBody> body, Metrics* metrics);
+                std::unique_ptr<ForkliftBody> body, services::Metrics* metrics);
   // The progress report of now (advances the body); writes the trace.
   ::forklane::fleet::v1::ForkliftMessage Report() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void OnMessage(const ::forklane::fleet::v1::MonitorMessage& message) ABSL_LOCKS_EXCLUDED(mu_);
@@ -101,6 +101,6 @@ class ForkliftAgent {
   int64_t field_counted_ = 0;  // protective field activations counted in field_
 };
 
-}  // namespace forklane::services::forklift_sim
+}  // namespace forklane::forklift
 
-#endif  // FORKLANE_SERVICES_FORKLIFT_SIM_FORKLIFT_AGENT_H_
+#endif  // FORKLANE_FORKLIFT_FORKLIFT_AGENT_H_

@@ -1,4 +1,4 @@
-#include "services/forklift_sim/forklift_body.h"
+#include "forklift/forklift_body.h"
 
 #include <cmath>
 #include <limits>
@@ -8,7 +8,7 @@
 #include "absl/strings/str_cat.h"
 #include "spdlog/spdlog.h"
 
-namespace forklane::services::forklift_sim {
+namespace forklane::forklift {
 namespace {
 
 namespace fleet_v1 = ::forklane::fleet::v1;
@@ -202,4 +202,4 @@ absl::StatusOr<std::unique_ptr<ForkliftBody>> MakeBody(MotionKind kind, const ma
   return std::make_unique<PhysicalBody>(map, *std::move(vehicle));
 }
 
-}  // namespace forklane::services::forklift_sim
+}  // namespace forklane::forklift

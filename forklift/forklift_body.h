@@ -9,8 +9,8 @@
 //     where it is and goes silent).
 // Both turn a fault from the monitor (fleet.v1.Fault) into what it does to
 // the body. Not thread-safe: the agent serializes calls.
-#ifndef FORKLANE_SERVICES_FORKLIFT_SIM_FORKLIFT_BODY_H_
-#define FORKLANE_SERVICES_FORKLIFT_SIM_FORKLIFT_BODY_H_
+#ifndef FORKLANE_FORKLIFT_FORKLIFT_BODY_H_
+#define FORKLANE_FORKLIFT_FORKLIFT_BODY_H_
 
 #include <memory>
 #include <optional>
@@ -28,7 +28,7 @@
 #include "sim/vehicle/trace.h"
 #include "sim/vehicle/vehicle.h"
 
-namespace forklane::services::forklift_sim {
+namespace forklane::forklift {
 
 enum class MotionKind { kPhysical, kIdeal };
 
@@ -86,6 +86,6 @@ absl::StatusOr<std::unique_ptr<ForkliftBody>> MakeBody(MotionKind kind, const ma
                                                        const map::MotionModel& motion, map::NodeIndex start,
                                                        double heading_deg, uint64_t seed, Ticks now);
 
-}  // namespace forklane::services::forklift_sim
+}  // namespace forklane::forklift
 
-#endif  // FORKLANE_SERVICES_FORKLIFT_SIM_FORKLIFT_BODY_H_
+#endif  // FORKLANE_FORKLIFT_FORKLIFT_BODY_H_

@@ -17,7 +17,7 @@
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
 #include "services/common/warehouse_clock.h"
-#include "services/forklift_sim/forklift_agent.h"
+#include "forklift/forklift_agent.h"
 #include "spdlog/spdlog.h"
 
 ABSL_FLAG(std::string, id, "", "This forklift's id (unique in the fleet)");
@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
                             "one simulated forklift, linked to the fleet monitor.\n\n"
                             "  forklane-forklift --id F1 --node D1 --map sim/scenarios/paper-warehouse.json "
                             "--fleet 127.0.0.1:50054",
-                            "services/forklift_sim");
+                            "forklift");
   if (absl::Status s = svc::InitLogging("forklift", absl::GetFlag(FLAGS_log_level)); !s.ok()) return Fail(s);
   if (absl::GetFlag(FLAGS_id).empty()) return Fail(absl::InvalidArgumentError("--id is required"));
   if (absl::GetFlag(FLAGS_map).empty()) return Fail(absl::InvalidArgumentError("--map is required"));
@@ -72,12 +72,12 @@ int main(int argc, char** argv) {
   absl::StatusOr<forklane::fleet::ScaledSystemClock> clock =
       svc::MakeWarehouseClock(absl::GetFlag(FLAGS_time_scale), absl::GetFlag(FLAGS_clock_epoch));
   if (!clock.ok()) return Fail(clock.status());
-  svc::forklift_sim::AgentConfig config;
+  forklane::forklift::AgentConfig config;
   const std::string motion = absl::GetFlag(FLAGS_motion);
   if (motion == "physical") {
-    config.motion = svc::forklift_sim::MotionKind::kPhysical;
+    config.motion = forklane::forklift::MotionKind::kPhysical;
   } else if (motion == "ideal") {
-    config.motion = svc::forklift_sim::MotionKind::kIdeal;
+    config.motion = forklane::forklift::MotionKind::kIdeal;
   } else {
     return Fail(absl::InvalidArgumentError(absl::StrCat("--motion must be physical or ideal, got '", motion, "'")));
   }
@@ -93,8 +93,8 @@ int main(int argc, char** argv) {
   if (!absl::GetFlag(FLAGS_metrics_listen).empty()) {
     if (absl::Status s = metrics.Expose(absl::GetFlag(FLAGS_metrics_listen)); !s.ok()) return Fail(s);
   }
-  absl::StatusOr<std::unique_ptr<svc::forklift_sim::ForkliftAgent>> agent =
-      svc::forklift_sim::ForkliftAgent::Create(*warehouse, *clock, config, &metrics);
+  absl::StatusOr<std::unique_ptr<forklane::forklift::ForkliftAgent>> agent =
+      forklane::forklift::ForkliftAgent::Create(*warehouse, *clock, config, &metrics);
   if (!agent.ok()) return Fail(agent.status());
   std::thread run([&agent] { (*agent)->Run(); });
   const int signal = svc::WaitForTerminationSignal();

@@ -1,4 +1,4 @@
-#include "services/forklift_sim/forklift_agent.h"
+#include "forklift/forklift_agent.h"
 
 #include <chrono>
 #include <cmath>
@@ -8,7 +8,7 @@
 #include "services/common/route_proto.h"
 #include "spdlog/spdlog.h"
 
-namespace forklane::services::forklift_sim {
+namespace forklane::forklift {
 namespace {
 
 namespace fleet_v1 = ::forklane::fleet::v1;
@@ -17,7 +17,7 @@ namespace fleet_v1 = ::forklane::fleet::v1;
 
 absl::StatusOr<std::unique_ptr<ForkliftAgent>> ForkliftAgent::Create(const map::WarehouseMap& map,
                                                                      const fleet::Clock& clock, AgentConfig config,
-                                                                     Metrics* metrics) {
+                                                                     services::Metrics* metrics) {
   absl::StatusOr<std::unique_ptr<ForkliftBody>> body =
       MakeBody(config.motion, map, map::MotionModel{}, config.start, config.heading_deg, config.seed, clock.Now());
   if (!body.ok()) return body.status();
@@ -33,7 +33,7 @@ absl::StatusOr<std::unique_ptr<ForkliftAgent>> ForkliftAgent::Create(const map::
 }
 
 ForkliftAgent::ForkliftAgent(const map::WarehouseMap& map, const fleet::Clock& clock, AgentConfig config,
-                             std::unique_ptr<ForkliftBody> body, Metrics* metrics)
+                             std::unique_ptr<ForkliftBody> body, services::Metrics* metrics)
     : map_(map), clock_(clock), config_(std::move(config)), body_(std::move(body)) {
   if (metrics == nullptr) return;
   prometheus::Registry& r = metrics->registry();
@@ -118,10 +118,10 @@ void ForkliftAgent::Run() {
 bool ForkliftAgent::Session() {
   // The services' keepalive, but pinging also while no call is open and with
   // no limit on pings between data frames.
-  ChannelOptions options;
+  services::ChannelOptions options;
   options.keepalive_permit_without_calls = true;
   options.max_pings_without_data = 0;
-  auto stub = fleet_v1::FleetMonitor::NewStub(MakeChannel(config_.fleet_address, options));
+  auto stub = fleet_v1::FleetMonitor::NewStub(services::MakeChannel(config_.fleet_address, options));
   grpc::ClientContext context;  // no deadline: the stream lives as long as the forklift
   {
     absl::MutexLock lock(&mu_);
@@ -211,7 +211,7 @@ void ForkliftAgent::OnMessage(const fleet_v1::MonitorMessage& message) {
   absl::MutexLock lock(&mu_);
   const Ticks now = clock_.Now();
   if (message.has_route()) {
-    absl::StatusOr<routing::Route> route = RouteFromProto(map_, message.route());
+    absl::StatusOr<routing::Route> route = services::RouteFromProto(map_, message.route());
     if (!route.ok()) {
       spdlog::warn("bad route forklift={} error=\"{}\"", config_.id, std::string(route.status().message()));
       return;
@@ -317,4 +317,4 @@ fleet_v1::ForkliftMessage ForkliftAgent::Report() {
   return m;
 }
 
-}  // namespace forklane::services::forklift_sim
+}  // namespace forklane::forklift
