@@ -16,15 +16,15 @@ bool SameContent(const Order& a, const Order& b) {
 }
 
 // Checks that `station_id` is a station of kind `kind`; `role` is "pickup" or
-// "dropoff".
+// "dropoff" (messages as in order.h, CheckStations).
 absl::Status CheckStation(const Order& order, const map::WarehouseMap& map,
                           absl::string_view role, absl::string_view station_id,
                           map::StationKind kind) {
   const map::Station* station = map.FindStation(station_id);
   if (station == nullptr) {
-    return absl::NotFoundError(absl::StrCat("order '", order.id, "': ", role, " station '",
-                                            station_id, "' is not a station of map '",
-                                            map.name(), "'"));
+    return absl::NotFoundError(absl::StrCat("order '", order.id, "': station '", station_id,
+                                            "' is not a station of map '", map.name(), "' (",
+                                            role, " station '", station_id, "')"));
   }
   if (station->kind != kind) {
     return absl::InvalidArgumentError(
@@ -74,39 +74,7 @@ absl::Status CheckTransition(OrderState from, OrderState to) {
                                                     OrderStateName(to)));
 }
 
-absl::Status ValidateOrder(const Order& order, const map::WarehouseMap& map) {
-  if (order.id.empty()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("order with request_id '", order.request_id, "': empty id"));
-  }
-  if (order.request_id.empty()) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("order '", order.id, "': empty request_id"));
-  }
-  // Checked first: the same station cannot be both of the right kinds, so the
-  // kind checks below would hide the real mistake.
-  if (order.pickup_station == order.dropoff_station) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("order '", order.id, "': pickup and dropoff are both station '",
-                     order.pickup_station, "'"));
-  }
-  FL_RETURN_IF_ERROR(
-      CheckStation(order, map, "pickup", order.pickup_station, map::StationKind::kLoading));
-  FL_RETURN_IF_ERROR(
-      CheckStation(order, map, "dropoff", order.dropoff_station, map::StationKind::kUnloading));
-  if (order.pallets < 1 || order.pallets > kMaxPalletsPerOrder) {
-    return absl::InvalidArgumentError(absl::StrCat("order '", order.id, "': pallets ",
-                                                   order.pallets, " outside [1, ",
-                                                   kMaxPalletsPerOrder, "]"));
-  }
-  if (order.due_time.has_value() && *order.due_time < 0) {
-    return absl::InvalidArgumentError(absl::StrCat("order '", order.id, "': due_time ",
-                                                   *order.due_time, " ms is negative"));
-  }
-  return absl::OkStatus();
-}
-
-absl::StatusOr<std::string> OrderBook::Submit(const Order& order) {
+absl::Status CheckOrderIds(const Order& order) {
   if (order.id.empty()) {
     return absl::InvalidArgumentError(
         absl::StrCat("order with request_id '", order.request_id, "': empty id"));
@@ -114,6 +82,56 @@ absl::StatusOr<std::string> OrderBook::Submit(const Order& order) {
   if (order.request_id.empty()) {
     return absl::InvalidArgumentError(absl::StrCat("order '", order.id, "': empty request_id"));
   }
+  return absl::OkStatus();
+}
+
+absl::Status CheckPallets(const Order& order) {
+  if (order.pallets < 1 || order.pallets > kMaxPalletsPerOrder) {
+    return absl::InvalidArgumentError(absl::StrCat("order '", order.id, "': pallets ",
+                                                   order.pallets, " outside [1, ",
+                                                   kMaxPalletsPerOrder, "]"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckDueTime(const Order& order) {
+  if (order.due_time.has_value() && *order.due_time < 0) {
+    return absl::InvalidArgumentError(absl::StrCat("order '", order.id, "': due_time ",
+                                                   *order.due_time, " ms is negative"));
+  }
+  return absl::OkStatus();
+}
+
+absl::Status CheckStations(const Order& order, const map::WarehouseMap& map) {
+  if (order.pickup_station.empty()) {
+    return absl::InvalidArgumentError(absl::StrCat("order '", order.id, "': empty pickup_station"));
+  }
+  if (order.dropoff_station.empty()) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("order '", order.id, "': empty dropoff_station"));
+  }
+  // Checked before the kinds: the same station cannot be both of the right
+  // kinds, so the kind checks below would hide the real mistake.
+  if (order.pickup_station == order.dropoff_station) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("order '", order.id, "': pickup and dropoff are both station '",
+                     order.pickup_station, "'"));
+  }
+  FL_RETURN_IF_ERROR(
+      CheckStation(order, map, "pickup", order.pickup_station, map::StationKind::kLoading));
+  return CheckStation(order, map, "dropoff", order.dropoff_station,
+                      map::StationKind::kUnloading);
+}
+
+absl::Status ValidateOrder(const Order& order, const map::WarehouseMap& map) {
+  FL_RETURN_IF_ERROR(CheckOrderIds(order));
+  FL_RETURN_IF_ERROR(CheckStations(order, map));
+  FL_RETURN_IF_ERROR(CheckPallets(order));
+  return CheckDueTime(order);
+}
+
+absl::StatusOr<std::string> OrderBook::Submit(const Order& order) {
+  FL_RETURN_IF_ERROR(CheckOrderIds(order));
   if (auto it = by_request_id_.find(order.request_id); it != by_request_id_.end()) {
     const Order& existing = records_[it->second].order;
     if (SameContent(existing, order)) return existing.id;

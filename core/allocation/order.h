@@ -62,11 +62,39 @@ absl::string_view OrderStateName(OrderState state);
 // is not a transition and is refused too.
 absl::Status CheckTransition(OrderState from, OrderState to);
 
-// Checks an order against the map. Errors name the order and the item:
-//   kInvalidArgument: empty id or request_id; pickup not a loading station;
-//     dropoff not an unloading station; pickup == dropoff; pallets outside
-//     [1, kMaxPalletsPerOrder]; negative due_time;
-//   kNotFound: pickup or dropoff names no station of the map.
+// The order rules (docs/allocation.md, "Orders"). Each rule is written once,
+// here, and ValidateOrder applies all of them. CheckServable (fleet_sizing.h)
+// adds the one rule that needs travel times and is how an order gets in: the
+// service's SubmitOrder before it queues one, SizeFleet and Allocate on their
+// input. Every error names the order (its id, or its request_id when the id
+// is empty) and the field and value that is wrong.
+
+// An order has an id and a request_id. kInvalidArgument otherwise:
+// "order with request_id 'r7': empty id", "order 'o7': empty request_id".
+absl::Status CheckOrderIds(const Order& order);
+
+// An order carries 1..kMaxPalletsPerOrder pallets (both ends included).
+// kInvalidArgument otherwise: "order 'o1': pallets 0 outside [1, 100]".
+absl::Status CheckPallets(const Order& order);
+
+// A due time, when there is one, is a warehouse time (>= 0; it may lie
+// before the order's creation: such an order is simply late). kInvalidArgument
+// otherwise: "order 'o1': due_time -5 ms is negative".
+absl::Status CheckDueTime(const Order& order);
+
+// The pickup and dropoff are given, two different stations of `map`, the
+// pickup a loading station and the dropoff an unloading one. Checked in that
+// order (the same station cannot be of both kinds, so pickup == dropoff is
+// reported as itself). Errors:
+//   kInvalidArgument: "order 'o1': empty pickup_station" (or dropoff_station);
+//     "order 'o1': pickup and dropoff are both station 'L1'";
+//     "order 'o1': pickup station 'D1' is of kind depot, not loading";
+//   kNotFound: "order 'o1': station 'L9' is not a station of map 'line'
+//     (pickup station 'L9')".
+absl::Status CheckStations(const Order& order, const map::WarehouseMap& map);
+
+// Every rule above, in the order CheckOrderIds, CheckStations, CheckPallets,
+// CheckDueTime; the first error is returned.
 absl::Status ValidateOrder(const Order& order, const map::WarehouseMap& map);
 
 struct OrderEvent {
@@ -95,9 +123,9 @@ class OrderBook {
   // order with the same request_id exists and has the same content (pickup,
   // dropoff, pallets, due_time; the id and the creation time may differ, as a
   // client retry gets fresh ones), returns that order's id and adds nothing.
-  // Errors: kInvalidArgument for an empty id or request_id; kAlreadyExists
-  // for a known request_id with different content, or a known order id.
-  // Submit does not know the map: call ValidateOrder first.
+  // Errors: kInvalidArgument for an empty id or request_id (CheckOrderIds);
+  // kAlreadyExists for a known request_id with different content, or a known
+  // order id. Submit does not know the map: call ValidateOrder first.
   absl::StatusOr<std::string> Submit(const Order& order);
 
   // kNotFound for an unknown id.

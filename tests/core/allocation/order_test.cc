@@ -1,5 +1,6 @@
-// Unit tests of the order lifecycle (CheckTransition), ValidateOrder and the
-// OrderBook (idempotency, transitions, history).
+// Unit tests of the order lifecycle (CheckTransition), the order rules
+// (CheckOrderIds, CheckPallets, CheckDueTime, CheckStations, ValidateOrder)
+// and the OrderBook (idempotency, transitions, history).
 #include "core/allocation/order.h"
 
 #include <algorithm>
@@ -175,6 +176,160 @@ TEST_F(ValidateOrderTest, RejectsNegativeDueTime) {
   EXPECT_THAT(ValidateOrder(order, map_),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("order 'o1': due_time -5 ms is negative")));
+}
+
+// The order rules one by one (order.h), at their boundaries.
+
+TEST(CheckOrderIdsTest, NeedsBothIds) {
+  EXPECT_THAT(CheckOrderIds(MakeOrder("o1", "r1")), IsOk());
+  EXPECT_THAT(CheckOrderIds(MakeOrder("", "r1")),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("order with request_id 'r1': empty id")));
+  EXPECT_THAT(CheckOrderIds(MakeOrder("o1", "")),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("order 'o1': empty request_id")));
+  // Both missing: the id is named first.
+  EXPECT_THAT(CheckOrderIds(MakeOrder("", "")),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("empty id")));
+}
+
+TEST(CheckPalletsTest, AcceptsOneToTheMaximum) {
+  for (int pallets : {1, 2, kMaxPalletsPerOrder - 1, kMaxPalletsPerOrder}) {
+    Order order = MakeOrder();
+    order.pallets = pallets;
+    EXPECT_THAT(CheckPallets(order), IsOk()) << pallets;
+  }
+}
+
+TEST(CheckPalletsTest, RefusesBelowOneAndAboveTheMaximum) {
+  for (int pallets : {0, -1, kMaxPalletsPerOrder + 1, 1'000'000}) {
+    Order order = MakeOrder();
+    order.pallets = pallets;
+    EXPECT_THAT(CheckPallets(order),
+                StatusIs(absl::StatusCode::kInvalidArgument,
+                         HasSubstr(absl::StrCat("order 'o1': pallets ", pallets,
+                                                " outside [1, 100]"))))
+        << pallets;
+  }
+}
+
+TEST(CheckDueTimeTest, AcceptsNoneZeroAndAnyTimeFromZeroOn) {
+  Order order = MakeOrder();
+  order.due_time.reset();
+  EXPECT_THAT(CheckDueTime(order), IsOk());
+  order.due_time = 0;
+  EXPECT_THAT(CheckDueTime(order), IsOk());
+  // Before its creation (1 s): late from the start, but a valid order.
+  order.due_time = 500;
+  EXPECT_THAT(CheckDueTime(order), IsOk());
+}
+
+TEST(CheckDueTimeTest, RefusesANegativeDueTime) {
+  Order order = MakeOrder();
+  order.due_time = -1;
+  EXPECT_THAT(CheckDueTime(order), StatusIs(absl::StatusCode::kInvalidArgument,
+                                            HasSubstr("order 'o1': due_time -1 ms is negative")));
+}
+
+class CheckStationsTest : public ::testing::Test {
+ protected:
+  Order Between(std::string pickup, std::string dropoff) {
+    Order order = MakeOrder();
+    order.pickup_station = std::move(pickup);
+    order.dropoff_station = std::move(dropoff);
+    return order;
+  }
+  map::WarehouseMap map_ = testing::LineMap();
+};
+
+TEST_F(CheckStationsTest, AcceptsALoadingToAnUnloadingStation) {
+  for (const char* pickup : {"L1", "L2"}) {
+    for (const char* dropoff : {"U1", "U2"}) {
+      EXPECT_THAT(CheckStations(Between(pickup, dropoff), map_), IsOk()) << pickup << dropoff;
+    }
+  }
+}
+
+// The unknown-station message names the station, the map and the role.
+TEST_F(CheckStationsTest, UnknownStationIsNotFoundNamingStationMapAndRole) {
+  EXPECT_THAT(CheckStations(Between("L9", "U1"), map_),
+              StatusIs(absl::StatusCode::kNotFound,
+                       HasSubstr("order 'o1': station 'L9' is not a station of map 'line' "
+                                 "(pickup station 'L9')")));
+  EXPECT_THAT(CheckStations(Between("L1", "U9"), map_),
+              StatusIs(absl::StatusCode::kNotFound,
+                       HasSubstr("order 'o1': station 'U9' is not a station of map 'line' "
+                                 "(dropoff station 'U9')")));
+}
+
+// A station id missing altogether is a malformed order, not an unknown station.
+TEST_F(CheckStationsTest, EmptyStationIsInvalid) {
+  EXPECT_THAT(CheckStations(Between("", "U1"), map_),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("order 'o1': empty pickup_station")));
+  EXPECT_THAT(CheckStations(Between("L1", ""), map_),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("order 'o1': empty dropoff_station")));
+  EXPECT_THAT(CheckStations(Between("", ""), map_),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("empty pickup_station")));
+}
+
+TEST_F(CheckStationsTest, RefusesEveryOtherKindAtEachEnd) {
+  for (const char* pickup : {"U1", "D1", "C1"}) {
+    EXPECT_THAT(CheckStations(Between(pickup, "U2"), map_),
+                StatusIs(absl::StatusCode::kInvalidArgument,
+                         HasSubstr(absl::StrCat("pickup station '", pickup, "' is of kind"))))
+        << pickup;
+  }
+  for (const char* dropoff : {"L2", "D1", "C1"}) {
+    EXPECT_THAT(CheckStations(Between("L1", dropoff), map_),
+                StatusIs(absl::StatusCode::kInvalidArgument,
+                         HasSubstr(absl::StrCat("dropoff station '", dropoff, "' is of kind"))))
+        << dropoff;
+  }
+  EXPECT_THAT(CheckStations(Between("L1", "C1"), map_),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("dropoff station 'C1' is of kind charger, not unloading")));
+}
+
+// pickup == dropoff is reported as itself, before the kinds, and before the
+// map is asked (an unknown station twice is the same mistake).
+TEST_F(CheckStationsTest, SameStationTwiceIsReportedFirst) {
+  EXPECT_THAT(CheckStations(Between("U1", "U1"), map_),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("order 'o1': pickup and dropoff are both station 'U1'")));
+  EXPECT_THAT(CheckStations(Between("X", "X"), map_),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("both station 'X'")));
+}
+
+// ValidateOrder reports the first broken rule in the documented order: ids,
+// stations, pallets, due time.
+TEST_F(ValidateOrderTest, ReportsTheFirstBrokenRuleInOrder) {
+  Order order = MakeOrder("", "r1");
+  order.pickup_station = "D1";
+  order.pallets = 0;
+  order.due_time = -1;
+  EXPECT_THAT(ValidateOrder(order, map_), StatusIs(absl::StatusCode::kInvalidArgument,
+                                                   HasSubstr("empty id")));
+  order.id = "o1";
+  EXPECT_THAT(ValidateOrder(order, map_), StatusIs(absl::StatusCode::kInvalidArgument,
+                                                   HasSubstr("pickup station 'D1'")));
+  order.pickup_station = "L1";
+  EXPECT_THAT(ValidateOrder(order, map_), StatusIs(absl::StatusCode::kInvalidArgument,
+                                                   HasSubstr("pallets 0")));
+  order.pallets = 1;
+  EXPECT_THAT(ValidateOrder(order, map_), StatusIs(absl::StatusCode::kInvalidArgument,
+                                                   HasSubstr("due_time -1 ms")));
+  order.due_time = 0;
+  EXPECT_THAT(ValidateOrder(order, map_), IsOk());
+}
+
+TEST(OrderBookTest, RejectsEmptyIdWithTheRuleOfCheckOrderIds) {
+  OrderBook book;
+  EXPECT_THAT(book.Submit(MakeOrder("", "r1")),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("order with request_id 'r1': empty id")));
+  EXPECT_THAT(book.List(), SizeIs(0));
 }
 
 TEST(OrderBookTest, SubmitQueuesTheOrderWithItsFirstEvent) {
