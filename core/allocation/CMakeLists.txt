@@ -1,10 +1,11 @@
-# Task allocation core: orders and their lifecycle, fleet sizing, assignment
-# (docs/allocation.md). Independent of core/routing: travel times come in as a
-# function.
+# Task allocation core: orders (their rules and lifecycle), fleet sizing,
+# assignment and the depot rule (docs/allocation.md). Independent of
+# core/routing: travel times come in as a function.
 add_library(fl_allocation STATIC
   order.cc
   fleet_sizing.cc
   allocator.cc
+  depot.cc
 )
 target_link_libraries(fl_allocation
   PUBLIC fl_map fl_common absl::flat_hash_map absl::flat_hash_set absl::status
