@@ -9,6 +9,7 @@
 #include "absl/container/flat_hash_set.h"
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "core/common/status_macros.h"
 
 namespace forklane::allocation {
 
@@ -126,35 +127,18 @@ absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,
       return absl::InvalidArgumentError(
           absl::StrCat("allocation: order '", order.id, "' is listed twice"));
     }
-    const map::Station* pickup = map.FindStation(order.pickup_station);
-    const map::Station* dropoff = map.FindStation(order.dropoff_station);
-    if (pickup == nullptr || dropoff == nullptr) {
-      return absl::NotFoundError(absl::StrCat(
-          "allocation: order '", order.id, "': station '",
-          pickup == nullptr ? order.pickup_station : order.dropoff_station,
-          "' is not a station of map '", map.name(), "'"));
-    }
-    if (order.pallets < 1) {
-      return absl::InvalidArgumentError(
-          absl::StrCat("allocation: order '", order.id, "': pallets ", order.pallets, " < 1"));
-    }
-    const double service_s =
-        ServiceSeconds(pickup->node, dropoff->node, order.pallets, travel, params.service);
-    if (service_s < 0.0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "allocation: order '", order.id, "': no route between pickup '", order.pickup_station,
-          "' and dropoff '", order.dropoff_station, "'"));
-    }
+    FL_ASSIGN_OR_RETURN(const ServableOrder servable,
+                        CheckServable(order, map, travel, params.service));
     std::vector<double>& row = cost.emplace_back();
     for (const IdleForklift& forklift : forklifts) {
-      const double approach_s = travel(forklift.node, pickup->node);
+      const double approach_s = travel(forklift.node, servable.pickup);
       if (!Reachable(approach_s)) {
         row.push_back(kForbidden);
         continue;
       }
       double lateness_s = 0.0;
       if (order.due_time.has_value()) {
-        const double finish_s = approach_s + service_s;
+        const double finish_s = approach_s + servable.service_s;
         lateness_s = std::max(0.0, finish_s - TicksToSeconds(*order.due_time - params.now));
       }
       row.push_back(approach_s + params.lateness_weight * lateness_s);

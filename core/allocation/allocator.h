@@ -19,8 +19,9 @@
 // (SolveAssignment).
 //
 // Split (SplitIntoStops): current position -> load -> unload, once per pallet
-// trip, then the depot when the forklift is to return there (idle, shift end,
-// low battery). The routing service plans each leg as a sub-route.
+// trip, then the depot when the forklift is to return there; which depot, and
+// when, is the depot rule of depot.h (MissionStops). The routing service plans
+// each leg as a sub-route.
 //
 // This file does not depend on core/routing: travel times come in as a
 // function.
@@ -80,11 +81,11 @@ struct Allocation {
 };
 
 // One assignment round (see the file comment) for `orders` (the queued ones)
-// and `forklifts` (the idle ones). Errors: kNotFound for an order station not
-// on the map; kInvalidArgument for a duplicate order or forklift id, a
-// forklift node outside the map, negative or non-finite service times or
-// lateness weight, pallets < 1, or an order whose dropoff is unreachable from
-// its pickup.
+// and `forklifts` (the idle ones). Errors: kInvalidArgument for negative or
+// non-finite service times or lateness weight, a duplicate forklift id or a
+// forklift node outside the map, or a duplicate order id; then, for the first
+// order that CheckServable (fleet_sizing.h) refuses, its error (kNotFound for
+// an unknown station, kInvalidArgument otherwise).
 absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,
                                     const std::vector<IdleForklift>& forklifts,
                                     const map::WarehouseMap& map, const TravelTimeFn& travel,
@@ -104,7 +105,7 @@ struct Stop {
 
 // The stops of `order` in driving order (Fig. 3): (pickup, load),
 // (dropoff, unload) once per pallet, then (depot_station, depot) when
-// `return_to_depot`.
+// `return_to_depot`. A dispatched mission's stops are MissionStops (depot.h).
 std::vector<Stop> SplitIntoStops(const Order& order, absl::string_view depot_station,
                                  bool return_to_depot);
 

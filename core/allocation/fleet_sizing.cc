@@ -5,10 +5,12 @@
 #include <cstddef>
 #include <limits>
 #include <optional>
+#include <string>
 #include <utility>
 
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "core/common/status_macros.h"
 
 namespace forklane::allocation {
 namespace {
@@ -78,6 +80,33 @@ double ServiceSeconds(map::NodeIndex pickup, map::NodeIndex dropoff, int pallets
   return pallets * (loaded + times.load_s + times.unload_s) + (pallets - 1) * back;
 }
 
+absl::StatusOr<ServableOrder> CheckServable(const Order& order, const map::WarehouseMap& map,
+                                            const TravelTimeFn& travel, const ServiceTimes& times) {
+  FL_RETURN_IF_ERROR(ValidateOrder(order, map));
+  ServableOrder servable;
+  servable.pickup = map.FindStation(order.pickup_station)->node;
+  servable.dropoff = map.FindStation(order.dropoff_station)->node;
+  const std::string no_route =
+      absl::StrCat("order '", order.id, "': no route between pickup '", order.pickup_station,
+                   "' and dropoff '", order.dropoff_station, "': ");
+  if (!Reachable(travel(servable.pickup, servable.dropoff))) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(no_route, "dropoff station '", order.dropoff_station,
+                     "' cannot be reached from pickup station '", order.pickup_station,
+                     "' on map '", map.name(), "'"));
+  }
+  if (order.pallets > 1 && !Reachable(travel(servable.dropoff, servable.pickup))) {
+    return absl::InvalidArgumentError(
+        absl::StrCat(no_route, "pickup station '", order.pickup_station,
+                     "' cannot be reached from dropoff station '", order.dropoff_station,
+                     "' on map '", map.name(), "' (the way back between its ", order.pallets,
+                     " pallet trips)"));
+  }
+  servable.service_s =
+      ServiceSeconds(servable.pickup, servable.dropoff, order.pallets, travel, times);
+  return servable;
+}
+
 absl::StatusOr<FleetSizing> SizeFleet(const std::vector<Order>& orders,
                                       const map::WarehouseMap& map,
                                       const std::vector<map::NodeIndex>& forklift_starts,
@@ -105,34 +134,18 @@ absl::StatusOr<FleetSizing> SizeFleet(const std::vector<Order>& orders,
   double due_work_s = 0.0;
   double latest_due_s = -kNoDue;
   for (const Order& order : orders) {
-    const map::Station* pickup = map.FindStation(order.pickup_station);
-    const map::Station* dropoff = map.FindStation(order.dropoff_station);
-    if (pickup == nullptr || dropoff == nullptr) {
-      return absl::NotFoundError(absl::StrCat(
-          "fleet sizing: order '", order.id, "': station '",
-          pickup == nullptr ? order.pickup_station : order.dropoff_station,
-          "' is not a station of map '", map.name(), "'"));
-    }
-    if (order.pallets < 1) {
-      return absl::InvalidArgumentError(absl::StrCat("fleet sizing: order '", order.id,
-                                                     "': pallets ", order.pallets, " < 1"));
-    }
+    FL_ASSIGN_OR_RETURN(const ServableOrder servable, CheckServable(order, map, travel, times));
     Job job;
     job.id = order.id;
-    job.pickup = pickup->node;
-    job.service_s = ServiceSeconds(pickup->node, dropoff->node, order.pallets, travel, times);
-    if (job.service_s < 0.0) {
-      return absl::InvalidArgumentError(absl::StrCat(
-          "fleet sizing: order '", order.id, "': no route between pickup '",
-          order.pickup_station, "' and dropoff '", order.dropoff_station, "'"));
-    }
+    job.pickup = servable.pickup;
+    job.service_s = servable.service_s;
     if (order.due_time.has_value()) {
       job.due_s = TicksToSeconds(*order.due_time - now);
       due_work_s += job.service_s;
       latest_due_s = std::max(latest_due_s, job.due_s);
     }
     jobs.push_back(std::move(job));
-    dropoffs.push_back(dropoff->node);
+    dropoffs.push_back(servable.dropoff);
   }
   std::vector<size_t> order_of(jobs.size());
   for (size_t i = 0; i < order_of.size(); ++i) order_of[i] = i;

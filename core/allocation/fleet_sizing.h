@@ -65,6 +65,27 @@ bool Reachable(double seconds);
 double ServiceSeconds(map::NodeIndex pickup, map::NodeIndex dropoff, int pallets,
                       const TravelTimeFn& travel, const ServiceTimes& times);
 
+// An order that CheckServable accepted: the nodes of its stations and its
+// service time (ServiceSeconds).
+struct ServableOrder {
+  map::NodeIndex pickup = map::kNoNode;
+  map::NodeIndex dropoff = map::kNoNode;
+  double service_s = 0.0;
+};
+
+// The complete check of an order before it is queued, sized or assigned:
+// ValidateOrder (order.h), then the reachability rule: every leg the order
+// drives must be reachable under `travel`, that is pickup -> dropoff and, for
+// more than one pallet, dropoff -> pickup between the trips (an order that
+// fails it could never be carried out, and would fail every assignment
+// round). Errors: those of ValidateOrder; kInvalidArgument for an unreachable
+// leg, naming the order, both stations and the leg:
+//   "order 'o1': no route between pickup 'L1' and dropoff 'U1': dropoff
+//   station 'U1' cannot be reached from pickup station 'L1' on map 'line'".
+// `times` must be finite and >= 0 (SizeFleet and Allocate check it first).
+absl::StatusOr<ServableOrder> CheckServable(const Order& order, const map::WarehouseMap& map,
+                                            const TravelTimeFn& travel, const ServiceTimes& times);
+
 struct FleetSizing {
   int forklifts_needed = 0;
   bool feasible = true;  // every due date met with forklifts_needed forklifts
@@ -77,9 +98,10 @@ struct FleetSizing {
 // in `map`) given the forklifts available, by their start nodes (depots), with
 // the method of the file comment. All times in the result are relative to
 // `now`. An order that none of the first k forklifts can reach counts as late.
-// Errors: kInvalidArgument for no forklifts, a start node outside the map, a
-// negative or non-finite load/unload time, pallets < 1, or an order whose
-// dropoff is unreachable from its pickup; kNotFound for an unknown station.
+// Errors: kInvalidArgument for no forklifts, a start node outside the map or
+// a negative or non-finite load/unload time; then, for the first order that
+// CheckServable refuses, its error (kNotFound for an unknown station,
+// kInvalidArgument otherwise).
 absl::StatusOr<FleetSizing> SizeFleet(const std::vector<Order>& orders,
                                       const map::WarehouseMap& map,
                                       const std::vector<map::NodeIndex>& forklift_starts,

@@ -26,6 +26,7 @@ using ::testing::HasSubstr;
 using testing::kCh;
 using testing::kDep;
 using testing::kS1;
+using testing::kU1;
 using testing::kU2;
 
 using Matrix = std::vector<std::vector<double>>;
@@ -286,6 +287,54 @@ TEST_F(AllocateTest, RejectsOrderWithUnreachableDropoff) {
   EXPECT_THAT(Allocate({MakeOrder("o1", "L1", "U1")}, forklifts_, map_, one_way, {}),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("order 'o1': no route between pickup 'L1' and dropoff 'U1'")));
+}
+
+// Allocate takes only orders that CheckServable accepts, with its errors.
+TEST_F(AllocateTest, AssignsOrdersAtThePalletBoundaries) {
+  for (int pallets : {1, kMaxPalletsPerOrder}) {
+    absl::StatusOr<Allocation> allocation = Allocate(
+        {MakeOrder("o1", "L1", "U1", std::nullopt, pallets)}, forklifts_, map_, travel_, {});
+    ASSERT_THAT(allocation, IsOk()) << pallets;
+    EXPECT_EQ(allocation->assignments.size(), 1u) << pallets;
+  }
+  for (int pallets : {0, kMaxPalletsPerOrder + 1}) {
+    EXPECT_THAT(Allocate({MakeOrder("o1", "L1", "U1", std::nullopt, pallets)}, forklifts_, map_,
+                         travel_, {}),
+                StatusIs(absl::StatusCode::kInvalidArgument,
+                         HasSubstr(absl::StrCat("order 'o1': pallets ", pallets,
+                                                " outside [1, 100]"))))
+        << pallets;
+  }
+}
+
+TEST_F(AllocateTest, RejectsOrdersThatBreakAnOrderRule) {
+  EXPECT_THAT(Allocate({MakeOrder("", "L1", "U1")}, forklifts_, map_, travel_, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("empty id")));
+  EXPECT_THAT(Allocate({MakeOrder("o1", "U1", "U2")}, forklifts_, map_, travel_, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("order 'o1': pickup station 'U1' is of kind unloading, "
+                                 "not loading")));
+  EXPECT_THAT(Allocate({MakeOrder("o1", "L1", "D1")}, forklifts_, map_, travel_, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("dropoff station 'D1' is of kind depot, not unloading")));
+  EXPECT_THAT(Allocate({MakeOrder("o1", "L2", "L2")}, forklifts_, map_, travel_, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("both station 'L2'")));
+  EXPECT_THAT(Allocate({MakeOrder("o1", "L1", "U1", -2.0)}, forklifts_, map_, travel_, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("order 'o1': due_time -2000 ms is negative")));
+  EXPECT_THAT(Allocate({MakeOrder("o1", "L1", "U9")}, forklifts_, map_, travel_, {}),
+              StatusIs(absl::StatusCode::kNotFound, HasSubstr("(dropoff station 'U9')")));
+}
+
+TEST_F(AllocateTest, RejectsAMultiPalletOrderWithNoWayBack) {
+  TravelTimeFn no_way_back = [this](map::NodeIndex a, map::NodeIndex b) {
+    return a == kU1 && b == kS1 ? -1.0 : testing::LineTravel(map_, a, b);
+  };
+  EXPECT_THAT(Allocate({MakeOrder("o1", "L1", "U1")}, forklifts_, map_, no_way_back, {}), IsOk());
+  EXPECT_THAT(Allocate({MakeOrder("o1", "L1", "U1", std::nullopt, 2)}, forklifts_, map_,
+                       no_way_back, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("(the way back between its 2 pallet trips)")));
 }
 
 TEST(SplitIntoStopsTest, TwoPalletsThenTheDepot) {

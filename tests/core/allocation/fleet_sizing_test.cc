@@ -2,11 +2,13 @@
 // answers are worked out in the comments.
 #include "core/allocation/fleet_sizing.h"
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "absl/status/status.h"
+#include "absl/strings/str_cat.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/core/allocation/test_map.h"
@@ -200,6 +202,99 @@ TEST_F(FleetSizingTest, RejectsUnknownStation) {
 TEST_F(FleetSizingTest, RejectsOrderWithUnreachableDropoff) {
   TravelTimeFn blocked = [](map::NodeIndex, map::NodeIndex) { return -1.0; };
   EXPECT_THAT(SizeFleet({MakeOrder("o1", 100.0)}, map_, {kDep}, blocked, hundred_, 0),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("order 'o1': no route between pickup 'L1' and dropoff 'U1'")));
+}
+
+// CheckServable: ValidateOrder plus the reachability of every leg.
+
+TEST_F(FleetSizingTest, ServableOrderHasItsNodesAndServiceTime) {
+  absl::StatusOr<ServableOrder> servable =
+      CheckServable(MakeOrder("o1", 100.0, 2), map_, line_travel_, {5.0, 5.0});
+  ASSERT_THAT(servable, IsOk());
+  EXPECT_EQ(servable->pickup, kS1);
+  EXPECT_EQ(servable->dropoff, kU1);
+  EXPECT_DOUBLE_EQ(servable->service_s, 80.0);  // as ServiceSeconds above
+}
+
+TEST_F(FleetSizingTest, ServableAppliesEveryOrderRule) {
+  Order no_id = MakeOrder("", 100.0);
+  EXPECT_THAT(CheckServable(no_id, map_, line_travel_, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("empty id")));
+  Order depot_pickup = MakeOrder("o1", 100.0);
+  depot_pickup.pickup_station = "D1";
+  EXPECT_THAT(CheckServable(depot_pickup, map_, line_travel_, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("pickup station 'D1' is of kind depot, not loading")));
+  EXPECT_THAT(CheckServable(MakeOrder("o1", 100.0, 101), map_, line_travel_, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("pallets 101")));
+  EXPECT_THAT(CheckServable(MakeOrder("o1", -1.0), map_, line_travel_, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("due_time -1000 ms")));
+}
+
+TEST_F(FleetSizingTest, UnreachableDropoffIsNotServable) {
+  TravelTimeFn no_way_there = [this](map::NodeIndex a, map::NodeIndex b) {
+    return a == kS1 && b == kU1 ? -1.0 : testing::LineTravel(map_, a, b);
+  };
+  EXPECT_THAT(CheckServable(MakeOrder("o1", std::nullopt), map_, no_way_there, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("order 'o1': no route between pickup 'L1' and dropoff 'U1': "
+                                 "dropoff station 'U1' cannot be reached from pickup station "
+                                 "'L1' on map 'line'")));
+}
+
+// One pallet never drives back; two or more need dropoff -> pickup.
+TEST_F(FleetSizingTest, NoWayBackIsServableForOnePalletOnly) {
+  TravelTimeFn no_way_back = [this](map::NodeIndex a, map::NodeIndex b) {
+    return a == kU1 && b == kS1 ? std::numeric_limits<double>::infinity()
+                                : testing::LineTravel(map_, a, b);
+  };
+  EXPECT_THAT(CheckServable(MakeOrder("o1", std::nullopt, 1), map_, no_way_back, {}), IsOk());
+  EXPECT_THAT(CheckServable(MakeOrder("o1", std::nullopt, 2), map_, no_way_back, {}),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("pickup station 'L1' cannot be reached from dropoff station "
+                                 "'U1' on map 'line' (the way back between its 2 pallet trips)")));
+}
+
+// SizeFleet takes only orders that CheckServable accepts, with its errors.
+TEST_F(FleetSizingTest, SizesOrdersAtThePalletBoundaries) {
+  for (int pallets : {1, kMaxPalletsPerOrder}) {
+    EXPECT_THAT(SizeFleet({MakeOrder("o1", std::nullopt, pallets)}, map_, {kDep}, no_travel_,
+                          hundred_, 0),
+                IsOk())
+        << pallets;
+  }
+  for (int pallets : {0, kMaxPalletsPerOrder + 1}) {
+    EXPECT_THAT(SizeFleet({MakeOrder("o1", std::nullopt, pallets)}, map_, {kDep}, no_travel_,
+                          hundred_, 0),
+                StatusIs(absl::StatusCode::kInvalidArgument,
+                         HasSubstr(absl::StrCat("order 'o1': pallets ", pallets,
+                                                " outside [1, 100]"))))
+        << pallets;
+  }
+}
+
+TEST_F(FleetSizingTest, RejectsOrdersThatBreakAnOrderRule) {
+  Order same = MakeOrder("o1", 100.0);
+  same.dropoff_station = "L1";
+  EXPECT_THAT(SizeFleet({MakeOrder("o0", 100.0), same}, map_, {kDep}, no_travel_, hundred_, 0),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("order 'o1': pickup and dropoff are both station 'L1'")));
+  Order charger_dropoff = MakeOrder("o1", 100.0);
+  charger_dropoff.dropoff_station = "C1";
+  EXPECT_THAT(SizeFleet({charger_dropoff}, map_, {kDep}, no_travel_, hundred_, 0),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("dropoff station 'C1' is of kind charger, not unloading")));
+  EXPECT_THAT(SizeFleet({MakeOrder("o1", -1.0)}, map_, {kDep}, no_travel_, hundred_, 0),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("is negative")));
+  EXPECT_THAT(SizeFleet({MakeOrder("o1", 100.0)}, map_, {kDep}, no_travel_, hundred_, 0), IsOk());
+}
+
+TEST_F(FleetSizingTest, RejectsAMultiPalletOrderWithNoWayBack) {
+  TravelTimeFn no_way_back = [this](map::NodeIndex a, map::NodeIndex b) {
+    return a == kU1 && b == kS1 ? -1.0 : testing::LineTravel(map_, a, b);
+  };
+  EXPECT_THAT(SizeFleet({MakeOrder("o1", std::nullopt, 3)}, map_, {kDep}, no_way_back, {}, 0),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("order 'o1': no route between pickup 'L1' and dropoff 'U1'")));
 }
