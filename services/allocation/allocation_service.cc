@@ -226,19 +226,17 @@ grpc::Status AllocationService::SubmitOrder(Ctx*, const allocation_v1::SubmitOrd
       request->dropoff_station(), request->pallets(),
       request->has_due_time_s() ? std::optional<double>(request->due_time_s()) : std::nullopt, *now, "");
   if (!order.ok()) return rpc.Done(ToGrpcStatus(order.status()));
-  // Validated under the client's request_id, so that the messages name what
-  // the client sent rather than an id that was never given out.
+  // Checked under the client's request_id, so that the messages name what
+  // the client sent rather than an id that was never given out; an order no
+  // forklift could ever carry out is refused now, not failed later (in-process
+  // travel times: no call to routing under the lock).
   Order named = *order;
   named.id = request->request_id();
-  if (absl::Status valid = ValidateOrder(named, map_); !valid.ok()) return rpc.Done(ToGrpcStatus(valid));
-  // An order no forklift could ever carry out is refused now, not failed later.
-  const map::NodeIndex pickup = map_.FindStation(order->pickup_station)->node;
-  const map::NodeIndex dropoff = map_.FindStation(order->dropoff_station)->node;
-  if (Travel(pickup, dropoff) < 0) {
-    return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError(
-        absl::StrCat("order '", request->request_id(), "': dropoff station '", order->dropoff_station,
-                     "' cannot be reached from pickup station '", order->pickup_station, "' on map '",
-                     map_.name(), "'"))));
+  const auto travel = [this](map::NodeIndex a, map::NodeIndex b) { return Travel(a, b); };
+  if (absl::StatusOr<::forklane::allocation::ServableOrder> servable =
+          ::forklane::allocation::CheckServable(named, map_, travel, times_);
+      !servable.ok()) {
+    return rpc.Done(ToGrpcStatus(servable.status()));
   }
   OrderBook next = book_;
   absl::StatusOr<std::string> id = next.Submit(*order);
@@ -317,8 +315,7 @@ grpc::Status AllocationService::SizeFleet(Ctx*, const allocation_v1::SizeFleetRe
         item.has_due_time_s() ? std::optional<double>(item.due_time_s()) : std::nullopt, *now,
         absl::StrCat(name, "."));
     if (!order.ok()) return rpc.Done(ToGrpcStatus(order.status()));
-    if (absl::Status valid = ValidateOrder(*order, map_); !valid.ok()) return rpc.Done(ToGrpcStatus(valid));
-    orders.push_back(std::move(*order));
+    orders.push_back(std::move(*order));  // checked by the core's SizeFleet
   }
   if (orders.empty()) orders = QueuedOrders();
   const TravelTable travel = FetchFor(orders, starts);
@@ -401,8 +398,9 @@ absl::StatusOr<::forklane::allocation::Allocation> AllocationService::AssignLock
 }
 
 std::vector<::forklane::allocation::Stop> AllocationService::StopsOf(const std::string& order_id) const {
-  // No depot in the mission: the dispatcher sends a forklift home when it is
-  // idle and no order is left for it (docs/allocation.md, "Dispatching").
+  // The order's own stops, without a depot (the API's Assignment.stops): a
+  // caller of AssignOrders names no home node. The dispatcher's missions add
+  // the home depot (MissionStops, core/allocation/depot.h).
   return ::forklane::allocation::SplitIntoStops(book_.Get(order_id)->order, "", false);
 }
 
@@ -425,7 +423,7 @@ absl::StatusOr<std::vector<DispatchItem>> AllocationService::AssignIdle(
   if (free.empty()) return items;
   FL_ASSIGN_OR_RETURN(::forklane::allocation::Allocation allocation, AssignLocked(free, now, held_back, travel));
   for (const ::forklane::allocation::Assignment& a : allocation.assignments) {
-    items.push_back({a.order_id, a.forklift_id, StopsOf(a.order_id)});
+    items.push_back({a.forklift_id, book_.Get(a.order_id)->order});
   }
   return items;
 }

@@ -1,11 +1,11 @@
 // The task-allocation service (forklane.allocation.v1.TaskAllocation,
 // proto/forklane/allocation/v1/allocation_service.proto): a thin gRPC shell
-// over the allocation core (core/allocation: OrderBook, SizeFleet, Allocate,
-// SplitIntoStops) with its orders persisted in an OrderStore. Calls are
-// serialized on one mutex; a call that changes orders applies the change to a
-// copy of the book, commits it to the store and only then adopts the copy
-// (O(orders) per change, fine for a first version), so memory and disk never
-// disagree and nothing is changed on error.
+// over the allocation core (core/allocation: CheckServable, OrderBook,
+// SizeFleet, Allocate, SplitIntoStops) with its orders persisted in an
+// OrderStore. Calls are serialized on one mutex; a call that changes orders
+// applies the change to a copy of the book, commits it to the store and only
+// then adopts the copy (O(orders) per change, fine for a first version), so
+// memory and disk never disagree and nothing is changed on error.
 //
 // Travel times (sizing and assignment) come from the routing service's
 // TravelTimes (one call per sizing or assignment round, for the nodes that
@@ -46,11 +46,10 @@
 
 namespace forklane::services::allocation {
 
-// An order assigned by a dispatch round, with the stops its mission serves.
+// An order assigned by a dispatch round, and the forklift it went to.
 struct DispatchItem {
-  std::string order_id;
   std::string forklift_id;
-  std::vector<::forklane::allocation::Stop> stops;
+  ::forklane::allocation::Order order;
 };
 
 class AllocationService final : public allocation_v1::TaskAllocation::Service {

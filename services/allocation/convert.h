@@ -1,7 +1,9 @@
 // Conversions between the task-allocation API's messages
 // (proto/forklane/allocation/v1/allocation_service.proto) and the allocation
 // core's types. Malformed fields fail here with kInvalidArgument naming the
-// field; map checks (stations, kinds) are the core's ValidateOrder.
+// field; the order rules (ids, stations and their kinds, pallets, due time,
+// reachability) are the core's (order.h, ValidateOrder; fleet_sizing.h,
+// CheckServable).
 #ifndef FORKLANE_SERVICES_ALLOCATION_CONVERT_H_
 #define FORKLANE_SERVICES_ALLOCATION_CONVERT_H_
 

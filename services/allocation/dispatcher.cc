@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "core/allocation/depot.h"
 #include "core/common/time.h"
 #include "spdlog/spdlog.h"
 
@@ -15,15 +16,9 @@ namespace {
 
 namespace fleet_v1 = ::forklane::fleet::v1;
 namespace routing_v1 = ::forklane::routing::v1;
+using ::forklane::allocation::DepotToReturnTo;
+using ::forklane::allocation::MissionStops;
 using ::forklane::allocation::OrderState;
-
-// The depot or charger station at `node`, if any.
-const map::Station* HomeStation(const map::WarehouseMap& map, map::NodeIndex node) {
-  for (const map::Station& s : map.stations()) {
-    if (s.node == node && (s.kind == map::StationKind::kDepot || s.kind == map::StationKind::kCharger)) return &s;
-  }
-  return nullptr;
-}
 
 bool OnStation(const map::WarehouseMap& map, map::NodeIndex node) {
   return std::any_of(map.stations().begin(), map.stations().end(),
@@ -119,7 +114,8 @@ absl::Status Dispatcher::Round() {
     const std::optional<map::NodeIndex> node = map_.FindNode(f.last_node());
     if (!node) continue;
     if (AtCharger(*node) && f.battery() < config_.charged_above) continue;  // charging: it stays
-    (f.battery() < config_.charge_below ? low : idle).push_back({f.forklift_id(), *node, f.home_node()});
+    const map::NodeIndex home = map_.FindNode(f.home_node()).value_or(map::kNoNode);
+    (f.battery() < config_.charge_below ? low : idle).push_back({f.forklift_id(), *node, home});
   }
   // Charger trips go first, so that a forklift leaves the station it parked
   // at before the missions are planned; one with no charger free waits at home.
@@ -158,10 +154,10 @@ absl::Status Dispatcher::Round() {
   });
   for (const DispatchItem* item : order) {
     if (Dispatch(*item, *by_id[item->forklift_id])) {
-      backoff_.erase(item->order_id);
+      backoff_.erase(item->order.id);
       continue;
     }
-    BackOff(item->order_id);
+    BackOff(item->order.id);
   }
   return absl::OkStatus();
 }
@@ -231,34 +227,30 @@ std::string Dispatcher::PlanAndSend(const std::string& forklift, const std::vect
 }
 
 bool Dispatcher::Dispatch(const DispatchItem& item, const Candidate& forklift) {
+  // The mission ends at the forklift's home depot (the depot rule,
+  // core/allocation/depot.h). The order is done once the unload is.
   std::vector<std::string> stations;
-  for (const ::forklane::allocation::Stop& stop : item.stops) stations.push_back(stop.station);
-  // The mission ends at the forklift's depot (Fig. 3's third sub-route):
-  // parked there, it blocks no station, so missions to the same dock can be
-  // planned one behind the other. The order is done once the unload is.
-  const std::optional<map::NodeIndex> home = map_.FindNode(forklift.home_node);
-  if (const map::Station* depot = home ? HomeStation(map_, *home) : nullptr; depot != nullptr) {
-    stations.push_back(depot->id);
+  for (const ::forklane::allocation::Stop& stop : MissionStops(item.order, map_, forklift.home)) {
+    stations.push_back(stop.station);
   }
   const std::string outcome =
-      PlanAndSend(item.forklift_id, stations, item.order_id, clock_.Now() + SecondsToTicks(config_.lead_s));
+      PlanAndSend(item.forklift_id, stations, item.order.id, clock_.Now() + SecondsToTicks(config_.lead_s));
   dispatches_->Add({{"outcome", outcome}}).Increment();
   if (outcome == "dispatched") {
-    spdlog::info("dispatched order={} forklift={} from={} stops={}", item.order_id, item.forklift_id,
+    spdlog::info("dispatched order={} forklift={} from={} stops={}", item.order.id, item.forklift_id,
                  map_.node(forklift.node).id, stations.size());
     return true;
   }
-  if (absl::Status s = service_.MoveOrder(item.order_id, OrderState::kQueued, clock_.Now()); !s.ok()) {
-    spdlog::error("order {} could not be queued again: {}", item.order_id, std::string(s.message()));
+  if (absl::Status s = service_.MoveOrder(item.order.id, OrderState::kQueued, clock_.Now()); !s.ok()) {
+    spdlog::error("order {} could not be queued again: {}", item.order.id, std::string(s.message()));
   }
   return false;
 }
 
 void Dispatcher::SendHome(const Candidate& forklift) {
-  const std::optional<map::NodeIndex> home = map_.FindNode(forklift.home_node);
-  if (!home || *home == forklift.node) return;
-  const map::Station* station = HomeStation(map_, *home);
-  if (station == nullptr) return;  // it did not start on a depot: it parks where it is
+  // Nowhere when it is home already or has no home depot: it parks where it is.
+  const map::Station* station = DepotToReturnTo(map_, forklift.node, forklift.home);
+  if (station == nullptr) return;
   const std::string key = absl::StrCat("home:", forklift.id);
   if (HeldBack(key)) return;
   const std::string outcome =

@@ -21,7 +21,8 @@
 //      order are left out;
 //   3. every candidate left without an order that is not at its home depot
 //      is sent home first (Fig. 3's "back to depot when idle"), so that it
-//      frees the station it parked at before the new missions are planned;
+//      frees the station it parked at before the new missions are planned
+//      (where home is, and when to go: the depot rule, core/allocation/depot.h);
 //   4. for each assignment routing plans the mission (stops: load at the
 //      pickup, unload at the dropoff, once per pallet, then back to the
 //      forklift's depot, Fig. 3) from `lead` warehouse seconds ahead and
@@ -98,7 +99,7 @@ class Dispatcher {
   struct Candidate {
     std::string id;
     map::NodeIndex node = map::kNoNode;
-    std::string home_node;
+    map::NodeIndex home = map::kNoNode;  // its home node; kNoNode when unknown
   };
 
   // The charger nodes that a forklift in service stands at or drives to.
@@ -107,7 +108,8 @@ class Dispatcher {
 
   // Plans and dispatches one assigned order; false when it went back to the queue.
   bool Dispatch(const DispatchItem& item, const Candidate& forklift);
-  // Sends an idle forklift to the depot station at its home node.
+  // Sends an idle forklift without an order to its home depot
+  // (DepotToReturnTo, core/allocation/depot.h), if it is to go anywhere.
   void SendHome(const Candidate& forklift);
   // Sends a low-battery forklift to the nearest charger not in `taken`, and
   // adds it there once the trip is dispatched; false when every charger is

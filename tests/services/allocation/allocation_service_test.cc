@@ -545,6 +545,39 @@ TEST_F(AllocationServiceTest, OrderThatNoForkliftCanCarryOutIsRefused) {
   EXPECT_TRUE(List().empty());
 }
 
+// An order of several pallets drives back from the dropoff between its trips:
+// without a way back it could never be carried out, so it is refused too.
+TEST_F(AllocationServiceTest, MultiPalletOrderWithoutAWayBackIsRefused) {
+  Stop();
+  absl::StatusOr<map::WarehouseMap> one_way = map::ParseMapJson(R"({"name": "one-way",
+      "nodes": [{"id": "c", "x": 0, "y": 5}, {"id": "a", "x": 0, "y": 0, "kind": "shelf"},
+                {"id": "b", "x": 5, "y": 0}, {"id": "d", "x": 10, "y": 0, "kind": "unloading"}],
+      "arcs": [{"from": "c", "to": "a", "two_way": false}, {"from": "a", "to": "b", "two_way": false},
+               {"from": "b", "to": "d", "two_way": false}],
+      "stations": [{"id": "L", "node": "a", "kind": "loading"}, {"id": "U", "node": "d", "kind": "unloading"}]})",
+                                                                 "one-way.json");
+  ASSERT_TRUE(one_way.ok()) << one_way.status();
+  map_ = std::make_unique<map::WarehouseMap>(std::move(*one_way));
+  Start(":memory:");
+  const grpc::Status one = Submit(Request("r-1", "L", "U", 1));
+  ASSERT_TRUE(one.ok()) << one.error_message();
+  const grpc::Status refused = Submit(Request("r-2", "L", "U", 2));
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(refused.error_message(), HasSubstr("order 'r-2'"));
+  EXPECT_THAT(refused.error_message(), HasSubstr("'L' cannot be reached from dropoff station 'U'"));
+  EXPECT_EQ(List().size(), 1u);
+}
+
+TEST_F(AllocationServiceTest, EmptyStationIsInvalidArgument) {
+  const grpc::Status pickup = Submit(Request("r-1", "", "dock-1"));
+  EXPECT_EQ(pickup.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(pickup.error_message(), HasSubstr("order 'r-1': empty pickup_station"));
+  const grpc::Status dropoff = Submit(Request("r-2", "A-01", ""));
+  EXPECT_EQ(dropoff.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(dropoff.error_message(), HasSubstr("empty dropoff_station"));
+  EXPECT_TRUE(List().empty());
+}
+
 // The dispatcher catches up on a DONE the fleet monitor could not report: an
 // idle forklift whose last finished order is the one it holds in progress.
 TEST_F(AllocationServiceTest, DispatcherCatchesUpOnADoneTheMonitorCouldNotReport) {

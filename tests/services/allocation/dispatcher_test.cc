@@ -329,6 +329,30 @@ TEST_F(DispatcherTest, ChargerAnotherForkliftDrivesToIsSkipped) {
   EXPECT_EQ(LastNode(f2[0]), "C2");
 }
 
+// The depot rule (core/allocation/depot.h) on the floor: a mission ends at
+// the forklift's home depot; without one, at its last unload.
+TEST_F(DispatcherTest, MissionEndsAtTheForkliftsHomeDepot) {
+  Idle("F1", "D2", 1.0);
+  SubmitOrder("A-01", "dock-1");
+  Round();
+  const std::vector<fleet_v1::DispatchRequest> f1 = SentTo("F1");
+  ASSERT_EQ(f1.size(), 1u);
+  EXPECT_EQ(f1[0].order_id(), "o-1");
+  EXPECT_EQ(LastNode(f1[0]), "D2");
+  EXPECT_EQ(f1[0].route().leg_ends_size(), 3) << "load, unload, depot";
+}
+
+TEST_F(DispatcherTest, MissionOfAForkliftWithoutAHomeDepotEndsAtTheUnload) {
+  Idle("F1", "W-06", 1.0);  // home on a plain aisle node
+  SubmitOrder("A-01", "dock-1");
+  Round();
+  const std::vector<fleet_v1::DispatchRequest> f1 = SentTo("F1");
+  ASSERT_EQ(f1.size(), 1u);
+  EXPECT_EQ(f1[0].order_id(), "o-1");
+  EXPECT_EQ(LastNode(f1[0]), map_->node(map_->FindStation("dock-1")->node).id);
+  EXPECT_EQ(f1[0].route().leg_ends_size(), 2) << "load, unload";
+}
+
 // The binary refuses battery levels outside 0 <= --charge_below <
 // --charged_above <= 1, naming the flag.
 TEST(AllocationBinaryTest, RefusesBadBatteryLevels) {
