@@ -179,28 +179,35 @@ bool Supervisor::OrderFinished(const std::string& id, const Record& r, const For
 
 // --- Ports, with what they change here --------------------------------------
 
-void Supervisor::ReportDone(const std::string& id, const std::string& order_id) {
+void Supervisor::ReportDone(const std::string& id, const std::string& order_id, Out& out) {
   if (allocation_ == nullptr || order_id.empty()) return;
+  out.Flush();
   if (allocation_->ReportOrderDone(order_id, id, Now()).ok()) {
     absl::MutexLock lock(&mu_);
     ++stats_.orders_done;
   }
 }
 
-void Supervisor::ReleaseInAllocation(const std::string& id) {
-  if (allocation_ != nullptr) (void)allocation_->ReleaseForklift(id, Now());
+void Supervisor::ReleaseInAllocation(const std::string& id, Out& out) {
+  if (allocation_ == nullptr) return;
+  out.Flush();
+  (void)allocation_->ReleaseForklift(id, Now());
 }
 
-void Supervisor::ReleaseInRouting(const std::string& id) {
-  if (routing_ != nullptr) (void)routing_->ReleaseForklift(id);
-}
-
-void Supervisor::SetArcsInRouting(const std::vector<map::ArcIndex>& arcs, bool open, const std::string& fault_id) {
+void Supervisor::ReleaseInRouting(const std::string& id, Out& out) {
   if (routing_ == nullptr) return;
+  out.Flush();
+  (void)routing_->ReleaseForklift(id);
+}
+
+void Supervisor::SetArcsInRouting(const std::vector<map::ArcIndex>& arcs, bool open, const std::string& fault_id,
+                                  Out& out) {
+  if (routing_ == nullptr || arcs.empty()) return;
+  out.Flush();
   for (map::ArcIndex arc : arcs) (void)routing_->SetArcOpen(arc, open, fault_id);
 }
 
-void Supervisor::Release(const std::string& id, Ticks time) {
+void Supervisor::Release(const std::string& id, Ticks time, Out& out) {
   {
     absl::MutexLock lock(&mu_);
     Record& r = records_[id];
@@ -208,8 +215,8 @@ void Supervisor::Release(const std::string& id, Ticks time) {
     r.order_id.clear();
     if (!r.trajectory.empty() && !r.trajectory.back().depart) r.trajectory.back().depart = time;
   }
-  ReleaseInAllocation(id);
-  ReleaseInRouting(id);
+  ReleaseInAllocation(id, out);
+  ReleaseInRouting(id, out);
 }
 
 // --- Wrecks -----------------------------------------------------------------
@@ -245,8 +252,8 @@ void Supervisor::LeaveWreck(const std::string& id, Out& out) {
                                                      wreck.id, wreck.position->x, wreck.position->y,
                                                      to_close.size())));
   // Routing first: a forklift told of the wreck may report it at once, and
-  // its replan must avoid it (the commands are carried out after this call).
-  SetArcsInRouting(to_close, /*open=*/false, wreck.id);
+  // its replan must avoid it.
+  SetArcsInRouting(to_close, /*open=*/false, wreck.id, out);
   out.push_back(SendFault{std::move(others), std::move(wreck), /*targeted=*/false});
 }
 
@@ -263,11 +270,11 @@ void Supervisor::TowWreckOf(const std::string& id, absl::string_view why, Out& o
     others = ConnectedBut(id);
   }
   out.push_back(Log(LogLevel::kInfo, absl::StrCat("wreck towed forklift=", id, " fault=", wreck->id, " (", why, ")")));
-  if (IsWorldFault(*wreck)) ReopenArcsOf(*wreck);
+  if (IsWorldFault(*wreck)) ReopenArcsOf(*wreck, out);
   out.push_back(SendFaultCleared{std::move(others), wreck->id});
 }
 
-void Supervisor::ReopenArcsOf(const Fault& cleared) {
+void Supervisor::ReopenArcsOf(const Fault& cleared, Out& out) {
   std::vector<map::ArcIndex> to_open;
   {
     absl::MutexLock lock(&mu_);
@@ -280,7 +287,7 @@ void Supervisor::ReopenArcsOf(const Fault& cleared) {
     }
     UpdateFaultGauges();
   }
-  SetArcsInRouting(to_open, /*open=*/true, cleared.id);
+  SetArcsInRouting(to_open, /*open=*/true, cleared.id, out);
 }
 
 // --- Bodies -----------------------------------------------------------------
@@ -312,7 +319,7 @@ void Supervisor::RelayBody(const std::string& id, const ForkliftReport& report, 
 
 // --- Status 1 ---------------------------------------------------------------
 
-absl::StatusOr<ReplanResult> Supervisor::Replan(const std::string& id, const Decision& given) {
+absl::StatusOr<ReplanResult> Supervisor::Replan(const std::string& id, const Decision& given, Out& out) {
   ReplanQuery query;
   query.forklift = id;
   query.heading_deg = given.heading_deg;
@@ -365,11 +372,12 @@ absl::StatusOr<ReplanResult> Supervisor::Replan(const std::string& id, const Dec
       UpdateFaultGauges();
     }
   }
+  out.Flush();
   return routing_->Replan(query);
 }
 
 absl::StatusOr<ReplanResult> Supervisor::PlanRest(const std::string& id, const Decision& decision,
-                                                  const ReplanResult& stuck) {
+                                                  const ReplanResult& stuck, Out& out) {
   MissionQuery rest;
   rest.forklift = id;
   DispatchedRoute old;
@@ -396,6 +404,7 @@ absl::StatusOr<ReplanResult> Supervisor::PlanRest(const std::string& id, const D
     }
     rest.stops.push_back(std::move(stop));
   }
+  out.Flush();
   absl::StatusOr<MissionResult> planned = routing_->PlanMission(rest);
   if (!planned.ok()) return planned.status();
   ReplanResult result;
@@ -423,7 +432,7 @@ void Supervisor::RerouteCrossing(const std::string& id, const std::vector<std::s
 }
 
 void Supervisor::Reroute(const std::string& id, const Decision& decision, int depth, FleetEvent& event, Out& out) {
-  absl::StatusOr<ReplanResult> result = Replan(id, decision);
+  absl::StatusOr<ReplanResult> result = Replan(id, decision, out);
   if (depth == 0 && result.ok() && result->outcome != routing::PlanOutcome::kFeasible &&
       !result->crossing_forklifts.empty()) {
     // Stuck behind forklifts whose windows close every way (a dead-end
@@ -433,7 +442,7 @@ void Supervisor::Reroute(const std::string& id, const Decision& decision, int de
     RerouteCrossing(id, result->crossing_forklifts, absl::StrCat("its route crosses ", id, ", which is stuck"), out);
     out.push_back(Log(LogLevel::kInfo, absl::StrCat("replan forklift=", id, " after rerouting ",
                                                     result->crossing_forklifts.size(), " crossing forklifts")));
-    result = PlanRest(id, decision, *result);
+    result = PlanRest(id, decision, *result, out);
   }
   if (result.ok() && result->outcome == routing::PlanOutcome::kFeasible) {
     {
@@ -489,7 +498,7 @@ void Supervisor::TakeOut(const std::string& id, const Decision& decision, FleetE
       out.push_back(StopForklift{id, absl::StrCat("out of service: ", decision.reason), ++r->second.directives});
     }
   }
-  Release(id, event.time);
+  Release(id, event.time, out);
   LeaveWreck(id, out);
 }
 
@@ -509,7 +518,7 @@ void Supervisor::Act(const std::string& id, const Decision& decision, int depth,
         r.order_id.clear();
         if (!order_id.empty()) r.last_done_order_id = order_id;
       }
-      ReportDone(id, order_id);
+      ReportDone(id, order_id, out);
       absl::ReaderMutexLock lock(&mu_);
       event.status = ViewOf(id);
       break;
@@ -550,7 +559,7 @@ void Supervisor::SignOff(const std::string& id, const std::string& reason, Out& 
     if (!monitor_.TakeOutOfService(id, absl::StrCat("signed off: ", reason)).ok()) return;
   }
   out.push_back(Log(LogLevel::kInfo, absl::StrCat("forklift signed off forklift=", id, " reason=\"", reason, "\"")));
-  Release(id, event.time);
+  Release(id, event.time, out);
   event.note = absl::StrCat("signed off (", reason, "): out of service until it connects again");
   {
     absl::MutexLock lock(&mu_);
@@ -562,13 +571,13 @@ void Supervisor::SignOff(const std::string& id, const std::string& reason, Out& 
 
 // --- Events -----------------------------------------------------------------
 
-absl::StatusOr<Commands> Supervisor::Connect(const Hello& hello) {
+absl::Status Supervisor::Connect(const Hello& hello, CommandSink& sink) {
   const std::string& id = hello.forklift;
   if (id.empty()) return absl::InvalidArgumentError("hello: forklift_id is required");
   if (hello.node < 0 || hello.node >= map_.num_nodes()) {
     return absl::InvalidArgumentError(absl::StrCat("hello: node index ", hello.node, " is not in map '", map_.name(), "'"));
   }
-  Out out;
+  Out out(sink);
   std::string lost_order;
   {
     absl::ReaderMutexLock lock(&mu_);
@@ -588,12 +597,15 @@ absl::StatusOr<Commands> Supervisor::Connect(const Hello& hello) {
     out.push_back(Log(LogLevel::kWarn, absl::StrCat("forklift back mid-order forklift=", id, " order=", lost_order,
                                                     ": its order goes back to the queue")));
   }
-  ReleaseInAllocation(id);
-  ReleaseInRouting(id);
+  ReleaseInAllocation(id, out);
+  ReleaseInRouting(id, out);
   TowWreckOf(id, "it is back", out);
   // Routing knows the forklift before the fleet listing shows it, so that a
   // dispatcher that sees it idle can plan for it at once.
-  if (routing_ != nullptr) (void)routing_->RegisterForklift(id, hello.node, Now(), hello.heading_deg);
+  if (routing_ != nullptr) {
+    out.Flush();
+    (void)routing_->RegisterForklift(id, hello.node, Now(), hello.heading_deg);
+  }
   absl::MutexLock lock(&mu_);
   Record& r = records_[id];
   if (r.connected) return absl::AlreadyExistsError(absl::StrCat("forklift '", id, "' is already connected"));
@@ -617,19 +629,19 @@ absl::StatusOr<Commands> Supervisor::Connect(const Hello& hello) {
     if (f.forklift_id == id) continue;  // its own wreck
     out.push_back(SendFault{{id}, std::move(f), /*targeted=*/false});
   }
-  return out;
+  return absl::OkStatus();
 }
 
-Commands Supervisor::Disconnect(const std::string& id, const std::optional<std::string>& goodbye) {
-  Out out;
+void Supervisor::Disconnect(const std::string& id, const std::optional<std::string>& goodbye, CommandSink& sink) {
+  Out out(sink);
   absl::StatusOr<Decision> lost = absl::CancelledError("the monitor stops");
   bool sign_off = false;
   {
     absl::MutexLock lock(&mu_);
     const auto r = records_.find(id);
-    if (r == records_.end() || !r->second.connected) return out;
+    if (r == records_.end() || !r->second.connected) return;
     r->second.connected = false;
-    if (stopping_) return out;
+    if (stopping_) return;
     // Without its link it stands where it is and follows no route: at once
     // out of service, its reservations and its order released, its body a
     // wreck, until it connects again.
@@ -642,21 +654,16 @@ Commands Supervisor::Disconnect(const std::string& id, const std::optional<std::
   if (lost.ok()) Act(id, *lost, /*depth=*/0, out);
   // Going off duty on purpose: out of service too, but no alert and no wreck.
   if (sign_off) SignOff(id, *goodbye, out);
-  return out;
 }
 
-Supervisor::ReportOutcome Supervisor::Report(const std::string& id, const ForkliftReport& report) {
-  ReportOutcome result;
-  Out& out = result.commands;
+absl::Status Supervisor::Report(const std::string& id, const ForkliftReport& report, CommandSink& sink) {
   if (report.speed_factor && !(*report.speed_factor > 0.0 && *report.speed_factor <= 1.0)) {
-    result.status = absl::InvalidArgumentError(absl::StrCat("speed_factor must be in (0, 1], got ", *report.speed_factor));
-    return result;
+    return absl::InvalidArgumentError(absl::StrCat("speed_factor must be in (0, 1], got ", *report.speed_factor));
   }
   if (report.stalled_until_s && !(std::isfinite(*report.stalled_until_s) && *report.stalled_until_s >= 0.0)) {
-    result.status =
-        absl::InvalidArgumentError(absl::StrCat("stalled_until_s must be a time >= 0, got ", *report.stalled_until_s));
-    return result;
+    return absl::InvalidArgumentError(absl::StrCat("stalled_until_s must be a time >= 0, got ", *report.stalled_until_s));
   }
+  Out out(sink);
   ProgressReport progress;
   progress.time = report.time.value_or(Now());
   if (report.pose) {
@@ -697,14 +704,14 @@ Supervisor::ReportOutcome Supervisor::Report(const std::string& id, const Forkli
       }
     }
   }
-  ReportDone(id, finished_order);
+  ReportDone(id, finished_order, out);
   // Routing plans it at its speed from now on (before any replan below).
-  if (new_speed && routing_ != nullptr) (void)routing_->SetSpeedFactor(id, *new_speed);
-  if (!decision.ok()) {
-    result.status = decision.status();
-    return result;
+  if (new_speed && routing_ != nullptr) {
+    out.Flush();
+    (void)routing_->SetSpeedFactor(id, *new_speed);
   }
-  if (decision->status == TaskStatus::kOk) return result;
+  if (!decision.ok()) return decision.status();
+  if (decision->status == TaskStatus::kOk) return absl::OkStatus();
   out.push_back(Log(LogLevel::kDebug, absl::StrCat("decision forklift=", id, " status=", TaskStatusName(decision->status),
                                                    " reason=\"", decision->reason, "\"")));
   {
@@ -714,10 +721,12 @@ Supervisor::ReportOutcome Supervisor::Report(const std::string& id, const Forkli
   Act(id, *decision, /*depth=*/0, out);
   absl::MutexLock lock(&mu_);
   acting_.erase(id);
-  return result;
+  return absl::OkStatus();
 }
 
-absl::StatusOr<Commands> Supervisor::Dispatch(const std::string& id, DispatchedRoute route, std::string order_id) {
+absl::Status Supervisor::Dispatch(const std::string& id, DispatchedRoute route, std::string order_id,
+                                  CommandSink& sink) {
+  Out out(sink);
   absl::MutexLock lock(&mu_);
   const auto r = records_.find(id);
   if (r == records_.end() || !r->second.connected) {
@@ -731,13 +740,12 @@ absl::StatusOr<Commands> Supervisor::Dispatch(const std::string& id, DispatchedR
   r->second.order_id = std::move(order_id);
   r->second.order_done_step = route.LastUnloadStep();
   UpdateGauges();
-  Out out;
   SendRouteTo(id, std::move(route), out);
-  return out;
+  return absl::OkStatus();
 }
 
-Commands Supervisor::Tick() {
-  Out out;
+void Supervisor::Tick(CommandSink& sink) {
+  Out out(sink);
   std::vector<ForkliftDecision> silent;
   std::vector<Fault> stalls_over;
   {
@@ -756,13 +764,13 @@ Commands Supervisor::Tick() {
     out.push_back(Log(LogLevel::kInfo, absl::StrCat("fault over fault=", f.id, " kind=", FaultKindName(f.kind),
                                                     " forklift=", f.forklift_id)));
   }
-  return out;
 }
 
-absl::StatusOr<Supervisor::FaultOutcome> Supervisor::InjectFault(Fault request) {
+absl::StatusOr<Fault> Supervisor::InjectFault(Fault request, CommandSink& sink) {
   absl::StatusOr<Fault> fault = NormalizeFault(map_, std::move(request));
   if (!fault.ok()) return fault.status();
-  FaultOutcome result;
+  Out out(sink);
+  Fault stored;
   std::vector<std::string> to;
   const bool targeted = !fault->forklift_id.empty();
   {
@@ -780,37 +788,35 @@ absl::StatusOr<Supervisor::FaultOutcome> Supervisor::InjectFault(Fault request) 
     } else {
       to = ConnectedBut("");
     }
-    result.fault = faults_.Add(*std::move(fault), Now());
-    ++stats_.faults_injected[static_cast<size_t>(result.fault.kind)];
+    stored = faults_.Add(*std::move(fault), Now());
+    ++stats_.faults_injected[static_cast<size_t>(stored.kind)];
     UpdateFaultGauges();
   }
-  result.commands.push_back(Log(LogLevel::kWarn, absl::StrCat("fault injected fault=", result.fault.id, " kind=",
-                                                              FaultKindName(result.fault.kind),
-                                                              " forklift=", result.fault.forklift_id)));
-  result.commands.push_back(SendFault{std::move(to), result.fault, targeted});
-  return result;
+  out.push_back(Log(LogLevel::kWarn, absl::StrCat("fault injected fault=", stored.id, " kind=",
+                                                  FaultKindName(stored.kind), " forklift=", stored.forklift_id)));
+  out.push_back(SendFault{std::move(to), stored, targeted});
+  return stored;
 }
 
-absl::StatusOr<Supervisor::FaultOutcome> Supervisor::ClearFault(const std::string& id) {
-  FaultOutcome result;
-  Out& out = result.commands;
+absl::StatusOr<Fault> Supervisor::ClearFault(const std::string& id, CommandSink& sink) {
+  Out out(sink);
+  Fault cleared;
   std::vector<std::string> target;
   {
     absl::MutexLock lock(&mu_);
     absl::StatusOr<Fault> fault = faults_.Remove(id);
     if (!fault.ok()) return fault.status();
-    result.fault = *std::move(fault);
+    cleared = *std::move(fault);
     UpdateFaultGauges();
-    if (!IsWorldFault(result.fault) && !result.fault.forklift_id.empty()) {
-      const auto r = records_.find(result.fault.forklift_id);
-      if (r != records_.end() && r->second.connected) target.push_back(result.fault.forklift_id);
+    if (!IsWorldFault(cleared) && !cleared.forklift_id.empty()) {
+      const auto r = records_.find(cleared.forklift_id);
+      if (r != records_.end() && r->second.connected) target.push_back(cleared.forklift_id);
     }
   }
-  const Fault& cleared = result.fault;
   out.push_back(Log(LogLevel::kInfo, absl::StrCat("fault cleared fault=", cleared.id, " kind=", FaultKindName(cleared.kind))));
   std::vector<std::string> back;  // forklifts that come back into service now
   if (IsWorldFault(cleared)) {
-    ReopenArcsOf(cleared);
+    ReopenArcsOf(cleared, out);
     absl::ReaderMutexLock lock(&mu_);
     out.push_back(SendFaultCleared{ConnectedBut(""), cleared.id});
     // Forklifts taken out only because no route was left (behind a wreck,
@@ -834,7 +840,7 @@ absl::StatusOr<Supervisor::FaultOutcome> Supervisor::ClearFault(const std::strin
     // through a new Hello from where it stands (Connect).
     out.push_back(EndLink{fid});
   }
-  return result;
+  return cleared;
 }
 
 }  // namespace forklane::fleet

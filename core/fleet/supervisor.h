@@ -8,8 +8,13 @@
 // link, the ticks of the clock) and the operator's faults, and answers each
 // event with commands for the forklifts and the operator: send this route,
 // stop, a body seen nearby, a fault notice, a fleet event (a state change,
-// an alert), a link to end, a log line. It never writes to a stream: the
-// service (services/fleet_monitor/) carries the commands out, in order.
+// an alert), a link to end, a log line. It never writes to a stream: each
+// call hands its commands, in order, to the CommandSink the caller gives it,
+// and the service (services/fleet_monitor/) carries them out. They are
+// handed over as soon as they are decided, before the call's next port
+// call: a forklift rerouted in the middle of a flow (one crossing a stuck
+// forklift, say) gets its route at once, not after the rest of the flow's
+// calls to routing and allocation, during which it would drive the old one.
 //
 // It owns the core's ProgressMonitor (status 0/1/2 from the time windows),
 // the record of each forklift beyond its link (home, last node, order,
@@ -42,6 +47,7 @@
 #include <array>
 #include <cstdint>
 #include <optional>
+#include <utility>
 #include <string>
 #include <variant>
 #include <vector>
@@ -205,6 +211,38 @@ using Command =
     std::variant<SendRoute, StopForklift, BodySeen, SendFault, SendFaultCleared, EndLink, PublishEvent, LogLine>;
 using Commands = std::vector<Command>;
 
+// Where a call's commands go: Execute is called with each batch, in order,
+// never while the supervisor holds its lock, and once more at the end of
+// every call (with its last batch, perhaps empty: the supervisor's stats may
+// have changed without a command).
+class CommandSink {
+ public:
+  virtual ~CommandSink() = default;
+  virtual void Execute(const Commands& commands) = 0;
+};
+
+// The commands of one call: kept until Flush (before each port call) or the
+// end of the call (the destructor) hands them to the sink.
+class Outbox {
+ public:
+  explicit Outbox(CommandSink& sink) : sink_(sink) {}
+  ~Outbox() { sink_.Execute(pending_); }
+  Outbox(const Outbox&) = delete;
+  Outbox& operator=(const Outbox&) = delete;
+
+  void push_back(Command command) { pending_.push_back(std::move(command)); }
+  void Flush() {
+    if (pending_.empty()) return;
+    Commands batch;
+    batch.swap(pending_);
+    sink_.Execute(batch);
+  }
+
+ private:
+  CommandSink& sink_;
+  Commands pending_;
+};
+
 class Supervisor {
  public:
   // `routing` may be null (status 1 is then an alert: nothing can be
@@ -223,42 +261,37 @@ class Supervisor {
   // life dropped, its wreck towed), registered in routing there, idle; the
   // world's faults are sent to it. Errors: kInvalidArgument for an empty id
   // or a node off the map, kAlreadyExists while it is connected.
-  absl::StatusOr<Commands> Connect(const Hello& hello);
+  absl::Status Connect(const Hello& hello, CommandSink& sink);
 
   // Its link ended: after a Goodbye (`goodbye` says why) it signs off; else
   // it lost its link (status 2). Nothing is decided after Stop().
-  Commands Disconnect(const std::string& forklift, const std::optional<std::string>& goodbye);
+  void Disconnect(const std::string& forklift, const std::optional<std::string>& goodbye, CommandSink& sink);
 
-  struct ReportOutcome {
-    absl::Status status;  // why the report was refused (commands may still come: a body seen)
-    Commands commands;
-  };
-  // A progress report of a connected forklift. Refused with kInvalidArgument
+  // A progress report of a connected forklift. Refused (commands may still
+  // come: a body seen) with kInvalidArgument
   // for a speed factor outside (0, 1], a stalled-until time that is not a
   // time >= 0, and the ProgressMonitor's errors (out of service: kFailed-
   // Precondition; older than the last report: kInvalidArgument).
-  ReportOutcome Report(const std::string& forklift, const ForkliftReport& report);
+  absl::Status Report(const std::string& forklift, const ForkliftReport& report, CommandSink& sink);
 
   // Sends a route to a connected forklift, for `order_id` ("" for none):
   // the order is done once its last unload is. Errors: kNotFound when not
   // connected, and ProgressMonitor::AssignRoute's.
-  absl::StatusOr<Commands> Dispatch(const std::string& forklift, DispatchedRoute route, std::string order_id);
+  absl::Status Dispatch(const std::string& forklift, DispatchedRoute route, std::string order_id, CommandSink& sink);
 
   // The clock ticked: silent forklifts are taken out (status 2, their links
   // ended) and stalls whose time is over end. Call it periodically.
-  Commands Tick();
+  void Tick(CommandSink& sink);
 
-  struct FaultOutcome {
-    Fault fault;  // as stored (injected) or as it was (cleared)
-    Commands commands;
-  };
   // Injects a fault into the simulated world (NormalizeFault first): a world
   // fault goes to every connected forklift, a forklift's fault to it alone.
   // Errors: NormalizeFault's; kNotFound for a forklift that is not
-  // connected; kFailedPrecondition for one out of service.
-  absl::StatusOr<FaultOutcome> InjectFault(Fault fault);
-  // Ends a fault; kNotFound for an unknown or cleared id.
-  absl::StatusOr<FaultOutcome> ClearFault(const std::string& id);
+  // connected; kFailedPrecondition for one out of service. Returns the fault
+  // as stored.
+  absl::StatusOr<Fault> InjectFault(Fault fault, CommandSink& sink);
+  // Ends a fault and returns it as it was; kNotFound for an unknown or
+  // cleared id.
+  absl::StatusOr<Fault> ClearFault(const std::string& id, CommandSink& sink);
 
   // The monitor stops: links that end now are its own shutdown, not lost.
   void Stop();
@@ -291,8 +324,7 @@ class Supervisor {
     DispatchedRoute route;  // the last route sent
     int64_t directives = 0;  // routes and stops sent so far (their sequence)
   };
-  // The commands of one call, in the order they must be carried out.
-  using Out = Commands;
+  using Out = Outbox;
 
   static void AddEvent(Record& r, const NodeEvent& event);
   bool OrderFinished(const std::string& id, const Record& r, const ForkliftReport& report) const
@@ -302,23 +334,24 @@ class Supervisor {
       ABSL_LOCKS_EXCLUDED(mu_);
   void RerouteCrossing(const std::string& id, const std::vector<std::string>& crossing, const std::string& reason,
                        Out& out) ABSL_LOCKS_EXCLUDED(mu_);
-  absl::StatusOr<ReplanResult> Replan(const std::string& id, const Decision& decision) ABSL_LOCKS_EXCLUDED(mu_);
+  absl::StatusOr<ReplanResult> Replan(const std::string& id, const Decision& decision, Out& out)
+      ABSL_LOCKS_EXCLUDED(mu_);
   // The stuck forklift's remaining stops planned afresh from where it stands.
   absl::StatusOr<ReplanResult> PlanRest(const std::string& id, const Decision& decision,
-                                        const ReplanResult& stuck) ABSL_LOCKS_EXCLUDED(mu_);
+                                        const ReplanResult& stuck, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   void TakeOut(const std::string& id, const Decision& decision, FleetEvent& event, Out& out)
       ABSL_LOCKS_EXCLUDED(mu_);
   void SignOff(const std::string& id, const std::string& reason, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   // Out of service (its trajectory closed at `time`) and released in task
   // allocation (its orders queued again) and routing.
-  void Release(const std::string& id, Ticks time) ABSL_LOCKS_EXCLUDED(mu_);
-  void ReleaseInAllocation(const std::string& id) ABSL_LOCKS_EXCLUDED(mu_);
-  void ReleaseInRouting(const std::string& id) ABSL_LOCKS_EXCLUDED(mu_);
-  void ReportDone(const std::string& id, const std::string& order_id) ABSL_LOCKS_EXCLUDED(mu_);
+  void Release(const std::string& id, Ticks time, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  void ReleaseInAllocation(const std::string& id, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  void ReleaseInRouting(const std::string& id, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  void ReportDone(const std::string& id, const std::string& order_id, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   void LeaveWreck(const std::string& id, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   void TowWreckOf(const std::string& id, absl::string_view why, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
-  void ReopenArcsOf(const Fault& cleared) ABSL_LOCKS_EXCLUDED(mu_);
-  void SetArcsInRouting(const std::vector<map::ArcIndex>& arcs, bool open, const std::string& fault_id)
+  void ReopenArcsOf(const Fault& cleared, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  void SetArcsInRouting(const std::vector<map::ArcIndex>& arcs, bool open, const std::string& fault_id, Out& out)
       ABSL_LOCKS_EXCLUDED(mu_);
   // The route as the last one sent to `id` (and a command), if connected.
   void SendRouteTo(const std::string& id, DispatchedRoute route, Out& out) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);

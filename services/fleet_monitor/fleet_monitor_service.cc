@@ -137,11 +137,12 @@ void FleetMonitorService::ExportStats() {
   closed_arcs_->Set(now.closed_arcs);
 }
 
-absl::Status FleetMonitorService::Execute(const fleet::Commands& commands) {
-  ExportStats();
-  absl::Status first_failure;
-  auto send = [&](const std::string& id, const fleet_v1::MonitorMessage& m, int64_t seq = 0) {
-    return sessions_.Send(id, m, seq);
+void FleetMonitorService::Executor::Execute(const fleet::Commands& commands) {
+  service_.ExportStats();
+  const map::WarehouseMap& map_ = service_.map_;
+  absl::Status& first_failure = route_failure_;
+  auto send = [this](const std::string& id, const fleet_v1::MonitorMessage& m, int64_t seq = 0) {
+    return service_.sessions_.Send(id, m, seq);
   };
   for (const fleet::Command& command : commands) {
     std::visit(
@@ -182,19 +183,18 @@ absl::Status FleetMonitorService::Execute(const fleet::Commands& commands) {
               for (const std::string& id : c.to) (void)send(id, m);
             },
             [&](const fleet::EndLink& c) {
-              if (sessions_.Cancel(c.forklift)) {
+              if (service_.sessions_.Cancel(c.forklift)) {
                 spdlog::info("ending the link of forklift={}: it comes back through a new Hello", c.forklift);
               }
             },
             [&](const fleet::PublishEvent& c) {
               fleet_v1::FleetEvent event = EventToProto(map_, c.event);
-              events_.Append([&event](int64_t) { return std::move(event); });
+              service_.events_.Append([&event](int64_t) { return std::move(event); });
             },
             [&](const fleet::LogLine& c) { Write(c); },
         },
         command);
   }
-  return first_failure;
 }
 
 grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, SessionRegistry::Stream* stream) {
@@ -210,10 +210,9 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, SessionR
   absl::StatusOr<std::shared_ptr<SessionRegistry::Session>> session = sessions_.Open(id, context, stream);
   if (!session.ok()) return rpc.Done(ToGrpcStatus(session.status()));
   const SessionGuard guard(sessions_, id, *session);  // no write reaches the stream once this returns
-  absl::StatusOr<fleet::Commands> opened = supervisor_.Connect(*hello);
-  if (!opened.ok()) return rpc.Done(ToGrpcStatus(opened.status()));
+  Executor executor(*this);
+  if (absl::Status s = supervisor_.Connect(*hello, executor); !s.ok()) return rpc.Done(ToGrpcStatus(s));
   spdlog::info("forklift connected forklift={} node={}", id, first.hello().node());
-  (void)Execute(*opened);
 
   fleet_v1::ForkliftMessage message;
   std::optional<std::string> goodbye;  // it signed off, and why
@@ -228,17 +227,14 @@ grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, SessionR
       spdlog::debug("progress rejected forklift={} error=\"{}\"", id, std::string(report.status().message()));
       continue;
     }
-    fleet::Supervisor::ReportOutcome outcome = supervisor_.Report(id, *report);
-    (void)Execute(outcome.commands);
-    if (!outcome.status.ok()) {
-      spdlog::debug("progress rejected forklift={} error=\"{}\"", id, std::string(outcome.status.message()));
+    if (absl::Status s = supervisor_.Report(id, *report, executor); !s.ok()) {
+      spdlog::debug("progress rejected forklift={} error=\"{}\"", id, std::string(s.message()));
     }
   }
   // Decided while the session is still open, so that the forklift cannot
   // come back (a new Hello) before its earlier life is settled.
-  const fleet::Commands ended = supervisor_.Disconnect(id, goodbye);
   spdlog::info("forklift disconnected forklift={}", id);
-  (void)Execute(ended);
+  supervisor_.Disconnect(id, goodbye, executor);
   return rpc.Done(grpc::Status::OK);
 }
 
@@ -249,9 +245,11 @@ grpc::Status FleetMonitorService::Dispatch(grpc::ServerContext*, const fleet_v1:
   if (id.empty()) return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("route.forklift_id: required")));
   absl::StatusOr<fleet::DispatchedRoute> route = RouteFromWire(map_, request->route());
   if (!route.ok()) return rpc.Done(ToGrpcStatus(route.status()));
-  absl::StatusOr<fleet::Commands> sent = supervisor_.Dispatch(id, *std::move(route), request->order_id());
-  if (!sent.ok()) return rpc.Done(ToGrpcStatus(sent.status()));
-  return rpc.Done(ToGrpcStatus(Execute(*sent)));
+  Executor executor(*this);
+  if (absl::Status s = supervisor_.Dispatch(id, *std::move(route), request->order_id(), executor); !s.ok()) {
+    return rpc.Done(ToGrpcStatus(s));
+  }
+  return rpc.Done(ToGrpcStatus(executor.route_failure()));
 }
 
 grpc::Status FleetMonitorService::ListForklifts(grpc::ServerContext*, const fleet_v1::ListForkliftsRequest*,
@@ -285,17 +283,20 @@ grpc::Status FleetMonitorService::GetTrajectories(grpc::ServerContext*, const fl
   return rpc.Done(grpc::Status::OK);
 }
 
-void FleetMonitorService::CheckSilence() { (void)Execute(supervisor_.Tick()); }
+void FleetMonitorService::CheckSilence() {
+  Executor executor(*this);
+  supervisor_.Tick(executor);
+}
 
 grpc::Status FleetMonitorService::InjectFault(grpc::ServerContext*, const fleet_v1::Fault* request,
                                               fleet_v1::Fault* response) {
   RpcScope rpc(metrics_, "InjectFault");
   absl::StatusOr<fleet::Fault> fault = FaultFromProto(*request);
   if (!fault.ok()) return rpc.Done(ToGrpcStatus(fault.status()));
-  absl::StatusOr<fleet::Supervisor::FaultOutcome> injected = supervisor_.InjectFault(*std::move(fault));
+  Executor executor(*this);
+  absl::StatusOr<fleet::Fault> injected = supervisor_.InjectFault(*std::move(fault), executor);
   if (!injected.ok()) return rpc.Done(ToGrpcStatus(injected.status()));
-  *response = FaultToProto(injected->fault);
-  (void)Execute(injected->commands);
+  *response = FaultToProto(*injected);
   return rpc.Done(grpc::Status::OK);
 }
 
@@ -309,10 +310,10 @@ grpc::Status FleetMonitorService::ListFaults(grpc::ServerContext*, const fleet_v
 grpc::Status FleetMonitorService::ClearFault(grpc::ServerContext*, const fleet_v1::ClearFaultRequest* request,
                                              fleet_v1::Fault* response) {
   RpcScope rpc(metrics_, "ClearFault");
-  absl::StatusOr<fleet::Supervisor::FaultOutcome> cleared = supervisor_.ClearFault(request->id());
+  Executor executor(*this);
+  absl::StatusOr<fleet::Fault> cleared = supervisor_.ClearFault(request->id(), executor);
   if (!cleared.ok()) return rpc.Done(ToGrpcStatus(cleared.status()));
-  *response = FaultToProto(cleared->fault);
-  (void)Execute(cleared->commands);
+  *response = FaultToProto(*cleared);
   return rpc.Done(grpc::Status::OK);
 }
 

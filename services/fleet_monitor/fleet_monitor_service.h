@@ -73,11 +73,21 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   void Stop();
 
  private:
-  // Carries out `commands` in order, after exporting the supervisor's stats
-  // (a client that sees an event also sees its metrics). Returns the first
-  // route that could not be written: kNotFound (no link), kUnavailable (its
-  // stream is closed).
-  absl::Status Execute(const fleet::Commands& commands);
+  // Carries out the supervisor's commands of one call, in order, each batch
+  // after exporting the supervisor's stats (a client that sees an event also
+  // sees its metrics), and keeps the first route that could not be written.
+  class Executor final : public fleet::CommandSink {
+   public:
+    explicit Executor(FleetMonitorService& service) : service_(service) {}
+    void Execute(const fleet::Commands& commands) override;
+    // kNotFound (no link) or kUnavailable (its stream is closed) for the
+    // first route not written; OK otherwise.
+    const absl::Status& route_failure() const { return route_failure_; }
+
+   private:
+    FleetMonitorService& service_;
+    absl::Status route_failure_;
+  };
   void ExportStats();
 
   const map::WarehouseMap& map_;

@@ -85,6 +85,26 @@ std::vector<T> All(const Commands& commands) {
   return out;
 }
 
+// The commands a call handed over, in order, as it handed them.
+class Recorder final : public CommandSink {
+ public:
+  void Execute(const Commands& commands) override {
+    got.insert(got.end(), commands.begin(), commands.end());
+    ++batches;
+  }
+  Commands got;
+  int batches = 0;
+};
+
+struct Outcome {
+  absl::Status status;
+  Commands commands;
+};
+struct FaultOutcome {
+  Fault fault;
+  Commands commands;
+};
+
 std::vector<std::string> Alerts(const Commands& commands) {
   std::vector<std::string> out;
   for (const PublishEvent& p : All<PublishEvent>(commands)) {
@@ -111,10 +131,43 @@ class SupervisorTest : public ::testing::Test {
   map::NodeIndex N(absl::string_view id) const { return testing::NodeOf(map_, id); }
   std::string Name(map::NodeIndex n) const { return map_.node(n).id; }
 
+  // Each call with the commands it handed over.
+  absl::StatusOr<Commands> ConnectCall(const Hello& hello) {
+    recorder_ = Recorder();
+    if (absl::Status s = supervisor_->Connect(hello, recorder_); !s.ok()) return s;
+    return recorder_.got;
+  }
   Commands Connect(const std::string& id, absl::string_view node) {
-    absl::StatusOr<Commands> c = supervisor_->Connect({id, N(node), 0.0, std::nullopt});
+    absl::StatusOr<Commands> c = ConnectCall({id, N(node), 0.0, std::nullopt});
     EXPECT_THAT(c.status(), IsOk()) << id;
     return c.ok() ? *c : Commands();
+  }
+  absl::StatusOr<Commands> DispatchCall(const std::string& id, DispatchedRoute route, std::string order) {
+    recorder_ = Recorder();
+    if (absl::Status s = supervisor_->Dispatch(id, std::move(route), std::move(order), recorder_); !s.ok()) return s;
+    return recorder_.got;
+  }
+  Commands Tick() {
+    recorder_ = Recorder();
+    supervisor_->Tick(recorder_);
+    return recorder_.got;
+  }
+  Commands Disconnect(const std::string& id, std::optional<std::string> goodbye) {
+    recorder_ = Recorder();
+    supervisor_->Disconnect(id, goodbye, recorder_);
+    return recorder_.got;
+  }
+  absl::StatusOr<FaultOutcome> Inject(Fault fault) {
+    recorder_ = Recorder();
+    absl::StatusOr<Fault> f = supervisor_->InjectFault(std::move(fault), recorder_);
+    if (!f.ok()) return f.status();
+    return FaultOutcome{*f, recorder_.got};
+  }
+  absl::StatusOr<FaultOutcome> Clear(const std::string& id) {
+    recorder_ = Recorder();
+    absl::StatusOr<Fault> f = supervisor_->ClearFault(id, recorder_);
+    if (!f.ok()) return f.status();
+    return FaultOutcome{*f, recorder_.got};
   }
 
   DispatchedRoute Route(const std::vector<Wp>& wps) const {
@@ -156,8 +209,7 @@ class SupervisorTest : public ::testing::Test {
   }
 
   void Dispatch(const std::string& id, DispatchedRoute route, std::string order = "") {
-    absl::StatusOr<Commands> c = supervisor_->Dispatch(id, std::move(route), std::move(order));
-    ASSERT_THAT(c.status(), IsOk());
+    ASSERT_THAT(DispatchCall(id, std::move(route), std::move(order)).status(), IsOk());
   }
 
   // A report at `t_s` standing at node `at` (its position), naming it as
@@ -176,9 +228,11 @@ class SupervisorTest : public ::testing::Test {
     r.pose = Pose{x, y, heading_deg};
     return r;
   }
-  Supervisor::ReportOutcome Report(const std::string& id, const ForkliftReport& report, double now_s) {
+  Outcome Report(const std::string& id, const ForkliftReport& report, double now_s) {
     clock_.Advance(SecondsToTicks(now_s) - clock_.Now());
-    return supervisor_->Report(id, report);
+    recorder_ = Recorder();
+    const absl::Status s = supervisor_->Report(id, report, recorder_);
+    return {s, recorder_.got};
   }
   // Sets the clock to `now_s`.
   void Now(double now_s) { clock_.Advance(SecondsToTicks(now_s) - clock_.Now()); }
@@ -202,14 +256,15 @@ class SupervisorTest : public ::testing::Test {
   FakeRoutingPort routing_;
   FakeAllocationPort allocation_;
   std::unique_ptr<Supervisor> supervisor_;
+  Recorder recorder_;  // of the call running
 };
 
 // --- Links ------------------------------------------------------------------
 
 TEST_F(SupervisorTest, HelloStartsTheForkliftInRoutingAndAConnectedOneIsRefused) {
-  EXPECT_THAT(supervisor_->Connect({"", N("D1"), 0.0, std::nullopt}).status(),
+  EXPECT_THAT(ConnectCall({"", N("D1"), 0.0, std::nullopt}).status(),
               StatusIs(absl::StatusCode::kInvalidArgument));
-  EXPECT_THAT(supervisor_->Connect({"F1", map::kNoNode, 0.0, std::nullopt}).status(),
+  EXPECT_THAT(ConnectCall({"F1", map::kNoNode, 0.0, std::nullopt}).status(),
               StatusIs(absl::StatusCode::kInvalidArgument));
   Now(2);
   const Commands c = Connect("F1", "D1");
@@ -217,7 +272,7 @@ TEST_F(SupervisorTest, HelloStartsTheForkliftInRoutingAndAConnectedOneIsRefused)
   // Reservations and orders of an earlier life go first, then it is parked.
   EXPECT_THAT(routing_.calls, ElementsAre("release F1", "register F1 at D1 t=2000 heading=0"));
   EXPECT_THAT(allocation_.calls, ElementsAre("release F1"));
-  EXPECT_THAT(supervisor_->Connect({"F1", N("D1"), 0.0, std::nullopt}).status(),
+  EXPECT_THAT(ConnectCall({"F1", N("D1"), 0.0, std::nullopt}).status(),
               StatusIs(absl::StatusCode::kAlreadyExists));
   const std::optional<ForkliftView> v = View("F1");
   ASSERT_TRUE(v.has_value());
@@ -232,12 +287,12 @@ TEST_F(SupervisorTest, ALaterForkliftIsToldOfTheWorldFaultsButNotOfOnesOwn) {
   Fault obstacle;
   obstacle.kind = FaultKind::kObstacle;
   obstacle.position = FaultPosition{25, 0};
-  ASSERT_THAT(supervisor_->InjectFault(obstacle).status(), IsOk());
+  ASSERT_THAT(Inject(obstacle).status(), IsOk());
   Fault stall;
   stall.kind = FaultKind::kStallForklift;
   stall.forklift_id = "F1";
   stall.duration_s = 5;
-  ASSERT_THAT(supervisor_->InjectFault(stall).status(), IsOk());
+  ASSERT_THAT(Inject(stall).status(), IsOk());
   const std::vector<SendFault> told = All<SendFault>(Connect("F2", "D2"));
   ASSERT_EQ(told.size(), 1u);
   EXPECT_THAT(told[0].to, ElementsAre("F2"));
@@ -245,11 +300,11 @@ TEST_F(SupervisorTest, ALaterForkliftIsToldOfTheWorldFaultsButNotOfOnesOwn) {
 }
 
 TEST_F(SupervisorTest, DispatchSendsTheRouteToAConnectedForkliftOnly) {
-  EXPECT_THAT(supervisor_->Dispatch("F1", Mission(), "o-1").status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(DispatchCall("F1", Mission(), "o-1").status(), StatusIs(absl::StatusCode::kNotFound));
   Connect("F1", "D1");
-  EXPECT_THAT(supervisor_->Dispatch("F1", DispatchedRoute(), "o-1").status(),
+  EXPECT_THAT(DispatchCall("F1", DispatchedRoute(), "o-1").status(),
               StatusIs(absl::StatusCode::kInvalidArgument));
-  absl::StatusOr<Commands> sent = supervisor_->Dispatch("F1", Mission(), "o-1");
+  absl::StatusOr<Commands> sent = DispatchCall("F1", Mission(), "o-1");
   ASSERT_THAT(sent.status(), IsOk());
   const std::vector<SendRoute> routes = All<SendRoute>(*sent);
   ASSERT_EQ(routes.size(), 1u);
@@ -272,7 +327,7 @@ TEST_F(SupervisorTest, LateForkliftIsReplannedAndWaitsRatherThanDetours) {
     return Replanned("D1", TicksToSeconds(q.time), /*wait_s=*/4.0);
   };
   // Still at D1 at 30 s: A was due at 10 s, 5 s of tolerance.
-  const Supervisor::ReportOutcome out = Report("F1", At(30, "D1", /*reached=*/false), 30);
+  const Outcome out = Report("F1", At(30, "D1", /*reached=*/false), 30);
   ASSERT_THAT(out.status, IsOk());
   ASSERT_EQ(routing_.replans.size(), 1u);
   const ReplanQuery& q = routing_.replans[0];
@@ -441,7 +496,9 @@ TEST_F(SupervisorTest, StuckForkliftHasTheCrossingOnesReroutedFirstThenItsRestPl
     stuck.start = 31 * kS;
     return stuck;
   };
+  bool crossing_routed_first = false;  // F2 drives its new route while F1's is planned
   routing_.on_mission = [&](const MissionQuery&) -> absl::StatusOr<MissionResult> {
+    for (const SendRoute& r : All<SendRoute>(recorder_.got)) crossing_routed_first |= r.forklift == "F2";
     MissionResult m;
     m.route = Route({{"D1", 31, 31},
                      {"A", 41, 41},
@@ -455,6 +512,7 @@ TEST_F(SupervisorTest, StuckForkliftHasTheCrossingOnesReroutedFirstThenItsRestPl
     return m;
   };
   const Commands c = Report("F1", At(30, "D1", false), 30).commands;
+  EXPECT_TRUE(crossing_routed_first) << "F2's new route was held back until F1's mission was planned";
   // F2 first, then F1's remaining stops from where it stands, not before it can start.
   EXPECT_THAT(routing_.calls, ::testing::IsSupersetOf({"replan F1 from D1", "replan F2 from D2", "mission F1"}));
   ASSERT_EQ(routing_.missions.size(), 1u);
@@ -510,9 +568,9 @@ TEST_F(SupervisorTest, StuckForkliftWithNoWayLeftIsTakenOutAndComesBackWhenAFaul
   block.kind = FaultKind::kBlockArc;
   block.arc_from = "E";
   block.arc_to = "F";
-  absl::StatusOr<Supervisor::FaultOutcome> injected = supervisor_->InjectFault(block);
+  absl::StatusOr<FaultOutcome> injected = Inject(block);
   ASSERT_THAT(injected.status(), IsOk());
-  absl::StatusOr<Supervisor::FaultOutcome> cleared = supervisor_->ClearFault(injected->fault.id);
+  absl::StatusOr<FaultOutcome> cleared = Clear(injected->fault.id);
   ASSERT_THAT(cleared.status(), IsOk());
   const std::vector<SendFaultCleared> notices = All<SendFaultCleared>(cleared->commands);
   ASSERT_EQ(notices.size(), 2u);
@@ -584,9 +642,9 @@ TEST_F(SupervisorTest, SilentForkliftIsTakenOutOnceItsLinkEndedAndItsWreckLeft) 
   ASSERT_THAT(Report("F1", At(1, "D1"), 1).status, IsOk());
   ASSERT_THAT(Report("F2", At(7, "D2"), 7).status, IsOk());
   Now(11);  // F1 silent for 10 s exactly: not yet
-  EXPECT_THAT(supervisor_->Tick(), IsEmpty());
+  EXPECT_THAT(Tick(), IsEmpty());
   Now(12);
-  const Commands c = supervisor_->Tick();
+  const Commands c = Tick();
   ASSERT_THAT(Alerts(c), ElementsAre("forklift F1 out of service: forklift 'F1' silent for 11.000 s"));
   EXPECT_EQ(All<StopForklift>(c).size(), 1u);
   const std::vector<EndLink> ended = All<EndLink>(c);
@@ -594,7 +652,7 @@ TEST_F(SupervisorTest, SilentForkliftIsTakenOutOnceItsLinkEndedAndItsWreckLeft) 
   EXPECT_EQ(ended[0].forklift, "F1");
   EXPECT_EQ(All<SendFault>(c).size(), 1u);  // its wreck, to F2
   Now(13);
-  EXPECT_THAT(Alerts(supervisor_->Tick()), IsEmpty());  // once
+  EXPECT_THAT(Alerts(Tick()), IsEmpty());  // once
   EXPECT_EQ(supervisor_->stats().alerts, 1);
 }
 
@@ -604,14 +662,16 @@ TEST_F(SupervisorTest, ForkliftWhoseReportIsBeingActedOnIsNotSilent) {
   Commands during;
   routing_.on_replan = [&](const ReplanQuery&) -> absl::StatusOr<ReplanResult> {
     Now(60);  // the replan takes long; its next report waits on the link meanwhile
-    during = supervisor_->Tick();
+    Recorder inner;
+    supervisor_->Tick(inner);
+    during = inner.got;
     return Replanned("D1", 60);
   };
   ASSERT_THAT(Report("F1", At(30, "D1", false), 30).status, IsOk());
   EXPECT_THAT(during, IsEmpty());
   EXPECT_EQ(View("F1")->state, ForkliftState::kMoving);
   Now(61);  // done acting: its silence counts again (last report at 30 s)
-  EXPECT_THAT(Alerts(supervisor_->Tick()), ElementsAre(HasSubstr("silent for 31.000 s")));
+  EXPECT_THAT(Alerts(Tick()), ElementsAre(HasSubstr("silent for 31.000 s")));
 }
 
 TEST_F(SupervisorTest, LostLinkIsStatusTwoAtOnce) {
@@ -620,7 +680,7 @@ TEST_F(SupervisorTest, LostLinkIsStatusTwoAtOnce) {
   Dispatch("F1", Mission(), "o-1");
   ASSERT_THAT(Report("F1", At(1, "D1", false), 1).status, IsOk());
   Now(2);
-  const Commands c = supervisor_->Disconnect("F1", std::nullopt);
+  const Commands c = Disconnect("F1", std::nullopt);
   EXPECT_THAT(Alerts(c), ElementsAre(HasSubstr("'F1' lost its link to the fleet monitor")));
   EXPECT_THAT(All<StopForklift>(c), IsEmpty());  // it cannot hear
   const std::vector<SendFault> wreck = All<SendFault>(c);
@@ -629,14 +689,14 @@ TEST_F(SupervisorTest, LostLinkIsStatusTwoAtOnce) {
   EXPECT_EQ(View("F1")->state, ForkliftState::kOutOfService);
   EXPECT_THAT(allocation_.calls, Contains("release F1").Times(2));
   // A second end of the same link changes nothing.
-  EXPECT_THAT(supervisor_->Disconnect("F1", std::nullopt), IsEmpty());
+  EXPECT_THAT(Disconnect("F1", std::nullopt), IsEmpty());
 }
 
 TEST_F(SupervisorTest, GoodbyeSignsOffWithoutAnAlertOrAWreck) {
   Connect("F1", "D1");
   Connect("F2", "D2");
   ASSERT_THAT(Report("F1", At(1, "D1"), 1).status, IsOk());
-  const Commands c = supervisor_->Disconnect("F1", std::string("shift over"));
+  const Commands c = Disconnect("F1", std::string("shift over"));
   EXPECT_THAT(Alerts(c), IsEmpty());
   EXPECT_THAT(All<SendFault>(c), IsEmpty());
   const std::vector<PublishEvent> events = All<PublishEvent>(c);
@@ -652,7 +712,7 @@ TEST_F(SupervisorTest, GoodbyeSignsOffWithoutAnAlertOrAWreck) {
 TEST_F(SupervisorTest, LinksThatEndWhileTheMonitorStopsAreNotLost) {
   Connect("F1", "D1");
   supervisor_->Stop();
-  EXPECT_THAT(supervisor_->Disconnect("F1", std::nullopt), IsEmpty());
+  EXPECT_THAT(Disconnect("F1", std::nullopt), IsEmpty());
   EXPECT_EQ(View("F1")->state, ForkliftState::kIdle);
 }
 
@@ -661,7 +721,7 @@ TEST_F(SupervisorTest, ForkliftBackAfterALostLinkStartsAfreshAndItsWreckIsTowed)
   Connect("F2", "D2");
   Dispatch("F1", Mission(), "o-1");
   ASSERT_THAT(Report("F1", At(1, "D1", false), 1).status, IsOk());
-  (void)supervisor_->Disconnect("F1", std::nullopt);
+  (void)Disconnect("F1", std::nullopt);
   ASSERT_EQ(supervisor_->ActiveFaults().size(), 1u);
   routing_.calls.clear();
   allocation_.calls.clear();
@@ -690,7 +750,7 @@ TEST_F(SupervisorTest, ClearingTheWreckOfAKilledForkliftBringsItBack) {
   Fault kill;
   kill.kind = FaultKind::kKillForklift;
   kill.forklift_id = "F1";
-  absl::StatusOr<Supervisor::FaultOutcome> injected = supervisor_->InjectFault(kill);
+  absl::StatusOr<FaultOutcome> injected = Inject(kill);
   ASSERT_THAT(injected.status(), IsOk());
   const std::vector<SendFault> to_it = All<SendFault>(injected->commands);
   ASSERT_EQ(to_it.size(), 1u);
@@ -705,7 +765,7 @@ TEST_F(SupervisorTest, ClearingTheWreckOfAKilledForkliftBringsItBack) {
   EXPECT_TRUE(wreck[0].fault.position.has_value());
   EXPECT_EQ(supervisor_->stats().faults_injected[static_cast<size_t>(FaultKind::kKillForklift)], 1);
 
-  absl::StatusOr<Supervisor::FaultOutcome> cleared = supervisor_->ClearFault(injected->fault.id);
+  absl::StatusOr<FaultOutcome> cleared = Clear(injected->fault.id);
   ASSERT_THAT(cleared.status(), IsOk());
   EXPECT_THAT(Arcs(routing_.calls, "open"), ElementsAre(absl::StrCat("open D1-A ", injected->fault.id)));
   const std::vector<SendFaultCleared> notices = All<SendFaultCleared>(cleared->commands);
@@ -714,7 +774,7 @@ TEST_F(SupervisorTest, ClearingTheWreckOfAKilledForkliftBringsItBack) {
   const std::vector<EndLink> ended = All<EndLink>(cleared->commands);
   ASSERT_EQ(ended.size(), 1u);
   EXPECT_EQ(ended[0].forklift, "F1");
-  EXPECT_THAT(supervisor_->ClearFault(injected->fault.id).status(), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(Clear(injected->fault.id).status(), StatusIs(absl::StatusCode::kNotFound));
 }
 
 // --- Orders -----------------------------------------------------------------
@@ -778,7 +838,7 @@ TEST_F(SupervisorTest, BadReportsAreRefusedWithoutEffect) {
   ASSERT_THAT(Report("F2", At(1, "D2"), 1).status, IsOk());
   ForkliftReport fast = At(2, "D1");
   fast.speed_factor = 1.5;
-  Supervisor::ReportOutcome out = Report("F1", fast, 2);
+  Outcome out = Report("F1", fast, 2);
   EXPECT_THAT(out.status, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("speed_factor")));
   EXPECT_THAT(out.commands, IsEmpty());  // not even its body is relayed
   ForkliftReport stalled = At(2, "D1");
@@ -815,11 +875,11 @@ TEST_F(SupervisorTest, ForkliftFaultsGoToThatForkliftAndWorldFaultsToAll) {
   stall.kind = FaultKind::kStallForklift;
   stall.forklift_id = "F9";
   stall.duration_s = 20;
-  EXPECT_THAT(supervisor_->InjectFault(stall).status(),
+  EXPECT_THAT(Inject(stall).status(),
               StatusIs(absl::StatusCode::kNotFound, HasSubstr("'F9' is not connected")));
-  EXPECT_THAT(supervisor_->InjectFault(Fault()).status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(Inject(Fault()).status(), StatusIs(absl::StatusCode::kInvalidArgument));
   stall.forklift_id = "F1";
-  absl::StatusOr<Supervisor::FaultOutcome> mine = supervisor_->InjectFault(stall);
+  absl::StatusOr<FaultOutcome> mine = Inject(stall);
   ASSERT_THAT(mine.status(), IsOk());
   EXPECT_EQ(mine->fault.id, "fault-1");
   ASSERT_EQ(All<SendFault>(mine->commands).size(), 1u);
@@ -827,7 +887,7 @@ TEST_F(SupervisorTest, ForkliftFaultsGoToThatForkliftAndWorldFaultsToAll) {
   Fault obstacle;
   obstacle.kind = FaultKind::kObstacle;
   obstacle.position = FaultPosition{15, 0};
-  absl::StatusOr<Supervisor::FaultOutcome> world = supervisor_->InjectFault(obstacle);
+  absl::StatusOr<FaultOutcome> world = Inject(obstacle);
   ASSERT_THAT(world.status(), IsOk());
   EXPECT_DOUBLE_EQ(world->fault.radius_m, kDefaultObstacleRadiusM);
   EXPECT_THAT(All<SendFault>(world->commands)[0].to, ElementsAre("F1", "F2"));
@@ -836,7 +896,7 @@ TEST_F(SupervisorTest, ForkliftFaultsGoToThatForkliftAndWorldFaultsToAll) {
   ASSERT_THAT(Report("F1", At(10, "D1"), 10).status, IsOk());
   ASSERT_THAT(Report("F2", At(10, "D2"), 10).status, IsOk());
   Now(20);
-  (void)supervisor_->Tick();
+  (void)Tick();
   ASSERT_EQ(supervisor_->ActiveFaults().size(), 1u);
   EXPECT_EQ(supervisor_->ActiveFaults()[0].kind, FaultKind::kObstacle);
   EXPECT_EQ(supervisor_->stats().faults_active, 1);
@@ -844,7 +904,7 @@ TEST_F(SupervisorTest, ForkliftFaultsGoToThatForkliftAndWorldFaultsToAll) {
   ForkliftReport dead = At(21, "D1");
   dead.problem = Problem::kFault;
   (void)Report("F1", dead, 21);
-  EXPECT_THAT(supervisor_->InjectFault(stall).status(), StatusIs(absl::StatusCode::kFailedPrecondition));
+  EXPECT_THAT(Inject(stall).status(), StatusIs(absl::StatusCode::kFailedPrecondition));
 }
 
 TEST_F(SupervisorTest, ClearingAWorldFaultTellsEveryoneAndAForkliftFaultItsForklift) {
@@ -854,9 +914,9 @@ TEST_F(SupervisorTest, ClearingAWorldFaultTellsEveryoneAndAForkliftFaultItsForkl
   slow.kind = FaultKind::kSlowForklift;
   slow.forklift_id = "F2";
   slow.speed_factor = 0.5;
-  absl::StatusOr<Supervisor::FaultOutcome> injected = supervisor_->InjectFault(slow);
+  absl::StatusOr<FaultOutcome> injected = Inject(slow);
   ASSERT_THAT(injected.status(), IsOk());
-  absl::StatusOr<Supervisor::FaultOutcome> cleared = supervisor_->ClearFault(injected->fault.id);
+  absl::StatusOr<FaultOutcome> cleared = Clear(injected->fault.id);
   ASSERT_THAT(cleared.status(), IsOk());
   EXPECT_EQ(cleared->fault.kind, FaultKind::kSlowForklift);
   const std::vector<SendFaultCleared> notices = All<SendFaultCleared>(cleared->commands);
