@@ -1,9 +1,10 @@
-fl_add_test(forklane_plan_test SOURCES forklane_plan_test.cc LIBS fl_plan fl_check fl_map)
+# The tools as commands: integration.
+fl_add_test(forklane_plan_test LABEL integration SOURCES forklane_plan_test.cc LIBS fl_plan fl_check fl_map)
 add_dependencies(forklane_plan_test forklane-plan)
 target_compile_definitions(forklane_plan_test PRIVATE FL_PLAN_BINARY="$<TARGET_FILE:forklane-plan>")
 
 if(FL_BUILD_SERVICES)
-  fl_add_test(forklanectl_test SOURCES forklanectl_test.cc LIBS absl::time absl::strings)
+  fl_add_test(forklanectl_test LABEL integration SOURCES forklanectl_test.cc LIBS absl::time absl::strings)
   add_dependencies(forklanectl_test forklanectl forklane-routing)
   target_compile_definitions(forklanectl_test PRIVATE
     FL_FORKLANECTL="$<TARGET_FILE:forklanectl>" FL_ROUTING_BINARY="$<TARGET_FILE:forklane-routing>")
@@ -23,6 +24,6 @@ set(fl_binary_files "")
 foreach(b ${fl_binaries})
   list(APPEND fl_binary_files "$<TARGET_FILE:${b}>")
 endforeach()
-fl_add_test(every_binary_test SOURCES every_binary_test.cc LIBS absl::strings)
+fl_add_test(every_binary_test LABEL integration SOURCES every_binary_test.cc LIBS absl::strings)
 add_dependencies(every_binary_test ${fl_binaries})
 target_compile_definitions(every_binary_test PRIVATE "FL_BINARIES=\"$<JOIN:${fl_binary_files},:>\"")

@@ -1,3 +1,3 @@
-fl_add_test(core_allocation_test
+fl_add_test(core_allocation_test LABEL unit
   SOURCES order_test.cc fleet_sizing_test.cc allocator_test.cc
   LIBS fl_allocation)

@@ -1,4 +1,4 @@
-fl_add_test(core_fleet_test
+fl_add_test(core_fleet_test LABEL unit
   SOURCES
     clock_test.cc
     progress_monitor_test.cc

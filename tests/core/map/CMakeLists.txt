@@ -1,3 +1,3 @@
-fl_add_test(core_map_test
+fl_add_test(core_map_test LABEL unit
   SOURCES warehouse_map_test.cc map_json_test.cc movingai_test.cc
   LIBS fl_map)

@@ -1,4 +1,4 @@
-fl_add_test(core_routing_test
+fl_add_test(core_routing_test LABEL unit
   SOURCES
     ${PROJECT_SOURCE_DIR}/tests/testing/map_fixtures.cc
     reservation_table_test.cc

@@ -1,4 +1,4 @@
-fl_add_test(sim_navigation_test
+fl_add_test(sim_navigation_test LABEL unit
   SOURCES
     occupancy_grid_test.cc
     astar_test.cc

@@ -1,4 +1,4 @@
-fl_add_test(sim_vehicle_test
+fl_add_test(sim_vehicle_test LABEL unit
   SOURCES vehicle_test.cc trace_test.cc protective_field_test.cc
   LIBS fl_sim_vehicle fl_routing fl_map)
 
