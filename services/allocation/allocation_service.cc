@@ -507,6 +507,7 @@ grpc::Status AllocationService::WatchOrders(Ctx* context, const allocation_v1::W
     return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("after_seq: must be >= 0")));
   }
   int64_t seen = updates_.ResumePoint(request->after_seq());
+  writer->SendInitialMetadata();  // the contract: from here on, every change is streamed
   while (!context->IsCancelled()) {
     EventLog<allocation_v1::OrderUpdate>::Batch batch = updates_.Wait(seen, absl::Milliseconds(200));
     if (batch.stopped) break;

@@ -32,6 +32,7 @@
 #include "tests/testing/fake_clock.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
+#include "tests/testing/wait.h"
 #include "tests/testing/wait_serving.h"
 
 
@@ -85,7 +86,7 @@ class AllocationServiceTest : public ::testing::Test {
 
   std::unique_ptr<grpc::ClientContext> Ctx() {
     auto ctx = std::make_unique<grpc::ClientContext>();
-    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    ctx->set_deadline(std::chrono::system_clock::now() + absl::ToChronoSeconds(forklane::testing::kWaitLimit));
     return ctx;
   }
   static v1::SubmitOrderRequest Request(const std::string& request_id, const std::string& pickup = "A-01",
@@ -496,7 +497,7 @@ TEST_F(AllocationServiceTest, TravelTimesComeFromRoutingWhenGiven) {
 TEST_F(AllocationServiceTest, WatchOrdersStreamsEveryCommittedChangeAndResumes) {
   auto ctx = Ctx();
   auto stream = stub_->WatchOrders(ctx.get(), v1::WatchOrdersRequest());
-  absl::SleepFor(absl::Milliseconds(100));  // subscribed
+  stream->WaitForInitialMetadata();  // subscribed: sent once the server follows the log
   v1::Order order;
   ASSERT_TRUE(Submit(Request("r-1"), &order).ok());
   ASSERT_TRUE(Submit(Request("r-1")).ok());  // a retry changes nothing: no update
