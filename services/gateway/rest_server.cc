@@ -703,6 +703,7 @@ absl::StatusOr<std::unique_ptr<RestServer>> RestServer::Start(const RestOptions&
   server.new_task_queue = [threads = options.threads] { return new httplib::ThreadPool(threads); };
   server.set_payload_max_length(options.max_body_bytes);
   server.set_keep_alive_timeout(kKeepAliveSeconds);
+  server.set_read_timeout(absl::ToChronoMicroseconds(options.read_timeout));
   // Every method and path goes to Handle, which knows the routes (404, 405).
   const httplib::Server::Handler handle = [self](const httplib::Request& req, httplib::Response& res) {
     self->Handle(req, res);

@@ -48,6 +48,9 @@ struct RestOptions {
   int threads = 64;                    // each open SSE stream holds one
   int max_sse_clients = 48;            // beyond: 429, leaving threads for REST calls
   absl::Duration sse_keepalive = absl::Seconds(15);
+  // How long a request's header and body may take to arrive (httplib's
+  // default); a request that declares no body is served without waiting.
+  absl::Duration read_timeout = absl::Seconds(5);
 };
 
 class RestServer {
