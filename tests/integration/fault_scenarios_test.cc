@@ -57,30 +57,41 @@ class FaultScenarioTest : public WarehouseTest {
     for (size_t i = 0; i < orders_.size(); ++i) ASSERT_FALSE(Submit(i).empty());
   }
   // The first order seen in progress and its forklift, once it has driven a
-  // few warehouse seconds.
+  // few (10) warehouse seconds: it has reported that long since.
   std::pair<std::string, std::string> WaitInProgress() {
-    const auto end = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-    while (std::chrono::steady_clock::now() < end) {
-      for (const nlohmann::json& o : ListOrders().value("orders", nlohmann::json::array())) {
-        if (o.value("state", "") == "ORDER_STATE_IN_PROGRESS") {
-          std::this_thread::sleep_for(std::chrono::milliseconds(250));  // 10 warehouse seconds on
-          return {o.value("forkliftId", ""), o.value("id", "")};
-        }
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    std::pair<std::string, std::string> found;
+    WaitUntil(
+        [&] {
+          for (const nlohmann::json& o : ListOrders().value("orders", nlohmann::json::array())) {
+            if (o.value("state", "") == "ORDER_STATE_IN_PROGRESS") {
+              found = {o.value("forkliftId", ""), o.value("id", "")};
+              return true;
+            }
+          }
+          return false;
+        },
+        kWaitLimit, absl::Milliseconds(50));
+    if (found.first.empty()) {
+      ADD_FAILURE() << "no order ever went in progress";
+      return {};
     }
-    ADD_FAILURE() << "no order ever went in progress";
-    return {};
+    if (!WaitReportedAt(found.first, warehouse_->Now() + 10.0)) {
+      ADD_FAILURE() << found.first << " stopped reporting";
+      return {};
+    }
+    return found;
   }
   // A sample of `service`'s /metrics; -1 when absent. A scrape that fails on
-  // a loaded machine is tried again for a while.
+  // a loaded machine is tried again (up to kWaitLimit).
   double Metric(const std::string& service, const std::string& series) {
-    double value = -1;
-    for (int attempt = 0; attempt < 20 && value < 0; ++attempt) {
-      if (attempt > 0) std::this_thread::sleep_for(std::chrono::milliseconds(100));
-      value = Sample(ScrapeMetrics(warehouse_->metrics_port(service)), series);
-    }
-    return value;
+    std::string text;
+    WaitUntil(
+        [&] {
+          text = ScrapeMetrics(warehouse_->metrics_port(service));
+          return !text.empty();
+        },
+        kWaitLimit, absl::Milliseconds(100));
+    return Sample(text, series);
   }
   double ForkliftsTotal(const std::string& series) {
     double sum = 0;
@@ -129,16 +140,15 @@ class FaultScenarioTest : public WarehouseTest {
   }
   // Waits until the fleet monitor lists every forklift of the scenario.
   void WaitFleetUp() {
-    for (int i = 0; i < 200; ++i) {
-      httplib::Result res = http_->Get("/v1/fleet");
-      if (res && res->status == 200 &&
-          nlohmann::json::parse(res->body).value("forklifts", nlohmann::json::array()).size() ==
-              warehouse_->scenario().forklifts.size()) {
-        return;
-      }
-      std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    }
-    ADD_FAILURE() << "the forklifts did not all connect";
+    const bool up = WaitUntil(
+        [&] {
+          httplib::Result res = http_->Get("/v1/fleet");
+          return res && res->status == 200 &&
+                 nlohmann::json::parse(res->body).value("forklifts", nlohmann::json::array()).size() ==
+                     warehouse_->scenario().forklifts.size();
+        },
+        kWaitLimit, absl::Milliseconds(50));
+    if (!up) ADD_FAILURE() << "the forklifts did not all connect";
   }
   // Whether a forklift drove the arc a-b (either way) departing after `after_s`.
   static bool Drove(const plan::Plan& plan, const std::string& a, const std::string& b, double after_s) {
@@ -202,16 +212,22 @@ TEST_F(FaultScenarioTest, KilledForkliftLeavesAWreckAndItsOrderIsDoneByAnother) 
   Inject({{"kind", "FAULT_KIND_KILL_FORKLIFT"}, {"forkliftId", victim}});
   // The monitor takes it out of service and lists its wreck where it stopped.
   std::string wreck;
-  for (int i = 0; i < 200 && wreck.empty(); ++i) {
-    for (const nlohmann::json& f : Faults().value("faults", nlohmann::json::array())) {
-      if (f.value("forkliftId", "") == victim && f.contains("position")) wreck = f.value("id", "");
-    }
-    std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  }
+  WaitUntil(
+      [&] {
+        for (const nlohmann::json& f : Faults().value("faults", nlohmann::json::array())) {
+          if (f.value("forkliftId", "") == victim && f.contains("position")) wreck = f.value("id", "");
+        }
+        return !wreck.empty();
+      },
+      kWaitLimit, absl::Milliseconds(50));
   ASSERT_FALSE(wreck.empty()) << Faults().dump();
   EXPECT_EQ(Metric("fleet", "forklane_fleet_alerts_total"), 1);
   EXPECT_GE(Metric("routing", "forklane_routing_closed_arcs"), 1);
-  // The operator tows it away, so that orders behind it can be served too.
+  // The wreck stands in the way for a while (80 warehouse seconds), then
+  // the operator tows it away, so that orders behind it can be served too.
+  // This sleep is the scenario's timing, not a wait for something: nothing
+  // asserted depends on what happens meanwhile, and the traces are checked
+  // against the time of the tow (towed_s) whenever it comes.
   std::this_thread::sleep_for(std::chrono::seconds(2));
   const double towed_s = warehouse_->Now();
   Clear(wreck);
@@ -280,7 +296,11 @@ TEST_F(FaultScenarioTest, SlowedForkliftIsPlannedAtItsSpeed) {
   const std::string victim = warehouse_->scenario().forklifts.front().id;
   WaitFleetUp();
   Inject({{"kind", "FAULT_KIND_SLOW_FORKLIFT"}, {"forkliftId", victim}, {"speedFactor", 0.4}});
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // its next reports carry the factor
+  // Its next reports carry the factor, and the monitor passes it on to
+  // routing (which it logs once routing has it) before any order is planned.
+  const std::string told = absl::StrCat("speed factor forklift=", victim, " factor=0.4");
+  ASSERT_TRUE(WaitUntil([&] { return warehouse_->Log("fleet").find(told) != std::string::npos; }))
+      << "the monitor never logged '" << told << "'";
   SubmitAll();
   const nlohmann::json list = ExpectAllDoneSafely();
   int by_victim = 0;

@@ -133,6 +133,11 @@ std::vector<std::string> Warehouse::Exited() {
   return names;
 }
 
+std::string Warehouse::Log(const std::string& name) const {
+  std::ifstream in(absl::StrCat(options_.log_dir, "/", name, ".log"));
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
 std::string Warehouse::LogTails() const {
   std::string out;
   for (const auto& [name, process] : processes_) {

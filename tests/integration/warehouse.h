@@ -69,6 +69,8 @@ class Warehouse {
   // and the tails of all logs.
   std::vector<std::string> Exited();
   std::string LogTails() const;
+  // The whole log so far of process `name` ("fleet", "forklift-F1", ...).
+  std::string Log(const std::string& name) const;
 
  private:
   static std::string Address(int port) { return "127.0.0.1:" + std::to_string(port); }

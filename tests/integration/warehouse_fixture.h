@@ -27,6 +27,7 @@
 #include "nlohmann/json.hpp"
 #include "tests/integration/warehouse.h"
 #include "tests/testing/metrics_check.h"
+#include "tests/testing/wait.h"
 #include "tools/warehouse/executed_plan.h"
 
 namespace forklane::testing {
@@ -38,7 +39,7 @@ inline constexpr auto kRunLimit = std::chrono::seconds(240);  // wall time for t
 
 inline std::unique_ptr<grpc::ClientContext> Ctx() {
   auto ctx = std::make_unique<grpc::ClientContext>();
-  ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  ctx->set_deadline(std::chrono::system_clock::now() + absl::ToChronoSeconds(kWaitLimit));
   return ctx;
 }
 
@@ -69,7 +70,7 @@ class WarehouseTest : public ::testing::Test {
     std::string error;
     ASSERT_TRUE(warehouse_->Start(&error)) << error;
     http_ = std::make_unique<httplib::Client>("127.0.0.1", warehouse_->gateway_http_port());
-    http_->set_read_timeout(10, 0);
+    http_->set_read_timeout(absl::ToChronoSeconds(kWaitLimit));
     gateway_ = gateway_v1::Gateway::NewStub(
         grpc::CreateChannel(warehouse_->gateway_grpc(), grpc::InsecureChannelCredentials()));
     fleet_ = fleet_v1::FleetMonitor::NewStub(
@@ -108,6 +109,25 @@ class WarehouseTest : public ::testing::Test {
     const grpc::Status s = gateway_->SubmitOrder(Ctx().get(), request, &reply);
     EXPECT_TRUE(s.ok()) << s.error_message();
     return reply.id();
+  }
+
+  // The fleet monitor's status of forklift `id`; nullopt when it does not list it.
+  std::optional<fleet_v1::ForkliftStatus> Status(const std::string& id) {
+    fleet_v1::ListForkliftsResponse list;
+    if (!fleet_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok()) return std::nullopt;
+    for (const fleet_v1::ForkliftStatus& f : list.forklifts()) {
+      if (f.forklift_id() == id) return f;
+    }
+    return std::nullopt;
+  }
+  // Waits until the monitor has a report from forklift `id` at or after
+  // warehouse time `time_s`: the forklift has run that far on the warehouse
+  // clock, however slowly a loaded machine let it.
+  bool WaitReportedAt(const std::string& id, double time_s) {
+    return WaitUntil([&] {
+      const std::optional<fleet_v1::ForkliftStatus> f = Status(id);
+      return f.has_value() && f->last_report_s() >= time_s;
+    });
   }
 
   nlohmann::json ListOrders() {

@@ -25,6 +25,7 @@
 #include "tests/integration/warehouse.h"
 #include "tests/integration/warehouse_fixture.h"
 #include "tests/testing/metrics_check.h"
+#include "tests/testing/wait.h"
 #include "tests/testing/wait_serving.h"
 #include "tools/warehouse/executed_plan.h"
 
@@ -98,7 +99,7 @@ TEST_F(WarehouseTest, PaperOrdersAreAllDoneWithoutConflictsAndTheMetricsAgree) {
   }
   for (const std::string& address :
        {warehouse_->routing(), warehouse_->allocation(), warehouse_->fleet(), warehouse_->gateway_grpc()}) {
-    EXPECT_TRUE(WaitServing(address, std::chrono::seconds(2))) << address;
+    EXPECT_TRUE(WaitServing(address)) << address;  // still serving
   }
 }
 
@@ -107,16 +108,35 @@ TEST_F(WarehouseTest, KilledForkliftsOrderIsDoneByAnotherAndTheOperatorAlerted) 
   std::mutex mu;
   std::string events;
   std::atomic<bool> stop{false};
+  std::atomic<bool> subscribed{false};
   httplib::Client sse("127.0.0.1", warehouse_->gateway_http_port());
   sse.set_read_timeout(300, 0);
   std::thread listener([&] {
-    sse.Get("/v1/events", [&](const char* data, size_t size) {
-      std::lock_guard<std::mutex> lock(mu);
-      events.append(data, size);
-      return !stop.load();
-    });
+    sse.Get(
+        "/v1/events",
+        [&](const httplib::Response&) {
+          subscribed = true;  // the gateway sends the headers once the stream follows its events
+          return true;
+        },
+        [&](const char* data, size_t size) {
+          std::lock_guard<std::mutex> lock(mu);
+          events.append(data, size);
+          return !stop.load();
+        });
   });
-  std::this_thread::sleep_for(std::chrono::milliseconds(300));  // subscribed before anything happens
+  // However the test ends, the listener is stopped and joined.
+  struct Joiner {
+    std::atomic<bool>& stop;
+    httplib::Client& sse;
+    std::thread& listener;
+    ~Joiner() {
+      stop = true;
+      sse.stop();
+      if (listener.joinable()) listener.join();
+    }
+  } joiner{stop, sse, listener};
+  // Subscribed before anything happens.
+  ASSERT_TRUE(WaitUntil([&] { return subscribed.load(); })) << "the event stream never answered";
   for (size_t i = 0; i < orders_.size(); ++i) ASSERT_FALSE(Submit(i).empty());
 
   // Wait for an order in progress and kill its forklift on the way.
@@ -133,7 +153,8 @@ TEST_F(WarehouseTest, KilledForkliftsOrderIsDoneByAnotherAndTheOperatorAlerted) 
     std::this_thread::sleep_for(std::chrono::milliseconds(100));
   }
   ASSERT_FALSE(victim.empty()) << "no order ever went in progress";
-  std::this_thread::sleep_for(std::chrono::milliseconds(500));  // 10 warehouse seconds down the road
+  // 10 warehouse seconds down the road: it has reported that long since.
+  ASSERT_TRUE(WaitReportedAt(victim, warehouse_->Now() + 10.0)) << victim << " stopped reporting";
   warehouse_->KillForklift(victim);
 
   const nlohmann::json list = WaitAllFinal();

@@ -19,9 +19,10 @@ struct ForkliftLink {
       stream;
 };
 
-// Opens `id`'s stream (with a deadline of `seconds`) and sends its Hello at `node`.
+// Opens `id`'s stream (with a deadline of `seconds`, the link's whole life:
+// generous, for a loaded machine) and sends its Hello at `node`.
 inline ForkliftLink ConnectForklift(::forklane::fleet::v1::FleetMonitor::StubInterface& monitor,
-                                    const std::string& id, const std::string& node, int seconds = 10) {
+                                    const std::string& id, const std::string& node, int seconds = 60) {
   ForkliftLink link;
   link.ctx = std::make_unique<grpc::ClientContext>();
   link.ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(seconds));

@@ -1,5 +1,6 @@
 // Waits until a gRPC server answers SERVING on the standard health service,
-// for tests that start a real server binary.
+// for tests that start a real server binary. The default limit is generous
+// (tests/testing/wait.h): a loaded machine starts a binary slowly.
 #ifndef FORKLANE_TESTS_TESTING_WAIT_SERVING_H_
 #define FORKLANE_TESTS_TESTING_WAIT_SERVING_H_
 
@@ -12,7 +13,7 @@
 
 namespace forklane::testing {
 
-inline bool WaitServing(const std::string& address, std::chrono::milliseconds limit = std::chrono::seconds(10)) {
+inline bool WaitServing(const std::string& address, std::chrono::milliseconds limit = std::chrono::seconds(60)) {
   auto stub = grpc::health::v1::Health::NewStub(grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));
   const auto end = std::chrono::steady_clock::now() + limit;
   while (std::chrono::steady_clock::now() < end) {

@@ -12,6 +12,7 @@
 #include "gtest/gtest.h"
 #include "tests/testing/free_port.h"
 #include "tests/testing/process.h"
+#include "tests/testing/wait.h"
 
 
 namespace {
@@ -41,11 +42,12 @@ TEST(ForklanectlTest, HealthIsServingOnceTheServerIsUp) {
   RoutingProcess routing;
   ASSERT_TRUE(routing.started());
   Output out;
-  for (int attempt = 0; attempt < 50; ++attempt) {  // up to 5 s for the server to start
-    out = Ctl("health --addr " + routing.addr());
-    if (out.exit_code == 0) break;
-    absl::SleepFor(absl::Milliseconds(100));
-  }
+  forklane::testing::WaitUntil(  // for the server to start (slowly on a loaded machine)
+      [&] {
+        out = Ctl("health --addr " + routing.addr());
+        return out.exit_code == 0;
+      },
+      forklane::testing::kWaitLimit, absl::Milliseconds(100));
   EXPECT_EQ(out.exit_code, 0) << out.output;
   EXPECT_THAT(out.output, ::testing::HasSubstr("SERVING"));
   const Output named = Ctl("health --addr " + routing.addr() + " --service forklane.routing.v1.Routing");

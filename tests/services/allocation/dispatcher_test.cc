@@ -24,6 +24,7 @@
 #include "tests/testing/fake_clock.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
+#include "tests/testing/wait.h"
 
 namespace forklane::services::allocation {
 namespace {
@@ -127,7 +128,7 @@ class DispatcherTest : public ::testing::Test {
 
   std::unique_ptr<grpc::ClientContext> Ctx() {
     auto ctx = std::make_unique<grpc::ClientContext>();
-    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    ctx->set_deadline(std::chrono::system_clock::now() + absl::ToChronoSeconds(forklane::testing::kWaitLimit));
     return ctx;
   }
   // An idle forklift at `node` (registered there with routing) in the listing.

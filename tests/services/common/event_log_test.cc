@@ -43,11 +43,13 @@ TEST(EventLogTest, WaitTimesOutWithNothingNewAndWakesOnAnAppend) {
   const auto none = log.Wait(1, absl::Milliseconds(20));
   EXPECT_THAT(none.events, IsEmpty());
   EXPECT_EQ(none.last_seq, 1);
+  // The append comes while the reader waits (most likely: if it comes
+  // first, the reader finds it at once, and the test passes all the same).
   std::thread writer([&log] {
     absl::SleepFor(absl::Milliseconds(50));
     log.Append(Named);
   });
-  const auto woken = log.Wait(1, absl::Seconds(10));
+  const auto woken = log.Wait(1, absl::Seconds(60));
   writer.join();
   EXPECT_THAT(woken.events, ElementsAre("e2"));
 }
@@ -63,7 +65,7 @@ TEST(EventLogTest, ResumePointTreatsZeroAndUnknownSeqsAsNow) {
 TEST(EventLogTest, StopWakesReadersAndRefusesNewEvents) {
   EventLog<std::string> log(4);
   std::thread stopper([&log] {
-    absl::SleepFor(absl::Milliseconds(50));
+    absl::SleepFor(absl::Milliseconds(50));  // while the reader waits, most likely (as above)
     log.Stop();
   });
   const absl::Time start = absl::Now();

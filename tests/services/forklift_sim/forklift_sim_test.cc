@@ -26,15 +26,18 @@
 #include "services/routing/routing_service.h"
 #include "sim/vehicle/trace.h"
 #include "tests/testing/process.h"
+#include "tests/testing/wait.h"
 
 namespace forklane::services {
 namespace {
 
 namespace fleet_v1 = ::forklane::fleet::v1;
 namespace routing_v1 = ::forklane::routing::v1;
+using ::forklane::testing::kWaitLimit;
+using ::forklane::testing::WaitUntil;
 constexpr double kScale = 20.0;
 
-std::unique_ptr<grpc::ClientContext> Ctx(int seconds = 10) {
+std::unique_ptr<grpc::ClientContext> Ctx(int seconds = 60) {
   auto ctx = std::make_unique<grpc::ClientContext>();
   ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(seconds));
   return ctx;
@@ -86,19 +89,26 @@ class ForkliftSimTest : public ::testing::Test {
     ASSERT_TRUE(forklift_->started());
   }
   int StopForklift(int sig) { return forklift_ ? forklift_->Stop(sig) : -1; }
-  // Waits (wall time) until the monitor lists `id` in `state`.
-  bool WaitState(const std::string& id, fleet_v1::ForkliftState state, absl::Duration limit) {
-    const absl::Time end = absl::Now() + limit;
-    while (absl::Now() < end) {
-      fleet_v1::ListForkliftsResponse list;
-      if (fleet_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok()) {
-        for (const auto& f : list.forklifts()) {
-          if (f.forklift_id() == id && f.state() == state) return true;
-        }
-      }
-      absl::SleepFor(absl::Milliseconds(25));
-    }
-    return false;
+  // Waits (wall time, up to `limit`) until the monitor lists `id` in `state`.
+  bool WaitState(const std::string& id, fleet_v1::ForkliftState state, absl::Duration limit = kWaitLimit) {
+    return WaitUntil(
+        [&] {
+          const std::optional<fleet_v1::ForkliftStatus> f = StatusOf(id);
+          return f.has_value() && f->state() == state;
+        },
+        limit, absl::Milliseconds(25));
+  }
+  // Waits until the monitor has a report from `id` at or after warehouse
+  // time `time_s` (its last_report_s): the forklift has run that far on the
+  // warehouse clock, however slowly the machine let it. Its status then
+  // (nullopt if that report never came).
+  std::optional<fleet_v1::ForkliftStatus> WaitReportedAt(const std::string& id, double time_s) {
+    std::optional<fleet_v1::ForkliftStatus> status;
+    const bool reported = WaitUntil([&] {
+      status = StatusOf(id);
+      return status.has_value() && status->last_report_s() >= time_s;
+    });
+    return reported ? status : std::nullopt;
   }
 
   std::optional<fleet_v1::ForkliftStatus> StatusOf(const std::string& id) {
@@ -126,7 +136,7 @@ class ForkliftSimTest : public ::testing::Test {
 
 TEST_F(ForkliftSimTest, FollowsADispatchedMissionToTheEndOnTime) {
   StartForklift("F1", "D1");
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE));
   routing_v1::PlanMissionRequest req;
   req.set_forklift_id("F1");
   req.set_mode(routing_v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS);
@@ -140,10 +150,10 @@ TEST_F(ForkliftSimTest, FollowsADispatchedMissionToTheEndOnTime) {
   *dispatch.mutable_route() = plan.route();
   fleet_v1::DispatchResponse dispatched;
   ASSERT_TRUE(fleet_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_MOVING, absl::Seconds(5)));
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_MOVING));
   // The mission takes this long in warehouse time; at 20x, a twentieth.
   const double mission_s = plan.route().waypoints(plan.route().waypoints_size() - 1).arrive_s() - req.start_time_s();
-  EXPECT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(mission_s / kScale + 5)))
+  EXPECT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(mission_s / kScale) + kWaitLimit))
       << "the mission did not finish";
   const std::string metrics = prometheus::TextSerializer().Serialize(fleet_metrics_->registry().Collect());
   EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_reroutes_total 0"));
@@ -158,7 +168,7 @@ TEST_F(ForkliftSimTest, FollowsADispatchedMissionToTheEndOnTime) {
 TEST_F(ForkliftSimTest, PhysicalForkliftReportsABlockedArcAndIsReroutedAroundIt) {
   const std::string trace = ::testing::TempDir() + "/F1-trace.csv";
   StartForklift("F1", "D1", {"--motion", "physical", "--trace_file", trace});
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE));
   routing_v1::PlanMissionRequest req;
   req.set_forklift_id("F1");
   req.set_mode(routing_v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS);
@@ -180,9 +190,9 @@ TEST_F(ForkliftSimTest, PhysicalForkliftReportsABlockedArcAndIsReroutedAroundIt)
   *dispatch.mutable_route() = plan.route();
   fleet_v1::DispatchResponse dispatched;
   ASSERT_TRUE(fleet_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_MOVING, absl::Seconds(5)));
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_MOVING));
   const double mission_s = plan.route().waypoints(plan.route().waypoints_size() - 1).arrive_s() - req.start_time_s();
-  EXPECT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(2 * mission_s / kScale + 10)))
+  EXPECT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(2 * mission_s / kScale) + kWaitLimit))
       << "the mission did not finish";
   std::string metrics = prometheus::TextSerializer().Serialize(fleet_metrics_->registry().Collect());
   EXPECT_THAT(metrics, ::testing::HasSubstr("forklane_fleet_reroutes_total 1"));
@@ -192,14 +202,16 @@ TEST_F(ForkliftSimTest, PhysicalForkliftReportsABlockedArcAndIsReroutedAroundIt)
   // call it idle at D1 from its position a report before the forklift's own
   // arrival event there, which counts 0.15 m from the node.)
   fleet_v1::GetTrajectoriesResponse trajectories;
-  for (int i = 0; i < 100; ++i) {
+  WaitUntil([&] {
     trajectories.Clear();
-    ASSERT_TRUE(fleet_->GetTrajectories(Ctx().get(), fleet_v1::GetTrajectoriesRequest(), &trajectories).ok());
-    ASSERT_EQ(trajectories.trajectories_size(), 1);
+    if (!fleet_->GetTrajectories(Ctx().get(), fleet_v1::GetTrajectoriesRequest(), &trajectories).ok() ||
+        trajectories.trajectories_size() != 1) {
+      return false;
+    }
     const auto& v = trajectories.trajectories(0).visits();
-    if (!v.empty() && v[v.size() - 1].node() == "D1") break;
-    absl::SleepFor(absl::Milliseconds(20));
-  }
+    return !v.empty() && v[v.size() - 1].node() == "D1";
+  });
+  ASSERT_EQ(trajectories.trajectories_size(), 1);
   const auto& visits = trajectories.trajectories(0).visits();
   for (int i = 0; i + 1 < visits.size(); ++i) {
     const bool on_blocked = (visits[i].node() == block.arc().from() && visits[i + 1].node() == block.arc().to()) ||
@@ -226,13 +238,13 @@ TEST_F(ForkliftSimTest, PhysicalForkliftReportsABlockedArcAndIsReroutedAroundIt)
 // the monitor takes it out of service and leaves its wreck where it stopped.
 TEST_F(ForkliftSimTest, KilledPhysicalForkliftLeavesAWreck) {
   StartForklift("F1", "D1", {"--motion", "physical"});
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE));
   fleet_v1::Fault kill;
   kill.set_kind(fleet_v1::FAULT_KIND_KILL_FORKLIFT);
   kill.set_forklift_id("F1");
   fleet_v1::Fault injected;
   ASSERT_TRUE(fleet_->InjectFault(Ctx().get(), kill, &injected).ok());
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE, absl::Seconds(10)));
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE));
   fleet_v1::ListFaultsResponse faults;
   ASSERT_TRUE(fleet_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok());
   ASSERT_EQ(faults.faults_size(), 1);
@@ -250,16 +262,13 @@ TEST_F(ForkliftSimTest, KilledForkliftIsTakenOutOfServiceWithAnAlert) {
   auto watch_ctx = Ctx(30);
   auto watch = fleet_->WatchFleet(watch_ctx.get(), fleet_v1::WatchFleetRequest());
   StartForklift("F1", "D1");
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE));
   StopForklift(SIGKILL);
   // 10 s of warehouse silence is half a second at 20x; the check runs on demand here.
-  const absl::Time end = absl::Now() + absl::Seconds(5);
-  bool out = false;
-  while (!out && absl::Now() < end) {
+  ASSERT_TRUE(WaitUntil([&] {
     fleet_service_->CheckSilence();
-    out = WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE, absl::Milliseconds(100));
-  }
-  ASSERT_TRUE(out);
+    return WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE, absl::Milliseconds(100));
+  }));
   fleet_v1::FleetEvent event;
   bool alerted = false;
   while (!alerted && watch->Read(&event)) alerted = !event.alert().empty();
@@ -273,10 +282,10 @@ TEST_F(ForkliftSimTest, KilledForkliftIsTakenOutOfServiceWithAnAlert) {
 // it out of service without an alert and without a wreck.
 TEST_F(ForkliftSimTest, ShutDownForkliftSignsOffWithoutAnAlert) {
   StartForklift("F1", "D1", {"--motion", "physical"});
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE));
   const int status = StopForklift(SIGTERM);
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE, absl::Seconds(5)));
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE));
   fleet_v1::ListFaultsResponse faults;
   ASSERT_TRUE(fleet_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok());
   EXPECT_EQ(faults.faults_size(), 0);
@@ -290,7 +299,7 @@ TEST_F(ForkliftSimTest, ShutDownForkliftSignsOffWithoutAnAlert) {
 // wreck is towed and it is back in service, idle, known to routing there.
 TEST_F(ForkliftSimTest, SilentForkliftComesBackIntoServiceAndStandsUntilPlannedAgain) {
   StartForklift("F1", "D1", {"--motion", "physical"});
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE));
   routing_v1::PlanMissionRequest plan;
   plan.set_forklift_id("F1");
   plan.set_mode(routing_v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS);
@@ -304,13 +313,17 @@ TEST_F(ForkliftSimTest, SilentForkliftComesBackIntoServiceAndStandsUntilPlannedA
   dispatch.set_order_id("o-1");
   fleet_v1::DispatchResponse dispatched;
   ASSERT_TRUE(fleet_->Dispatch(Ctx().get(), dispatch, &dispatched).ok());
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_MOVING, absl::Seconds(10)));
-  absl::SleepFor(absl::Milliseconds(300));  // well on its way (6 warehouse seconds)
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_MOVING));
+  // Well on its way: it has reported 6 warehouse seconds after it set off.
+  ASSERT_TRUE(WaitReportedAt("F1", TicksToSeconds(clock_->Now()) + 6.0).has_value()) << "no report 6 s on";
 
   ASSERT_EQ(kill(forklift_->pid(), SIGSTOP), 0);
-  absl::SleepFor(absl::Milliseconds(700));  // 14 warehouse seconds: past the 10 s silence timeout
-  fleet_service_->CheckSilence();
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE, absl::Seconds(2)));
+  // Silent past the 10 s (warehouse) timeout: the check, run on demand here,
+  // takes it out of service once the warehouse clock is far enough on.
+  ASSERT_TRUE(WaitUntil([&] {
+    fleet_service_->CheckSilence();
+    return WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE, absl::Milliseconds(100));
+  }));
   fleet_v1::ListFaultsResponse faults;
   ASSERT_TRUE(fleet_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok());
   ASSERT_EQ(faults.faults_size(), 1);
@@ -318,9 +331,9 @@ TEST_F(ForkliftSimTest, SilentForkliftComesBackIntoServiceAndStandsUntilPlannedA
   EXPECT_TRUE(faults.faults(0).has_position());  // its wreck, where it was last seen
 
   ASSERT_EQ(kill(forklift_->pid(), SIGCONT), 0);
-  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE, absl::Seconds(10)));
-  absl::SleepFor(absl::Milliseconds(300));  // a few reports since its Hello
-  std::optional<fleet_v1::ForkliftStatus> back = StatusOf("F1");
+  ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE));
+  // A few reports since its Hello (6 warehouse seconds of them).
+  std::optional<fleet_v1::ForkliftStatus> back = WaitReportedAt("F1", TicksToSeconds(clock_->Now()) + 6.0);
   ASSERT_TRUE(back.has_value());
   EXPECT_TRUE(back->order_id().empty());  // the order is not its any more
   EXPECT_NE(back->last_node(), "D-06");   // it did not drive on to the end
@@ -331,10 +344,12 @@ TEST_F(ForkliftSimTest, SilentForkliftComesBackIntoServiceAndStandsUntilPlannedA
   routing_v1::GetRouteResponse route;
   EXPECT_TRUE(routing_->GetRoute(Ctx().get(), get, &route).ok());  // routing knows it again (not retired)
 
-  // It stands: 20 warehouse seconds later it has not moved.
-  absl::SleepFor(absl::Seconds(1));
-  std::optional<fleet_v1::ForkliftStatus> later = StatusOf("F1");
-  ASSERT_TRUE(later.has_value());
+  // It stands: 20 warehouse seconds of its own reports later it has not
+  // moved. (What is under test is that nothing happens, so this waits for
+  // time to pass, but on the forklift's reports rather than on the wall
+  // clock: a starved process has then had those 20 s to drive, too.)
+  std::optional<fleet_v1::ForkliftStatus> later = WaitReportedAt("F1", back->last_report_s() + 20.0);
+  ASSERT_TRUE(later.has_value()) << "no report 20 warehouse seconds on";
   EXPECT_EQ(later->state(), fleet_v1::FORKLIFT_STATE_IDLE);
   EXPECT_NEAR(later->pose().x(), back->pose().x(), 0.05);
   EXPECT_NEAR(later->pose().y(), back->pose().y(), 0.05);

@@ -52,6 +52,7 @@
 #include "tests/testing/free_port.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
+#include "tests/testing/wait.h"
 #include "tests/testing/wait_serving.h"
 
 namespace forklane::services::gateway {
@@ -82,14 +83,14 @@ std::string OrderBody(const std::string& pickup, const std::string& dropoff, int
 }
 
 // Sends `request` as is to 127.0.0.1:`port` and reads until the server
-// closes the connection (or 5 s pass).
+// closes the connection (or it sends nothing for kWaitLimit).
 std::string RawHttp(int port, const std::string& request) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   addr.sin_port = htons(static_cast<uint16_t>(port));
-  timeval timeout{5, 0};
+  timeval timeout{static_cast<time_t>(absl::ToInt64Seconds(forklane::testing::kWaitLimit)), 0};
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
   std::string reply;
   if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0 &&
@@ -135,7 +136,7 @@ std::vector<SseFrame> ParseFrames(const std::string& text) {
 class SseReader {
  public:
   SseReader(int port, const std::string& path, httplib::Headers headers = {}) : client_("127.0.0.1", port) {
-    client_.set_read_timeout(5, 0);
+    client_.set_read_timeout(absl::ToChronoSeconds(forklane::testing::kWaitLimit));
     thread_ = std::thread([this, path, headers] {
       client_.Get(
           path, headers,
@@ -167,7 +168,7 @@ class SseReader {
 
   // Waits for the response headers; the HTTP status (-1 when none came).
   int WaitConnected() {
-    connected_.WaitForNotificationWithTimeout(absl::Seconds(5));
+    connected_.WaitForNotificationWithTimeout(forklane::testing::kWaitLimit);
     absl::MutexLock lock(&mu_);
     return status_;
   }
@@ -177,18 +178,23 @@ class SseReader {
   }
   // Waits until a frame satisfies `pred`; that frame, or nullopt.
   template <typename Pred>
-  std::optional<SseFrame> WaitForFrame(Pred pred, absl::Duration timeout = absl::Seconds(5)) {
-    const absl::Time end = absl::Now() + timeout;
-    do {
-      for (const SseFrame& f : frames()) {
-        if (pred(f)) return f;
-      }
-      absl::SleepFor(absl::Milliseconds(10));
-    } while (absl::Now() < end);
-    return std::nullopt;
+  std::optional<SseFrame> WaitForFrame(Pred pred, absl::Duration timeout = forklane::testing::kWaitLimit) {
+    std::optional<SseFrame> found;
+    forklane::testing::WaitUntil(
+        [&] {
+          for (const SseFrame& f : frames()) {
+            if (pred(f)) {
+              found = f;
+              return true;
+            }
+          }
+          return false;
+        },
+        timeout);
+    return found;
   }
   std::vector<SseFrame> frames() { return ParseFrames(text()); }
-  bool WaitForText(const std::string& needle, absl::Duration timeout = absl::Seconds(5)) {
+  bool WaitForText(const std::string& needle, absl::Duration timeout = forklane::testing::kWaitLimit) {
     absl::MutexLock lock(&mu_);
     auto found = [this, &needle]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return text_.find(needle) != std::string::npos; };
     return mu_.AwaitWithTimeout(absl::Condition(&found), timeout);
@@ -225,7 +231,7 @@ std::unique_ptr<ServerRunner> StartServer(grpc::Service* service, const std::str
 
 std::unique_ptr<grpc::ClientContext> Ctx() {
   auto ctx = std::make_unique<grpc::ClientContext>();
-  ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  ctx->set_deadline(std::chrono::system_clock::now() + absl::ToChronoSeconds(forklane::testing::kWaitLimit));
   return ctx;
 }
 
@@ -268,11 +274,12 @@ class GatewayTest : public ::testing::Test {
     metrics_ = std::make_unique<Metrics>("gateway");
     ASSERT_TRUE(metrics_->Expose("127.0.0.1:0").ok());
     hub_ = std::make_unique<EventHub>(backends.allocation, backends.fleet);
-    service_ = std::make_unique<GatewayService>(backends, clock_, absl::Seconds(5), *hub_, *metrics_);
+    service_ = std::make_unique<GatewayService>(backends, clock_, forklane::testing::kWaitLimit, *hub_, *metrics_);
     server_ = StartServer(service_.get(), "forklane.gateway.v1.Gateway");
     RestOptions options;
     options.listen = absl::StrCat("127.0.0.1:", forklane::testing::FreePort());
     options.sse_keepalive = absl::Milliseconds(100);
+    options.read_timeout = kReadTimeout;
     absl::StatusOr<std::unique_ptr<RestServer>> rest = RestServer::Start(options, *service_, *hub_, *metrics_);
     ASSERT_TRUE(rest.ok()) << rest.status();
     rest_ = std::move(*rest);
@@ -308,18 +315,21 @@ class GatewayTest : public ::testing::Test {
 
   // Submits throw-away orders until the hub has the event of the latest one:
   // its subscription to allocation's WatchOrders (which starts "from now") is
-  // then live, and no warm-up event is still on its way.
+  // then live, and no warm-up event is still on its way. Each order is given
+  // a second to come through before the next is tried.
   void WaitHubFollowsOrders() {
-    for (int i = 0; i < 50; ++i) {
-      const std::string request_id = absl::StrCat("warm-up-", i);
+    int i = 0;
+    const bool follows = forklane::testing::WaitUntil([&] {
+      const std::string request_id = absl::StrCat("warm-up-", i++);
       Submit(request_id);
-      const absl::Time end = absl::Now() + absl::Milliseconds(100);
-      while (absl::Now() < end) {
-        const EventHub::Batch batch = hub_->Wait(0, absl::Milliseconds(10));
-        if (!batch.events.empty() && batch.events.back().order().request_id() == request_id) return;
-      }
-    }
-    FAIL() << "the event hub never saw an order update";
+      return forklane::testing::WaitUntil(
+          [&] {
+            const EventHub::Batch batch = hub_->Wait(0, absl::ZeroDuration());
+            return !batch.events.empty() && batch.events.back().order().request_id() == request_id;
+          },
+          absl::Seconds(1));
+    });
+    ASSERT_TRUE(follows) << "the event hub never saw an order update";
   }
 
   // A simulated forklift's end of its monitor stream (tests/testing/forklift_link.h).
@@ -329,17 +339,16 @@ class GatewayTest : public ::testing::Test {
   }
   // Waits until the monitor lists `id` and routing has it registered.
   bool WaitListed(const std::string& id) {
-    for (int i = 0; i < 200; ++i) {
-      fleet_v1::ListForkliftsResponse list;
-      bool listed = false;
-      if (fleet_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok()) {
-        for (const auto& f : list.forklifts()) listed = listed || f.forklift_id() == id;
-      }
-      const Json reservations = BodyOf(Get("/v1/reservations?forklift_id=" + id));
-      if (listed && reservations.contains("reservations")) return true;
-      absl::SleepFor(absl::Milliseconds(20));
-    }
-    return false;
+    return forklane::testing::WaitUntil(
+        [&] {
+          fleet_v1::ListForkliftsResponse list;
+          bool listed = false;
+          if (fleet_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok()) {
+            for (const auto& f : list.forklifts()) listed = listed || f.forklift_id() == id;
+          }
+          return listed && BodyOf(Get("/v1/reservations?forklift_id=" + id)).contains("reservations");
+        },
+        forklane::testing::kWaitLimit, absl::Milliseconds(20));
   }
   // Ends the link, reading what the monitor still sent (a forklift taken
   // out of service is told to stop).
@@ -358,6 +367,10 @@ class GatewayTest : public ::testing::Test {
   }
 
   std::string Scrape() { return forklane::testing::ScrapeMetrics(metrics_->port()); }
+
+  // The REST server's read timeout here: a request it waits on for a body
+  // takes this long, one it serves at once takes far less.
+  static constexpr absl::Duration kReadTimeout = absl::Seconds(120);
 
   forklane::testing::FakeClock clock_{1000};
   std::unique_ptr<map::WarehouseMap> map_;
@@ -551,13 +564,14 @@ TEST_F(GatewayTest, CancelWorksOnceThenIsFailedPrecondition) {
   EXPECT_THAT(BodyOf(again)["message"].get<std::string>(), HasSubstr("o-1"));
 }
 
-// curl -X POST sends neither Content-Length nor a body.
+// curl -X POST sends neither Content-Length nor a body: it is served without
+// waiting out the read timeout for a body that will not come.
 TEST_F(GatewayTest, PostWithoutContentLengthIsServedAtOnce) {
   Submit("r-1");
   const absl::Time start = absl::Now();
   const std::string reply = RawHttp(rest_->port(), "POST /v1/orders/o-1:cancel HTTP/1.1\r\nHost: gateway\r\n"
                                                    "Connection: close\r\n\r\n");
-  EXPECT_LT(absl::Now() - start, absl::Seconds(2));
+  EXPECT_LT(absl::Now() - start, kReadTimeout / 2);
   EXPECT_THAT(reply, StartsWith("HTTP/1.1 200 OK"));
   EXPECT_THAT(reply, HasSubstr("ORDER_STATE_CANCELLED"));
 }
@@ -853,7 +867,7 @@ TEST_F(GatewayTest, FaultyForkliftGivesAnAlertFrame) {
     links.push_back(Connect(id, absl::StrCat("D", i)));
     ASSERT_TRUE(WaitListed(id));
     Fault(links.back());
-    frame = reader.WaitForFrame(alert, absl::Seconds(1));
+    frame = reader.WaitForFrame(alert, absl::Seconds(10));
   }
   ASSERT_TRUE(frame) << reader.text();
   EXPECT_THAT(frame->data["fleet"]["alert"].get<std::string>(), HasSubstr("out of service"));
@@ -976,7 +990,7 @@ class RecordingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
 // the event hub is not started.
 class GatewayFaultTest : public ::testing::Test {
  protected:
-  static constexpr absl::Duration kRpcTimeout = absl::Seconds(5);
+  static constexpr absl::Duration kRpcTimeout = absl::Seconds(60);
 
   void SetUp() override {
     monitor_server_ = StartServer(&monitor_, "forklane.fleet.v1.FleetMonitor");
@@ -1184,7 +1198,7 @@ TEST_F(GatewayFaultTest, GrpcFaultErrorsKeepTheMonitorsStatus) {
 
 TEST_F(GatewayFaultTest, GrpcFaultCallKeepsTheCallersEarlierDeadline) {
   grpc::ClientContext ctx;
-  const auto deadline = std::chrono::system_clock::now() + std::chrono::seconds(2);
+  const auto deadline = std::chrono::system_clock::now() + std::chrono::seconds(30);  // before kRpcTimeout
   ctx.set_deadline(deadline);
   fleet_v1::Fault fault;
   fault.set_kind(fleet_v1::FAULT_KIND_KILL_FORKLIFT);
@@ -1238,7 +1252,7 @@ TEST(GatewayUnavailableTest, BackendDownIsServiceUnavailable) {
   Metrics metrics("gateway");
   forklane::testing::FakeClock clock;
   EventHub hub(backends.allocation, backends.fleet);
-  GatewayService service(backends, clock, absl::Seconds(2), hub, metrics);
+  GatewayService service(backends, clock, forklane::testing::kWaitLimit, hub, metrics);
   absl::StatusOr<std::unique_ptr<RestServer>> rest = RestServer::Start({}, service, hub, metrics);
   ASSERT_TRUE(rest.ok()) << rest.status();
   httplib::Client http("127.0.0.1", (*rest)->port());

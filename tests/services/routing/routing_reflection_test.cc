@@ -15,6 +15,7 @@
 #include "gtest/gtest.h"
 #include "tests/testing/free_port.h"
 #include "tests/testing/process.h"
+#include "tests/testing/wait_serving.h"
 
 namespace {
 
@@ -30,14 +31,14 @@ TEST(RoutingReflectionTest, ListsTheRoutingAndHealthServices) {
                                    "--log_level", "warn", "--drain_seconds", "0.5"};
   forklane::testing::ChildProcess routing(args);
   ASSERT_TRUE(routing.started());
+  // Up (a loaded machine starts it slowly), then asked over a fresh channel.
+  const bool connected = forklane::testing::WaitServing(listen);
   auto channel = grpc::CreateChannel(listen, grpc::InsecureChannelCredentials());
-  const bool connected =
-      channel->WaitForConnected(std::chrono::system_clock::now() + std::chrono::seconds(10));
   std::vector<std::string> names;
   if (connected) {
     auto stub = grpc::reflection::v1alpha::ServerReflection::NewStub(channel);
     grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
     auto stream = stub->ServerReflectionInfo(&ctx);
     grpc::reflection::v1alpha::ServerReflectionRequest req;
     req.set_list_services("");

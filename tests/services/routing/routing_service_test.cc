@@ -28,6 +28,7 @@
 #include "tests/testing/free_port.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
+#include "tests/testing/wait.h"
 #include "tests/testing/wait_serving.h"
 
 
@@ -64,7 +65,7 @@ class RoutingServiceTest : public ::testing::Test {
 
   std::unique_ptr<grpc::ClientContext> Ctx() {
     auto ctx = std::make_unique<grpc::ClientContext>();
-    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    ctx->set_deadline(std::chrono::system_clock::now() + absl::ToChronoSeconds(forklane::testing::kWaitLimit));
     return ctx;
   }
   grpc::Status Register(const std::string& id, const std::string& node, double t = 0) {

@@ -17,6 +17,7 @@
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/testing/status_matchers.h"
+#include "tests/testing/wait.h"
 
 namespace forklane::warehouse {
 namespace {
@@ -40,14 +41,14 @@ std::string ReadFile(const std::string& path) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
-// Waits up to 5 s for ReapExited to report something.
+// Waits (up to kWaitLimit) for ReapExited to report something.
 std::vector<ChildExit> WaitForExits(ProcessSupervisor& supervisor) {
-  for (int i = 0; i < 500; ++i) {
-    std::vector<ChildExit> exits = supervisor.ReapExited();
-    if (!exits.empty()) return exits;
-    absl::SleepFor(absl::Milliseconds(10));
-  }
-  return {};
+  std::vector<ChildExit> exits;
+  ::forklane::testing::WaitUntil([&] {
+    exits = supervisor.ReapExited();
+    return !exits.empty();
+  });
+  return exits;
 }
 
 // Whether process `pid` is gone (or only a zombie no one reaped yet).
@@ -93,30 +94,31 @@ TEST(ProcessSupervisorTest, StopAllEndsTheWholeProcessGroup) {
   ASSERT_THAT(supervisor.Start(Shell("parent", "sleep 30 & echo $!; wait")), IsOk());
   ASSERT_TRUE(supervisor.Running("parent"));
   std::string log;
-  for (int i = 0; i < 500 && log.find('\n') == std::string::npos; ++i) {
-    absl::SleepFor(absl::Milliseconds(10));
+  ::forklane::testing::WaitUntil([&] {
     log = ReadFile(TempLog("parent"));
-  }
+    return log.find('\n') != std::string::npos;
+  });
   int grandchild = 0;
   ASSERT_TRUE(absl::SimpleAtoi(absl::StripAsciiWhitespace(log), &grandchild)) << log;
+  // SIGTERM ends the group at once: well before the grace would (60 s).
   const absl::Time start = absl::Now();
-  supervisor.StopAll(absl::Seconds(5));
-  EXPECT_LT(absl::Now() - start, absl::Seconds(4));
+  supervisor.StopAll(absl::Seconds(60));
+  EXPECT_LT(absl::Now() - start, absl::Seconds(30));
   EXPECT_FALSE(supervisor.Running("parent"));
-  bool gone = false;
-  for (int i = 0; i < 200 && !gone; ++i) {
-    gone = Gone(grandchild);
-    if (!gone) absl::SleepFor(absl::Milliseconds(10));
-  }
-  EXPECT_TRUE(gone) << "grandchild " << grandchild << " survived";
+  EXPECT_TRUE(::forklane::testing::WaitUntil([&] { return Gone(grandchild); }))
+      << "grandchild " << grandchild << " survived";
   std::remove(TempLog("parent").c_str());
 }
 
 TEST(ProcessSupervisorTest, ChildIgnoringSigtermIsKilledAfterTheGrace) {
   ProcessSupervisor supervisor;
-  ASSERT_THAT(supervisor.Start(Shell("stubborn", "trap '' TERM; while :; do sleep 0.05; done")), IsOk());
-  absl::SleepFor(absl::Milliseconds(100));  // let the shell install its trap
+  ASSERT_THAT(supervisor.Start(Shell("stubborn", "trap '' TERM; echo trapped; while :; do sleep 0.05; done")),
+              IsOk());
+  // The shell says when its trap is in place.
+  ASSERT_TRUE(::forklane::testing::WaitUntil([] { return ReadFile(TempLog("stubborn")) == "trapped\n"; }));
+  const absl::Time start = absl::Now();
   supervisor.StopAll(absl::Milliseconds(300));
+  EXPECT_GE(absl::Now() - start, absl::Milliseconds(300));  // it waited out the grace
   EXPECT_FALSE(supervisor.Running("stubborn"));
   std::remove(TempLog("stubborn").c_str());
 }

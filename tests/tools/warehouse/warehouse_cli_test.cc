@@ -19,11 +19,11 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_join.h"
 #include "absl/strings/str_replace.h"
-#include "absl/time/clock.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
 #include "tests/testing/free_port.h"
 #include "tests/testing/process.h"
+#include "tests/testing/wait.h"
 
 namespace forklane {
 namespace {
@@ -202,17 +202,18 @@ TEST_F(WarehouseCliTest, ChildrenDieWithTheLauncher) {
     }
     return names.size();
   };
+  // Four processes starting on a loaded machine: a generous deadline.
   std::vector<std::string> children;
-  for (int i = 0; i < 500 && services_up(children) < 4; ++i) {
-    absl::SleepFor(absl::Milliseconds(10));
+  ::forklane::testing::WaitUntil([&] {
     children = ProcessesMentioning(bin.marker());
-  }
+    return services_up(children) == 4;
+  });
   ASSERT_EQ(services_up(children), 4u) << absl::StrJoin(children, "\n");
   launcher.Stop(SIGKILL);  // no chance to clean up: PR_SET_PDEATHSIG must do it
-  for (int i = 0; i < 500 && !children.empty(); ++i) {
-    absl::SleepFor(absl::Milliseconds(10));
+  ::forklane::testing::WaitUntil([&] {
     children = ProcessesMentioning(bin.marker());
-  }
+    return children.empty();
+  });
   EXPECT_THAT(children, IsEmpty());
 }
 
