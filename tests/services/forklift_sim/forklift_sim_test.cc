@@ -4,8 +4,10 @@
 // is killed the monitor notices the silence and raises the alert (status 2).
 #include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <chrono>
+#include <cstdio>
 #include <memory>
 #include <optional>
 #include <string>
@@ -166,7 +168,8 @@ TEST_F(ForkliftSimTest, FollowsADispatchedMissionToTheEndOnTime) {
 // it senses a blocked arc on its route before it drives it, reports it, and
 // routing replans it around; the mission still ends.
 TEST_F(ForkliftSimTest, PhysicalForkliftReportsABlockedArcAndIsReroutedAroundIt) {
-  const std::string trace = ::testing::TempDir() + "/F1-trace.csv";
+  // A name of this process alone: other test runs on the machine share /tmp.
+  const std::string trace = absl::StrCat(::testing::TempDir(), "/forklift_sim_test_", getpid(), "_F1-trace.csv");
   StartForklift("F1", "D1", {"--motion", "physical", "--trace_file", trace});
   ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_IDLE));
   routing_v1::PlanMissionRequest req;
@@ -230,6 +233,7 @@ TEST_F(ForkliftSimTest, PhysicalForkliftReportsABlockedArcAndIsReroutedAroundIt)
   const int status = StopForklift(SIGTERM);
   EXPECT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0);
   absl::StatusOr<std::vector<sim::TraceSample>> samples = sim::ReadTraceCsv(trace);
+  std::remove(trace.c_str());
   ASSERT_TRUE(samples.ok()) << samples.status();
   EXPECT_GT(samples->size(), 100u);  // its true pose, every control step
 }

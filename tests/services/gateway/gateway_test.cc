@@ -890,9 +890,10 @@ TEST_F(GatewayTest, MetricsCountRequestsByRouteTemplateAndPassPromtool) {
   EXPECT_THAT(text, HasSubstr(R"(forklane_gateway_http_request_duration_seconds_count{method="POST",route="/v1/orders"} 2)"));
   EXPECT_THAT(text, HasSubstr(R"(forklane_rpc_server_handled_total{code="OK",method="SubmitOrder",service="gateway"} 2)"));
   EXPECT_THAT(text, Not(HasSubstr("o-7")));  // never the raw path
-  const forklane::testing::CommandResult lint = forklane::testing::PromtoolCheckMetrics(
-      FL_PROMTOOL, text, ::testing::TempDir() + "/gateway_metrics.txt");
+  const std::string scratch = absl::StrCat(::testing::TempDir(), "/gateway_metrics_", getpid(), ".txt");
+  const forklane::testing::CommandResult lint = forklane::testing::PromtoolCheckMetrics(FL_PROMTOOL, text, scratch);
   EXPECT_EQ(lint.exit_code, 0) << lint.output;
+  unlink(scratch.c_str());
 }
 
 TEST_F(GatewayTest, SseClientsGaugeCountsOpenStreams) {
@@ -1287,7 +1288,7 @@ TEST_F(GatewayTest, BinaryServesThenStopsOnSigterm) {
        absl::StrCat("--http_listen=127.0.0.1:", http_port), "--metrics_listen=127.0.0.1:0",
        "--allocation=" + allocation_server_->target(), "--fleet=" + fleet_server_->target(),
        "--routing=" + routing_server_->target(), "--log_level=warn"},
-      ::testing::TempDir() + "/gateway_binary.log");
+      absl::StrCat(::testing::TempDir(), "/gateway_binary_", getpid(), ".log"));
   ASSERT_TRUE(gateway.started());
   ASSERT_TRUE(forklane::testing::WaitServing(absl::StrCat("127.0.0.1:", grpc_port)));
   httplib::Client http("127.0.0.1", http_port);

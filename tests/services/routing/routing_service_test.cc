@@ -407,9 +407,10 @@ TEST_F(RoutingServiceTest, MetricsCountWhatHappenedAndPassPromtool) {
   EXPECT_THAT(text, HasSubstr("forklane_routing_forklifts 1"));
   EXPECT_THAT(text, HasSubstr(R"(forklane_build_info{service="routing",version=")"));
   // promtool's lint of the exposition (naming conventions, types, help).
-  const forklane::testing::CommandResult lint = forklane::testing::PromtoolCheckMetrics(
-      FL_PROMTOOL, text, ::testing::TempDir() + "/routing_metrics.txt");
+  const std::string scratch = absl::StrCat(::testing::TempDir(), "/routing_metrics_", getpid(), ".txt");
+  const forklane::testing::CommandResult lint = forklane::testing::PromtoolCheckMetrics(FL_PROMTOOL, text, scratch);
   EXPECT_EQ(lint.exit_code, 0) << lint.output;
+  unlink(scratch.c_str());
 }
 
 // The real binary: serves, then exits 0 on SIGTERM.
