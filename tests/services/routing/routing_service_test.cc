@@ -28,6 +28,7 @@
 #include "tests/testing/free_port.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
+#include "tests/testing/wait.h"
 #include "tests/testing/wait_serving.h"
 
 
@@ -64,7 +65,7 @@ class RoutingServiceTest : public ::testing::Test {
 
   std::unique_ptr<grpc::ClientContext> Ctx() {
     auto ctx = std::make_unique<grpc::ClientContext>();
-    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    ctx->set_deadline(std::chrono::system_clock::now() + absl::ToChronoSeconds(forklane::testing::kWaitLimit));
     return ctx;
   }
   grpc::Status Register(const std::string& id, const std::string& node, double t = 0) {
@@ -406,9 +407,10 @@ TEST_F(RoutingServiceTest, MetricsCountWhatHappenedAndPassPromtool) {
   EXPECT_THAT(text, HasSubstr("forklane_routing_forklifts 1"));
   EXPECT_THAT(text, HasSubstr(R"(forklane_build_info{service="routing",version=")"));
   // promtool's lint of the exposition (naming conventions, types, help).
-  const forklane::testing::CommandResult lint = forklane::testing::PromtoolCheckMetrics(
-      FL_PROMTOOL, text, ::testing::TempDir() + "/routing_metrics.txt");
+  const std::string scratch = absl::StrCat(::testing::TempDir(), "/routing_metrics_", getpid(), ".txt");
+  const forklane::testing::CommandResult lint = forklane::testing::PromtoolCheckMetrics(FL_PROMTOOL, text, scratch);
   EXPECT_EQ(lint.exit_code, 0) << lint.output;
+  unlink(scratch.c_str());
 }
 
 // The real binary: serves, then exits 0 on SIGTERM.
