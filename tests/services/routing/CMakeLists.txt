@@ -7,6 +7,6 @@ add_dependencies(routing_service_test forklane-routing)
 target_compile_definitions(routing_service_test PRIVATE
   FL_ROUTING_BINARY="$<TARGET_FILE:forklane-routing>" FL_PROMTOOL="${FL_PROMTOOL}")
 
-fl_add_test(routing_reflection_test LABEL integration SOURCES routing_reflection_test.cc LIBS fl_reflection_client fl_proto)
+fl_add_test(routing_reflection_test LABEL integration SOURCES routing_reflection_test.cc LIBS fl_reflection_client fl_proto fl_service_common)
 add_dependencies(routing_reflection_test forklane-routing)
 target_compile_definitions(routing_reflection_test PRIVATE FL_ROUTING_BINARY="$<TARGET_FILE:forklane-routing>")
