@@ -68,8 +68,14 @@ int DispatchedRoute::LastUnloadStep() const {
 }
 
 Supervisor::Supervisor(const map::WarehouseMap& map, const Clock& clock, MonitorConfig config, RoutingPort* routing,
-                       AllocationPort* allocation)
-    : map_(map), clock_(clock), config_(config), routing_(routing), allocation_(allocation), monitor_(map, config) {}
+                       AllocationPort* allocation, StatsObserver* observer)
+    : map_(map),
+      clock_(clock),
+      config_(config),
+      routing_(routing),
+      allocation_(allocation),
+      observer_(observer),
+      monitor_(map, config) {}
 
 void Supervisor::Stop() {
   absl::MutexLock lock(&mu_);
@@ -84,11 +90,22 @@ SupervisorStats Supervisor::stats() const {
 void Supervisor::UpdateGauges() {
   stats_.forklifts = {};
   for (const ForkliftSnapshot& s : monitor_.Snapshot()) ++stats_.forklifts[static_cast<size_t>(StateIndex(s.state))];
+  StatsChanged();
 }
 
 void Supervisor::UpdateFaultGauges() {
   stats_.faults_active = static_cast<int>(faults_.size());
   stats_.closed_arcs = static_cast<int>(closed_arcs_.size());
+  StatsChanged();
+}
+
+void Supervisor::Count(int64_t& counter) {
+  ++counter;
+  StatsChanged();
+}
+
+void Supervisor::StatsChanged() {
+  if (observer_ != nullptr) observer_->StatsChanged(stats_);
 }
 
 ForkliftView Supervisor::ViewOf(const ForkliftSnapshot& s) const {
@@ -184,7 +201,7 @@ void Supervisor::ReportDone(const std::string& id, const std::string& order_id, 
   out.Flush();
   if (allocation_->ReportOrderDone(order_id, id, Now()).ok()) {
     absl::MutexLock lock(&mu_);
-    ++stats_.orders_done;
+    Count(stats_.orders_done);
   }
 }
 
@@ -236,7 +253,7 @@ void Supervisor::LeaveWreck(const std::string& id, Out& out) {
       f.kind = FaultKind::kKillForklift;
       f.forklift_id = id;
       faults_.Add(std::move(f), Now());
-      ++stats_.faults_injected[static_cast<size_t>(FaultKind::kKillForklift)];
+      Count(stats_.faults_injected[static_cast<size_t>(FaultKind::kKillForklift)]);
       kill = faults_.KillOf(id);
     }
     kill->position = FaultPosition{snap->position->x, snap->position->y};
@@ -480,7 +497,7 @@ void Supervisor::Reroute(const std::string& id, const Decision& decision, int de
   }
   event.alert = absl::StrCat("forklift ", id, " ", why);
   absl::MutexLock lock(&mu_);
-  ++stats_.alerts;
+  Count(stats_.alerts);
 }
 
 // --- Status 2 ---------------------------------------------------------------
@@ -492,7 +509,7 @@ void Supervisor::TakeOut(const std::string& id, const Decision& decision, FleetE
     // If it can still hear: it stands where it is, for its reservations
     // are released below.
     absl::MutexLock lock(&mu_);
-    ++stats_.alerts;
+    Count(stats_.alerts);
     const auto r = records_.find(id);
     if (r != records_.end() && r->second.connected) {
       out.push_back(StopForklift{id, absl::StrCat("out of service: ", decision.reason), ++r->second.directives});
@@ -526,14 +543,14 @@ void Supervisor::Act(const std::string& id, const Decision& decision, int depth,
     case TaskStatus::kReroute: {
       {
         absl::MutexLock lock(&mu_);
-        ++stats_.reroutes;
+        Count(stats_.reroutes);
       }
       out.push_back(Log(LogLevel::kInfo, absl::StrCat("reroute forklift=", id, " reason=\"", decision.reason, "\"")));
       if (routing_ == nullptr) {
         event.alert = absl::StrCat("forklift ", id, " needs a new route, but no routing service is configured: ",
                                    decision.reason);
         absl::MutexLock lock(&mu_);
-        ++stats_.alerts;
+        Count(stats_.alerts);
         break;
       }
       Reroute(id, decision, depth, event, out);
@@ -677,7 +694,7 @@ absl::Status Supervisor::Report(const std::string& id, const ForkliftReport& rep
   progress.mission_done = report.route_done;
   {
     absl::MutexLock lock(&mu_);
-    ++stats_.reports;
+    Count(stats_.reports);
   }
   RelayBody(id, report, out);
   absl::StatusOr<Decision> decision;
@@ -789,7 +806,7 @@ absl::StatusOr<Fault> Supervisor::InjectFault(Fault request, CommandSink& sink) 
       to = ConnectedBut("");
     }
     stored = faults_.Add(*std::move(fault), Now());
-    ++stats_.faults_injected[static_cast<size_t>(stored.kind)];
+    Count(stats_.faults_injected[static_cast<size_t>(stored.kind)]);
     UpdateFaultGauges();
   }
   out.push_back(Log(LogLevel::kWarn, absl::StrCat("fault injected fault=", stored.id, " kind=",

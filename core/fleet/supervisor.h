@@ -158,6 +158,16 @@ struct SupervisorStats {
   int closed_arcs = 0;  // closed in routing for a fault or a wreck
 };
 
+// Told of every change of the supervisor's stats, as it happens, while the
+// supervisor holds its lock: so that whoever sees the state changed (the
+// fleet listing, an event) also sees the stats changed (the service's
+// metrics). It must be quick and must not call the supervisor.
+class StatsObserver {
+ public:
+  virtual ~StatsObserver() = default;
+  virtual void StatsChanged(const SupervisorStats& stats) = 0;
+};
+
 // --- Commands out -----------------------------------------------------------
 //
 // Directives to one forklift (a route, a stop) carry a sequence number that
@@ -212,9 +222,7 @@ using Command =
 using Commands = std::vector<Command>;
 
 // Where a call's commands go: Execute is called with each batch, in order,
-// never while the supervisor holds its lock, and once more at the end of
-// every call (with its last batch, perhaps empty: the supervisor's stats may
-// have changed without a command).
+// never while the supervisor holds its lock.
 class CommandSink {
  public:
   virtual ~CommandSink() = default;
@@ -226,7 +234,7 @@ class CommandSink {
 class Outbox {
  public:
   explicit Outbox(CommandSink& sink) : sink_(sink) {}
-  ~Outbox() { sink_.Execute(pending_); }
+  ~Outbox() { Flush(); }
   Outbox(const Outbox&) = delete;
   Outbox& operator=(const Outbox&) = delete;
 
@@ -246,10 +254,11 @@ class Outbox {
 class Supervisor {
  public:
   // `routing` may be null (status 1 is then an alert: nothing can be
-  // replanned), `allocation` too (no order states reported). `map`, `clock`
-  // and the ports must outlive the supervisor.
+  // replanned), `allocation` too (no order states reported), `observer`
+  // too. `map`, `clock`, the ports and the observer must outlive the
+  // supervisor.
   Supervisor(const map::WarehouseMap& map, const Clock& clock, MonitorConfig config, RoutingPort* routing,
-             AllocationPort* allocation);
+             AllocationPort* allocation, StatsObserver* observer = nullptr);
 
   Supervisor(const Supervisor&) = delete;
   Supervisor& operator=(const Supervisor&) = delete;
@@ -361,6 +370,8 @@ class Supervisor {
   ForkliftView ViewOf(const ForkliftSnapshot& snapshot) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
   void UpdateGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void UpdateFaultGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void Count(int64_t& counter) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  void StatsChanged() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   Ticks Now() const { return clock_.Now(); }
 
   const map::WarehouseMap& map_;
@@ -368,6 +379,7 @@ class Supervisor {
   const MonitorConfig config_;
   RoutingPort* const routing_;
   AllocationPort* const allocation_;
+  StatsObserver* const observer_;
 
   mutable absl::Mutex mu_;
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;

@@ -50,16 +50,7 @@ class SessionGuard {
 
 }  // namespace
 
-FleetMonitorService::FleetMonitorService(
-    const map::WarehouseMap& map, const fleet::Clock& clock, fleet::MonitorConfig config, Metrics& metrics,
-    std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing,
-    std::shared_ptr<::forklane::allocation::v1::TaskAllocation::StubInterface> allocation)
-    : map_(map),
-      metrics_(metrics),
-      routing_(routing ? std::make_unique<GrpcRoutingPort>(map, std::move(routing)) : nullptr),
-      allocation_(allocation ? std::make_unique<GrpcAllocationPort>(std::move(allocation)) : nullptr),
-      supervisor_(map, clock, config, routing_.get(), allocation_.get()) {
-  prometheus::Registry& r = metrics.registry();
+FleetMonitorService::StatsExporter::StatsExporter(prometheus::Registry& r) {
   forklifts_ = &prometheus::BuildGauge()
                     .Name("forklane_fleet_forklifts")
                     .Help("Forklifts known to the fleet monitor, by state.")
@@ -104,17 +95,8 @@ FleetMonitorService::FleetMonitorService(
                       .Add({});
 }
 
-FleetMonitorService::~FleetMonitorService() { Stop(); }
-
-void FleetMonitorService::Stop() {
-  supervisor_.Stop();
-  events_.Stop();
-  sessions_.CancelAll();
-}
-
-void FleetMonitorService::ExportStats() {
-  const fleet::SupervisorStats now = supervisor_.stats();
-  absl::MutexLock lock(&export_mu_);
+void FleetMonitorService::StatsExporter::StatsChanged(const fleet::SupervisorStats& now) {
+  absl::MutexLock lock(&mu_);
   fleet::SupervisorStats& was = exported_;
   auto add = [](prometheus::Counter* c, int64_t now_count, int64_t& was_count) {
     if (now_count > was_count) c->Increment(static_cast<double>(now_count - was_count));
@@ -125,20 +107,42 @@ void FleetMonitorService::ExportStats() {
   add(alerts_, now.alerts, was.alerts);
   add(orders_done_, now.orders_done, was.orders_done);
   for (int k = 1; k < fleet::kNumFaultKinds; ++k) {
-    const std::string kind(fleet::FaultKindName(static_cast<fleet::FaultKind>(k)));
-    add(&faults_injected_->Add({{"kind", kind}}), now.faults_injected[static_cast<size_t>(k)],
-        was.faults_injected[static_cast<size_t>(k)]);
+    const size_t i = static_cast<size_t>(k);
+    if (now.faults_injected[i] == was.faults_injected[i]) continue;
+    add(&faults_injected_->Add({{"kind", std::string(fleet::FaultKindName(static_cast<fleet::FaultKind>(k)))}}),
+        now.faults_injected[i], was.faults_injected[i]);
   }
-  for (fleet::ForkliftState s : kStates) {
-    forklifts_->Add({{"state", std::string(fleet::ForkliftStateName(s))}})
-        .Set(now.forklifts[static_cast<size_t>(s)]);
+  if (now.forklifts != was.forklifts) {
+    for (fleet::ForkliftState s : kStates) {
+      forklifts_->Add({{"state", std::string(fleet::ForkliftStateName(s))}})
+          .Set(now.forklifts[static_cast<size_t>(s)]);
+    }
+    was.forklifts = now.forklifts;
   }
   faults_active_->Set(now.faults_active);
   closed_arcs_->Set(now.closed_arcs);
 }
 
+FleetMonitorService::FleetMonitorService(
+    const map::WarehouseMap& map, const fleet::Clock& clock, fleet::MonitorConfig config, Metrics& metrics,
+    std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing,
+    std::shared_ptr<::forklane::allocation::v1::TaskAllocation::StubInterface> allocation)
+    : map_(map),
+      metrics_(metrics),
+      routing_(routing ? std::make_unique<GrpcRoutingPort>(map, std::move(routing)) : nullptr),
+      allocation_(allocation ? std::make_unique<GrpcAllocationPort>(std::move(allocation)) : nullptr),
+      stats_(metrics.registry()),
+      supervisor_(map, clock, config, routing_.get(), allocation_.get(), &stats_) {}
+
+FleetMonitorService::~FleetMonitorService() { Stop(); }
+
+void FleetMonitorService::Stop() {
+  supervisor_.Stop();
+  events_.Stop();
+  sessions_.CancelAll();
+}
+
 void FleetMonitorService::Executor::Execute(const fleet::Commands& commands) {
-  service_.ExportStats();
   const map::WarehouseMap& map_ = service_.map_;
   absl::Status& first_failure = route_failure_;
   auto send = [this](const std::string& id, const fleet_v1::MonitorMessage& m, int64_t seq = 0) {

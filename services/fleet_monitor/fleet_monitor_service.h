@@ -73,9 +73,27 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   void Stop();
 
  private:
-  // Carries out the supervisor's commands of one call, in order, each batch
-  // after exporting the supervisor's stats (a client that sees an event also
-  // sees its metrics), and keeps the first route that could not be written.
+  // The supervisor's stats as Prometheus metrics, updated as they change
+  // (under the supervisor's lock: whoever sees a change also sees its metric).
+  class StatsExporter final : public fleet::StatsObserver {
+   public:
+    explicit StatsExporter(prometheus::Registry& registry);
+    void StatsChanged(const fleet::SupervisorStats& stats) override;
+
+   private:
+    absl::Mutex mu_;
+    fleet::SupervisorStats exported_ ABSL_GUARDED_BY(mu_);
+    prometheus::Family<prometheus::Gauge>* forklifts_;
+    prometheus::Counter* reroutes_;
+    prometheus::Counter* alerts_;
+    prometheus::Counter* reports_;
+    prometheus::Counter* orders_done_;
+    prometheus::Family<prometheus::Counter>* faults_injected_;
+    prometheus::Gauge* faults_active_;
+    prometheus::Gauge* closed_arcs_;
+  };
+  // Carries out the supervisor's commands of one call, in order, and keeps
+  // the first route that could not be written.
   class Executor final : public fleet::CommandSink {
    public:
     explicit Executor(FleetMonitorService& service) : service_(service) {}
@@ -88,26 +106,15 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
     FleetMonitorService& service_;
     absl::Status route_failure_;
   };
-  void ExportStats();
 
   const map::WarehouseMap& map_;
   Metrics& metrics_;
   std::unique_ptr<GrpcRoutingPort> routing_;
   std::unique_ptr<GrpcAllocationPort> allocation_;
+  StatsExporter stats_;
   fleet::Supervisor supervisor_;
   SessionRegistry sessions_;
   EventLog<fleet_v1::FleetEvent> events_{1024};  // recent, for WatchFleet
-
-  absl::Mutex export_mu_;
-  fleet::SupervisorStats exported_ ABSL_GUARDED_BY(export_mu_);
-  prometheus::Family<prometheus::Gauge>* forklifts_;
-  prometheus::Counter* reroutes_;
-  prometheus::Counter* alerts_;
-  prometheus::Counter* reports_;
-  prometheus::Counter* orders_done_;
-  prometheus::Family<prometheus::Counter>* faults_injected_;
-  prometheus::Gauge* faults_active_;
-  prometheus::Gauge* closed_arcs_;
 };
 
 }  // namespace forklane::services::fleet_monitor

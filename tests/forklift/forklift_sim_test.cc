@@ -249,9 +249,14 @@ TEST_F(ForkliftSimTest, KilledPhysicalForkliftLeavesAWreck) {
   fleet_v1::Fault injected;
   ASSERT_TRUE(fleet_->InjectFault(Ctx().get(), kill, &injected).ok());
   ASSERT_TRUE(WaitState("F1", fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE));
+  // Out of service first, then released, then its wreck is placed: wait for
+  // the wreck's position rather than race it.
   fleet_v1::ListFaultsResponse faults;
-  ASSERT_TRUE(fleet_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok());
-  ASSERT_EQ(faults.faults_size(), 1);
+  ASSERT_TRUE(forklane::testing::WaitUntil([&] {
+    faults.Clear();
+    return fleet_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok() &&
+           faults.faults_size() == 1 && faults.faults(0).has_position();
+  })) << faults.DebugString();
   EXPECT_EQ(faults.faults(0).id(), injected.id());
   ASSERT_TRUE(faults.faults(0).has_position());  // the wreck, at its depot
   EXPECT_NEAR(faults.faults(0).position().x(), map_->node(*map_->FindNode("D1")).x, 0.2);

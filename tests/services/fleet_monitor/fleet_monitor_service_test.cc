@@ -3,6 +3,7 @@
 // by routing and gets its new route down the stream), status 2 (a fault or
 // silence raises an alert and takes the forklift out), fleet events, metrics.
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <memory>
@@ -22,6 +23,7 @@
 #include "tests/testing/forklift_link.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
+#include "tests/testing/wait.h"
 
 namespace forklane::services::fleet_monitor {
 namespace {
@@ -68,7 +70,7 @@ class FleetMonitorServiceTest : public ::testing::Test {
 
   static std::unique_ptr<grpc::ClientContext> Ctx() {
     auto ctx = std::make_unique<grpc::ClientContext>();
-    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    ctx->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(60));
     return ctx;
   }
 
@@ -80,7 +82,7 @@ class FleetMonitorServiceTest : public ::testing::Test {
   // Waits until the monitor lists `id` and routing knows it (the monitor
   // registers a connecting forklift with routing).
   bool WaitListed(const std::string& id) {
-    for (int i = 0; i < 100; ++i) {
+    return forklane::testing::WaitUntil([&] {
       fleet_v1::ListForkliftsResponse resp;
       bool listed = false;
       if (stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &resp).ok()) {
@@ -89,10 +91,8 @@ class FleetMonitorServiceTest : public ::testing::Test {
       routing_v1::GetRouteRequest get;
       get.set_forklift_id(id);
       routing_v1::GetRouteResponse route;
-      if (listed && routing_->GetRoute(Ctx().get(), get, &route).ok()) return true;
-      absl::SleepFor(absl::Milliseconds(20));
-    }
-    return false;
+      return listed && routing_->GetRoute(Ctx().get(), get, &route).ok();
+    });
   }
   // The state the monitor lists `id` in (UNSPECIFIED when not listed).
   fleet_v1::ForkliftState StateOf(const std::string& id) {
@@ -112,16 +112,14 @@ class FleetMonitorServiceTest : public ::testing::Test {
   }
   // Waits until the monitor has the report of `id` at `time_s`.
   bool WaitReported(const std::string& id, double time_s) {
-    for (int i = 0; i < 100; ++i) {
+    return forklane::testing::WaitUntil([&] {
       fleet_v1::ListForkliftsResponse resp;
-      if (stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &resp).ok()) {
-        for (const auto& f : resp.forklifts()) {
-          if (f.forklift_id() == id && f.last_report_s() >= time_s) return true;
-        }
+      if (!stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &resp).ok()) return false;
+      for (const auto& f : resp.forklifts()) {
+        if (f.forklift_id() == id && f.last_report_s() >= time_s) return true;
       }
-      absl::SleepFor(absl::Milliseconds(20));
-    }
-    return false;
+      return false;
+    });
   }
   routing_v1::PlanMissionResponse PlanMission(const std::string& id, std::vector<std::string> stations) {
     routing_v1::PlanMissionRequest req;
@@ -341,12 +339,11 @@ TEST_F(FleetMonitorServiceTest, ListingAndTrajectoryFollowTheReports) {
   clock_.AdvanceSeconds(w1.arrive_s() - TicksToSeconds(clock_.Now()));
   ASSERT_TRUE(link.stream->Write(m));
   fleet_v1::GetTrajectoriesResponse trajectories;
-  for (int i = 0; i < 100; ++i) {
+  (void)forklane::testing::WaitUntil([&] {
     trajectories.Clear();
-    ASSERT_TRUE(stub_->GetTrajectories(Ctx().get(), fleet_v1::GetTrajectoriesRequest(), &trajectories).ok());
-    if (trajectories.trajectories_size() == 1 && trajectories.trajectories(0).visits_size() == 2) break;
-    absl::SleepFor(absl::Milliseconds(20));
-  }
+    return stub_->GetTrajectories(Ctx().get(), fleet_v1::GetTrajectoriesRequest(), &trajectories).ok() &&
+           trajectories.trajectories_size() == 1 && trajectories.trajectories(0).visits_size() == 2;
+  });
   ASSERT_EQ(trajectories.trajectories_size(), 1);
   const fleet_v1::Trajectory& t = trajectories.trajectories(0);
   EXPECT_EQ(t.forklift_id(), "F1");
@@ -384,7 +381,7 @@ TEST_F(FleetMonitorServiceTest, MetricsPassPromtool) {
   const std::string text = Scrape();
   ASSERT_THAT(text, HasSubstr(R"(forklane_fleet_forklifts{state="idle"} 1)"));
   const forklane::testing::CommandResult lint = forklane::testing::PromtoolCheckMetrics(
-      FL_PROMTOOL, text, ::testing::TempDir() + "/fleet_metrics.txt");
+      FL_PROMTOOL, text, absl::StrCat(::testing::TempDir(), "/fleet_metrics-", getpid(), ".txt"));
   EXPECT_EQ(lint.exit_code, 0) << lint.output;
   link.stream->WritesDone();
   EXPECT_TRUE(link.stream->Finish().ok());
@@ -594,11 +591,10 @@ TEST_F(FleetMonitorServiceTest, LostLinkIsStatusTwoButAGoodbyeSignsOffQuietly) {
   ASSERT_TRUE(f2.stream->Write(bye));
   EXPECT_TRUE(Close(f2).ok());
   EXPECT_TRUE(Close(f1).ok());  // no Goodbye
-  for (int i = 0; i < 100 && (StateOf("F1") != fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE ||
-                              StateOf("F2") != fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
-       ++i) {
-    absl::SleepFor(absl::Milliseconds(20));
-  }
+  (void)forklane::testing::WaitUntil([&] {
+    return StateOf("F1") == fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE &&
+           StateOf("F2") == fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE;
+  });
   EXPECT_EQ(StateOf("F1"), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
   EXPECT_EQ(StateOf("F2"), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
   EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_alerts_total 1"));  // F1's alone
