@@ -34,4 +34,43 @@ absl::StatusOr<routing::Route> RouteFromProto(const map::WarehouseMap& map,
   return out;
 }
 
+::forklane::common::v1::Action ActionToProto(plan::Action action) {
+  switch (action) {
+    case plan::Action::kNone: return ::forklane::common::v1::ACTION_NONE;
+    case plan::Action::kLoad: return ::forklane::common::v1::ACTION_LOAD;
+    case plan::Action::kUnload: return ::forklane::common::v1::ACTION_UNLOAD;
+  }
+  return ::forklane::common::v1::ACTION_UNSPECIFIED;
+}
+
+plan::Action ActionFromProto(::forklane::common::v1::Action action) {
+  switch (action) {
+    case ::forklane::common::v1::ACTION_LOAD: return plan::Action::kLoad;
+    case ::forklane::common::v1::ACTION_UNLOAD: return plan::Action::kUnload;
+    default: return plan::Action::kNone;
+  }
+}
+
+void RouteToProto(const map::WarehouseMap& map, const routing::Route& route, const std::string& forklift_id,
+                  const std::function<StepService(size_t)>& action_of, ::forklane::common::v1::Route* out) {
+  out->set_forklift_id(forklift_id);
+  for (size_t k = 0; k < route.steps.size(); ++k) {
+    const routing::RouteStep& step = route.steps[k];
+    ::forklane::common::v1::Waypoint* w = out->add_waypoints();
+    const map::Node& node = map.node(step.node);
+    w->set_node(node.id);
+    w->set_x(node.x);
+    w->set_y(node.y);
+    w->set_arrive_s(TicksToSeconds(step.arrive));
+    w->set_depart_s(TicksToSeconds(step.depart));
+    w->set_stop(step.stop);
+    const StepService served = action_of(k);
+    w->set_action(ActionToProto(served.action));
+    if (served.action != plan::Action::kNone) w->set_station(served.station);
+  }
+  for (size_t end : route.leg_ends) out->add_leg_ends(static_cast<int32_t>(end));
+  out->set_first_stop(route.first_stop);
+  out->set_turns(route.turns);
+}
+
 }  // namespace forklane::services

@@ -13,23 +13,6 @@ std::string NodeId(const map::WarehouseMap& map, map::NodeIndex node) {
   return node >= 0 && node < map.num_nodes() ? map.node(node).id : std::string();
 }
 
-plan::Action ActionFromProto(common_v1::Action action) {
-  switch (action) {
-    case common_v1::ACTION_LOAD: return plan::Action::kLoad;
-    case common_v1::ACTION_UNLOAD: return plan::Action::kUnload;
-    default: return plan::Action::kNone;
-  }
-}
-
-common_v1::Action ActionToProto(plan::Action action) {
-  switch (action) {
-    case plan::Action::kLoad: return common_v1::ACTION_LOAD;
-    case plan::Action::kUnload: return common_v1::ACTION_UNLOAD;
-    case plan::Action::kNone: return common_v1::ACTION_NONE;
-  }
-  return common_v1::ACTION_NONE;
-}
-
 absl::StatusOr<fleet::DispatchedRoute> OptionalRoute(const map::WarehouseMap& map, const common_v1::Route& route) {
   if (route.waypoints().empty()) return fleet::DispatchedRoute();
   return RouteFromWire(map, route);
@@ -105,24 +88,10 @@ absl::StatusOr<fleet::DispatchedRoute> RouteFromWire(const map::WarehouseMap& ma
 
 void RouteToWire(const map::WarehouseMap& map, const fleet::DispatchedRoute& route, const std::string& forklift_id,
                  common_v1::Route* out) {
-  out->set_forklift_id(forklift_id);
-  for (size_t k = 0; k < route.route.steps.size(); ++k) {
-    const routing::RouteStep& step = route.route.steps[k];
-    common_v1::Waypoint* w = out->add_waypoints();
-    const map::Node& node = map.node(step.node);
-    w->set_node(node.id);
-    w->set_x(node.x);
-    w->set_y(node.y);
-    w->set_arrive_s(TicksToSeconds(step.arrive));
-    w->set_depart_s(TicksToSeconds(step.depart));
-    w->set_stop(step.stop);
-    const plan::Action action = k < route.actions.size() ? route.actions[k].action : plan::Action::kNone;
-    w->set_action(ActionToProto(action));
-    if (action != plan::Action::kNone) w->set_station(route.actions[k].station);
-  }
-  for (size_t end : route.route.leg_ends) out->add_leg_ends(static_cast<int32_t>(end));
-  out->set_first_stop(route.route.first_stop);
-  out->set_turns(route.route.turns);
+  RouteToProto(map, route.route, forklift_id, [&](size_t k) {
+    if (k >= route.actions.size()) return StepService();
+    return StepService{route.actions[k].action, route.actions[k].station};
+  }, out);
 }
 
 fleet_v1::FaultKind FaultKindToProto(fleet::FaultKind kind) {

@@ -2,6 +2,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/common/time.h"
+#include "services/common/route_proto.h"
 
 namespace forklane::services::routing {
 namespace {
@@ -26,15 +27,6 @@ common_v1::StationKind StationKindToProto(map::StationKind kind) {
     case map::StationKind::kCharger: return common_v1::STATION_KIND_CHARGER;
   }
   return common_v1::STATION_KIND_UNSPECIFIED;
-}
-
-common_v1::Action ActionToProto(plan::Action action) {
-  switch (action) {
-    case plan::Action::kNone: return common_v1::ACTION_NONE;
-    case plan::Action::kLoad: return common_v1::ACTION_LOAD;
-    case plan::Action::kUnload: return common_v1::ACTION_UNLOAD;
-  }
-  return common_v1::ACTION_UNSPECIFIED;
 }
 
 }  // namespace
@@ -155,26 +147,11 @@ routing_v1::PlanOutcome OutcomeToProto(::forklane::routing::PlanOutcome outcome)
 void RouteToProto(const map::WarehouseMap& map, const ::forklane::routing::Route& route,
                   const std::vector<::forklane::routing::Stop>& stops, const std::string& forklift_id,
                   common_v1::Route* out) {
-  out->set_forklift_id(forklift_id);
-  for (const ::forklane::routing::RouteStep& step : route.steps) {
-    common_v1::Waypoint* w = out->add_waypoints();
-    const map::Node& node = map.node(step.node);
-    w->set_node(node.id);
-    w->set_x(node.x);
-    w->set_y(node.y);
-    w->set_arrive_s(TicksToSeconds(step.arrive));
-    w->set_depart_s(TicksToSeconds(step.depart));
-    w->set_stop(step.stop);
-    plan::Action action = plan::Action::kNone;
-    if (step.stop >= 0 && static_cast<size_t>(step.stop) < stops.size()) {
-      action = stops[static_cast<size_t>(step.stop)].action;
-      if (action != plan::Action::kNone) w->set_station(stops[static_cast<size_t>(step.stop)].station);
-    }
-    w->set_action(ActionToProto(action));
-  }
-  for (size_t end : route.leg_ends) out->add_leg_ends(static_cast<int32_t>(end));
-  out->set_first_stop(route.first_stop);
-  out->set_turns(route.turns);
+  services::RouteToProto(map, route, forklift_id, [&](size_t k) {
+    const int stop = route.steps[k].stop;
+    if (stop < 0 || static_cast<size_t>(stop) >= stops.size()) return StepService();
+    return StepService{stops[static_cast<size_t>(stop)].action, stops[static_cast<size_t>(stop)].station};
+  }, out);
 }
 
 }  // namespace forklane::services::routing
