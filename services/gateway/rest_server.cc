@@ -531,7 +531,14 @@ struct RestServer::Impl {
   // One turn of an SSE stream: the events after `seen` (or a keepalive when
   // due). false when the client is gone.
   bool SendEvents(int64_t& seen, absl::Time& last_write, httplib::DataSink& sink);
-  void Record(const httplib::Request& req, const httplib::Response& res);
+  // The route template a request matched ("unmatched" if none).
+  std::string RouteOf(const httplib::Request& req) const;
+  // Counts the request once its status is final, before its response is
+  // written: a client that has the response also finds it counted.
+  void Count(const httplib::Request& req, const httplib::Response& res);
+  // Its duration once its response is written (an event stream: its whole
+  // life).
+  void Time(const httplib::Request& req, const httplib::Response& res);
   std::string NewRequestId();
 
   const RestOptions options;
@@ -662,12 +669,18 @@ bool RestServer::Impl::SendEvents(int64_t& seen, absl::Time& last_write, httplib
   return sink.write(frames.data(), frames.size());
 }
 
-void RestServer::Impl::Record(const httplib::Request& req, const httplib::Response& res) {
+std::string RestServer::Impl::RouteOf(const httplib::Request& req) const {
   const Lookup found = Find(routes, req.method, req.path);
-  const std::string route = found.route != nullptr     ? found.route->path.text
-                            : found.on_path != nullptr ? found.on_path->path.text
-                                                       : "unmatched";
-  requests->Add({{"route", route}, {"method", req.method}, {"code", absl::StrCat(res.status)}}).Increment();
+  return found.route != nullptr ? found.route->path.text : found.on_path != nullptr ? found.on_path->path.text
+                                                                                     : "unmatched";
+}
+
+void RestServer::Impl::Count(const httplib::Request& req, const httplib::Response& res) {
+  requests->Add({{"route", RouteOf(req)}, {"method", req.method}, {"code", absl::StrCat(res.status)}}).Increment();
+}
+
+void RestServer::Impl::Time(const httplib::Request& req, const httplib::Response& res) {
+  const std::string route = RouteOf(req);
   std::optional<absl::Time>& start = RequestStart();
   if (start) {
     durations
@@ -740,7 +753,9 @@ absl::StatusOr<std::unique_ptr<RestServer>> RestServer::Start(const RestOptions&
   server.set_exception_handler([](const httplib::Request&, httplib::Response& res, std::exception_ptr) {
     WriteError(res, absl::InternalError("internal error"));
   });
-  server.set_logger([self](const httplib::Request& req, const httplib::Response& res) { self->Record(req, res); });
+  server.set_post_routing_handler(
+      [self](const httplib::Request& req, httplib::Response& res) { self->Count(req, res); });
+  server.set_logger([self](const httplib::Request& req, const httplib::Response& res) { self->Time(req, res); });
 
   const int bound = port == 0 ? server.bind_to_any_port(host) : (server.bind_to_port(host, port) ? port : -1);
   if (bound <= 0) return absl::UnavailableError(absl::StrCat("rest: cannot listen on ", options.listen));
