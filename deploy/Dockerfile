@@ -54,6 +54,7 @@ COPY core/ core/
 COPY sim/ sim/
 COPY proto/ proto/
 COPY services/ services/
+COPY forklift/ forklift/
 COPY tools/ tools/
 ARG JOBS=2
 RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DFL_BUILD_TESTS=OFF -DFL_BUILD_BENCH=OFF \
