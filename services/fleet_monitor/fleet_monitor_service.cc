@@ -143,8 +143,7 @@ void FleetMonitorService::Stop() {
 }
 
 void FleetMonitorService::Executor::Execute(const fleet::Commands& commands) {
-  const map::WarehouseMap& map_ = service_.map_;
-  absl::Status& first_failure = route_failure_;
+  const map::WarehouseMap& map = service_.map_;
   auto send = [this](const std::string& id, const fleet_v1::MonitorMessage& m, int64_t seq = 0) {
     return service_.sessions_.Send(id, m, seq);
   };
@@ -153,13 +152,13 @@ void FleetMonitorService::Executor::Execute(const fleet::Commands& commands) {
         Overloaded{
             [&](const fleet::SendRoute& c) {
               fleet_v1::MonitorMessage m;
-              RouteToWire(map_, c.route, c.forklift, m.mutable_route());
+              RouteToWire(map, c.route, c.forklift, m.mutable_route());
               const SessionRegistry::Sent sent = send(c.forklift, m, c.seq);
-              if (!first_failure.ok()) return;
+              if (!route_failure_.ok()) return;  // the first one is kept
               if (sent == SessionRegistry::Sent::kNoSession) {
-                first_failure = absl::NotFoundError(absl::StrCat("forklift '", c.forklift, "' is not connected"));
+                route_failure_ = absl::NotFoundError(absl::StrCat("forklift '", c.forklift, "' is not connected"));
               } else if (sent == SessionRegistry::Sent::kClosed) {
-                first_failure = absl::UnavailableError(absl::StrCat("forklift '", c.forklift, "': its stream is closed"));
+                route_failure_ = absl::UnavailableError(absl::StrCat("forklift '", c.forklift, "': its stream is closed"));
               }
             },
             [&](const fleet::StopForklift& c) {
@@ -192,7 +191,7 @@ void FleetMonitorService::Executor::Execute(const fleet::Commands& commands) {
               }
             },
             [&](const fleet::PublishEvent& c) {
-              fleet_v1::FleetEvent event = EventToProto(map_, c.event);
+              fleet_v1::FleetEvent event = EventToProto(map, c.event);
               service_.events_.Append([&event](int64_t) { return std::move(event); });
             },
             [&](const fleet::LogLine& c) { Write(c); },
