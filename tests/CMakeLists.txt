@@ -13,6 +13,7 @@ function(fl_add_test name)
   gtest_discover_tests(${name} PROPERTIES LABELS unit DISCOVERY_TIMEOUT 60)
 endfunction()
 
+add_subdirectory(core/common)
 add_subdirectory(core/map)
 add_subdirectory(core/plan)
 add_subdirectory(core/check)
