@@ -44,7 +44,7 @@ void BM_SippSearch(benchmark::State& state) {
   std::uniform_int_distribution<int> pick(0, grid.num_nodes() - 1);
   // Load the table with `range(0)` random timed walks.
   for (int r = 0; r < state.range(0); ++r) {
-    map::NodeIndex v = pick(rng);
+    map::NodeIndex v(pick(rng));
     Ticks t = std::uniform_int_distribution<int>(0, 100)(rng) * 1000;
     for (int k = 0; k < 80; ++k) {
       (void)table.Reserve(table.NodeResource(v), t, t + 999, r);
@@ -82,10 +82,11 @@ BENCHMARK(BM_SippSearch)
 void BM_TableLookup(benchmark::State& state) {
   routing::ReservationTable table(1, 0);
   const auto n = static_cast<int>(state.range(0));
-  for (int i = 0; i < n; ++i) (void)table.Reserve(0, i * 10, i * 10 + 5, i % 7);
+  const routing::ResourceId r = table.NodeResource(map::NodeIndex(0));
+  for (int i = 0; i < n; ++i) (void)table.Reserve(r, i * 10, i * 10 + 5, i % 7);
   std::mt19937 rng(3);
   std::uniform_int_distribution<Ticks> t(0, n * 10);
-  for (auto _ : state) benchmark::DoNotOptimize(table.FirstEndingAtOrAfter(0, t(rng)));
+  for (auto _ : state) benchmark::DoNotOptimize(table.FirstEndingAtOrAfter(r, t(rng)));
 }
 BENCHMARK(BM_TableLookup)->Range(8, 1 << 20);
 

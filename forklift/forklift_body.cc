@@ -14,9 +14,9 @@ namespace {
 namespace fleet_v1 = ::forklane::fleet::v1;
 
 map::NodeIndex NearestNode(const map::WarehouseMap& map, double x, double y) {
-  map::NodeIndex best = 0;
+  map::NodeIndex best(0);
   double best_d = std::numeric_limits<double>::infinity();
-  for (map::NodeIndex i = 0; i < map.num_nodes(); ++i) {
+  for (map::NodeIndex i : map.node_indices()) {
     const double d = std::hypot(map.node(i).x - x, map.node(i).y - y);
     if (d < best_d) {
       best_d = d;

@@ -112,9 +112,9 @@ absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,
       return absl::InvalidArgumentError(
           absl::StrCat("allocation: forklift '", forklift.id, "' is listed twice"));
     }
-    if (forklift.node < 0 || forklift.node >= map.num_nodes()) {
+    if (!map.Contains(forklift.node)) {
       return absl::InvalidArgumentError(absl::StrCat("allocation: forklift '", forklift.id,
-                                                     "': node ", forklift.node,
+                                                     "': node ", forklift.node.value(),
                                                      " is not a node of map '", map.name(),
                                                      "'"));
     }

@@ -5,7 +5,7 @@
 namespace forklane::allocation {
 
 const map::Station* HomeDepot(const map::WarehouseMap& map, map::NodeIndex home) {
-  if (home < 0 || home >= map.num_nodes()) return nullptr;
+  if (!map.Contains(home)) return nullptr;
   for (const map::Station& s : map.stations()) {
     if (s.node == home &&
         (s.kind == map::StationKind::kDepot || s.kind == map::StationKind::kCharger)) {

@@ -116,10 +116,10 @@ absl::StatusOr<FleetSizing> SizeFleet(const std::vector<Order>& orders,
     return absl::InvalidArgumentError("fleet sizing: no forklifts available");
   }
   for (size_t f = 0; f < forklift_starts.size(); ++f) {
-    if (forklift_starts[f] < 0 || forklift_starts[f] >= map.num_nodes()) {
+    if (!map.Contains(forklift_starts[f])) {
       return absl::InvalidArgumentError(absl::StrCat("fleet sizing: forklift_starts[", f, "] = ",
-                                                     forklift_starts[f], " is not a node of map '",
-                                                     map.name(), "'"));
+                                                     forklift_starts[f].value(),
+                                                     " is not a node of map '", map.name(), "'"));
     }
   }
   if (!Reachable(times.load_s) || !Reachable(times.unload_s)) {

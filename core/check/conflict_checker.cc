@@ -15,6 +15,7 @@
 #include <optional>
 #include <string>
 #include <tuple>
+#include <type_traits>
 #include <utility>
 #include <vector>
 
@@ -32,15 +33,21 @@ constexpr Ticks kToleranceTicks = 1;
 // Headings closer than this count as "no turn" for CheckReport::turns.
 constexpr double kTurnThresholdDeg = 1.0;
 
-// One forklift holding one resource (a node or an arc) from `lo` to `hi`,
-// in ticks. Whether the interval is closed or open depends on the resource
-// kind (see FindOverlaps).
+// One forklift holding one resource (a node or an arc: `Index` is
+// map::NodeIndex or map::ArcIndex) from `lo` to `hi`, in ticks. Whether the
+// interval is closed or open depends on the resource kind (see FindOverlaps).
+template <typename Index>
 struct Hold {
-  int resource = 0;  // node index or arc index
+  Index resource;    // the node or the arc
   int forklift = 0;  // index into plan.forklifts
   Ticks lo = 0;
   Ticks hi = 0;
 };
+using NodeHold = Hold<map::NodeIndex>;
+using ArcHold = Hold<map::ArcIndex>;
+// Arc holds are open intervals, node holds closed ones.
+template <typename Index>
+inline constexpr bool kOpenHolds = std::is_same_v<Index, map::ArcIndex>;
 
 // "36", "36.5", "1234.567": exact, since ticks are whole milliseconds.
 std::string FormatSeconds(Ticks ticks) {
@@ -76,7 +83,7 @@ class ForkliftChecker {
         report_(report),
         margin_(SecondsToTicks(motion.safety_margin_seconds)) {}
 
-  void Run(std::vector<Hold>* node_holds, std::vector<Hold>* arc_holds) {
+  void Run(std::vector<NodeHold>* node_holds, std::vector<ArcHold>* arc_holds) {
     ReadWaypoints();
     const size_t n = forklift_.waypoints.size();
     for (size_t k = 0; k + 1 < n; ++k) CheckLeg(k, arc_holds);
@@ -85,8 +92,8 @@ class ForkliftChecker {
       const bool last = k + 1 == n;
       const Ticks parked_until =
           forklift_.removed_at ? std::max(arrive_[k], SecondsToTicks(*forklift_.removed_at)) : kForever;
-      node_holds->push_back(
-          Hold{*nodes_[k], forklift_index_, arrive_[k], last ? parked_until : depart_[k] + margin_});
+      node_holds->push_back(NodeHold{*nodes_[k], forklift_index_, arrive_[k],
+                                     last ? parked_until : depart_[k] + margin_});
       CheckStay(k);
     }
   }
@@ -150,7 +157,7 @@ class ForkliftChecker {
   }
 
   // Rule 2: the leg k -> k+1 follows an arc, the right way, not too fast.
-  void CheckLeg(size_t k, std::vector<Hold>* arc_holds) {
+  void CheckLeg(size_t k, std::vector<ArcHold>* arc_holds) {
     if (!nodes_[k] || !nodes_[k + 1]) return;
     const map::NodeIndex a = *nodes_[k];
     const map::NodeIndex b = *nodes_[k + 1];
@@ -171,7 +178,8 @@ class ForkliftChecker {
       return;
     }
     const map::Arc& arc = map_.arc(*arc_index);
-    arc_holds->push_back(Hold{*arc_index, forklift_index_, depart_[k], arrive_[k + 1] + margin_});
+    arc_holds->push_back(
+        ArcHold{*arc_index, forklift_index_, depart_[k], arrive_[k + 1] + margin_});
     if (!map_.CanTraverse(*arc_index, a)) {
       const std::string name = ArcName(map_, *arc_index);
       Report(ProblemKind::kWrongWay, name, depart_[k], arrive_[k + 1], mid_x, mid_y,
@@ -267,8 +275,10 @@ class ForkliftChecker {
 };
 
 // Reports that `first` and `second` (which started no earlier) overlap.
-Problem Overlap(const map::WarehouseMap& map, const plan::Plan& plan, bool open,
-                const Hold& first, const Hold& second) {
+template <typename Index>
+Problem Overlap(const map::WarehouseMap& map, const plan::Plan& plan, const Hold<Index>& first,
+                const Hold<Index>& second) {
+  constexpr bool open = kOpenHolds<Index>;
   const Ticks end = std::min(first.hi, second.hi);
   Problem problem;
   problem.kind = open ? ProblemKind::kArcOverlap : ProblemKind::kNodeOverlap;
@@ -277,7 +287,7 @@ Problem Overlap(const map::WarehouseMap& map, const plan::Plan& plan, bool open,
   problem.start = TicksToSeconds(second.lo);
   problem.end = TicksToSeconds(end);
   std::string what;
-  if (open) {
+  if constexpr (open) {
     const map::Arc& arc = map.arc(second.resource);
     problem.resource = ArcName(map, second.resource);
     problem.x = (map.node(arc.from).x + map.node(arc.to).x) / 2.0;
@@ -312,34 +322,36 @@ Problem Overlap(const map::WarehouseMap& map, const plan::Plan& plan, bool open,
 // started no later and end no earlier than it starts. Runs of one forklift
 // never overlap, so every active run belongs to another forklift.
 // O(h log b + p) for h holds, buckets of at most b holds and p overlaps.
-void FindOverlaps(const map::WarehouseMap& map, const plan::Plan& plan, bool open,
-                  int num_resources, const std::vector<Hold>& holds, CheckReport* report) {
+template <typename Index>
+void FindOverlaps(const map::WarehouseMap& map, const plan::Plan& plan, int num_resources,
+                  const std::vector<Hold<Index>>& holds, CheckReport* report) {
+  constexpr bool open = kOpenHolds<Index>;
   // Before `next` starts, `held` has ended (for good: later runs start later).
-  const auto ended_before = [open](const Hold& held, const Hold& next) {
+  const auto ended_before = [](const Hold<Index>& held, const Hold<Index>& next) {
     return open ? held.hi <= next.lo : held.hi < next.lo;
   };
   // Empty intervals (from bad times, already reported) hold nothing.
-  const auto empty = [open](const Hold& h) { return open ? h.lo >= h.hi : h.lo > h.hi; };
+  const auto empty = [](const Hold<Index>& h) { return open ? h.lo >= h.hi : h.lo > h.hi; };
 
   std::vector<size_t> bucket_start(static_cast<size_t>(num_resources) + 1, 0);
-  for (const Hold& h : holds) {
-    if (!empty(h)) ++bucket_start[static_cast<size_t>(h.resource) + 1];
+  for (const Hold<Index>& h : holds) {
+    if (!empty(h)) ++bucket_start[h.resource.index() + 1];
   }
   for (size_t r = 0; r < static_cast<size_t>(num_resources); ++r) {
     bucket_start[r + 1] += bucket_start[r];
   }
-  std::vector<Hold> bucketed(bucket_start.back());
+  std::vector<Hold<Index>> bucketed(bucket_start.back());
   std::vector<size_t> fill(bucket_start.begin(), bucket_start.end() - 1);
-  for (const Hold& h : holds) {
-    if (!empty(h)) bucketed[fill[static_cast<size_t>(h.resource)]++] = h;
+  for (const Hold<Index>& h : holds) {
+    if (!empty(h)) bucketed[fill[h.resource.index()]++] = h;
   }
 
-  std::vector<Hold> active;
+  std::vector<Hold<Index>> active;
   for (size_t r = 0; r < static_cast<size_t>(num_resources); ++r) {
     const auto begin = bucketed.begin() + static_cast<std::ptrdiff_t>(bucket_start[r]);
     auto end = bucketed.begin() + static_cast<std::ptrdiff_t>(bucket_start[r + 1]);
     if (end - begin < 2) continue;
-    std::sort(begin, end, [](const Hold& a, const Hold& b) {
+    std::sort(begin, end, [](const Hold<Index>& a, const Hold<Index>& b) {
       return std::tie(a.forklift, a.lo, a.hi) < std::tie(b.forklift, b.lo, b.hi);
     });
     auto last = begin;  // merge in place: the runs are [begin, last]
@@ -351,14 +363,14 @@ void FindOverlaps(const map::WarehouseMap& map, const plan::Plan& plan, bool ope
       }
     }
     end = last + 1;
-    std::sort(begin, end, [](const Hold& a, const Hold& b) {
+    std::sort(begin, end, [](const Hold<Index>& a, const Hold<Index>& b) {
       return std::tie(a.lo, a.forklift) < std::tie(b.lo, b.forklift);
     });
     active.clear();
     for (auto run = begin; run != end; ++run) {
-      std::erase_if(active, [&](const Hold& held) { return ended_before(held, *run); });
-      for (const Hold& held : active) {
-        report->problems.push_back(Overlap(map, plan, open, held, *run));
+      std::erase_if(active, [&](const Hold<Index>& held) { return ended_before(held, *run); });
+      for (const Hold<Index>& held : active) {
+        report->problems.push_back(Overlap(map, plan, held, *run));
       }
       active.push_back(*run);
     }
@@ -392,8 +404,8 @@ CheckReport CheckPlan(const map::WarehouseMap& map, const map::MotionModel& moti
   CheckReport report;
   size_t waypoints = 0;
   for (const plan::ForkliftPlan& forklift : plan.forklifts) waypoints += forklift.waypoints.size();
-  std::vector<Hold> node_holds;
-  std::vector<Hold> arc_holds;
+  std::vector<NodeHold> node_holds;
+  std::vector<ArcHold> arc_holds;
   node_holds.reserve(waypoints);
   arc_holds.reserve(waypoints);
   for (size_t i = 0; i < plan.forklifts.size(); ++i) {
@@ -402,8 +414,8 @@ CheckReport CheckPlan(const map::WarehouseMap& map, const map::MotionModel& moti
     ForkliftChecker(map, motion, forklift, static_cast<int>(i), &report)
         .Run(&node_holds, &arc_holds);
   }
-  FindOverlaps(map, plan, /*open=*/false, map.num_nodes(), node_holds, &report);
-  FindOverlaps(map, plan, /*open=*/true, map.num_arcs(), arc_holds, &report);
+  FindOverlaps(map, plan, map.num_nodes(), node_holds, &report);  // closed intervals
+  FindOverlaps(map, plan, map.num_arcs(), arc_holds, &report);    // open intervals
   // Generation order is deterministic, so a stable sort makes the result so.
   std::stable_sort(report.problems.begin(), report.problems.end(),
                    [](const Problem& a, const Problem& b) {

@@ -150,7 +150,7 @@ std::vector<map::ArcIndex> ArcsTouchedBy(const map::WarehouseMap& map, const Fau
   }
   const double reach = fault.radius_m + CorridorHalfWidthM();
   const map::Point at{fault.position->x, fault.position->y};
-  for (map::ArcIndex i = 0; i < map.num_arcs(); ++i) {
+  for (map::ArcIndex i : map.arc_indices()) {
     const map::Arc& arc = map.arc(i);
     const map::Node& a = map.node(arc.from);
     const map::Node& b = map.node(arc.to);

@@ -91,11 +91,11 @@ absl::Status ProgressMonitor::AssignRoute(absl::string_view forklift, routing::R
   }
   for (size_t k = 0; k < route.steps.size(); ++k) {
     const map::NodeIndex node = route.steps[k].node;
-    if (node < 0 || node >= map_.num_nodes()) {
+    if (!map_.Contains(node)) {
       return absl::InvalidArgumentError(absl::StrCat("forklift '", forklift, "': route steps[", k,
-                                                     "] names node index ", node, ", outside map '",
-                                                     map_.name(), "' (", map_.num_nodes(),
-                                                     " nodes)"));
+                                                     "] names node index ", node.value(),
+                                                     ", outside map '", map_.name(), "' (",
+                                                     map_.num_nodes(), " nodes)"));
     }
   }
   f.route = std::move(route);
@@ -115,17 +115,19 @@ absl::Status ProgressMonitor::CheckReport(absl::string_view forklift, const Fork
     return absl::InvalidArgumentError(
         absl::StrCat(who, ": position (", report.x, ", ", report.y, ") is not finite"));
   }
-  auto off_map = [&](map::NodeIndex n) { return n < 0 || n >= map_.num_nodes(); };
+  auto off_map = [&](map::NodeIndex n) { return !map_.Contains(n); };
   if (report.reached_node && off_map(*report.reached_node)) {
-    return absl::InvalidArgumentError(absl::StrCat(who, ": reached node index ", *report.reached_node,
+    return absl::InvalidArgumentError(absl::StrCat(who, ": reached node index ",
+                                                   report.reached_node->value(),
                                                    " is outside map '", map_.name(), "' (",
                                                    map_.num_nodes(), " nodes)"));
   }
   if (report.problem == Problem::kBlockedArc) {
     if (off_map(report.arc_from) || off_map(report.arc_to) ||
         !map_.FindArc(report.arc_from, report.arc_to)) {
-      return absl::InvalidArgumentError(absl::StrCat(who, ": blocked arc ", report.arc_from, " -> ",
-                                                     report.arc_to, " is not an arc of map '",
+      return absl::InvalidArgumentError(absl::StrCat(who, ": blocked arc ", report.arc_from.value(),
+                                                     " -> ", report.arc_to.value(),
+                                                     " is not an arc of map '",
                                                      map_.name(), "'"));
     }
   }

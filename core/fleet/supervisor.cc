@@ -565,8 +565,9 @@ void Supervisor::SignOff(const std::string& id, const std::string& reason, Out& 
 absl::StatusOr<Commands> Supervisor::Connect(const Hello& hello) {
   const std::string& id = hello.forklift;
   if (id.empty()) return absl::InvalidArgumentError("hello: forklift_id is required");
-  if (hello.node < 0 || hello.node >= map_.num_nodes()) {
-    return absl::InvalidArgumentError(absl::StrCat("hello: node index ", hello.node, " is not in map '", map_.name(), "'"));
+  if (!map_.Contains(hello.node)) {
+    return absl::InvalidArgumentError(absl::StrCat("hello: node index ", hello.node.value(),
+                                                   " is not in map '", map_.name(), "'"));
   }
   Out out;
   std::string lost_order;

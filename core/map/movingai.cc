@@ -191,8 +191,7 @@ absl::StatusOr<WarehouseMap> ParseMovingAiMap(absl::string_view text,
   const auto link = [&](NodeIndex from, size_t to_cell) {
     const NodeIndex to = grid.cell_node[to_cell];
     if (to == kNoNode) return;
-    arcs.push_back(ArcSpec{nodes[static_cast<size_t>(from)].id, nodes[static_cast<size_t>(to)].id,
-                           1.0, true, std::nullopt});
+    arcs.push_back(ArcSpec{nodes[from.index()].id, nodes[to.index()].id, 1.0, true, std::nullopt});
   };
   for (size_t row = 0; row < h; ++row) {
     for (size_t col = 0; col < w; ++col) {

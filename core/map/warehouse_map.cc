@@ -11,8 +11,8 @@ namespace forklane::map {
 namespace {
 
 uint64_t PairKey(NodeIndex a, NodeIndex b) {
-  const auto lo = static_cast<uint64_t>(std::min(a, b));
-  const auto hi = static_cast<uint64_t>(std::max(a, b));
+  const auto lo = static_cast<uint64_t>(std::min(a, b).value());
+  const auto hi = static_cast<uint64_t>(std::max(a, b).value());
   return (lo << 32) | hi;
 }
 
@@ -82,7 +82,7 @@ absl::StatusOr<WarehouseMap> WarehouseMap::Create(std::string name, std::vector<
           absl::StrCat("node '", spec.id, "' has a non-finite coordinate"));
     }
     const auto [it, inserted] =
-        map.node_by_id_.emplace(spec.id, static_cast<NodeIndex>(map.nodes_.size()));
+        map.node_by_id_.emplace(spec.id, NodeIndex(static_cast<int>(map.nodes_.size())));
     if (!inserted) {
       return absl::InvalidArgumentError(absl::StrCat("duplicate node id '", spec.id, "'"));
     }
@@ -107,8 +107,8 @@ absl::StatusOr<WarehouseMap> WarehouseMap::Create(std::string name, std::vector<
     if (from->second == to->second) {
       return absl::InvalidArgumentError(absl::StrCat(label, " is a self-loop"));
     }
-    const Node& a = map.nodes_[static_cast<size_t>(from->second)];
-    const Node& b = map.nodes_[static_cast<size_t>(to->second)];
+    const Node& a = map.nodes_[from->second.index()];
+    const Node& b = map.nodes_[to->second.index()];
     const double length = spec.length.value_or(std::hypot(b.x - a.x, b.y - a.y));
     if (!(length > 0.0) || !std::isfinite(length)) {
       return absl::InvalidArgumentError(absl::StrCat(
@@ -119,7 +119,7 @@ absl::StatusOr<WarehouseMap> WarehouseMap::Create(std::string name, std::vector<
       return absl::InvalidArgumentError(absl::StrCat(label, " has speed limit ", *spec.speed_limit,
                                                      " m/s; it must be a finite number > 0"));
     }
-    const auto arc_index = static_cast<ArcIndex>(map.arcs_.size());
+    const ArcIndex arc_index(static_cast<int>(map.arcs_.size()));
     if (!map.arc_by_pair_.emplace(PairKey(from->second, to->second), arc_index).second) {
       return absl::InvalidArgumentError(
           absl::StrCat(label, " duplicates another arc between the same nodes (an arc is one lane "
@@ -127,15 +127,15 @@ absl::StatusOr<WarehouseMap> WarehouseMap::Create(std::string name, std::vector<
     }
     map.arcs_.push_back(Arc{from->second, to->second, length, spec.two_way, spec.speed_limit});
     const double heading = HeadingDeg(a, b);
-    map.moves_from_[static_cast<size_t>(from->second)].push_back(
+    map.moves_from_[from->second.index()].push_back(
         Move{to->second, arc_index, heading});
-    map.moves_into_[static_cast<size_t>(to->second)].push_back(
+    map.moves_into_[to->second.index()].push_back(
         Move{from->second, arc_index, heading});
     if (spec.two_way) {
       const double back = HeadingDeg(b, a);
-      map.moves_from_[static_cast<size_t>(to->second)].push_back(
+      map.moves_from_[to->second.index()].push_back(
           Move{from->second, arc_index, back});
-      map.moves_into_[static_cast<size_t>(from->second)].push_back(
+      map.moves_into_[from->second.index()].push_back(
           Move{to->second, arc_index, back});
     }
   }
@@ -151,7 +151,7 @@ absl::StatusOr<WarehouseMap> WarehouseMap::Create(std::string name, std::vector<
       return absl::InvalidArgumentError(
           absl::StrCat("station '", spec.id, "' is on unknown node '", spec.node, "'"));
     }
-    if (map.moves_into_[static_cast<size_t>(node->second)].empty()) {
+    if (map.moves_into_[node->second.index()].empty()) {
       return absl::InvalidArgumentError(absl::StrCat("station '", spec.id, "' is on node '",
                                                      spec.node, "', which no arc reaches"));
     }
@@ -160,11 +160,11 @@ absl::StatusOr<WarehouseMap> WarehouseMap::Create(std::string name, std::vector<
           absl::StrCat("station '", spec.id, "' has a non-finite heading"));
     }
     if (spec.kind == StationKind::kCharger &&
-        map.nodes_[static_cast<size_t>(node->second)].kind != NodeKind::kCharger) {
+        map.nodes_[node->second.index()].kind != NodeKind::kCharger) {
       // Forklifts charge at nodes of kind charger: one sent here would never charge.
       return absl::InvalidArgumentError(absl::StrCat(
           "charger station '", spec.id, "' is on node '", spec.node, "' of kind '",
-          NodeKindName(map.nodes_[static_cast<size_t>(node->second)].kind),
+          NodeKindName(map.nodes_[node->second.index()].kind),
           "'; a charger station needs a node of kind 'charger'"));
     }
     if (!map.station_by_id_.emplace(spec.id, map.stations_.size()).second) {
@@ -194,7 +194,7 @@ std::optional<ArcIndex> WarehouseMap::FindArc(NodeIndex a, NodeIndex b) const {
 }
 
 bool WarehouseMap::CanTraverse(ArcIndex arc, NodeIndex from) const {
-  const Arc& a = arcs_[static_cast<size_t>(arc)];
+  const Arc& a = arcs_[arc.index()];
   return a.from == from || (a.two_way && a.to == from);
 }
 

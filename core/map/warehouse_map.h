@@ -16,24 +16,36 @@
 //     directions, whether it is one-way or two-way);
 //   * every station sits on an existing node that at least one arc enters.
 // Nodes and arcs are addressed by dense indices (0..num_nodes()-1,
-// 0..num_arcs()-1) in the order given; ids are for people and files.
+// 0..num_arcs()-1) in the order given; ids are for people and files. The two
+// kinds of index are distinct types (core/common/strong_index.h): a node
+// index is never taken for an arc index, nor made from a plain int.
 #ifndef FORKLANE_CORE_MAP_WAREHOUSE_MAP_H_
 #define FORKLANE_CORE_MAP_WAREHOUSE_MAP_H_
 
 #include <cstdint>
 #include <optional>
 #include <string>
-#include "absl/strings/string_view.h"
 #include <vector>
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/statusor.h"
+#include "absl/strings/string_view.h"
+#include "core/common/strong_index.h"
 
 namespace forklane::map {
 
-using NodeIndex = int;
-using ArcIndex = int;
-inline constexpr NodeIndex kNoNode = -1;
+struct NodeIndexTag {};
+struct ArcIndexTag {};
+// A node's position in WarehouseMap::nodes(); an arc's in arcs().
+using NodeIndex = StrongIndex<NodeIndexTag, int>;
+using ArcIndex = StrongIndex<ArcIndexTag, int>;
+inline constexpr NodeIndex kNoNode{-1};
+inline constexpr ArcIndex kNoArc{-1};
+// Vectors with one element per node, or per arc.
+template <typename T>
+using NodeVector = StrongVector<NodeIndex, T>;
+template <typename T>
+using ArcVector = StrongVector<ArcIndex, T>;
 
 enum class NodeKind { kAisle, kIntersection, kShelf, kUnloading, kDepot, kCharger };
 enum class StationKind { kLoading, kUnloading, kDepot, kCharger };
@@ -99,7 +111,7 @@ struct Station {
 // direction of travel, degrees counter-clockwise from +x, in [-180, 180]).
 struct Move {
   NodeIndex to = kNoNode;
-  ArcIndex arc = -1;
+  ArcIndex arc = kNoArc;
   double heading_deg = 0.0;
 };
 
@@ -132,17 +144,20 @@ class WarehouseMap {
   const std::vector<Node>& nodes() const { return nodes_; }
   const std::vector<Arc>& arcs() const { return arcs_; }
   const std::vector<Station>& stations() const { return stations_; }
-  const Node& node(NodeIndex i) const { return nodes_[static_cast<size_t>(i)]; }
-  const Arc& arc(ArcIndex i) const { return arcs_[static_cast<size_t>(i)]; }
+  const Node& node(NodeIndex i) const { return nodes_[i.index()]; }
+  const Arc& arc(ArcIndex i) const { return arcs_[i.index()]; }
+  // Every node index (0..num_nodes()-1), every arc index, for range-for loops.
+  IndexRange<NodeIndex> node_indices() const { return {NodeIndex(0), NodeIndex(num_nodes())}; }
+  IndexRange<ArcIndex> arc_indices() const { return {ArcIndex(0), ArcIndex(num_arcs())}; }
+  // True for an index of a node (an arc) of this map; false for kNoNode
+  // (kNoArc) and anything else out of range.
+  bool Contains(NodeIndex i) const { return i.value() >= 0 && i.value() < num_nodes(); }
+  bool Contains(ArcIndex i) const { return i.value() >= 0 && i.value() < num_arcs(); }
 
   // Ways out of `from`, following arc directions.
-  const std::vector<Move>& moves_from(NodeIndex from) const {
-    return moves_from_[static_cast<size_t>(from)];
-  }
+  const std::vector<Move>& moves_from(NodeIndex from) const { return moves_from_[from.index()]; }
   // Ways into `to`: Move::to holds the node the move starts from.
-  const std::vector<Move>& moves_into(NodeIndex to) const {
-    return moves_into_[static_cast<size_t>(to)];
-  }
+  const std::vector<Move>& moves_into(NodeIndex to) const { return moves_into_[to.index()]; }
 
   std::optional<NodeIndex> FindNode(absl::string_view id) const;
   const Station* FindStation(absl::string_view id) const;

@@ -67,13 +67,13 @@ std::vector<OwnerId> FleetPlanner::Blockers(OwnerId f, map::NodeIndex start, Tic
   map::NodeIndex v = start;
   for (const Stop& stop : stops) {
     for (const Hold& h : table_.Conflicts(table_.NodeResource(stop.node), t, kForever, f)) add(h.owner);
-    const std::shared_ptr<const std::vector<uint32_t>> dist = planner_.TimeToGoal(stop.node);
-    while (v != stop.node && (*dist)[static_cast<size_t>(v)] != SippPlanner::kUnreachableTime) {
+    const std::shared_ptr<const SippPlanner::TimeTable> dist = planner_.TimeToGoal(stop.node);
+    while (v != stop.node && (*dist)[v] != SippPlanner::kUnreachableTime) {
       map::NodeIndex next = v;
       for (const map::Move& m : map_.moves_from(v)) {
-        const uint32_t du = (*dist)[static_cast<size_t>(m.to)];
+        const uint32_t du = (*dist)[m.to];
         if (du != SippPlanner::kUnreachableTime &&
-            du + static_cast<uint32_t>(planner_.ArcTicks(m.arc)) == (*dist)[static_cast<size_t>(v)]) {
+            du + static_cast<uint32_t>(planner_.ArcTicks(m.arc)) == (*dist)[v]) {
           next = m.to;
           break;
         }
@@ -124,8 +124,8 @@ absl::Status FleetPlanner::Park(OwnerId f, map::NodeIndex node, Ticks t, std::op
 absl::StatusOr<OwnerId> FleetPlanner::AddForklift(std::string id, map::NodeIndex node, Ticks t,
                                                   std::optional<double> heading_deg,
                                                   std::optional<Ticks> hold_until) {
-  if (node < 0 || node >= map_.num_nodes()) {
-    return absl::InvalidArgumentError(absl::StrCat("forklift '", id, "': node index ", node,
+  if (!map_.Contains(node)) {
+    return absl::InvalidArgumentError(absl::StrCat("forklift '", id, "': node index ", node.value(),
                                                    " is not in map '", map_.name(), "'"));
   }
   const auto known = by_id_.find(id);
@@ -186,7 +186,7 @@ Ticks FleetPlanner::MissionLowerBound(map::NodeIndex start, const std::vector<St
   Ticks total = 0;
   map::NodeIndex from = start;
   for (const Stop& s : stops) {
-    const uint32_t d = (*planner_.TimeToGoal(s.node))[static_cast<size_t>(from)];
+    const uint32_t d = (*planner_.TimeToGoal(s.node))[from];
     total += (d == SippPlanner::kUnreachableTime ? kForever / 1024 : d) + s.service;
     from = s.node;
   }
@@ -440,8 +440,9 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
   if (forklift < 0 || forklift >= num_forklifts()) {
     return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift));
   }
-  if (node < 0 || node >= map_.num_nodes()) {
-    return absl::InvalidArgumentError(absl::StrCat("node index ", node, " is not in the map"));
+  if (!map_.Contains(node)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("node index ", node.value(), " is not in the map"));
   }
   Forklift& fl = forklifts_[static_cast<size_t>(forklift)];
   if (fl.retired) {
@@ -453,13 +454,15 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
                                                    " left in its mission"));
   }
   if (faulty_arc) {
-    if (*faulty_arc < 0 || *faulty_arc >= map_.num_arcs()) {
-      return absl::InvalidArgumentError(absl::StrCat("arc index ", *faulty_arc, " is not in the map"));
+    if (!map_.Contains(*faulty_arc)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("arc index ", faulty_arc->value(), " is not in the map"));
     }
   }
   if (start.arriving_on) {
-    if (*start.arriving_on < 0 || *start.arriving_on >= map_.num_arcs()) {
-      return absl::InvalidArgumentError(absl::StrCat("arc index ", *start.arriving_on, " is not in the map"));
+    if (!map_.Contains(*start.arriving_on)) {
+      return absl::InvalidArgumentError(
+          absl::StrCat("arc index ", start.arriving_on->value(), " is not in the map"));
     }
     const map::Arc& on = map_.arc(*start.arriving_on);
     if (on.from != node && on.to != node) {
@@ -663,7 +666,7 @@ void FleetPlanner::MeasureLeg(const Route& leg, std::optional<double> heading_de
     heading = out;
     stood += s.depart - (k == 0 ? std::max(s.arrive, ready) : s.arrive);
   }
-  const uint32_t shortest = (*planner_.TimeToGoal(steps.back().node))[static_cast<size_t>(steps.front().node)];
+  const uint32_t shortest = (*planner_.TimeToGoal(steps.back().node))[steps.front().node];
   report.waited = std::max<Ticks>(0, stood - turning);
   report.detour = shortest == SippPlanner::kUnreachableTime
                       ? 0

@@ -18,7 +18,7 @@ ReservationTable::ReservationTable(int num_nodes, int num_arcs)
     : num_nodes_(num_nodes), holds_(static_cast<size_t>(num_nodes + num_arcs)) {}
 
 size_t ReservationTable::FirstEndingAtOrAfter(ResourceId resource, Ticks t) const {
-  const std::vector<Hold>& v = holds_[static_cast<size_t>(resource)];
+  const std::vector<Hold>& v = holds_[resource.index()];
   // Holds are disjoint and sorted by lo, so their hi are sorted too.
   return static_cast<size_t>(
       std::partition_point(v.begin(), v.end(), [t](const Hold& h) { return h.hi < t; }) -
@@ -26,21 +26,22 @@ size_t ReservationTable::FirstEndingAtOrAfter(ResourceId resource, Ticks t) cons
 }
 
 absl::Status ReservationTable::Reserve(ResourceId resource, Ticks lo, Ticks hi, OwnerId owner) {
-  if (resource < 0 || resource >= num_resources()) {
-    return absl::InvalidArgumentError(absl::StrCat("reservation table: unknown resource ", resource));
+  if (!Contains(resource)) {
+    return absl::InvalidArgumentError(
+        absl::StrCat("reservation table: unknown resource ", resource.value()));
   }
   if (owner < 0) return absl::InvalidArgumentError("reservation table: negative owner");
   if (lo > hi) {
     return absl::InvalidArgumentError(
         absl::StrCat("reservation table: empty interval [", lo, ", ", hi, "]"));
   }
-  std::vector<Hold>& v = holds_[static_cast<size_t>(resource)];
+  std::vector<Hold>& v = holds_[resource.index()];
   size_t first = FirstEndingAtOrAfter(resource, lo);
   size_t last = first;  // one past the last overlapping hold
   while (last < v.size() && v[last].lo <= hi) {
     if (v[last].owner != owner) {
       return absl::AlreadyExistsError(absl::StrCat(
-          "reservation table: resource ", resource, " interval [", lo, ", ", hi,
+          "reservation table: resource ", resource.value(), " interval [", lo, ", ", hi,
           "] ms overlaps the hold [", v[last].lo, ", ", v[last].hi, "] of owner ", v[last].owner));
     }
     ++last;
@@ -71,7 +72,7 @@ void ReservationTable::ReleaseAfter(OwnerId owner, Ticks t) {
   mine.erase(std::unique(mine.begin(), mine.end()), mine.end());
   std::vector<ResourceId> kept;
   for (ResourceId r : mine) {
-    std::vector<Hold>& v = holds_[static_cast<size_t>(r)];
+    std::vector<Hold>& v = holds_[r.index()];
     bool still_held = false;
     size_t out = 0;
     for (size_t i = 0; i < v.size(); ++i) {
@@ -93,8 +94,8 @@ void ReservationTable::ReleaseAfter(OwnerId owner, Ticks t) {
 std::vector<Interval> ReservationTable::FreeIntervals(ResourceId resource, Ticks from, Ticks to,
                                                       OwnerId ignore) const {
   std::vector<Interval> free;
-  if (resource < 0 || resource >= num_resources() || from > to) return free;
-  const std::vector<Hold>& v = holds_[static_cast<size_t>(resource)];
+  if (!Contains(resource) || from > to) return free;
+  const std::vector<Hold>& v = holds_[resource.index()];
   Ticks cursor = from;
   for (size_t i = FirstEndingAtOrAfter(resource, from); i < v.size() && v[i].lo <= to; ++i) {
     if (v[i].owner == ignore) continue;
@@ -110,8 +111,8 @@ std::vector<Interval> ReservationTable::FreeIntervals(ResourceId resource, Ticks
 std::vector<Hold> ReservationTable::Conflicts(ResourceId resource, Ticks lo, Ticks hi,
                                               OwnerId ignore) const {
   std::vector<Hold> found;
-  if (resource < 0 || resource >= num_resources()) return found;
-  const std::vector<Hold>& v = holds_[static_cast<size_t>(resource)];
+  if (!Contains(resource)) return found;
+  const std::vector<Hold>& v = holds_[resource.index()];
   for (size_t i = FirstEndingAtOrAfter(resource, lo); i < v.size() && v[i].lo <= hi; ++i) {
     if (v[i].owner != ignore && Overlaps(v[i], lo, hi)) found.push_back(v[i]);
   }

@@ -7,6 +7,12 @@
 // intervals [a_i, b_i] of Step 2). A resource is a node or an arc; an arc is
 // one resource for both of its directions.
 //
+// Resources are numbered nodes first, then arcs: node v is resource v, arc a
+// is resource num_nodes + a. That encoding lives here and nowhere else:
+// NodeResource / ArcResource make a ResourceId, IsNode / NodeOf / ArcOf take
+// one apart. ResourceId, NodeIndex and ArcIndex are distinct types
+// (core/common/strong_index.h), so none is taken for another.
+//
 // Holds are closed intervals of ticks [lo, hi]. The planner converts the plan
 // format's rules into them: a node held [arrive, depart] becomes
 // [arrive, depart + margin]; an arc driven during the open interval
@@ -24,12 +30,15 @@
 
 #include "absl/status/status.h"
 #include "absl/types/span.h"
+#include "core/common/strong_index.h"
 #include "core/common/time.h"
 #include "core/map/warehouse_map.h"
 
 namespace forklane::routing {
 
-using ResourceId = int32_t;
+struct ResourceIdTag {};
+// A node or an arc of the table (see the numbering above).
+using ResourceId = StrongIndex<ResourceIdTag, int32_t>;
 using OwnerId = int32_t;  // a forklift's dense index
 inline constexpr OwnerId kNoOwner = -1;
 
@@ -48,9 +57,25 @@ class ReservationTable {
  public:
   ReservationTable(int num_nodes, int num_arcs);
 
-  ResourceId NodeResource(map::NodeIndex node) const { return node; }
-  ResourceId ArcResource(map::ArcIndex arc) const { return num_nodes_ + arc; }
+  // The resource of a node, of an arc.
+  ResourceId NodeResource(map::NodeIndex node) const { return ResourceId(node.value()); }
+  ResourceId ArcResource(map::ArcIndex arc) const { return ResourceId(num_nodes_ + arc.value()); }
+  // Whether `r` is a resource of this table; the resource of a node; of an
+  // arc.
+  bool Contains(ResourceId r) const { return r.value() >= 0 && r.value() < num_resources(); }
+  bool IsNode(ResourceId r) const { return r.value() >= 0 && r.value() < num_nodes_; }
+  bool IsArc(ResourceId r) const { return r.value() >= num_nodes_ && r.value() < num_resources(); }
+  // The node (the arc) whose resource `r` is; kNoNode (kNoArc) when it is
+  // not a node's (an arc's).
+  map::NodeIndex NodeOf(ResourceId r) const {
+    return IsNode(r) ? map::NodeIndex(r.value()) : map::kNoNode;
+  }
+  map::ArcIndex ArcOf(ResourceId r) const {
+    return IsArc(r) ? map::ArcIndex(r.value() - num_nodes_) : map::kNoArc;
+  }
   int num_resources() const { return static_cast<int>(holds_.size()); }
+  // Every resource: the nodes' first, then the arcs'.
+  IndexRange<ResourceId> resources() const { return {ResourceId(0), ResourceId(num_resources())}; }
 
   // Adds the hold [lo, hi] for `owner`. Errors: kInvalidArgument for an unknown
   // resource, a negative owner or lo > hi; kAlreadyExists when the interval
@@ -66,7 +91,7 @@ class ReservationTable {
 
   // The holds of one resource, sorted by lo and disjoint.
   absl::Span<const Hold> holds(ResourceId resource) const {
-    return holds_[static_cast<size_t>(resource)];
+    return holds_[resource.index()];
   }
   // Maximal free sub-intervals of [from, to] on `resource`, ignoring the holds
   // of `ignore` (kNoOwner: ignore none).

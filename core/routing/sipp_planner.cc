@@ -30,7 +30,7 @@ struct Label {
   Ticks f = 0;  // t + admissible estimate of the remaining time
   int32_t parent = -1;
   int32_t next_in_state = -1;  // other labels of the same state
-  int32_t arc = -1;            // arc driven to get here; -1 for start/service
+  map::ArcIndex arc = map::kNoArc;  // arc driven to get here; kNoArc for start/service
   NodeIndex node = map::kNoNode;
   uint32_t gap = 0;  // index of the safe interval of `node`
   uint16_t turns = 0;
@@ -48,7 +48,7 @@ struct QueueEntry {
 
 using StateKey = std::pair<uint64_t, uint32_t>;
 StateKey MakeStateKey(uint8_t stage, uint16_t heading, NodeIndex node, uint32_t gap) {
-  return {(static_cast<uint64_t>(static_cast<uint32_t>(node)) << 32) | gap,
+  return {(static_cast<uint64_t>(static_cast<uint32_t>(node.value())) << 32) | gap,
           (static_cast<uint32_t>(stage) << 16) | heading};
 }
 
@@ -107,8 +107,7 @@ absl::string_view PlanOutcomeName(PlanOutcome outcome) {
 struct SippPlanner::DistanceCache {
   static constexpr size_t kBudgetBytes = size_t{512} << 20;  // at most this much in tables
   absl::Mutex mu;
-  absl::flat_hash_map<NodeIndex, std::shared_ptr<const std::vector<uint32_t>>> tables
-      ABSL_GUARDED_BY(mu);
+  absl::flat_hash_map<NodeIndex, std::shared_ptr<const TimeTable>> tables ABSL_GUARDED_BY(mu);
   std::deque<NodeIndex> order ABSL_GUARDED_BY(mu);
 };
 
@@ -126,7 +125,7 @@ SippPlanner::SippPlanner(const map::WarehouseMap& map, const map::MotionModel& m
   // For every way out of a node, its index among the ways into its target:
   // the heading key of the state it leads to.
   in_index_.resize(static_cast<size_t>(map.num_nodes()));
-  for (NodeIndex v = 0; v < map.num_nodes(); ++v) {
+  for (NodeIndex v : map.node_indices()) {
     const auto& out = map.moves_from(v);
     if (map.moves_into(v).size() >= kHeadingStation) too_many_ways_in_ = true;
     for (const map::Move& m : out) {
@@ -135,7 +134,7 @@ SippPlanner::SippPlanner(const map::WarehouseMap& map, const map::MotionModel& m
       for (size_t k = 0; k < into.size(); ++k) {
         if (into[k].arc == m.arc && into[k].to == v) index = static_cast<uint16_t>(k);
       }
-      in_index_[static_cast<size_t>(v)].push_back(index);
+      in_index_[v].push_back(index);
     }
   }
   time_step_ = uniform_arcs_ && motion.turns_are_free() && !arc_ticks_.empty() ? arc_ticks_.front() : 1;
@@ -157,11 +156,11 @@ namespace {
 
 // Backward search from `goal`: BFS when every arc takes the same time, else
 // Dijkstra. Blocked arcs and nodes are skipped.
-std::vector<uint32_t> ComputeTimeToGoal(const map::WarehouseMap& map,
-                                        const std::vector<Ticks>& arc_ticks, bool uniform,
-                                        NodeIndex goal, const Blockages& blockages) {
-  std::vector<uint32_t> dist(static_cast<size_t>(map.num_nodes()), SippPlanner::kUnreachableTime);
-  dist[static_cast<size_t>(goal)] = 0;
+SippPlanner::TimeTable ComputeTimeToGoal(const map::WarehouseMap& map,
+                                         const map::ArcVector<Ticks>& arc_ticks, bool uniform,
+                                         NodeIndex goal, const Blockages& blockages) {
+  SippPlanner::TimeTable dist(static_cast<size_t>(map.num_nodes()), SippPlanner::kUnreachableTime);
+  dist[goal] = 0;
   if (uniform && !arc_ticks.empty()) {
     const auto step = static_cast<uint32_t>(arc_ticks.front());
     std::vector<NodeIndex> queue;
@@ -169,12 +168,12 @@ std::vector<uint32_t> ComputeTimeToGoal(const map::WarehouseMap& map,
     queue.push_back(goal);
     for (size_t head = 0; head < queue.size(); ++head) {
       const NodeIndex v = queue[head];
-      const uint32_t dv = dist[static_cast<size_t>(v)];
+      const uint32_t dv = dist[v];
       if (blockages.nodes.contains(v) && v != goal) continue;
       for (const map::Move& m : map.moves_into(v)) {  // m.to: where the move starts
-        if (dist[static_cast<size_t>(m.to)] != SippPlanner::kUnreachableTime) continue;
+        if (dist[m.to] != SippPlanner::kUnreachableTime) continue;
         if (blockages.arcs.contains(m.arc)) continue;
-        dist[static_cast<size_t>(m.to)] = dv + step;
+        dist[m.to] = dv + step;
         queue.push_back(m.to);
       }
     }
@@ -186,14 +185,15 @@ std::vector<uint32_t> ComputeTimeToGoal(const map::WarehouseMap& map,
   while (!open.empty()) {
     const auto [d, v] = open.top();
     open.pop();
-    if (d != dist[static_cast<size_t>(v)]) continue;
+    if (d != dist[v]) continue;
     if (blockages.nodes.contains(v) && v != goal) continue;
     for (const map::Move& m : map.moves_into(v)) {
       if (blockages.arcs.contains(m.arc)) continue;
-      const uint64_t nd = static_cast<uint64_t>(d) + static_cast<uint64_t>(arc_ticks[static_cast<size_t>(m.arc)]);
-      if (nd < dist[static_cast<size_t>(m.to)]) {
-        dist[static_cast<size_t>(m.to)] = static_cast<uint32_t>(std::min<uint64_t>(nd, SippPlanner::kUnreachableTime - 1));
-        open.push({dist[static_cast<size_t>(m.to)], m.to});
+      const uint64_t nd = static_cast<uint64_t>(d) + static_cast<uint64_t>(arc_ticks[m.arc]);
+      if (nd < dist[m.to]) {
+        dist[m.to] =
+            static_cast<uint32_t>(std::min<uint64_t>(nd, SippPlanner::kUnreachableTime - 1));
+        open.push({dist[m.to], m.to});
       }
     }
   }
@@ -202,13 +202,13 @@ std::vector<uint32_t> ComputeTimeToGoal(const map::WarehouseMap& map,
 
 }  // namespace
 
-std::shared_ptr<const std::vector<uint32_t>> SippPlanner::TimeToGoal(NodeIndex goal) const {
+std::shared_ptr<const SippPlanner::TimeTable> SippPlanner::TimeToGoal(NodeIndex goal) const {
   {
     absl::MutexLock lock(&cache_->mu);
     auto it = cache_->tables.find(goal);
     if (it != cache_->tables.end()) return it->second;
   }
-  auto table = std::make_shared<const std::vector<uint32_t>>(
+  auto table = std::make_shared<const TimeTable>(
       ComputeTimeToGoal(map_, arc_ticks_, uniform_arcs_, goal, Blockages{}));
   absl::MutexLock lock(&cache_->mu);
   const size_t capacity = std::max<size_t>(
@@ -221,10 +221,10 @@ std::shared_ptr<const std::vector<uint32_t>> SippPlanner::TimeToGoal(NodeIndex g
   return table;
 }
 
-std::shared_ptr<const std::vector<uint32_t>> SippPlanner::TimeToGoal(NodeIndex goal,
-                                                                      const Blockages& blockages) const {
+std::shared_ptr<const SippPlanner::TimeTable> SippPlanner::TimeToGoal(
+    NodeIndex goal, const Blockages& blockages) const {
   if (blockages.empty()) return TimeToGoal(goal);
-  return std::make_shared<const std::vector<uint32_t>>(
+  return std::make_shared<const TimeTable>(
       ComputeTimeToGoal(map_, arc_ticks_, uniform_arcs_, goal, blockages));
 }
 
@@ -232,10 +232,10 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
                                              const ReservationTable& table, PlannerMode mode,
                                              const Blockages& blockages,
                                              const SearchLimits& limits) const {
-  const int n = map_.num_nodes();
-  if (request.start < 0 || request.start >= n) {
-    return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] start node index ", request.start,
-                                                   " is not in map '", map_.name(), "'"));
+  if (!map_.Contains(request.start)) {
+    return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] start node index ",
+                                                   request.start.value(), " is not in map '",
+                                                   map_.name(), "'"));
   }
   if (request.stops.empty()) {
     return absl::InvalidArgumentError("[SippPlanner] a mission needs at least one stop");
@@ -245,9 +245,10 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
         absl::StrCat("[SippPlanner] a mission has at most ", kMaxStops, " stops"));
   }
   for (const Stop& stop : request.stops) {
-    if (stop.node < 0 || stop.node >= n) {
-      return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] stop node index ", stop.node,
-                                                     " is not in map '", map_.name(), "'"));
+    if (!map_.Contains(stop.node)) {
+      return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] stop node index ",
+                                                     stop.node.value(), " is not in map '",
+                                                     map_.name(), "'"));
     }
     if (stop.service < 0) return absl::InvalidArgumentError("[SippPlanner] negative service time");
   }
@@ -278,11 +279,11 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
   // Travel times to every stop (the A* potential), which also tell whether
   // each stop can be reached from the previous one.
   const size_t num_stops = request.stops.size();
-  std::vector<std::shared_ptr<const std::vector<uint32_t>>> to_stop;
+  std::vector<std::shared_ptr<const TimeTable>> to_stop;
   for (size_t s = 0; s < num_stops; ++s) to_stop.push_back(TimeToGoal(request.stops[s].node, blockages));
   NodeIndex from = request.start;
   for (size_t s = 0; s < num_stops; ++s) {
-    if ((*to_stop[s])[static_cast<size_t>(from)] == kUnreachableTime) {
+    if ((*to_stop[s])[from] == kUnreachableTime) {
       result.outcome = PlanOutcome::kUnreachable;
       result.reason = absl::StrCat("node '", map_.node(request.stops[s].node).id,
                                    "' cannot be reached from node '", map_.node(from).id, "'",
@@ -335,12 +336,12 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
   for (size_t s = num_stops; s-- > 0;) {
     suffix[s] = request.stops[s].service + suffix[s + 1];
     if (s + 1 < num_stops) {
-      suffix[s] += (*to_stop[s + 1])[static_cast<size_t>(request.stops[s].node)];
+      suffix[s] += (*to_stop[s + 1])[request.stops[s].node];
     }
   }
   auto estimate = [&](uint8_t stage, NodeIndex v) -> Ticks {
     if (stage == kTerminalStage) return 0;
-    const uint32_t d = (*to_stop[stage])[static_cast<size_t>(v)];
+    const uint32_t d = (*to_stop[stage])[v];
     if (d == kUnreachableTime) return kForever;
     return static_cast<Ticks>(d) + suffix[stage];
   };
@@ -435,7 +436,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     if (cur.node == stop.node) {
       Label next = cur;
       next.parent = top.label;
-      next.arc = -1;
+      next.arc = map::kNoArc;
       next.next_in_state = -1;
       next.dead = false;
       Ticks turn = 0;
@@ -476,7 +477,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
       // The node must be free from `lead` before the arrival on.
       size_t j = table.FirstEndingAtOrAfter(ur, arrive - lead);
       if (j < uholds.size() && uholds[j].lo <= arrive) ++j;  // hold j overlaps [arrive - lead, arrive]
-      const uint16_t in_key = track_heading ? in_index_[static_cast<size_t>(cur.node)][mi] : kHeadingFree;
+      const uint16_t in_key = track_heading ? in_index_[cur.node][mi] : kHeadingFree;
       for (; j <= uholds.size(); ++j) {
         const Interval ugap = Gap(uholds, j);
         if (ugap.lo > latest_departure + dur) break;
@@ -524,7 +525,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     const Label& l = labels[static_cast<size_t>(chain[c])];
     if (c == 0) {
       route.steps.push_back({l.node, l.t, l.t, -1});
-    } else if (l.arc >= 0) {
+    } else if (l.arc != map::kNoArc) {
       route.steps.back().depart = l.t - ArcTicks(l.arc, factor);
       route.steps.push_back({l.node, l.t, l.t, -1});
     } else {  // served a stop: the stage before this label
@@ -541,7 +542,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
 
 absl::StatusOr<PlanResult> SippPlanner::PlanShortest(
     const MissionRequest& request, const Blockages& blockages,
-    const std::vector<std::shared_ptr<const std::vector<uint32_t>>>& to_stop) const {
+    const std::vector<std::shared_ptr<const TimeTable>>& to_stop) const {
   PlanResult result;
   // The path: per leg, follow the travel-time table down to the stop.
   struct PathNode {
@@ -549,19 +550,18 @@ absl::StatusOr<PlanResult> SippPlanner::PlanShortest(
     map::ArcIndex arc_in;
     int stop;
   };
-  std::vector<PathNode> path{{request.start, -1, -1}};
+  std::vector<PathNode> path{{request.start, map::kNoArc, -1}};
   for (size_t s = 0; s < request.stops.size(); ++s) {
     const NodeIndex goal = request.stops[s].node;
-    const std::vector<uint32_t>& dist = *to_stop[s];
+    const TimeTable& dist = *to_stop[s];
     NodeIndex v = path.back().node;
     while (v != goal) {
-      const uint32_t dv = dist[static_cast<size_t>(v)];
+      const uint32_t dv = dist[v];
       bool moved = false;
       for (const map::Move& m : map_.moves_from(v)) {
         if (IsBlocked(blockages, m.arc, m.to)) continue;
-        const uint32_t du = dist[static_cast<size_t>(m.to)];
-        if (du != kUnreachableTime &&
-            du + static_cast<uint32_t>(arc_ticks_[static_cast<size_t>(m.arc)]) == dv) {
+        const uint32_t du = dist[m.to];
+        if (du != kUnreachableTime && du + static_cast<uint32_t>(arc_ticks_[m.arc]) == dv) {
           path.push_back({m.to, m.arc, -1});
           v = m.to;
           moved = true;
@@ -661,7 +661,7 @@ absl::Status ReserveRoute(const Route& route, OwnerId forklift, const SippPlanne
     const std::vector<Hold> clash = table.Conflicts(w.r, w.lo, w.hi, forklift);
     if (!clash.empty()) {
       return absl::AlreadyExistsError(absl::StrCat(
-          "[ReserveRoute] resource ", w.r, " is held by forklift #", clash.front().owner,
+          "[ReserveRoute] resource ", w.r.value(), " is held by forklift #", clash.front().owner,
           " during [", TicksToSeconds(clash.front().lo), ", ", TicksToSeconds(clash.front().hi),
           "] s"));
     }

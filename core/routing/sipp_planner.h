@@ -127,13 +127,15 @@ class SippPlanner {
                                   const SearchLimits& limits = {}) const;
 
   // Turn-free travel time from every node to `goal` (the A* potential and the
-  // lower bound of benchmarks); kUnreachableTime where no path exists.
+  // lower bound of benchmarks), in ticks, indexed by node; kUnreachableTime
+  // where no path exists.
+  using TimeTable = map::NodeVector<uint32_t>;
   static constexpr uint32_t kUnreachableTime = UINT32_MAX;
   // Tables are cached (bounded) and shared; safe to call from several threads.
-  std::shared_ptr<const std::vector<uint32_t>> TimeToGoal(map::NodeIndex goal) const;
+  std::shared_ptr<const TimeTable> TimeToGoal(map::NodeIndex goal) const;
 
   // Ticks to drive `arc` (at least 1).
-  Ticks ArcTicks(map::ArcIndex arc) const { return arc_ticks_[static_cast<size_t>(arc)]; }
+  Ticks ArcTicks(map::ArcIndex arc) const { return arc_ticks_[arc]; }
   // Ticks to turn between two headings (0 when turning is free).
   Ticks TurnTicks(double from_deg, double to_deg) const;
   // The same for a forklift at `speed_factor` of the model's speed (see
@@ -160,18 +162,17 @@ class SippPlanner {
 
   absl::StatusOr<PlanResult> PlanShortest(
       const MissionRequest& request, const Blockages& blockages,
-      const std::vector<std::shared_ptr<const std::vector<uint32_t>>>& to_stop) const;
+      const std::vector<std::shared_ptr<const TimeTable>>& to_stop) const;
   // As TimeToGoal, avoiding `blockages` (computed afresh when there are any).
-  std::shared_ptr<const std::vector<uint32_t>> TimeToGoal(map::NodeIndex goal,
-                                                          const Blockages& blockages) const;
+  std::shared_ptr<const TimeTable> TimeToGoal(map::NodeIndex goal, const Blockages& blockages) const;
 
   const map::WarehouseMap& map_;
   map::MotionModel motion_;
   Ticks margin_;
-  std::vector<Ticks> arc_ticks_;
+  map::ArcVector<Ticks> arc_ticks_;
   bool uniform_arcs_ = true;
   bool too_many_ways_in_ = false;
-  std::vector<std::vector<uint16_t>> in_index_;
+  map::NodeVector<std::vector<uint16_t>> in_index_;
   Ticks time_step_ = 1;
   std::unique_ptr<DistanceCache> cache_;
 };

@@ -117,7 +117,7 @@ absl::Status AllocationService::Restore() {
 }
 
 double AllocationService::Travel(map::NodeIndex from, map::NodeIndex to) const {
-  const uint32_t t = (*planner_.TimeToGoal(to))[static_cast<size_t>(from)];
+  const uint32_t t = (*planner_.TimeToGoal(to))[from];
   return t == ::forklane::routing::SippPlanner::kUnreachableTime ? -1.0 : TicksToSeconds(t);
 }
 

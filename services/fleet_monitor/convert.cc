@@ -10,7 +10,7 @@ namespace forklane::services::fleet_monitor {
 namespace {
 
 std::string NodeId(const map::WarehouseMap& map, map::NodeIndex node) {
-  return node >= 0 && node < map.num_nodes() ? map.node(node).id : std::string();
+  return map.Contains(node) ? map.node(node).id : std::string();
 }
 
 plan::Action ActionFromProto(common_v1::Action action) {

@@ -240,15 +240,15 @@ grpc::Status RoutingService::ListReservations(Ctx*, const routing_v1::ListReserv
     only = *f;
   }
   const ::forklane::routing::ReservationTable& table = fleet_.table();
-  for (::forklane::routing::ResourceId r = 0; r < table.num_resources(); ++r) {
+  for (const ::forklane::routing::ResourceId r : table.resources()) {
     for (const ::forklane::routing::Hold& h : table.Conflicts(r, *from, upper)) {
       if (only && h.owner != *only) continue;
       common_v1::Reservation* out = response->add_reservations();
-      if (r < map_.num_nodes()) {
+      if (table.IsNode(r)) {
         out->set_kind(common_v1::RESOURCE_KIND_NODE);
-        out->set_node(map_.node(r).id);
+        out->set_node(map_.node(table.NodeOf(r)).id);
       } else {
-        const map::Arc& arc = map_.arc(r - map_.num_nodes());
+        const map::Arc& arc = map_.arc(table.ArcOf(r));
         out->set_kind(common_v1::RESOURCE_KIND_ARC);
         out->mutable_arc()->set_from(map_.node(arc.from).id);
         out->mutable_arc()->set_to(map_.node(arc.to).id);
@@ -301,7 +301,7 @@ grpc::Status RoutingService::TravelTimes(Ctx*, const routing_v1::TravelTimesRequ
   absl::ReaderMutexLock lock(&mu_);
   for (map::NodeIndex a : from) {
     for (map::NodeIndex b : to) {
-      const uint32_t t = (*fleet_.planner().TimeToGoal(b))[static_cast<size_t>(a)];
+      const uint32_t t = (*fleet_.planner().TimeToGoal(b))[a];
       response->add_seconds(t == ::forklane::routing::SippPlanner::kUnreachableTime ? -1.0
                                                                                     : TicksToSeconds(t));
     }

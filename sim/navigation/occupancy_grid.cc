@@ -93,7 +93,8 @@ absl::StatusOr<OccupancyGrid> OccupancyGrid::Build(const map::WarehouseMap& map,
     return absl::InvalidArgumentError(
         absl::StrCat("map '", map.name(), "': no nodes, so no area to build a grid over"));
   }
-  double min_x = map.node(0).x, max_x = min_x, min_y = map.node(0).y, max_y = min_y;
+  const map::Node& node0 = map.nodes().front();
+  double min_x = node0.x, max_x = min_x, min_y = node0.y, max_y = min_y;
   for (const map::Node& node : map.nodes()) {
     min_x = std::min(min_x, node.x);
     max_x = std::max(max_x, node.x);

@@ -207,8 +207,8 @@ absl::StatusOr<Vehicle> Vehicle::Create(const map::WarehouseMap& map,
                                         map::NodeIndex start, double heading_deg, Ticks now) {
   FL_RETURN_IF_ERROR(plan_motion.Validate());
   FL_RETURN_IF_ERROR(config.Validate());
-  if (start < 0 || start >= map.num_nodes()) {
-    return absl::InvalidArgumentError(absl::StrCat("vehicle: start node index ", start,
+  if (!map.Contains(start)) {
+    return absl::InvalidArgumentError(absl::StrCat("vehicle: start node index ", start.value(),
                                                    " is not in map '", map.name(), "' (",
                                                    map.num_nodes(), " nodes)"));
   }
@@ -256,7 +256,7 @@ Vehicle::Vehicle(const map::WarehouseMap& map, const map::MotionModel& plan_moti
       last_from_(start_node),
       last_to_(start_node) {
   for (const map::Station& station : map.stations()) {
-    std::optional<double>& heading = station_heading_[static_cast<size_t>(station.node)];
+    std::optional<double>& heading = station_heading_[station.node];
     if (station.heading_deg && !heading) heading = DegToRad(*station.heading_deg);
   }
   trace_.push_back({now_, truth_.pose});
@@ -488,7 +488,7 @@ VelocityCommand Vehicle::StandControl(Ticks t, bool can_drive) {
   const std::vector<routing::RouteStep>& steps = route_.steps;
   const size_t k = static_cast<size_t>(step_);
   const std::optional<double>& station =
-      steps[k].stop >= 0 ? station_heading_[static_cast<size_t>(steps[k].node)] : std::nullopt;
+      steps[k].stop >= 0 ? station_heading_[steps[k].node] : std::nullopt;
   if (k + 1 == steps.size()) return station ? TurnToward(*station) : VelocityCommand{};
 
   if (t >= next_replan_) CheckNextArc(t);

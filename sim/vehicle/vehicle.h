@@ -285,7 +285,7 @@ class Vehicle {
   LandmarkSensor sensor_;
   Ekf ekf_;
   Eigen::Matrix2d measurement_covariance_;
-  std::vector<std::optional<double>> station_heading_;  // per node, radians
+  map::NodeVector<std::optional<double>> station_heading_;  // per node, radians
   ForkliftState truth_;
   Ticks now_;
 

@@ -7,12 +7,14 @@
 namespace forklane::sim {
 namespace {
 
+constexpr map::NodeIndex kA{0}, kB{1}, kC{2};
+
 // A - B - C along x, 1 m apart; route: A [0,2] s, B [3,5] s, C at 7 s.
 class RouteFollowerTest : public ::testing::Test {
  protected:
-  RouteFollowerTest() : map_(testing::CorridorMap({"A", "B", "C"})), follower_(map_, 0, 90.0) {
+  RouteFollowerTest() : map_(testing::CorridorMap({"A", "B", "C"})), follower_(map_, kA, 90.0) {
     routing::Route route;
-    route.steps = {{0, 0, 2000, -1}, {1, 3000, 5000, -1}, {2, 7000, 7000, 0}};
+    route.steps = {{kA, 0, 2000, -1}, {kB, 3000, 5000, -1}, {kC, 7000, 7000, 0}};
     route.leg_ends = {2};
     follower_.SetRoute(route, 0);
   }
@@ -48,7 +50,7 @@ TEST_F(RouteFollowerTest, IsDoneAtTheLastNode) {
 
 TEST_F(RouteFollowerTest, NewRouteStartsFromWhereItIs) {
   routing::Route back;
-  back.steps = {{1, 9000, 9000, -1}, {0, 10000, 10000, 0}};
+  back.steps = {{kB, 9000, 9000, -1}, {kA, 10000, 10000, 0}};
   back.leg_ends = {1};
   follower_.SetRoute(back, 8000);  // it stood at C until 8 s
   const FollowState before = follower_.At(8500);
@@ -59,7 +61,7 @@ TEST_F(RouteFollowerTest, NewRouteStartsFromWhereItIs) {
 
 TEST_F(RouteFollowerTest, IsNotDoneBeforeItsServiceAtTheLastNodeIsOver) {
   routing::Route unload;
-  unload.steps = {{0, 0, 0, -1}, {1, 1000, 21000, 0}};  // a 20 s unload at B
+  unload.steps = {{kA, 0, 0, -1}, {kB, 1000, 21000, 0}};  // a 20 s unload at B
   unload.leg_ends = {1};
   follower_.SetRoute(unload, 0);
   EXPECT_EQ(follower_.At(1000).reached_step, 1);
@@ -69,24 +71,24 @@ TEST_F(RouteFollowerTest, IsNotDoneBeforeItsServiceAtTheLastNodeIsOver) {
 
 TEST_F(RouteFollowerTest, EventsComeOnceInOrderAtThePlannedTimes) {
   EXPECT_THAT(follower_.TakeEvents(2500),
-              ::testing::ElementsAre(NodeEvent{0, false, 0}, NodeEvent{0, true, 2000}));
+              ::testing::ElementsAre(NodeEvent{kA, false, 0}, NodeEvent{kA, true, 2000}));
   EXPECT_THAT(follower_.TakeEvents(2500), ::testing::IsEmpty());
   // Several events in one call; the last node is never departed.
   EXPECT_THAT(follower_.TakeEvents(100000),
-              ::testing::ElementsAre(NodeEvent{1, false, 3000}, NodeEvent{1, true, 5000},
-                                     NodeEvent{2, false, 7000}));
+              ::testing::ElementsAre(NodeEvent{kB, false, 3000}, NodeEvent{kB, true, 5000},
+                                     NodeEvent{kC, false, 7000}));
   EXPECT_THAT(follower_.TakeEvents(200000), ::testing::IsEmpty());
 }
 
 TEST_F(RouteFollowerTest, ANewRouteStartsItsEventsOver) {
   (void)follower_.TakeEvents(100000);
   routing::Route back;
-  back.steps = {{2, 9000, 9500, -1}, {1, 10500, 10500, 0}};
+  back.steps = {{kC, 9000, 9500, -1}, {kB, 10500, 10500, 0}};
   back.leg_ends = {1};
   follower_.SetRoute(back, 8000);
   EXPECT_THAT(follower_.TakeEvents(11000),
-              ::testing::ElementsAre(NodeEvent{2, false, 9000}, NodeEvent{2, true, 9500},
-                                     NodeEvent{1, false, 10500}));
+              ::testing::ElementsAre(NodeEvent{kC, false, 9000}, NodeEvent{kC, true, 9500},
+                                     NodeEvent{kB, false, 10500}));
 }
 
 }  // namespace

@@ -264,7 +264,8 @@ TEST_F(AllocateTest, RejectsDuplicateOrder) {
 }
 
 TEST_F(AllocateTest, RejectsForkliftOffTheMap) {
-  EXPECT_THAT(Allocate({MakeOrder("o1", "L1", "U1")}, {{"F", 42}}, map_, travel_, {}),
+  EXPECT_THAT(Allocate({MakeOrder("o1", "L1", "U1")}, {{"F", map::NodeIndex(42)}}, map_, travel_,
+                       {}),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("forklift 'F': node 42")));
 }
 

@@ -50,7 +50,7 @@ TEST_F(DepotTest, NoHomeDepotOnANodeWithoutOneOrAnUnknownNode) {
   EXPECT_THAT(HomeDepot(map_, kS1), IsNull());  // a loading station only
   EXPECT_THAT(HomeDepot(map_, kU1), IsNull());  // an unloading station only
   EXPECT_THAT(HomeDepot(map_, map::kNoNode), IsNull());
-  EXPECT_THAT(HomeDepot(map_, map_.num_nodes()), IsNull());
+  EXPECT_THAT(HomeDepot(map_, map::NodeIndex(map_.num_nodes())), IsNull());
 }
 
 // With two candidates on one node, the first in the map's order wins.
@@ -66,7 +66,7 @@ TEST(HomeDepotTest, FirstDepotOrChargerStationInMapOrder) {
     if (!charger_first) std::swap(stations[0], stations[1]);
     absl::StatusOr<map::WarehouseMap> m = map::WarehouseMap::Create("two", nodes, arcs, stations);
     ASSERT_TRUE(m.ok()) << m.status();
-    EXPECT_EQ(IdOf(HomeDepot(*m, 1)), charger_first ? "C" : "D");
+    EXPECT_EQ(IdOf(HomeDepot(*m, map::NodeIndex(1))), charger_first ? "C" : "D");
   }
 }
 

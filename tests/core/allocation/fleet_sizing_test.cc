@@ -187,7 +187,8 @@ TEST_F(FleetSizingTest, RejectsNegativeServiceTime) {
 }
 
 TEST_F(FleetSizingTest, RejectsStartOutsideTheMap) {
-  EXPECT_THAT(SizeFleet(FourOrders(100.0), map_, {kDep, 99}, no_travel_, hundred_, 0),
+  EXPECT_THAT(SizeFleet(FourOrders(100.0), map_, {kDep, map::NodeIndex(99)}, no_travel_, hundred_,
+                        0),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("forklift_starts[1] = 99")));
 }
 

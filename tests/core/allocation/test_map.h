@@ -36,7 +36,7 @@ inline map::WarehouseMap LineMap() {
 }
 
 // Node indices of LineMap, in the order above.
-inline constexpr map::NodeIndex kDep = 0, kS1 = 1, kS2 = 2, kU1 = 3, kU2 = 4, kCh = 5;
+inline constexpr map::NodeIndex kDep{0}, kS1{1}, kS2{2}, kU1{3}, kU2{4}, kCh{5};
 
 // Seconds at 1 m/s along the line.
 inline double LineTravel(const map::WarehouseMap& m, map::NodeIndex a, map::NodeIndex b) {

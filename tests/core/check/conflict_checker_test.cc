@@ -850,7 +850,7 @@ TEST(ConflictCheckerTest, MatchesAllPairsReferenceOnRandomPlans) {
       ForkliftPlan forklift;
       forklift.id = absl::StrCat("F", f);
       if (pick(0, 9) == 0) forklift.failure = "unplannable";
-      map::NodeIndex node = pick(0, map.num_nodes() - 1);
+      map::NodeIndex node(pick(0, map.num_nodes() - 1));
       double t = 0.5 * pick(0, 8);
       const int length = pick(1, 6);
       for (int k = 0; k < length; ++k) {

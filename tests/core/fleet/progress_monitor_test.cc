@@ -46,7 +46,7 @@ map::WarehouseMap LMap() {
   return *std::move(m);
 }
 
-constexpr map::NodeIndex kA = 0, kB = 1, kC = 2, kD = 3;
+constexpr map::NodeIndex kA{0}, kB{1}, kC{2}, kD{3};
 
 // A at 0 s, B at 10 s, C at 20-25 s (stop 0: load), D at 35 s (stop 1: unload).
 routing::Route PlannedRoute() {
@@ -307,7 +307,7 @@ TEST_F(ProgressMonitorTest, AssignRouteToUnknownForkliftIsNotFound) {
 
 TEST_F(ProgressMonitorTest, AssignRouteRejectsStepOffTheMap) {
   routing::Route r = PlannedRoute();
-  r.steps[2].node = 7;
+  r.steps[2].node = map::NodeIndex(7);
   EXPECT_THAT(monitor_.AssignRoute("F1", r),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("steps[2] names node index 7")));
 }

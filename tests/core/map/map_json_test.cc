@@ -64,14 +64,14 @@ std::string ReadTextFile(const std::string& path) {
 void ExpectSameMap(const WarehouseMap& a, const WarehouseMap& b) {
   EXPECT_EQ(a.name(), b.name());
   ASSERT_EQ(a.num_nodes(), b.num_nodes());
-  for (NodeIndex i = 0; i < a.num_nodes(); ++i) {
+  for (NodeIndex i : a.node_indices()) {
     EXPECT_EQ(a.node(i).id, b.node(i).id);
     EXPECT_EQ(a.node(i).x, b.node(i).x) << a.node(i).id;
     EXPECT_EQ(a.node(i).y, b.node(i).y) << a.node(i).id;
     EXPECT_EQ(a.node(i).kind, b.node(i).kind) << a.node(i).id;
   }
   ASSERT_EQ(a.num_arcs(), b.num_arcs());
-  for (ArcIndex i = 0; i < a.num_arcs(); ++i) {
+  for (ArcIndex i : a.arc_indices()) {
     EXPECT_EQ(a.arc(i).from, b.arc(i).from) << "arc " << i;
     EXPECT_EQ(a.arc(i).to, b.arc(i).to) << "arc " << i;
     EXPECT_EQ(a.arc(i).length, b.arc(i).length) << "arc " << i;
@@ -254,17 +254,17 @@ TEST(MapJsonTest, ParsesNodesInFileOrder) {
   absl::StatusOr<WarehouseMap> map = Parse(Doc(kNodes, kArcs));
   ASSERT_THAT(map, IsOk());
   ASSERT_EQ(map->num_nodes(), 3);
-  EXPECT_EQ(map->node(2).id, "n3");
-  EXPECT_DOUBLE_EQ(map->node(2).x, 5.0);
-  EXPECT_DOUBLE_EQ(map->node(2).y, 5.0);
-  EXPECT_EQ(map->node(2).kind, NodeKind::kShelf);
+  EXPECT_EQ(map->node(NodeIndex(2)).id, "n3");
+  EXPECT_DOUBLE_EQ(map->node(NodeIndex(2)).x, 5.0);
+  EXPECT_DOUBLE_EQ(map->node(NodeIndex(2)).y, 5.0);
+  EXPECT_EQ(map->node(NodeIndex(2)).kind, NodeKind::kShelf);
   EXPECT_EQ(map->num_arcs(), 2);
 }
 
 TEST(MapJsonTest, DefaultsNodeKindToAisle) {
   absl::StatusOr<WarehouseMap> map = Parse(Doc(kNodes, kArcs));
   ASSERT_THAT(map, IsOk());
-  EXPECT_EQ(map->node(0).kind, NodeKind::kAisle);
+  EXPECT_EQ(map->node(NodeIndex(0)).kind, NodeKind::kAisle);
 }
 
 TEST(MapJsonTest, DefaultsNameToFileStem) {
@@ -286,33 +286,34 @@ TEST(MapJsonTest, DefaultsLengthToEuclideanDistance) {
                                                   {"id": "b", "x": 4, "y": 5})",
                                                R"({"from": "a", "to": "b"})"));
   ASSERT_THAT(map, IsOk());
-  EXPECT_DOUBLE_EQ(map->arc(0).length, 5.0);
+  EXPECT_DOUBLE_EQ(map->arc(ArcIndex(0)).length, 5.0);
 }
 
 TEST(MapJsonTest, ExplicitLengthOverridesGeometry) {
   absl::StatusOr<WarehouseMap> map =
       Parse(Doc(kNodes, R"({"from": "n1", "to": "n2", "length": 7.5, "speed_limit": 0.5})"));
   ASSERT_THAT(map, IsOk());
-  EXPECT_DOUBLE_EQ(map->arc(0).length, 7.5);
-  EXPECT_THAT(map->arc(0).speed_limit, Optional(DoubleEq(0.5)));
+  EXPECT_DOUBLE_EQ(map->arc(ArcIndex(0)).length, 7.5);
+  EXPECT_THAT(map->arc(ArcIndex(0)).speed_limit, Optional(DoubleEq(0.5)));
 }
 
 TEST(MapJsonTest, ArcsAreTwoWayByDefault) {
   absl::StatusOr<WarehouseMap> map = Parse(Doc(kNodes, kArcs));
   ASSERT_THAT(map, IsOk());
-  EXPECT_TRUE(map->arc(0).two_way);
-  EXPECT_THAT(map->moves_from(1), ::testing::SizeIs(2));
+  EXPECT_TRUE(map->arc(ArcIndex(0)).two_way);
+  EXPECT_THAT(map->moves_from(NodeIndex(1)), ::testing::SizeIs(2));
 }
 
 TEST(MapJsonTest, OneWayArcMovesOnlyForward) {
   absl::StatusOr<WarehouseMap> map = Parse(Doc(
       kNodes, R"({"from": "n1", "to": "n2"}, {"from": "n2", "to": "n3", "two_way": false})"));
   ASSERT_THAT(map, IsOk());
-  EXPECT_FALSE(map->arc(1).two_way);
-  EXPECT_TRUE(map->moves_from(2).empty());
-  EXPECT_THAT(map->moves_into(2), ElementsAre(Field(&Move::to, 1)));
-  EXPECT_THAT(map->moves_from(1), ::testing::Contains(Field(&Move::to, 2)));
-  EXPECT_THAT(map->moves_into(1), ::testing::Not(::testing::Contains(Field(&Move::to, 2))));
+  EXPECT_FALSE(map->arc(ArcIndex(1)).two_way);
+  EXPECT_TRUE(map->moves_from(NodeIndex(2)).empty());
+  EXPECT_THAT(map->moves_into(NodeIndex(2)), ElementsAre(Field(&Move::to, NodeIndex(1))));
+  EXPECT_THAT(map->moves_from(NodeIndex(1)), ::testing::Contains(Field(&Move::to, NodeIndex(2))));
+  EXPECT_THAT(map->moves_into(NodeIndex(1)),
+              ::testing::Not(::testing::Contains(Field(&Move::to, NodeIndex(2)))));
 }
 
 TEST(MapJsonTest, FindArcWorksInBothDirections) {
@@ -320,8 +321,8 @@ TEST(MapJsonTest, FindArcWorksInBothDirections) {
   ASSERT_THAT(map, IsOk());
   const NodeIndex n2 = *map->FindNode("n2");
   const NodeIndex n3 = *map->FindNode("n3");
-  EXPECT_THAT(map->FindArc(n2, n3), Optional(1));
-  EXPECT_THAT(map->FindArc(n3, n2), Optional(1));
+  EXPECT_THAT(map->FindArc(n2, n3), Optional(ArcIndex(1)));
+  EXPECT_THAT(map->FindArc(n3, n2), Optional(ArcIndex(1)));
   EXPECT_EQ(map->FindArc(*map->FindNode("n1"), n3), std::nullopt);
 }
 
@@ -339,7 +340,7 @@ TEST(MapJsonTest, ReadsStationKindAndHeading) {
   ASSERT_THAT(map, IsOk());
   const Station* a01 = map->FindStation("A01");
   ASSERT_NE(a01, nullptr);
-  EXPECT_EQ(a01->node, 2);
+  EXPECT_EQ(a01->node, NodeIndex(2));
   EXPECT_EQ(a01->kind, StationKind::kLoading);
   EXPECT_THAT(a01->heading_deg, Optional(DoubleEq(90.0)));
   const Station* f = map->FindStation("F");

@@ -3,9 +3,11 @@
 #include "core/map/warehouse_map.h"
 
 #include <cmath>
+#include <concepts>
 #include <limits>
 #include <optional>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "absl/status/status.h"
@@ -25,6 +27,33 @@ using ::testing::HasSubstr;
 using ::testing::Optional;
 using ::testing::UnorderedElementsAre;
 
+// Node and arc indices are not interchangeable, nor made from an int
+// implicitly (core/common/strong_index.h), and cost what an int costs.
+static_assert(!std::is_convertible_v<NodeIndex, ArcIndex>);
+static_assert(!std::is_convertible_v<ArcIndex, NodeIndex>);
+static_assert(!std::is_constructible_v<NodeIndex, ArcIndex>);
+static_assert(!std::is_constructible_v<ArcIndex, NodeIndex>);
+static_assert(!std::is_assignable_v<NodeIndex&, ArcIndex>);
+static_assert(!std::is_assignable_v<ArcIndex&, NodeIndex>);
+static_assert(!std::is_convertible_v<int, NodeIndex>);
+static_assert(!std::is_convertible_v<int, ArcIndex>);
+static_assert(!std::is_convertible_v<NodeIndex, int>);
+static_assert(!std::is_convertible_v<ArcIndex, int>);
+static_assert(!std::is_assignable_v<NodeIndex&, int>);
+static_assert(!std::equality_comparable_with<NodeIndex, ArcIndex>);
+static_assert(!std::equality_comparable_with<NodeIndex, int>);
+static_assert(std::is_constructible_v<NodeIndex, int>);  // explicitly
+static_assert(sizeof(NodeIndex) == sizeof(int) && std::is_trivially_copyable_v<NodeIndex>);
+static_assert(sizeof(ArcIndex) == sizeof(int) && std::is_trivially_copyable_v<ArcIndex>);
+static_assert(kNoNode.value() == -1 && kNoArc.value() == -1);
+// A map's lookups take the right kind of index only.
+template <typename I>
+concept NodeLookup = requires(const WarehouseMap& m, I i) { m.node(i); };
+template <typename I>
+concept ArcLookup = requires(const WarehouseMap& m, I i) { m.arc(i); };
+static_assert(NodeLookup<NodeIndex> && !NodeLookup<ArcIndex> && !NodeLookup<int>);
+static_assert(ArcLookup<ArcIndex> && !ArcLookup<NodeIndex> && !ArcLookup<int>);
+
 // a(0,0) -- b(3,0) -- c(3,4): a two-way arc a-b and a one-way arc b->c.
 std::vector<NodeSpec> ThreeNodes() {
   return {{"a", 0.0, 0.0, NodeKind::kDepot},
@@ -41,11 +70,28 @@ TEST(WarehouseMapTest, BuildsNodesInGivenOrder) {
   ASSERT_THAT(map, IsOk());
   EXPECT_EQ(map->name(), "m");
   ASSERT_EQ(map->num_nodes(), 3);
-  EXPECT_EQ(map->node(0).id, "a");
-  EXPECT_EQ(map->node(2).id, "c");
-  EXPECT_EQ(map->node(1).kind, NodeKind::kIntersection);
-  EXPECT_THAT(map->FindNode("c"), Optional(2));
+  EXPECT_EQ(map->node(NodeIndex(0)).id, "a");
+  EXPECT_EQ(map->node(NodeIndex(2)).id, "c");
+  EXPECT_EQ(map->node(NodeIndex(1)).kind, NodeKind::kIntersection);
+  EXPECT_THAT(map->FindNode("c"), Optional(NodeIndex(2)));
   EXPECT_EQ(map->FindNode("zz"), std::nullopt);
+}
+
+TEST(WarehouseMapTest, IndexRangesAndContainsCoverExactlyTheMap) {
+  absl::StatusOr<WarehouseMap> map = WarehouseMap::Create("m", ThreeNodes(), TwoArcs(), {});
+  ASSERT_THAT(map, IsOk());
+  std::vector<NodeIndex> nodes;
+  for (NodeIndex v : map->node_indices()) nodes.push_back(v);
+  EXPECT_THAT(nodes, ElementsAre(NodeIndex(0), NodeIndex(1), NodeIndex(2)));
+  std::vector<ArcIndex> arcs;
+  for (ArcIndex a : map->arc_indices()) arcs.push_back(a);
+  EXPECT_THAT(arcs, ElementsAre(ArcIndex(0), ArcIndex(1)));
+  EXPECT_TRUE(map->Contains(NodeIndex(2)));
+  EXPECT_FALSE(map->Contains(NodeIndex(3)));
+  EXPECT_FALSE(map->Contains(kNoNode));
+  EXPECT_TRUE(map->Contains(ArcIndex(1)));
+  EXPECT_FALSE(map->Contains(ArcIndex(2)));  // there are 3 nodes but only 2 arcs
+  EXPECT_FALSE(map->Contains(kNoArc));
 }
 
 TEST(WarehouseMapTest, DefaultsLengthToEuclideanDistance) {
@@ -54,41 +100,42 @@ TEST(WarehouseMapTest, DefaultsLengthToEuclideanDistance) {
   absl::StatusOr<WarehouseMap> map =
       WarehouseMap::Create("m", nodes, {{"a", "b", std::nullopt, true, std::nullopt}}, {});
   ASSERT_THAT(map, IsOk());
-  EXPECT_DOUBLE_EQ(map->arc(0).length, 5.0);
+  EXPECT_DOUBLE_EQ(map->arc(ArcIndex(0)).length, 5.0);
 }
 
 TEST(WarehouseMapTest, KeepsExplicitLengthAndSpeedLimit) {
   absl::StatusOr<WarehouseMap> map = WarehouseMap::Create("m", ThreeNodes(), TwoArcs(), {});
   ASSERT_THAT(map, IsOk());
-  EXPECT_DOUBLE_EQ(map->arc(1).length, 6.0);
-  EXPECT_THAT(map->arc(1).speed_limit, Optional(DoubleEq(0.5)));
-  EXPECT_EQ(map->arc(0).speed_limit, std::nullopt);
+  EXPECT_DOUBLE_EQ(map->arc(ArcIndex(1)).length, 6.0);
+  EXPECT_THAT(map->arc(ArcIndex(1)).speed_limit, Optional(DoubleEq(0.5)));
+  EXPECT_EQ(map->arc(ArcIndex(0)).speed_limit, std::nullopt);
 }
 
 TEST(WarehouseMapTest, TwoWayArcGivesMovesBothWays) {
   absl::StatusOr<WarehouseMap> map = WarehouseMap::Create("m", ThreeNodes(), TwoArcs(), {});
   ASSERT_THAT(map, IsOk());
-  EXPECT_THAT(map->moves_from(0), ElementsAre(Field(&Move::to, 1)));
-  EXPECT_THAT(map->moves_from(1), UnorderedElementsAre(Field(&Move::to, 0), Field(&Move::to, 2)));
-  EXPECT_TRUE(map->CanTraverse(0, 0));
-  EXPECT_TRUE(map->CanTraverse(0, 1));
+  EXPECT_THAT(map->moves_from(NodeIndex(0)), ElementsAre(Field(&Move::to, NodeIndex(1))));
+  EXPECT_THAT(map->moves_from(NodeIndex(1)),
+              UnorderedElementsAre(Field(&Move::to, NodeIndex(0)), Field(&Move::to, NodeIndex(2))));
+  EXPECT_TRUE(map->CanTraverse(ArcIndex(0), NodeIndex(0)));
+  EXPECT_TRUE(map->CanTraverse(ArcIndex(0), NodeIndex(1)));
 }
 
 TEST(WarehouseMapTest, OneWayArcOnlyForward) {
   absl::StatusOr<WarehouseMap> map = WarehouseMap::Create("m", ThreeNodes(), TwoArcs(), {});
   ASSERT_THAT(map, IsOk());
-  EXPECT_TRUE(map->moves_from(2).empty());
-  EXPECT_THAT(map->moves_into(2), ElementsAre(Field(&Move::to, 1)));
-  EXPECT_TRUE(map->CanTraverse(1, 1));
-  EXPECT_FALSE(map->CanTraverse(1, 2));
+  EXPECT_TRUE(map->moves_from(NodeIndex(2)).empty());
+  EXPECT_THAT(map->moves_into(NodeIndex(2)), ElementsAre(Field(&Move::to, NodeIndex(1))));
+  EXPECT_TRUE(map->CanTraverse(ArcIndex(1), NodeIndex(1)));
+  EXPECT_FALSE(map->CanTraverse(ArcIndex(1), NodeIndex(2)));
 }
 
 TEST(WarehouseMapTest, MovesCarryTravelHeading) {
   absl::StatusOr<WarehouseMap> map = WarehouseMap::Create("m", ThreeNodes(), TwoArcs(), {});
   ASSERT_THAT(map, IsOk());
   // a -> b heads east (0), b -> a west (180), b -> c north (90).
-  EXPECT_THAT(map->moves_from(0), ElementsAre(Field(&Move::heading_deg, DoubleEq(0.0))));
-  EXPECT_THAT(map->moves_from(1),
+  EXPECT_THAT(map->moves_from(NodeIndex(0)), ElementsAre(Field(&Move::heading_deg, DoubleEq(0.0))));
+  EXPECT_THAT(map->moves_from(NodeIndex(1)),
               UnorderedElementsAre(Field(&Move::heading_deg, DoubleEq(180.0)),
                                    Field(&Move::heading_deg, DoubleEq(90.0))));
 }
@@ -96,9 +143,9 @@ TEST(WarehouseMapTest, MovesCarryTravelHeading) {
 TEST(WarehouseMapTest, FindArcWorksInBothDirections) {
   absl::StatusOr<WarehouseMap> map = WarehouseMap::Create("m", ThreeNodes(), TwoArcs(), {});
   ASSERT_THAT(map, IsOk());
-  EXPECT_THAT(map->FindArc(1, 2), Optional(1));
-  EXPECT_THAT(map->FindArc(2, 1), Optional(1));
-  EXPECT_EQ(map->FindArc(0, 2), std::nullopt);
+  EXPECT_THAT(map->FindArc(NodeIndex(1), NodeIndex(2)), Optional(ArcIndex(1)));
+  EXPECT_THAT(map->FindArc(NodeIndex(2), NodeIndex(1)), Optional(ArcIndex(1)));
+  EXPECT_EQ(map->FindArc(NodeIndex(0), NodeIndex(2)), std::nullopt);
 }
 
 TEST(WarehouseMapTest, FindsStationById) {
@@ -107,7 +154,7 @@ TEST(WarehouseMapTest, FindsStationById) {
   ASSERT_THAT(map, IsOk());
   const Station* station = map->FindStation("A01");
   ASSERT_NE(station, nullptr);
-  EXPECT_EQ(station->node, 2);
+  EXPECT_EQ(station->node, NodeIndex(2));
   EXPECT_THAT(station->heading_deg, Optional(DoubleEq(90.0)));
   EXPECT_EQ(map->FindStation("A02"), nullptr);
 }

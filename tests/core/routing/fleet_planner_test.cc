@@ -69,9 +69,9 @@ map::WarehouseMap PlusMap() {
 TEST(FleetPlannerTest, AddForkliftRejectsNodeOutsideMap) {
   const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
   FleetPlanner fleet(m, FreeTurnMotion());
-  EXPECT_THAT(fleet.AddForklift("F1", 3, 0, std::nullopt),
+  EXPECT_THAT(fleet.AddForklift("F1", map::NodeIndex(3), 0, std::nullopt),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("'F1': node index 3")));
-  EXPECT_THAT(fleet.AddForklift("F1", -1, 0, std::nullopt),
+  EXPECT_THAT(fleet.AddForklift("F1", map::NodeIndex(-1), 0, std::nullopt),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("node index -1")));
   EXPECT_EQ(fleet.num_forklifts(), 0);
 }

@@ -61,20 +61,20 @@ std::optional<Ticks> BruteForceFreeTurns(const map::WarehouseMap& m, const Reser
   const auto n = static_cast<size_t>(m.num_nodes());
   std::vector<char> now(n, 0);
   if (!Free(table, table.NodeResource(start), 0, 0)) return std::nullopt;
-  now[static_cast<size_t>(start)] = 1;
+  now[start.index()] = 1;
   for (int s = 0; s <= max_seconds; ++s) {
     const Ticks t = s * kSecond;
-    if (now[static_cast<size_t>(goal)] && Free(table, table.NodeResource(goal), t, kForever)) {
+    if (now[goal.index()] && Free(table, table.NodeResource(goal), t, kForever)) {
       return t;
     }
     std::vector<char> next(n, 0);
-    for (map::NodeIndex v = 0; v < m.num_nodes(); ++v) {
-      if (!now[static_cast<size_t>(v)]) continue;
-      if (Free(table, table.NodeResource(v), t, t + kSecond)) next[static_cast<size_t>(v)] = 1;
+    for (map::NodeIndex v : m.node_indices()) {
+      if (!now[v.index()]) continue;
+      if (Free(table, table.NodeResource(v), t, t + kSecond)) next[v.index()] = 1;
       for (const map::Move& move : m.moves_from(v)) {
         if (Free(table, table.ArcResource(move.arc), t, t + kSecond - 1) &&
             Free(table, table.NodeResource(move.to), t + kSecond, t + kSecond)) {
-          next[static_cast<size_t>(move.to)] = 1;
+          next[move.to.index()] = 1;
         }
       }
     }
@@ -107,16 +107,16 @@ std::optional<Ticks> BruteForceSlowTurns(const map::WarehouseMap& m, const Reser
   // reached[s][node * 5 + slot]
   std::vector<std::vector<char>> reached(horizon, std::vector<char>(n * 5, 0));
   if (!Free(table, table.NodeResource(start), 0, 0)) return std::nullopt;
-  reached[0][static_cast<size_t>(start) * 5 +
+  reached[0][start.index() * 5 +
              static_cast<size_t>(heading ? HeadingSlot(*heading) : kNoHeading)] = 1;
   for (size_t s = 0; s < horizon; ++s) {
     const Ticks t = static_cast<Ticks>(s) * kSecond;
-    for (map::NodeIndex v = 0; v < m.num_nodes(); ++v) {
+    for (map::NodeIndex v : m.node_indices()) {
       for (int slot = 0; slot < 5; ++slot) {
-        if (!reached[s][static_cast<size_t>(v) * 5 + static_cast<size_t>(slot)]) continue;
+        if (!reached[s][v.index() * 5 + static_cast<size_t>(slot)]) continue;
         if (v == goal && Free(table, table.NodeResource(goal), t, kForever)) return t;
         if (s + 1 < horizon && Free(table, table.NodeResource(v), t, t + kSecond)) {
-          reached[s + 1][static_cast<size_t>(v) * 5 + static_cast<size_t>(slot)] = 1;
+          reached[s + 1][v.index() * 5 + static_cast<size_t>(slot)] = 1;
         }
         for (const map::Move& move : m.moves_from(v)) {
           const int to_slot = HeadingSlot(move.heading_deg);
@@ -127,7 +127,7 @@ std::optional<Ticks> BruteForceSlowTurns(const map::WarehouseMap& m, const Reser
           if (Free(table, table.NodeResource(v), t, depart) &&
               Free(table, table.ArcResource(move.arc), depart, arrive - 1) &&
               Free(table, table.NodeResource(move.to), arrive, arrive)) {
-            reached[arrive_s][static_cast<size_t>(move.to) * 5 + static_cast<size_t>(to_slot)] = 1;
+            reached[arrive_s][move.to.index() * 5 + static_cast<size_t>(to_slot)] = 1;
           }
         }
       }
@@ -163,7 +163,7 @@ std::optional<Instance> RandomInstance(uint32_t seed, bool whole_seconds) {
   map::WarehouseMap m = GridMap(w, h, blocked);
   if (m.num_nodes() < 10) return std::nullopt;
   std::vector<map::NodeIndex> nodes(static_cast<size_t>(m.num_nodes()));
-  for (map::NodeIndex v = 0; v < m.num_nodes(); ++v) nodes[static_cast<size_t>(v)] = v;
+  for (map::NodeIndex v : m.node_indices()) nodes[v.index()] = v;
   std::shuffle(nodes.begin(), nodes.end(), rng);
   const int others = Uniform(rng, 1, 3);
 
@@ -189,9 +189,9 @@ std::optional<Instance> RandomInstance(uint32_t seed, bool whole_seconds) {
   } else {
     const map::WarehouseMap& im = instance.map;
     instance.table = ReservationTable(im.num_nodes(), im.num_arcs());
-    for (ResourceId r = 0; r < planned.num_resources(); ++r) {
+    for (ResourceId r : planned.resources()) {
       for (const Hold& hold : planned.holds(r)) {
-        const bool node = r < im.num_nodes();
+        const bool node = planned.IsNode(r);
         const Ticks hi = !node || hold.hi == kForever ? hold.hi : hold.hi + kSecond - 1;
         if (!instance.table.Reserve(r, hold.lo, hi, hold.owner).ok()) return std::nullopt;
       }
@@ -249,7 +249,7 @@ TEST(OptimalityTest, DiscreteTimeArrivalMatchesBreadthFirstSearch) {
       ++feasible;
       // Did the others' reservations matter (later than the free-road time)?
       const Ticks free_road = static_cast<Ticks>(
-          (*planner.TimeToGoal(instance->goal))[static_cast<size_t>(instance->start)]);
+          (*planner.TimeToGoal(instance->goal))[instance->start]);
       if (*best > free_road) ++waited;
     }
   }

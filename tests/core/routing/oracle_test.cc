@@ -82,18 +82,18 @@ map::WarehouseMap RandomGraph(std::mt19937& rng) {
 
 // The nodes of the largest component (arcs taken as undirected).
 std::vector<map::NodeIndex> LargestComponent(const map::WarehouseMap& m) {
-  std::vector<int> component(static_cast<size_t>(m.num_nodes()), -1);
+  map::NodeVector<map::NodeIndex> component(static_cast<size_t>(m.num_nodes()), map::kNoNode);
   std::vector<map::NodeIndex> best;
-  for (map::NodeIndex s = 0; s < m.num_nodes(); ++s) {
-    if (component[static_cast<size_t>(s)] >= 0) continue;
+  for (map::NodeIndex s : m.node_indices()) {
+    if (component[s] != map::kNoNode) continue;
     std::vector<map::NodeIndex> members{s};
-    component[static_cast<size_t>(s)] = s;
+    component[s] = s;
     for (size_t head = 0; head < members.size(); ++head) {
       const map::NodeIndex v = members[head];
       for (const auto* moves : {&m.moves_from(v), &m.moves_into(v)}) {
         for (const map::Move& move : *moves) {
-          if (component[static_cast<size_t>(move.to)] >= 0) continue;
-          component[static_cast<size_t>(move.to)] = s;
+          if (component[move.to] != map::kNoNode) continue;
+          component[move.to] = s;
           members.push_back(move.to);
         }
       }

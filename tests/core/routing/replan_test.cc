@@ -138,7 +138,7 @@ TEST_F(LadderReplanTest, ReplanRejectsUnknownForklift) {
 
 TEST_F(LadderReplanTest, ReplanRejectsNodeOutsideMap) {
   ASSERT_NO_FATAL_FAILURE(PlanF1());
-  EXPECT_THAT(fleet_.Replan(f1_, 99, 1000, std::nullopt, 0, std::nullopt),
+  EXPECT_THAT(fleet_.Replan(f1_, map::NodeIndex(99), 1000, std::nullopt, 0, std::nullopt),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("node index 99")));
 }
 
@@ -150,7 +150,7 @@ TEST_F(LadderReplanTest, ReplanRejectsStopBeyondMission) {
 
 TEST_F(LadderReplanTest, ReplanRejectsArcOutsideMap) {
   ASSERT_NO_FATAL_FAILURE(PlanF1());
-  EXPECT_THAT(fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 0, m_.num_arcs()),
+  EXPECT_THAT(fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 0, map::ArcIndex(m_.num_arcs())),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr(absl::StrCat("arc index ", m_.num_arcs()))));
   // Nothing changed.

@@ -5,14 +5,18 @@
 #include "core/routing/reservation_table.h"
 
 #include <algorithm>
+#include <concepts>
 #include <cstdint>
 #include <ostream>
 #include <random>
+#include <type_traits>
 #include <vector>
 
+#include "absl/container/flat_hash_set.h"
 #include "absl/status/status.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/testing/map_fixtures.h"
 #include "tests/testing/status_matchers.h"
 
 namespace forklane::routing {
@@ -28,6 +32,8 @@ void PrintTo(const Interval& i, std::ostream* os) { *os << "[" << i.lo << ", " <
 
 namespace {
 
+using ::forklane::testing::ArcOf;
+using ::forklane::testing::GridMap;
 using ::forklane::testing::IsOk;
 using ::forklane::testing::StatusIs;
 using ::testing::ElementsAre;
@@ -39,53 +45,75 @@ std::vector<Hold> HoldsOf(const ReservationTable& table, ResourceId r) {
   return {holds.begin(), holds.end()};
 }
 
+// A resource is neither a node index nor an arc index, nor an int: the
+// encoding is the table's (NodeResource / ArcResource, IsNode / NodeOf / ArcOf).
+static_assert(!std::is_convertible_v<map::NodeIndex, ResourceId>);
+static_assert(!std::is_convertible_v<map::ArcIndex, ResourceId>);
+static_assert(!std::is_convertible_v<ResourceId, map::NodeIndex>);
+static_assert(!std::is_convertible_v<ResourceId, map::ArcIndex>);
+static_assert(!std::is_constructible_v<ResourceId, map::NodeIndex>);
+static_assert(!std::is_constructible_v<ResourceId, map::ArcIndex>);
+static_assert(!std::is_constructible_v<map::NodeIndex, ResourceId>);
+static_assert(!std::is_constructible_v<map::ArcIndex, ResourceId>);
+static_assert(!std::is_convertible_v<int, ResourceId>);
+static_assert(!std::is_convertible_v<int32_t, ResourceId>);
+static_assert(!std::is_convertible_v<ResourceId, int>);
+static_assert(!std::equality_comparable_with<ResourceId, int>);
+static_assert(!std::equality_comparable_with<ResourceId, map::NodeIndex>);
+static_assert(sizeof(ResourceId) == sizeof(int32_t) && std::is_trivially_copyable_v<ResourceId>);
+// The table's queries take a resource, not a node or an arc index.
+template <typename R>
+concept HoldsLookup = requires(const ReservationTable& t, R r) { t.holds(r); };
+static_assert(HoldsLookup<ResourceId> && !HoldsLookup<map::NodeIndex> &&
+              !HoldsLookup<map::ArcIndex> && !HoldsLookup<int>);
+
 // --- Errors first. ---
 
 TEST(ReservationTableTest, RejectsUnknownResource) {
   ReservationTable table(2, 1);  // resources 0, 1 (nodes) and 2 (the arc)
-  EXPECT_THAT(table.Reserve(3, 0, 10, 0),
+  EXPECT_THAT(table.Reserve(ResourceId(3), 0, 10, 0),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("unknown resource 3")));
-  EXPECT_THAT(table.Reserve(-1, 0, 10, 0),
+  EXPECT_THAT(table.Reserve(ResourceId(-1), 0, 10, 0),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("unknown resource -1")));
   EXPECT_EQ(table.total_holds(), 0u);
 }
 
 TEST(ReservationTableTest, RejectsNegativeOwner) {
   ReservationTable table(2, 1);
-  EXPECT_THAT(table.Reserve(0, 0, 10, -1),
+  EXPECT_THAT(table.Reserve(ResourceId(0), 0, 10, -1),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("negative owner")));
-  EXPECT_THAT(table.holds(0), IsEmpty());
+  EXPECT_THAT(table.holds(ResourceId(0)), IsEmpty());
 }
 
 TEST(ReservationTableTest, RejectsInvertedInterval) {
   ReservationTable table(2, 1);
-  EXPECT_THAT(table.Reserve(0, 10, 9, 0),
+  EXPECT_THAT(table.Reserve(ResourceId(0), 10, 9, 0),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("[10, 9]")));
-  EXPECT_THAT(table.holds(0), IsEmpty());
+  EXPECT_THAT(table.holds(ResourceId(0)), IsEmpty());
 }
 
 TEST(ReservationTableTest, RefusesOverlapWithAnotherOwnerAndKeepsTable) {
   ReservationTable table(2, 1);
-  ASSERT_THAT(table.Reserve(1, 100, 200, 0), IsOk());
-  ASSERT_THAT(table.Reserve(1, 300, 400, 0), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(1), 100, 200, 0), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(1), 300, 400, 0), IsOk());
   // Overlaps at the single instant 200 (closed intervals).
-  EXPECT_THAT(table.Reserve(1, 200, 250, 7),
+  EXPECT_THAT(table.Reserve(ResourceId(1), 200, 250, 7),
               StatusIs(absl::StatusCode::kAlreadyExists, HasSubstr("[100, 200] of owner 0")));
   // Spans the gap and touches the second hold.
-  EXPECT_THAT(table.Reserve(1, 201, 300, 7),
+  EXPECT_THAT(table.Reserve(ResourceId(1), 201, 300, 7),
               StatusIs(absl::StatusCode::kAlreadyExists, HasSubstr("[300, 400] of owner 0")));
-  EXPECT_THAT(HoldsOf(table, 1), ElementsAre(Hold{100, 200, 0}, Hold{300, 400, 0}));
+  EXPECT_THAT(HoldsOf(table, ResourceId(1)), ElementsAre(Hold{100, 200, 0}, Hold{300, 400, 0}));
   EXPECT_EQ(table.total_holds(), 2u);
   EXPECT_THAT(table.resources_of(7), IsEmpty());
 }
 
 TEST(ReservationTableTest, RefusalLeavesSameOwnerHoldsUnmerged) {
   ReservationTable table(2, 1);
-  ASSERT_THAT(table.Reserve(0, 0, 10, 1), IsOk());
-  ASSERT_THAT(table.Reserve(0, 20, 30, 2), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 0, 10, 1), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 20, 30, 2), IsOk());
   // Would merge with owner 1's hold, but also overlaps owner 2's: refused whole.
-  EXPECT_THAT(table.Reserve(0, 5, 25, 1), StatusIs(absl::StatusCode::kAlreadyExists));
-  EXPECT_THAT(HoldsOf(table, 0), ElementsAre(Hold{0, 10, 1}, Hold{20, 30, 2}));
+  EXPECT_THAT(table.Reserve(ResourceId(0), 5, 25, 1), StatusIs(absl::StatusCode::kAlreadyExists));
+  EXPECT_THAT(HoldsOf(table, ResourceId(0)), ElementsAre(Hold{0, 10, 1}, Hold{20, 30, 2}));
 }
 
 // --- Reserve and lookups. ---
@@ -93,119 +121,192 @@ TEST(ReservationTableTest, RefusalLeavesSameOwnerHoldsUnmerged) {
 TEST(ReservationTableTest, NumbersNodesThenArcs) {
   ReservationTable table(3, 2);
   EXPECT_EQ(table.num_resources(), 5);
-  EXPECT_EQ(table.NodeResource(2), 2);
-  EXPECT_EQ(table.ArcResource(0), 3);
-  EXPECT_EQ(table.ArcResource(1), 4);
+  EXPECT_EQ(table.NodeResource(map::NodeIndex(2)), ResourceId(2));
+  EXPECT_EQ(table.ArcResource(map::ArcIndex(0)), ResourceId(3));
+  EXPECT_EQ(table.ArcResource(map::ArcIndex(1)), ResourceId(4));
+}
+
+// Every node and arc of a small map encodes to its own resource and decodes
+// back; every resource of the table decodes to exactly one node or arc.
+TEST(ReservationTableTest, ResourceEncodingRoundTripsOnAMap) {
+  const map::WarehouseMap m = GridMap(3, 2);  // 6 nodes, 7 arcs
+  ASSERT_EQ(m.num_nodes(), 6);
+  ASSERT_EQ(m.num_arcs(), 7);
+  const ReservationTable table(m.num_nodes(), m.num_arcs());
+  ASSERT_EQ(table.num_resources(), 13);
+  absl::flat_hash_set<ResourceId> seen;
+  for (map::NodeIndex v : m.node_indices()) {
+    const ResourceId r = table.NodeResource(v);
+    EXPECT_TRUE(table.Contains(r)) << v;
+    EXPECT_TRUE(table.IsNode(r)) << v;
+    EXPECT_FALSE(table.IsArc(r)) << v;
+    EXPECT_EQ(table.NodeOf(r), v);
+    EXPECT_EQ(table.ArcOf(r), map::kNoArc) << v;
+    EXPECT_TRUE(seen.insert(r).second) << "node " << v << " shares resource " << r;
+  }
+  for (map::ArcIndex a : m.arc_indices()) {
+    const ResourceId r = table.ArcResource(a);
+    EXPECT_TRUE(table.Contains(r)) << a;
+    EXPECT_TRUE(table.IsArc(r)) << a;
+    EXPECT_FALSE(table.IsNode(r)) << a;
+    EXPECT_EQ(table.ArcOf(r), a);
+    EXPECT_EQ(table.NodeOf(r), map::kNoNode) << a;
+    EXPECT_TRUE(seen.insert(r).second) << "arc " << a << " shares resource " << r;
+  }
+  // ... and that is every resource, each decoding to one node or one arc.
+  std::vector<ResourceId> all;
+  for (ResourceId r : table.resources()) {
+    all.push_back(r);
+    EXPECT_TRUE(seen.contains(r)) << r;
+    ASSERT_NE(table.IsNode(r), table.IsArc(r)) << r;
+    if (table.IsNode(r)) {
+      EXPECT_EQ(table.NodeResource(table.NodeOf(r)), r);
+    } else {
+      EXPECT_EQ(table.ArcResource(table.ArcOf(r)), r);
+    }
+  }
+  EXPECT_EQ(all.size(), seen.size());
+  EXPECT_EQ(all.front(), table.NodeResource(map::NodeIndex(0)));  // nodes first, then arcs
+  EXPECT_EQ(all.back(), table.ArcResource(map::ArcIndex(m.num_arcs() - 1)));
+}
+
+TEST(ReservationTableTest, ResourcesOutsideTheTableDecodeToNothing) {
+  const ReservationTable table(3, 2);
+  for (const ResourceId r : {ResourceId(-1), ResourceId(5), ResourceId(100)}) {
+    EXPECT_FALSE(table.Contains(r)) << r;
+    EXPECT_FALSE(table.IsNode(r)) << r;
+    EXPECT_FALSE(table.IsArc(r)) << r;
+    EXPECT_EQ(table.NodeOf(r), map::kNoNode) << r;
+    EXPECT_EQ(table.ArcOf(r), map::kNoArc) << r;
+  }
+  EXPECT_TRUE(table.Contains(ResourceId(4)));
+}
+
+// A hold reserved on an arc's resource is seen there and on no node.
+TEST(ReservationTableTest, ArcHoldsStayOnTheirArc) {
+  const map::WarehouseMap m = GridMap(3, 2);
+  ReservationTable table(m.num_nodes(), m.num_arcs());
+  const map::ArcIndex arc = ArcOf(m, "x1y0", "x1y1");
+  ASSERT_THAT(table.Reserve(table.ArcResource(arc), 10, 20, 0), IsOk());
+  for (ResourceId r : table.resources()) {
+    EXPECT_EQ(table.holds(r).size(), table.IsArc(r) && table.ArcOf(r) == arc ? 1u : 0u) << r;
+  }
+  // An arc index read as a node would have landed elsewhere.
+  EXPECT_THAT(table.holds(table.NodeResource(map::NodeIndex(arc.value()))), IsEmpty());
 }
 
 TEST(ReservationTableTest, KeepsHoldsSortedPerResource) {
   ReservationTable table(2, 1);
-  ASSERT_THAT(table.Reserve(2, 500, 600, 1), IsOk());
-  ASSERT_THAT(table.Reserve(2, 0, 99, 0), IsOk());
-  ASSERT_THAT(table.Reserve(2, 100, 499, 2), IsOk());  // fills the gap exactly
-  EXPECT_THAT(HoldsOf(table, 2), ElementsAre(Hold{0, 99, 0}, Hold{100, 499, 2}, Hold{500, 600, 1}));
-  EXPECT_THAT(table.holds(0), IsEmpty());
+  ASSERT_THAT(table.Reserve(ResourceId(2), 500, 600, 1), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(2), 0, 99, 0), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(2), 100, 499, 2), IsOk());  // fills the gap exactly
+  EXPECT_THAT(HoldsOf(table, ResourceId(2)),
+              ElementsAre(Hold{0, 99, 0}, Hold{100, 499, 2}, Hold{500, 600, 1}));
+  EXPECT_THAT(table.holds(ResourceId(0)), IsEmpty());
   EXPECT_EQ(table.total_holds(), 3u);
-  EXPECT_EQ(table.FirstEndingAtOrAfter(2, 99), 0u);
-  EXPECT_EQ(table.FirstEndingAtOrAfter(2, 100), 1u);
-  EXPECT_EQ(table.FirstEndingAtOrAfter(2, 601), 3u);
+  EXPECT_EQ(table.FirstEndingAtOrAfter(ResourceId(2), 99), 0u);
+  EXPECT_EQ(table.FirstEndingAtOrAfter(ResourceId(2), 100), 1u);
+  EXPECT_EQ(table.FirstEndingAtOrAfter(ResourceId(2), 601), 3u);
 }
 
 TEST(ReservationTableTest, MergesOverlappingHoldsOfSameOwner) {
   ReservationTable table(1, 0);
-  ASSERT_THAT(table.Reserve(0, 10, 20, 3), IsOk());
-  ASSERT_THAT(table.Reserve(0, 30, 40, 3), IsOk());
-  ASSERT_THAT(table.Reserve(0, 50, 60, 4), IsOk());
-  ASSERT_THAT(table.Reserve(0, 15, 35, 3), IsOk());  // bridges the first two
-  EXPECT_THAT(HoldsOf(table, 0), ElementsAre(Hold{10, 40, 3}, Hold{50, 60, 4}));
+  ASSERT_THAT(table.Reserve(ResourceId(0), 10, 20, 3), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 30, 40, 3), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 50, 60, 4), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 15, 35, 3), IsOk());  // bridges the first two
+  EXPECT_THAT(HoldsOf(table, ResourceId(0)), ElementsAre(Hold{10, 40, 3}, Hold{50, 60, 4}));
   EXPECT_EQ(table.total_holds(), 2u);
 }
 
 TEST(ReservationTableTest, KeepsAdjacentHoldsOfSameOwnerApart) {
   ReservationTable table(1, 0);
-  ASSERT_THAT(table.Reserve(0, 10, 20, 3), IsOk());
-  ASSERT_THAT(table.Reserve(0, 21, 30, 3), IsOk());  // touches, does not overlap
-  EXPECT_THAT(HoldsOf(table, 0), ElementsAre(Hold{10, 20, 3}, Hold{21, 30, 3}));
+  ASSERT_THAT(table.Reserve(ResourceId(0), 10, 20, 3), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 21, 30, 3), IsOk());  // touches, does not overlap
+  EXPECT_THAT(HoldsOf(table, ResourceId(0)), ElementsAre(Hold{10, 20, 3}, Hold{21, 30, 3}));
 }
 
 TEST(ReservationTableTest, ReleaseAllRemovesOnlyThatOwner) {
   ReservationTable table(2, 1);
-  ASSERT_THAT(table.Reserve(0, 0, 10, 0), IsOk());
-  ASSERT_THAT(table.Reserve(0, 20, kForever, 1), IsOk());
-  ASSERT_THAT(table.Reserve(2, 5, 8, 0), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 0, 10, 0), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 20, kForever, 1), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(2), 5, 8, 0), IsOk());
   table.ReleaseAll(0);
-  EXPECT_THAT(table.holds(2), IsEmpty());
-  EXPECT_THAT(HoldsOf(table, 0), ElementsAre(Hold{20, kForever, 1}));
+  EXPECT_THAT(table.holds(ResourceId(2)), IsEmpty());
+  EXPECT_THAT(HoldsOf(table, ResourceId(0)), ElementsAre(Hold{20, kForever, 1}));
   EXPECT_EQ(table.total_holds(), 1u);
   EXPECT_THAT(table.resources_of(0), IsEmpty());
   // The released resources are free for anybody again.
-  EXPECT_THAT(table.Reserve(0, 0, 19, 5), IsOk());
+  EXPECT_THAT(table.Reserve(ResourceId(0), 0, 19, 5), IsOk());
 }
 
 // Reserve accepts any lo <= hi, negative instants included; ReleaseAll must
 // still remove everything.
 TEST(ReservationTableTest, ReleaseAllRemovesHoldsBeginningBeforeZero) {
   ReservationTable table(1, 0);
-  ASSERT_THAT(table.Reserve(0, -50, 10, 2), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), -50, 10, 2), IsOk());
   table.ReleaseAll(2);
-  EXPECT_THAT(HoldsOf(table, 0), IsEmpty());
+  EXPECT_THAT(HoldsOf(table, ResourceId(0)), IsEmpty());
   EXPECT_EQ(table.total_holds(), 0u);
 }
 
 TEST(ReservationTableTest, ReleaseAfterDropsLaterHoldsAndCutsSpanningOnes) {
   ReservationTable table(3, 0);
-  ASSERT_THAT(table.Reserve(0, 0, 100, 1), IsOk());         // ends before t: kept
-  ASSERT_THAT(table.Reserve(1, 100, kForever, 1), IsOk());  // spans t: cut
-  ASSERT_THAT(table.Reserve(2, 300, 400, 1), IsOk());       // after t: dropped
-  ASSERT_THAT(table.Reserve(2, 0, 50, 2), IsOk());          // another owner: untouched
+  ASSERT_THAT(table.Reserve(ResourceId(0), 0, 100, 1), IsOk());         // ends before t: kept
+  ASSERT_THAT(table.Reserve(ResourceId(1), 100, kForever, 1), IsOk());  // spans t: cut
+  ASSERT_THAT(table.Reserve(ResourceId(2), 300, 400, 1), IsOk());       // after t: dropped
+  ASSERT_THAT(table.Reserve(ResourceId(2), 0, 50, 2), IsOk());          // another owner: untouched
   table.ReleaseAfter(1, 200);
-  EXPECT_THAT(HoldsOf(table, 0), ElementsAre(Hold{0, 100, 1}));
-  EXPECT_THAT(HoldsOf(table, 1), ElementsAre(Hold{100, 200, 1}));
-  EXPECT_THAT(HoldsOf(table, 2), ElementsAre(Hold{0, 50, 2}));
+  EXPECT_THAT(HoldsOf(table, ResourceId(0)), ElementsAre(Hold{0, 100, 1}));
+  EXPECT_THAT(HoldsOf(table, ResourceId(1)), ElementsAre(Hold{100, 200, 1}));
+  EXPECT_THAT(HoldsOf(table, ResourceId(2)), ElementsAre(Hold{0, 50, 2}));
   EXPECT_EQ(table.total_holds(), 3u);
   // A hold that begins exactly at t keeps the single instant t.
-  ASSERT_THAT(table.Reserve(2, 500, 600, 1), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(2), 500, 600, 1), IsOk());
   table.ReleaseAfter(1, 500);
-  EXPECT_THAT(HoldsOf(table, 2), ElementsAre(Hold{0, 50, 2}, Hold{500, 500, 1}));
+  EXPECT_THAT(HoldsOf(table, ResourceId(2)), ElementsAre(Hold{0, 50, 2}, Hold{500, 500, 1}));
   // The cut end is free for another owner right after t.
-  EXPECT_THAT(table.Reserve(1, 201, 300, 3), IsOk());
+  EXPECT_THAT(table.Reserve(ResourceId(1), 201, 300, 3), IsOk());
 }
 
 TEST(ReservationTableTest, FreeIntervalsBetweenHolds) {
   ReservationTable table(1, 0);
-  ASSERT_THAT(table.Reserve(0, 10, 19, 0), IsOk());
-  ASSERT_THAT(table.Reserve(0, 30, 39, 1), IsOk());
-  EXPECT_THAT(table.FreeIntervals(0, 0, 100),
+  ASSERT_THAT(table.Reserve(ResourceId(0), 10, 19, 0), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 30, 39, 1), IsOk());
+  EXPECT_THAT(table.FreeIntervals(ResourceId(0), 0, 100),
               ElementsAre(Interval{0, 9}, Interval{20, 29}, Interval{40, 100}));
-  EXPECT_THAT(table.FreeIntervals(0, 15, 35), ElementsAre(Interval{20, 29}));
-  EXPECT_THAT(table.FreeIntervals(0, 12, 18), IsEmpty());
-  EXPECT_THAT(table.FreeIntervals(0, 19, 19), IsEmpty());
-  EXPECT_THAT(table.FreeIntervals(0, 20, 20), ElementsAre(Interval{20, 20}));
+  EXPECT_THAT(table.FreeIntervals(ResourceId(0), 15, 35), ElementsAre(Interval{20, 29}));
+  EXPECT_THAT(table.FreeIntervals(ResourceId(0), 12, 18), IsEmpty());
+  EXPECT_THAT(table.FreeIntervals(ResourceId(0), 19, 19), IsEmpty());
+  EXPECT_THAT(table.FreeIntervals(ResourceId(0), 20, 20), ElementsAre(Interval{20, 20}));
   // Ignoring owner 0 frees its hold.
-  EXPECT_THAT(table.FreeIntervals(0, 0, 100, 0), ElementsAre(Interval{0, 29}, Interval{40, 100}));
+  EXPECT_THAT(table.FreeIntervals(ResourceId(0), 0, 100, 0),
+              ElementsAre(Interval{0, 29}, Interval{40, 100}));
   // Bad queries give nothing.
-  EXPECT_THAT(table.FreeIntervals(0, 50, 40), IsEmpty());
-  EXPECT_THAT(table.FreeIntervals(1, 0, 10), IsEmpty());
+  EXPECT_THAT(table.FreeIntervals(ResourceId(0), 50, 40), IsEmpty());
+  EXPECT_THAT(table.FreeIntervals(ResourceId(1), 0, 10), IsEmpty());
 }
 
 // A parked forklift holds its node up to and including kForever: no instant
 // of [lo, kForever] is free, even when the query reaches kForever.
 TEST(ReservationTableTest, FreeIntervalsUpToForeverExcludeParkedHold) {
   ReservationTable table(1, 0);
-  ASSERT_THAT(table.Reserve(0, 5, kForever, 0), IsOk());
-  EXPECT_THAT(table.FreeIntervals(0, 0, kForever), ElementsAre(Interval{0, 4}));
+  ASSERT_THAT(table.Reserve(ResourceId(0), 5, kForever, 0), IsOk());
+  EXPECT_THAT(table.FreeIntervals(ResourceId(0), 0, kForever), ElementsAre(Interval{0, 4}));
 }
 
 TEST(ReservationTableTest, ConflictsListsOverlappingHoldsOfOthers) {
   ReservationTable table(1, 0);
-  ASSERT_THAT(table.Reserve(0, 10, 19, 0), IsOk());
-  ASSERT_THAT(table.Reserve(0, 30, 39, 1), IsOk());
-  ASSERT_THAT(table.Reserve(0, 50, kForever, 2), IsOk());
-  EXPECT_THAT(table.Conflicts(0, 19, 30), ElementsAre(Hold{10, 19, 0}, Hold{30, 39, 1}));
-  EXPECT_THAT(table.Conflicts(0, 20, 29), IsEmpty());
-  EXPECT_THAT(table.Conflicts(0, 19, 30, 0), ElementsAre(Hold{30, 39, 1}));
-  EXPECT_THAT(table.Conflicts(0, kForever, kForever), ElementsAre(Hold{50, kForever, 2}));
-  EXPECT_THAT(table.Conflicts(3, 0, 100), IsEmpty());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 10, 19, 0), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 30, 39, 1), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 50, kForever, 2), IsOk());
+  EXPECT_THAT(table.Conflicts(ResourceId(0), 19, 30),
+              ElementsAre(Hold{10, 19, 0}, Hold{30, 39, 1}));
+  EXPECT_THAT(table.Conflicts(ResourceId(0), 20, 29), IsEmpty());
+  EXPECT_THAT(table.Conflicts(ResourceId(0), 19, 30, 0), ElementsAre(Hold{30, 39, 1}));
+  EXPECT_THAT(table.Conflicts(ResourceId(0), kForever, kForever),
+              ElementsAre(Hold{50, kForever, 2}));
+  EXPECT_THAT(table.Conflicts(ResourceId(3), 0, 100), IsEmpty());
 }
 
 // --- Randomized comparison with a naive list. ---
@@ -216,7 +317,7 @@ class NaiveTable {
   explicit NaiveTable(int num_resources) : holds_(static_cast<size_t>(num_resources)) {}
 
   bool Reserve(ResourceId r, Ticks lo, Ticks hi, OwnerId owner) {
-    std::vector<Hold>& v = holds_[static_cast<size_t>(r)];
+    std::vector<Hold>& v = holds_[r.index()];
     for (const Hold& h : v) {
       if (h.owner != owner && h.lo <= hi && lo <= h.hi) return false;
     }
@@ -256,7 +357,7 @@ class NaiveTable {
   }
 
   std::vector<Hold> Sorted(ResourceId r) const {
-    std::vector<Hold> v = holds_[static_cast<size_t>(r)];
+    std::vector<Hold> v = holds_[r.index()];
     std::sort(v.begin(), v.end(), [](const Hold& a, const Hold& b) { return a.lo < b.lo; });
     return v;
   }
@@ -266,7 +367,7 @@ class NaiveTable {
     std::vector<Interval> free;
     for (Ticks t = from; t <= to; ++t) {
       bool held = false;
-      for (const Hold& h : holds_[static_cast<size_t>(r)]) {
+      for (const Hold& h : holds_[r.index()]) {
         if (h.owner != ignore && h.lo <= t && t <= h.hi) held = true;
       }
       if (held) continue;
@@ -348,7 +449,7 @@ TEST(ReservationTableTest, MatchesNaiveReferenceOnRandomOperations) {
       ASSERT_EQ(table.Conflicts(r, lo, hi, ignore), naive.Conflicts(r, lo, hi, ignore));
     }
     // The whole table agrees after every operation.
-    for (ResourceId q = 0; q < kResources; ++q) {
+    for (ResourceId q : table.resources()) {
       ASSERT_EQ(HoldsOf(table, q), naive.Sorted(q)) << "holds of resource " << q;
     }
     ASSERT_EQ(table.total_holds(), naive.total());

@@ -86,10 +86,10 @@ TEST(SippPlannerTest, RejectsStartNodeOutsideMap) {
   const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
   const SippPlanner planner(m, FreeTurnMotion());
   MissionRequest request = Request(m, "A", {"C"});
-  request.start = 3;
+  request.start = map::NodeIndex(3);
   EXPECT_THAT(planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("start node index 3")));
-  request.start = -1;
+  request.start = map::NodeIndex(-1);
   EXPECT_THAT(planner.Plan(request, TableFor(m), PlannerMode::kShortest),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("start node index -1")));
 }
@@ -99,7 +99,7 @@ TEST(SippPlannerTest, RejectsStopNodeOutsideMap) {
   const SippPlanner planner(m, FreeTurnMotion());
   MissionRequest request = Request(m, "A", {"B"});
   request.stops.push_back(Stop{});
-  request.stops.back().node = 17;
+  request.stops.back().node = map::NodeIndex(17);
   EXPECT_THAT(planner.Plan(request, TableFor(m), PlannerMode::kTimeWindowsManeuvers),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("stop node index 17")));
 }
@@ -766,8 +766,9 @@ TEST(SippPlannerTest, HubWithManyWaysInKeepsArrivalHeading) {
   // round than straight on).
   const std::string from = absl::StrCat("s", kSpokes - 1);
   const std::string to = absl::StrCat("s", (kSpokes - 1 + kSpokes / 2 + kSpokes / 4) % kSpokes);
-  const Ticks turn = planner.TurnTicks(map::HeadingDeg(m.node(NodeOf(m, from)), m.node(0)),
-                                       map::HeadingDeg(m.node(0), m.node(NodeOf(m, to))));
+  const map::Node& hub = m.node(NodeOf(m, "H"));
+  const Ticks turn = planner.TurnTicks(map::HeadingDeg(m.node(NodeOf(m, from)), hub),
+                                       map::HeadingDeg(hub, m.node(NodeOf(m, to))));
   ASSERT_NEAR(static_cast<double>(turn), 18000.0, 1.0);
   absl::StatusOr<PlanResult> result =
       planner.Plan(Request(m, from, {to}), TableFor(m), PlannerMode::kTimeWindowsManeuvers);

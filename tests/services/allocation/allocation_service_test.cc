@@ -359,7 +359,7 @@ TEST_F(AllocationServiceTest, SizeFleetAgreesWithTheCoreOnThePaperMap) {
   // turn-free travel times.
   ::forklane::routing::SippPlanner planner(*map_, motion_);
   const ::forklane::allocation::TravelTimeFn travel = [&](map::NodeIndex a, map::NodeIndex b) {
-    const uint32_t t = (*planner.TimeToGoal(b))[static_cast<size_t>(a)];
+    const uint32_t t = (*planner.TimeToGoal(b))[a];
     return t == ::forklane::routing::SippPlanner::kUnreachableTime ? -1.0 : TicksToSeconds(t);
   };
   std::vector<::forklane::allocation::Order> orders;

@@ -175,7 +175,7 @@ TEST_F(LocalPlannerTest, RejectsANonFinitePosition) {
 
 TEST(WaypointTest, TakesTheNodesPositionAndAddsTheSafetyTime) {
   const map::WarehouseMap map = LineMap(4.0);
-  const Waypoint w = WaypointOf(map, routing::RouteStep{1, 8000, 9000, -1}, 5000);
+  const Waypoint w = WaypointOf(map, routing::RouteStep{map::NodeIndex(1), 8000, 9000, -1}, 5000);
   EXPECT_EQ(w.position, (Point{4.0, 0.0}));
   EXPECT_EQ(w.arrive, 8000);
   EXPECT_EQ(w.latest, 13000);
@@ -186,8 +186,8 @@ TEST(MaxSpeedOnTest, HonoursTheArcsSpeedLimit) {
       "spur", {{"A", 0.0, 0.0, map::NodeKind::kAisle}, {"P", 3.5, 0.0, map::NodeKind::kUnloading}},
       {{"A", "P", std::nullopt, true, 0.5}});
   const map::MotionModel motion = testing::FreeTurnMotion();  // 1 m/s
-  EXPECT_DOUBLE_EQ(MaxSpeedOn(motion, map.arc(0)), 0.5);
-  EXPECT_DOUBLE_EQ(MaxSpeedOn(motion, LineMap(4.0).arc(0)), 1.0);
+  EXPECT_DOUBLE_EQ(MaxSpeedOn(motion, map.arc(map::ArcIndex(0))), 0.5);
+  EXPECT_DOUBLE_EQ(MaxSpeedOn(motion, LineMap(4.0).arc(map::ArcIndex(0))), 1.0);
 }
 
 TEST(TravelSecondsTest, RampsToTheCruiseSpeedThenHoldsIt) {

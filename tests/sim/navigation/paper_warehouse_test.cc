@@ -66,7 +66,7 @@ TEST_F(PaperWarehouseTest, GridBuildsWithEveryNodeFreeForTheForklift) {
       reachable_cells += !grid->Blocked({x, y});
     }
   }
-  for (map::NodeIndex n = 0; n < map_->num_nodes(); ++n) {
+  for (map::NodeIndex n : map_->node_indices()) {
     EXPECT_FALSE(grid->Blocked(grid->WorldToCell(At(n)))) << map_->node(n).id;
   }
   std::printf(

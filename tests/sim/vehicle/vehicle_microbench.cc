@@ -72,8 +72,8 @@ void BM_VehicleCreate(benchmark::State& state) {
     return;
   }
   for (auto _ : state) {
-    absl::StatusOr<sim::Vehicle> vehicle =
-        sim::Vehicle::Create(*m, map::MotionModel{}, sim::VehicleConfig{}, 0, 0.0, 0);
+    absl::StatusOr<sim::Vehicle> vehicle = sim::Vehicle::Create(
+        *m, map::MotionModel{}, sim::VehicleConfig{}, map::NodeIndex(0), 0.0, 0);
     benchmark::DoNotOptimize(vehicle->now());
   }
 }

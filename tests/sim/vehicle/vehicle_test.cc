@@ -83,7 +83,7 @@ class VehicleTest : public ::testing::Test {
   static map::NodeIndex N(absl::string_view id) {
     const std::optional<map::NodeIndex> n = map_->FindNode(id);
     EXPECT_TRUE(n.has_value()) << id;
-    return n.value_or(0);
+    return n.value_or(map::NodeIndex(0));
   }
   static const map::Node& NodeAt(absl::string_view id) { return map_->node(N(id)); }
 
@@ -706,7 +706,7 @@ TEST(VehicleConfigTest, RejectsAnUnlimitedTurnRate) {
 }
 
 TEST_F(VehicleTest, CreateRejectsAStartNodeOutsideTheMap) {
-  EXPECT_THAT(Vehicle::Create(Map(), motion_, {}, Map().num_nodes(), 0.0, 0),
+  EXPECT_THAT(Vehicle::Create(Map(), motion_, {}, map::NodeIndex(Map().num_nodes()), 0.0, 0),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("start node index 77")));
 }
 
