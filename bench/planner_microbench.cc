@@ -47,14 +47,14 @@ void BM_SippSearch(benchmark::State& state) {
     map::NodeIndex v(pick(rng));
     Ticks t = std::uniform_int_distribution<int>(0, 100)(rng) * 1000;
     for (int k = 0; k < 80; ++k) {
-      (void)table.Reserve(table.NodeResource(v), t, t + 999, r);
+      (void)table.Reserve(table.NodeResource(v), t, t + 999, routing::OwnerId(r));
       const auto& moves = grid.moves_from(v);
       v = moves[static_cast<size_t>(std::uniform_int_distribution<int>(0, static_cast<int>(moves.size()) - 1)(rng))].to;
       t += 1000;
     }
   }
   routing::MissionRequest request;
-  request.forklift = 100000;
+  request.forklift = routing::OwnerId(100000);
   request.start = *grid.FindNode("x0y0");
   routing::Stop goal;
   goal.node = *grid.FindNode("x119y59");
@@ -83,7 +83,7 @@ void BM_TableLookup(benchmark::State& state) {
   routing::ReservationTable table(1, 0);
   const auto n = static_cast<int>(state.range(0));
   const routing::ResourceId r = table.NodeResource(map::NodeIndex(0));
-  for (int i = 0; i < n; ++i) (void)table.Reserve(r, i * 10, i * 10 + 5, i % 7);
+  for (int i = 0; i < n; ++i) (void)table.Reserve(r, i * 10, i * 10 + 5, routing::OwnerId(i % 7));
   std::mt19937 rng(3);
   std::uniform_int_distribution<Ticks> t(0, n * 10);
   for (auto _ : state) benchmark::DoNotOptimize(table.FirstEndingAtOrAfter(r, t(rng)));

@@ -96,17 +96,17 @@ std::vector<OwnerId> FleetPlanner::OthersHolding(map::NodeIndex node, Ticks from
 }
 
 void FleetPlanner::RegrowParkedHolds(OwnerId except) {
-  for (size_t i = 0; i < forklifts_.size(); ++i) {
-    Forklift& fl = forklifts_[i];
-    if (static_cast<OwnerId>(i) == except || fl.retired || !fl.route.empty() || fl.held_until >= fl.park_until || fl.held_until < fl.since) continue;
+  for (OwnerId f : forklift_indices()) {
+    Forklift& fl = forklifts_[f];
+    if (f == except || fl.retired || !fl.route.empty() || fl.held_until >= fl.park_until || fl.held_until < fl.since) continue;
     const Ticks from = fl.held_until + 1;
-    const Ticks end = HoldWhileFree(static_cast<OwnerId>(i), fl.node, from, fl.park_until);
+    const Ticks end = HoldWhileFree(f, fl.node, from, fl.park_until);
     if (end >= from) fl.held_until = end;
   }
 }
 
 absl::Status FleetPlanner::Park(OwnerId f, map::NodeIndex node, Ticks t, std::optional<Ticks> until) {
-  Forklift& fl = forklifts_[static_cast<size_t>(f)];
+  Forklift& fl = forklifts_[f];
   fl.node = node;
   fl.since = t;
   fl.route = Route{};
@@ -129,7 +129,7 @@ absl::StatusOr<OwnerId> FleetPlanner::AddForklift(std::string id, map::NodeIndex
                                                    " is not in map '", map_.name(), "'"));
   }
   const auto known = by_id_.find(id);
-  if (known != by_id_.end() && !forklifts_[static_cast<size_t>(known->second)].retired) {
+  if (known != by_id_.end() && !forklifts_[known->second].retired) {
     return absl::AlreadyExistsError(absl::StrCat("forklift '", id, "' is already registered"));
   }
   const ResourceId r = table_.NodeResource(node);
@@ -138,12 +138,12 @@ absl::StatusOr<OwnerId> FleetPlanner::AddForklift(std::string id, map::NodeIndex
                                                  "' is held by another forklift at ",
                                                  TicksToSeconds(t), " s"));
   }
-  OwnerId f = 0;
+  OwnerId f(0);
   if (known != by_id_.end()) {  // back in service
     f = known->second;
-    forklifts_[static_cast<size_t>(f)] = Forklift{std::move(id), node, t, heading_deg, {}, {}, std::nullopt};
+    forklifts_[f] = Forklift{std::move(id), node, t, heading_deg, {}, {}, std::nullopt};
   } else {
-    f = static_cast<OwnerId>(forklifts_.size());
+    f = forklifts_.end_index();
     by_id_.emplace(id, f);
     forklifts_.push_back(Forklift{std::move(id), node, t, heading_deg, {}, {}, std::nullopt});
   }
@@ -152,22 +152,22 @@ absl::StatusOr<OwnerId> FleetPlanner::AddForklift(std::string id, map::NodeIndex
 }
 
 absl::Status FleetPlanner::SetSpeedFactor(OwnerId forklift, double speed_factor) {
-  if (forklift < 0 || forklift >= num_forklifts()) {
-    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift));
+  if (!Contains(forklift)) {
+    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift.value()));
   }
   if (!(speed_factor > 0.0 && speed_factor <= 1.0)) {
     return absl::InvalidArgumentError(absl::StrCat("forklift '", forklift_id(forklift), "': speed factor ",
                                                    speed_factor, " is not in (0, 1]"));
   }
-  forklifts_[static_cast<size_t>(forklift)].speed_factor = speed_factor;
+  forklifts_[forklift].speed_factor = speed_factor;
   return absl::OkStatus();
 }
 
 absl::Status FleetPlanner::Retire(OwnerId forklift) {
-  if (forklift < 0 || forklift >= num_forklifts()) {
-    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift));
+  if (!Contains(forklift)) {
+    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift.value()));
   }
-  Forklift& fl = forklifts_[static_cast<size_t>(forklift)];
+  Forklift& fl = forklifts_[forklift];
   table_.ReleaseAll(forklift);
   fl.route = Route{};
   fl.stops.clear();
@@ -196,10 +196,10 @@ Ticks FleetPlanner::MissionLowerBound(map::NodeIndex start, const std::vector<St
 absl::StatusOr<PlanResult> FleetPlanner::PlanMission(OwnerId forklift, std::vector<Stop> stops,
                                                      Ticks start_time, PlannerMode mode,
                                                      const SearchLimits& limits) {
-  if (forklift < 0 || forklift >= num_forklifts()) {
-    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift));
+  if (!Contains(forklift)) {
+    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift.value()));
   }
-  Forklift& fl = forklifts_[static_cast<size_t>(forklift)];
+  Forklift& fl = forklifts_[forklift];
   if (fl.retired) {
     return absl::FailedPreconditionError(absl::StrCat("forklift '", fl.id, "' is out of service"));
   }
@@ -248,10 +248,10 @@ absl::StatusOr<PlanResult> FleetPlanner::PlanMission(OwnerId forklift, std::vect
 absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>& items,
                                                     const BatchOptions& options) {
   for (const BatchItem& item : items) {
-    if (item.forklift < 0 || item.forklift >= num_forklifts()) {
-      return absl::NotFoundError(absl::StrCat("unknown forklift #", item.forklift));
+    if (!Contains(item.forklift)) {
+      return absl::NotFoundError(absl::StrCat("unknown forklift #", item.forklift.value()));
     }
-    const Forklift& fl = forklifts_[static_cast<size_t>(item.forklift)];
+    const Forklift& fl = forklifts_[item.forklift];
     if (!fl.route.empty() || item.start_time < fl.since) {
       return absl::InvalidArgumentError(absl::StrCat(
           "forklift '", fl.id, "' must be parked and registered before its batch start time"));
@@ -263,7 +263,7 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
   if (options.priority != PriorityRule::kGivenOrder) {
     std::vector<Ticks> bound(n);
     for (size_t i = 0; i < n; ++i) {
-      bound[i] = MissionLowerBound(forklifts_[static_cast<size_t>(items[i].forklift)].node, items[i].stops);
+      bound[i] = MissionLowerBound(forklifts_[items[i].forklift].node, items[i].stops);
     }
     std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
       return options.priority == PriorityRule::kLongestFirst ? bound[a] > bound[b] : bound[a] < bound[b];
@@ -273,12 +273,12 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
   std::vector<map::NodeIndex> start_node(n);
   std::vector<Ticks> since(n);
   for (size_t i = 0; i < n; ++i) {
-    start_node[i] = forklifts_[static_cast<size_t>(items[i].forklift)].node;
-    since[i] = forklifts_[static_cast<size_t>(items[i].forklift)].since;
+    start_node[i] = forklifts_[items[i].forklift].node;
+    since[i] = forklifts_[items[i].forklift].since;
   }
   auto reset = [&]() {
     for (size_t i = 0; i < n; ++i) {
-      Forklift& fl = forklifts_[static_cast<size_t>(items[i].forklift)];
+      Forklift& fl = forklifts_[items[i].forklift];
       table_.ReleaseAll(items[i].forklift);
       fl.route = Route{};
       fl.node = start_node[i];
@@ -324,7 +324,7 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
     auto stand_still = [&](size_t i) {
       const Ticks t = since[i];
       const OwnerId f = items[i].forklift;
-      const map::NodeIndex at = forklifts_[static_cast<size_t>(f)].node;
+      const map::NodeIndex at = forklifts_[f].node;
       if (options.mode != PlannerMode::kShortest) {
         for (OwnerId other : OthersHolding(at, t, f)) {
           const auto it = item_of.find(other);
@@ -339,7 +339,7 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
       const size_t i = queue.front();
       queue.pop_front();
       const BatchItem& item = items[i];
-      Forklift& fl = forklifts_[static_cast<size_t>(item.forklift)];
+      Forklift& fl = forklifts_[item.forklift];
       if (item.stops.empty()) {
         stand_still(i);
         ++current.planned;
@@ -394,7 +394,7 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
           if (best_routes[i].empty()) continue;
           table_.ReleaseAll(items[i].forklift);
           if (options.mode != PlannerMode::kShortest) {
-            const double factor = forklifts_[static_cast<size_t>(items[i].forklift)].speed_factor;
+            const double factor = forklifts_[items[i].forklift].speed_factor;
             FL_RETURN_IF_ERROR(ReserveRoute(best_routes[i], items[i].forklift, planner_, true, table_, factor));
           }
         }
@@ -416,7 +416,7 @@ absl::StatusOr<BatchResult> FleetPlanner::PlanBatch(const std::vector<BatchItem>
     order = std::move(next);
   }
   for (size_t i = 0; i < n; ++i) {
-    Forklift& fl = forklifts_[static_cast<size_t>(items[i].forklift)];
+    Forklift& fl = forklifts_[items[i].forklift];
     if (!best_routes[i].empty()) {
       fl.route = std::move(best_routes[i]);
       fl.route_speed_factor = fl.speed_factor;
@@ -437,14 +437,14 @@ absl::StatusOr<ReplanReport> FleetPlanner::Replan(OwnerId forklift, map::NodeInd
                                                   std::optional<double> heading_deg, int next_stop,
                                                   std::optional<map::ArcIndex> faulty_arc,
                                                   const ReplanStart& start, const SearchLimits& limits) {
-  if (forklift < 0 || forklift >= num_forklifts()) {
-    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift));
+  if (!Contains(forklift)) {
+    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift.value()));
   }
   if (!map_.Contains(node)) {
     return absl::InvalidArgumentError(
         absl::StrCat("node index ", node.value(), " is not in the map"));
   }
-  Forklift& fl = forklifts_[static_cast<size_t>(forklift)];
+  Forklift& fl = forklifts_[forklift];
   if (fl.retired) {
     return absl::FailedPreconditionError(absl::StrCat("forklift '", fl.id, "' is out of service"));
   }
@@ -680,7 +680,7 @@ void FleetPlanner::HoldArcWhileFree(OwnerId f, map::ArcIndex arc, Ticks from, Ti
   Ticks end = until;
   for (const Hold& h : table_.Conflicts(r, from, until, f)) {
     end = std::min(end, h.lo - 1);
-    const std::string& other = forklifts_[static_cast<size_t>(h.owner)].id;
+    const std::string& other = forklifts_[h.owner].id;
     if (std::find(report.crossing_forklifts.begin(), report.crossing_forklifts.end(), other) ==
         report.crossing_forklifts.end()) {
       report.crossing_forklifts.push_back(other);
@@ -693,9 +693,9 @@ ReplanReport FleetPlanner::StandStill(OwnerId forklift, map::NodeIndex node, Tic
                                       std::optional<double> heading_deg, const PlanResult& failed,
                                       ReplanReport report) {
   for (OwnerId other : OthersHolding(node, now, forklift)) {
-    report.crossing_forklifts.push_back(forklifts_[static_cast<size_t>(other)].id);
+    report.crossing_forklifts.push_back(forklifts_[other].id);
   }
-  Forklift& fl = forklifts_[static_cast<size_t>(forklift)];
+  Forklift& fl = forklifts_[forklift];
   table_.ReleaseAll(forklift);
   (void)Park(forklift, node, now, std::nullopt);
   fl.heading_deg = heading_deg;

@@ -124,6 +124,10 @@ class FleetPlanner {
   const SippPlanner& planner() const { return planner_; }
   const ReservationTable& table() const { return table_; }
   int num_forklifts() const { return static_cast<int>(forklifts_.size()); }
+  // Every forklift registered so far (retired ones included), in order of
+  // registration; whether `f` is one of them.
+  IndexRange<OwnerId> forklift_indices() const { return forklifts_.indices(); }
+  bool Contains(OwnerId f) const { return f.value() >= 0 && f.value() < num_forklifts(); }
 
   // Registers a forklift standing at `node` from time `t`. It holds the node
   // for good until it gets a mission, unless `hold_until` is given (then only
@@ -140,16 +144,16 @@ class FleetPlanner {
   // Its plans from now on use it; a route already planned stays as it is
   // (Replan plans it afresh). kNotFound, kInvalidArgument out of range.
   absl::Status SetSpeedFactor(OwnerId forklift, double speed_factor);
-  double speed_factor(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].speed_factor; }
+  double speed_factor(OwnerId f) const { return forklifts_[f].speed_factor; }
 
   // Takes a forklift out of service: its reservations are released and it no
   // longer appears in plans. Registering the id again brings it back.
   // kNotFound for an unknown forklift.
   absl::Status Retire(OwnerId forklift);
-  bool retired(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].retired; }
-  const std::string& forklift_id(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].id; }
-  const Route& route(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].route; }
-  const std::vector<Stop>& stops(OwnerId f) const { return forklifts_[static_cast<size_t>(f)].stops; }
+  bool retired(OwnerId f) const { return forklifts_[f].retired; }
+  const std::string& forklift_id(OwnerId f) const { return forklifts_[f].id; }
+  const Route& route(OwnerId f) const { return forklifts_[f].route; }
+  const std::vector<Stop>& stops(OwnerId f) const { return forklifts_[f].stops; }
 
   // Plans a mission for `forklift` from where it stands, starting no earlier
   // than `start_time`, and reserves it. A forklift that was parked releases
@@ -265,7 +269,7 @@ class FleetPlanner {
   SippPlanner planner_;
   ReservationTable table_;
   Blockages blockages_;
-  std::vector<Forklift> forklifts_;
+  StrongVector<OwnerId, Forklift> forklifts_;
   absl::flat_hash_map<std::string, OwnerId> by_id_;
 };
 

@@ -30,7 +30,7 @@ absl::Status ReservationTable::Reserve(ResourceId resource, Ticks lo, Ticks hi, 
     return absl::InvalidArgumentError(
         absl::StrCat("reservation table: unknown resource ", resource.value()));
   }
-  if (owner < 0) return absl::InvalidArgumentError("reservation table: negative owner");
+  if (owner.value() < 0) return absl::InvalidArgumentError("reservation table: negative owner");
   if (lo > hi) {
     return absl::InvalidArgumentError(
         absl::StrCat("reservation table: empty interval [", lo, ", ", hi, "]"));
@@ -42,7 +42,8 @@ absl::Status ReservationTable::Reserve(ResourceId resource, Ticks lo, Ticks hi, 
     if (v[last].owner != owner) {
       return absl::AlreadyExistsError(absl::StrCat(
           "reservation table: resource ", resource.value(), " interval [", lo, ", ", hi,
-          "] ms overlaps the hold [", v[last].lo, ", ", v[last].hi, "] of owner ", v[last].owner));
+          "] ms overlaps the hold [", v[last].lo, ", ", v[last].hi, "] of owner ",
+          v[last].owner.value()));
     }
     ++last;
   }
@@ -56,8 +57,8 @@ absl::Status ReservationTable::Reserve(ResourceId resource, Ticks lo, Ticks hi, 
   }
   v.insert(v.begin() + static_cast<std::ptrdiff_t>(first), merged);
   ++total_holds_;
-  if (static_cast<size_t>(owner) >= by_owner_.size()) by_owner_.resize(static_cast<size_t>(owner) + 1);
-  by_owner_[static_cast<size_t>(owner)].push_back(resource);
+  if (owner.index() >= by_owner_.size()) by_owner_.resize(owner.index() + 1);
+  by_owner_[owner].push_back(resource);
   return absl::OkStatus();
 }
 
@@ -66,8 +67,8 @@ void ReservationTable::ReleaseAll(OwnerId owner) {
 }
 
 void ReservationTable::ReleaseAfter(OwnerId owner, Ticks t) {
-  if (owner < 0 || static_cast<size_t>(owner) >= by_owner_.size()) return;
-  std::vector<ResourceId>& mine = by_owner_[static_cast<size_t>(owner)];
+  if (owner.value() < 0 || owner.index() >= by_owner_.size()) return;
+  std::vector<ResourceId>& mine = by_owner_[owner];
   std::sort(mine.begin(), mine.end());
   mine.erase(std::unique(mine.begin(), mine.end()), mine.end());
   std::vector<ResourceId> kept;
@@ -120,8 +121,8 @@ std::vector<Hold> ReservationTable::Conflicts(ResourceId resource, Ticks lo, Tic
 }
 
 const std::vector<ResourceId>& ReservationTable::resources_of(OwnerId owner) const {
-  if (owner < 0 || static_cast<size_t>(owner) >= by_owner_.size()) return kNoResources;
-  return by_owner_[static_cast<size_t>(owner)];
+  if (owner.value() < 0 || owner.index() >= by_owner_.size()) return kNoResources;
+  return by_owner_[owner];
 }
 
 }  // namespace forklane::routing

@@ -10,8 +10,9 @@
 // Resources are numbered nodes first, then arcs: node v is resource v, arc a
 // is resource num_nodes + a. That encoding lives here and nowhere else:
 // NodeResource / ArcResource make a ResourceId, IsNode / NodeOf / ArcOf take
-// one apart. ResourceId, NodeIndex and ArcIndex are distinct types
-// (core/common/strong_index.h), so none is taken for another.
+// one apart. ResourceId, NodeIndex, ArcIndex and OwnerId are distinct types
+// (core/common/strong_index.h), so none is taken for another (nor an owner
+// for an instant: Reserve(resource, lo, hi, owner)).
 //
 // Holds are closed intervals of ticks [lo, hi]. The planner converts the plan
 // format's rules into them: a node held [arrive, depart] becomes
@@ -39,8 +40,11 @@ namespace forklane::routing {
 struct ResourceIdTag {};
 // A node or an arc of the table (see the numbering above).
 using ResourceId = StrongIndex<ResourceIdTag, int32_t>;
-using OwnerId = int32_t;  // a forklift's dense index
-inline constexpr OwnerId kNoOwner = -1;
+struct OwnerIdTag {};
+// Who holds a resource: a forklift's dense index (FleetPlanner's order of
+// registration).
+using OwnerId = StrongIndex<OwnerIdTag, int32_t>;
+inline constexpr OwnerId kNoOwner{-1};
 
 struct Hold {
   Ticks lo = 0;
@@ -110,7 +114,7 @@ class ReservationTable {
  private:
   int num_nodes_;
   std::vector<std::vector<Hold>> holds_;
-  std::vector<std::vector<ResourceId>> by_owner_;
+  StrongVector<OwnerId, std::vector<ResourceId>> by_owner_;
   size_t total_holds_ = 0;
 };
 

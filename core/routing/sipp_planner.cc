@@ -661,7 +661,7 @@ absl::Status ReserveRoute(const Route& route, OwnerId forklift, const SippPlanne
     const std::vector<Hold> clash = table.Conflicts(w.r, w.lo, w.hi, forklift);
     if (!clash.empty()) {
       return absl::AlreadyExistsError(absl::StrCat(
-          "[ReserveRoute] resource ", w.r.value(), " is held by forklift #", clash.front().owner,
+          "[ReserveRoute] resource ", w.r.value(), " is held by forklift #", clash.front().owner.value(),
           " during [", TicksToSeconds(clash.front().lo), ", ", TicksToSeconds(clash.front().hi),
           "] s"));
     }

@@ -76,7 +76,7 @@ absl::StatusOr<OwnerId> RoutingService::Forklift(const std::string& id) const {
 
 void RoutingService::UpdateGauges() {
   int in_service = 0;
-  for (OwnerId f = 0; f < fleet_.num_forklifts(); ++f) in_service += fleet_.retired(f) ? 0 : 1;
+  for (OwnerId f : fleet_.forklift_indices()) in_service += fleet_.retired(f) ? 0 : 1;
   forklifts_->Set(in_service);
   reservations_->Set(static_cast<double>(fleet_.table().total_holds()));
   closed_arcs_->Set(static_cast<double>(fleet_.blockages().arcs.size()));

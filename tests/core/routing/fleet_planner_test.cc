@@ -128,7 +128,7 @@ TEST(FleetPlannerTest, RetiredForkliftHoldsNothingAndMayComeBack) {
   EXPECT_TRUE(fleet.ExportPlan().forklifts.empty());
   EXPECT_THAT(fleet.PlanMission(*f1, {StopAt(m, "B")}, 0, PlannerMode::kTimeWindowsManeuvers),
               StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("out of service")));
-  EXPECT_THAT(fleet.Retire(7), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_THAT(fleet.Retire(OwnerId(7)), StatusIs(absl::StatusCode::kNotFound));
   // Registering the id again brings it back, where it now stands.
   absl::StatusOr<OwnerId> again = fleet.AddForklift("F1", NodeOf(m, "B"), 10000, std::nullopt);
   ASSERT_THAT(again, IsOk());
@@ -143,7 +143,7 @@ TEST(FleetPlannerTest, RetiredForkliftHoldsNothingAndMayComeBack) {
 TEST(FleetPlannerTest, PlanMissionRejectsUnknownForklift) {
   const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
   FleetPlanner fleet(m, FreeTurnMotion());
-  EXPECT_THAT(fleet.PlanMission(0, {StopAt(m, "C")}, 0, PlannerMode::kTimeWindowsManeuvers),
+  EXPECT_THAT(fleet.PlanMission(OwnerId(0), {StopAt(m, "C")}, 0, PlannerMode::kTimeWindowsManeuvers),
               StatusIs(absl::StatusCode::kNotFound, HasSubstr("unknown forklift #0")));
 }
 
@@ -253,7 +253,7 @@ TEST(FleetPlannerTest, NextMissionStartsWhereTheLastEnded) {
 TEST(FleetPlannerTest, PlanBatchRejectsUnknownForklift) {
   const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
   FleetPlanner fleet(m, FreeTurnMotion());
-  EXPECT_THAT(fleet.PlanBatch({BatchItem{3, 0, {StopAt(m, "C")}}}, BatchOptions{}),
+  EXPECT_THAT(fleet.PlanBatch({BatchItem{OwnerId(3), 0, {StopAt(m, "C")}}}, BatchOptions{}),
               StatusIs(absl::StatusCode::kNotFound, HasSubstr("#3")));
 }
 
@@ -388,10 +388,10 @@ TEST(FleetPlannerTest, PlanBatchPromotesFailedForkliftAndRestarts) {
   EXPECT_THAT(result->outcomes, ElementsAre(PlanOutcome::kFeasible, PlanOutcome::kFeasible));
   EXPECT_THAT(result->reasons, ElementsAre("", ""));
   const map::WarehouseMap& m = batch.m;
-  EXPECT_THAT(TimelineOf(batch.fleet.route(1), m),
+  EXPECT_THAT(TimelineOf(batch.fleet.route(OwnerId(1)), m),
               ElementsAre("C[0,0]", "B[1000,1000]", "P[2000,2000]"));
   EXPECT_THAT(
-      TimelineOf(batch.fleet.route(0), m),
+      TimelineOf(batch.fleet.route(OwnerId(0)), m),
       ElementsAre("A[0,1000]", "B[2000,2000]", "C[3000,3000]", "D[4000,4000]", "E[5000,5000]"));
   const check::CheckReport report = CheckFleet(batch.fleet, FreeTurnMotion());
   EXPECT_TRUE(report.ok()) << DescribeProblems(report);
@@ -408,10 +408,10 @@ TEST(FleetPlannerTest, PlanBatchLocalRepairAvoidsARestart) {
   EXPECT_EQ(result->restarts, 0);
   EXPECT_THAT(result->outcomes, ElementsAre(PlanOutcome::kFeasible, PlanOutcome::kFeasible));
   const map::WarehouseMap& m = batch.m;
-  EXPECT_THAT(TimelineOf(batch.fleet.route(1), m),
+  EXPECT_THAT(TimelineOf(batch.fleet.route(OwnerId(1)), m),
               ElementsAre("C[0,0]", "B[1000,1000]", "P[2000,2000]"));
   EXPECT_THAT(
-      TimelineOf(batch.fleet.route(0), m),
+      TimelineOf(batch.fleet.route(OwnerId(0)), m),
       ElementsAre("A[0,1000]", "B[2000,2000]", "C[3000,3000]", "D[4000,4000]", "E[5000,5000]"));
   const check::CheckReport report = CheckFleet(batch.fleet, FreeTurnMotion());
   EXPECT_TRUE(report.ok()) << DescribeProblems(report);

@@ -38,7 +38,7 @@ using ::forklane::testing::SlowTurnMotion;
 using ::forklane::testing::TimelineOf;
 
 constexpr Ticks kSecond = 1000;
-constexpr OwnerId kTested = 0;
+constexpr OwnerId kTested{0};
 
 int Uniform(std::mt19937& rng, int lo, int hi) {
   return std::uniform_int_distribution<int>(lo, hi)(rng);
@@ -171,7 +171,7 @@ std::optional<Instance> RandomInstance(uint32_t seed, bool whole_seconds) {
   ReservationTable planned(m.num_nodes(), m.num_arcs());
   for (int k = 0; k < others; ++k) {
     MissionRequest request;
-    request.forklift = 1 + k;
+    request.forklift = OwnerId(1 + k);
     request.start = nodes[static_cast<size_t>(2 * k)];
     request.stops.push_back(Stop{});
     request.stops.back().node = nodes[static_cast<size_t>(2 * k + 1)];

@@ -123,7 +123,7 @@ Fleet RandomFleet(std::mt19937& rng, const map::WarehouseMap& m) {
     const std::optional<double> kHeadings[] = {std::nullopt, 0.0, 90.0, 180.0, -90.0, 37.0};
     fleet.headings.push_back(kHeadings[Uniform(rng, 0, 5)]);
     BatchItem item;
-    item.forklift = i;
+    item.forklift = OwnerId(i);
     item.start_time = Uniform(rng, 0, 3) == 0 ? Uniform(rng, 1, 6) * 500 : 0;
     if (Uniform(rng, 0, 3) == 0) {
       Stop via;
@@ -296,12 +296,12 @@ TEST(OracleTest, RandomReplansPassTheChecker) {
       if (old.steps[at].stop >= 0) continue;
       // One replan per forklift: a route made by Replan is replanned again in
       // ReplanTwiceOnTheSameLeg (replan_test.cc).
-      if (replanned[static_cast<size_t>(f)]) continue;
-      replanned[static_cast<size_t>(f)] = true;
+      if (replanned[f.index()]) continue;
+      replanned[f.index()] = true;
       int next_stop = 0;
       while (old.leg_ends[static_cast<size_t>(next_stop)] <= at) ++next_stop;
       const std::optional<double> heading =
-          at == 0 ? fleet.headings[static_cast<size_t>(f)]
+          at == 0 ? fleet.headings[f.index()]
                   : std::optional<double>(map::HeadingDeg(m.node(old.steps[at - 1].node),
                                                           m.node(old.steps[at].node)));
       const auto j = static_cast<size_t>(

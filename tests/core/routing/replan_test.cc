@@ -132,7 +132,7 @@ class LadderReplanTest : public ::testing::Test {
 // --- Errors. ---
 
 TEST_F(LadderReplanTest, ReplanRejectsUnknownForklift) {
-  EXPECT_THAT(fleet_.Replan(4, NodeOf(m_, "x0y0"), 0, std::nullopt, 0, std::nullopt),
+  EXPECT_THAT(fleet_.Replan(OwnerId(4), NodeOf(m_, "x0y0"), 0, std::nullopt, 0, std::nullopt),
               StatusIs(absl::StatusCode::kNotFound, HasSubstr("#4")));
 }
 
@@ -550,7 +550,7 @@ TEST_F(LadderReplanTest, SetSpeedFactorRejectsValuesOutOfRange) {
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("'F1'")));
   EXPECT_THAT(fleet_.SetSpeedFactor(f1_, 1.5),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("1.5")));
-  EXPECT_THAT(fleet_.SetSpeedFactor(7, 0.5), StatusIs(absl::StatusCode::kNotFound, HasSubstr("#7")));
+  EXPECT_THAT(fleet_.SetSpeedFactor(OwnerId(7), 0.5), StatusIs(absl::StatusCode::kNotFound, HasSubstr("#7")));
   EXPECT_DOUBLE_EQ(fleet_.speed_factor(f1_), 1.0);
 }
 

@@ -61,59 +61,76 @@ static_assert(!std::is_convertible_v<ResourceId, int>);
 static_assert(!std::equality_comparable_with<ResourceId, int>);
 static_assert(!std::equality_comparable_with<ResourceId, map::NodeIndex>);
 static_assert(sizeof(ResourceId) == sizeof(int32_t) && std::is_trivially_copyable_v<ResourceId>);
-// The table's queries take a resource, not a node or an arc index.
+// An owner is none of these either, nor an instant.
+static_assert(!std::is_convertible_v<int, OwnerId>);
+static_assert(!std::is_convertible_v<OwnerId, int>);
+static_assert(!std::is_convertible_v<OwnerId, ResourceId>);
+static_assert(!std::is_convertible_v<ResourceId, OwnerId>);
+static_assert(!std::is_convertible_v<OwnerId, Ticks>);
+static_assert(!std::is_constructible_v<OwnerId, ResourceId>);
+static_assert(sizeof(OwnerId) == sizeof(int32_t) && std::is_trivially_copyable_v<OwnerId>);
+static_assert(kNoOwner.value() == -1);
+// The table's queries take a resource, not a node or an arc index; Reserve
+// takes an owner, not an int or a time.
 template <typename R>
 concept HoldsLookup = requires(const ReservationTable& t, R r) { t.holds(r); };
 static_assert(HoldsLookup<ResourceId> && !HoldsLookup<map::NodeIndex> &&
               !HoldsLookup<map::ArcIndex> && !HoldsLookup<int>);
+template <typename O>
+concept ReservesFor = requires(ReservationTable& t, ResourceId r, O o) { t.Reserve(r, 0, 1, o); };
+static_assert(ReservesFor<OwnerId> && !ReservesFor<int> && !ReservesFor<Ticks> &&
+              !ReservesFor<ResourceId>);
 
 // --- Errors first. ---
 
 TEST(ReservationTableTest, RejectsUnknownResource) {
   ReservationTable table(2, 1);  // resources 0, 1 (nodes) and 2 (the arc)
-  EXPECT_THAT(table.Reserve(ResourceId(3), 0, 10, 0),
+  EXPECT_THAT(table.Reserve(ResourceId(3), 0, 10, OwnerId(0)),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("unknown resource 3")));
-  EXPECT_THAT(table.Reserve(ResourceId(-1), 0, 10, 0),
+  EXPECT_THAT(table.Reserve(ResourceId(-1), 0, 10, OwnerId(0)),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("unknown resource -1")));
   EXPECT_EQ(table.total_holds(), 0u);
 }
 
 TEST(ReservationTableTest, RejectsNegativeOwner) {
   ReservationTable table(2, 1);
-  EXPECT_THAT(table.Reserve(ResourceId(0), 0, 10, -1),
+  EXPECT_THAT(table.Reserve(ResourceId(0), 0, 10, OwnerId(-1)),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("negative owner")));
   EXPECT_THAT(table.holds(ResourceId(0)), IsEmpty());
 }
 
 TEST(ReservationTableTest, RejectsInvertedInterval) {
   ReservationTable table(2, 1);
-  EXPECT_THAT(table.Reserve(ResourceId(0), 10, 9, 0),
+  EXPECT_THAT(table.Reserve(ResourceId(0), 10, 9, OwnerId(0)),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("[10, 9]")));
   EXPECT_THAT(table.holds(ResourceId(0)), IsEmpty());
 }
 
 TEST(ReservationTableTest, RefusesOverlapWithAnotherOwnerAndKeepsTable) {
   ReservationTable table(2, 1);
-  ASSERT_THAT(table.Reserve(ResourceId(1), 100, 200, 0), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(1), 300, 400, 0), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(1), 100, 200, OwnerId(0)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(1), 300, 400, OwnerId(0)), IsOk());
   // Overlaps at the single instant 200 (closed intervals).
-  EXPECT_THAT(table.Reserve(ResourceId(1), 200, 250, 7),
+  EXPECT_THAT(table.Reserve(ResourceId(1), 200, 250, OwnerId(7)),
               StatusIs(absl::StatusCode::kAlreadyExists, HasSubstr("[100, 200] of owner 0")));
   // Spans the gap and touches the second hold.
-  EXPECT_THAT(table.Reserve(ResourceId(1), 201, 300, 7),
+  EXPECT_THAT(table.Reserve(ResourceId(1), 201, 300, OwnerId(7)),
               StatusIs(absl::StatusCode::kAlreadyExists, HasSubstr("[300, 400] of owner 0")));
-  EXPECT_THAT(HoldsOf(table, ResourceId(1)), ElementsAre(Hold{100, 200, 0}, Hold{300, 400, 0}));
+  EXPECT_THAT(HoldsOf(table, ResourceId(1)),
+              ElementsAre(Hold{100, 200, OwnerId(0)}, Hold{300, 400, OwnerId(0)}));
   EXPECT_EQ(table.total_holds(), 2u);
-  EXPECT_THAT(table.resources_of(7), IsEmpty());
+  EXPECT_THAT(table.resources_of(OwnerId(7)), IsEmpty());
 }
 
 TEST(ReservationTableTest, RefusalLeavesSameOwnerHoldsUnmerged) {
   ReservationTable table(2, 1);
-  ASSERT_THAT(table.Reserve(ResourceId(0), 0, 10, 1), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(0), 20, 30, 2), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 0, 10, OwnerId(1)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 20, 30, OwnerId(2)), IsOk());
   // Would merge with owner 1's hold, but also overlaps owner 2's: refused whole.
-  EXPECT_THAT(table.Reserve(ResourceId(0), 5, 25, 1), StatusIs(absl::StatusCode::kAlreadyExists));
-  EXPECT_THAT(HoldsOf(table, ResourceId(0)), ElementsAre(Hold{0, 10, 1}, Hold{20, 30, 2}));
+  EXPECT_THAT(table.Reserve(ResourceId(0), 5, 25, OwnerId(1)),
+              StatusIs(absl::StatusCode::kAlreadyExists));
+  EXPECT_THAT(HoldsOf(table, ResourceId(0)),
+              ElementsAre(Hold{0, 10, OwnerId(1)}, Hold{20, 30, OwnerId(2)}));
 }
 
 // --- Reserve and lookups. ---
@@ -187,7 +204,7 @@ TEST(ReservationTableTest, ArcHoldsStayOnTheirArc) {
   const map::WarehouseMap m = GridMap(3, 2);
   ReservationTable table(m.num_nodes(), m.num_arcs());
   const map::ArcIndex arc = ArcOf(m, "x1y0", "x1y1");
-  ASSERT_THAT(table.Reserve(table.ArcResource(arc), 10, 20, 0), IsOk());
+  ASSERT_THAT(table.Reserve(table.ArcResource(arc), 10, 20, OwnerId(0)), IsOk());
   for (ResourceId r : table.resources()) {
     EXPECT_EQ(table.holds(r).size(), table.IsArc(r) && table.ArcOf(r) == arc ? 1u : 0u) << r;
   }
@@ -197,11 +214,12 @@ TEST(ReservationTableTest, ArcHoldsStayOnTheirArc) {
 
 TEST(ReservationTableTest, KeepsHoldsSortedPerResource) {
   ReservationTable table(2, 1);
-  ASSERT_THAT(table.Reserve(ResourceId(2), 500, 600, 1), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(2), 0, 99, 0), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(2), 100, 499, 2), IsOk());  // fills the gap exactly
-  EXPECT_THAT(HoldsOf(table, ResourceId(2)),
-              ElementsAre(Hold{0, 99, 0}, Hold{100, 499, 2}, Hold{500, 600, 1}));
+  ASSERT_THAT(table.Reserve(ResourceId(2), 500, 600, OwnerId(1)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(2), 0, 99, OwnerId(0)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(2), 100, 499, OwnerId(2)), IsOk());  // fills the gap exactly
+  EXPECT_THAT(
+      HoldsOf(table, ResourceId(2)),
+      ElementsAre(Hold{0, 99, OwnerId(0)}, Hold{100, 499, OwnerId(2)}, Hold{500, 600, OwnerId(1)}));
   EXPECT_THAT(table.holds(ResourceId(0)), IsEmpty());
   EXPECT_EQ(table.total_holds(), 3u);
   EXPECT_EQ(table.FirstEndingAtOrAfter(ResourceId(2), 99), 0u);
@@ -211,68 +229,73 @@ TEST(ReservationTableTest, KeepsHoldsSortedPerResource) {
 
 TEST(ReservationTableTest, MergesOverlappingHoldsOfSameOwner) {
   ReservationTable table(1, 0);
-  ASSERT_THAT(table.Reserve(ResourceId(0), 10, 20, 3), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(0), 30, 40, 3), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(0), 50, 60, 4), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(0), 15, 35, 3), IsOk());  // bridges the first two
-  EXPECT_THAT(HoldsOf(table, ResourceId(0)), ElementsAre(Hold{10, 40, 3}, Hold{50, 60, 4}));
+  ASSERT_THAT(table.Reserve(ResourceId(0), 10, 20, OwnerId(3)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 30, 40, OwnerId(3)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 50, 60, OwnerId(4)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 15, 35, OwnerId(3)), IsOk());  // bridges the first two
+  EXPECT_THAT(HoldsOf(table, ResourceId(0)),
+              ElementsAre(Hold{10, 40, OwnerId(3)}, Hold{50, 60, OwnerId(4)}));
   EXPECT_EQ(table.total_holds(), 2u);
 }
 
 TEST(ReservationTableTest, KeepsAdjacentHoldsOfSameOwnerApart) {
   ReservationTable table(1, 0);
-  ASSERT_THAT(table.Reserve(ResourceId(0), 10, 20, 3), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(0), 21, 30, 3), IsOk());  // touches, does not overlap
-  EXPECT_THAT(HoldsOf(table, ResourceId(0)), ElementsAre(Hold{10, 20, 3}, Hold{21, 30, 3}));
+  ASSERT_THAT(table.Reserve(ResourceId(0), 10, 20, OwnerId(3)), IsOk());
+  // Touches the first, does not overlap it.
+  ASSERT_THAT(table.Reserve(ResourceId(0), 21, 30, OwnerId(3)), IsOk());
+  EXPECT_THAT(HoldsOf(table, ResourceId(0)),
+              ElementsAre(Hold{10, 20, OwnerId(3)}, Hold{21, 30, OwnerId(3)}));
 }
 
 TEST(ReservationTableTest, ReleaseAllRemovesOnlyThatOwner) {
   ReservationTable table(2, 1);
-  ASSERT_THAT(table.Reserve(ResourceId(0), 0, 10, 0), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(0), 20, kForever, 1), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(2), 5, 8, 0), IsOk());
-  table.ReleaseAll(0);
+  ASSERT_THAT(table.Reserve(ResourceId(0), 0, 10, OwnerId(0)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 20, kForever, OwnerId(1)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(2), 5, 8, OwnerId(0)), IsOk());
+  table.ReleaseAll(OwnerId(0));
   EXPECT_THAT(table.holds(ResourceId(2)), IsEmpty());
-  EXPECT_THAT(HoldsOf(table, ResourceId(0)), ElementsAre(Hold{20, kForever, 1}));
+  EXPECT_THAT(HoldsOf(table, ResourceId(0)), ElementsAre(Hold{20, kForever, OwnerId(1)}));
   EXPECT_EQ(table.total_holds(), 1u);
-  EXPECT_THAT(table.resources_of(0), IsEmpty());
+  EXPECT_THAT(table.resources_of(OwnerId(0)), IsEmpty());
   // The released resources are free for anybody again.
-  EXPECT_THAT(table.Reserve(ResourceId(0), 0, 19, 5), IsOk());
+  EXPECT_THAT(table.Reserve(ResourceId(0), 0, 19, OwnerId(5)), IsOk());
 }
 
 // Reserve accepts any lo <= hi, negative instants included; ReleaseAll must
 // still remove everything.
 TEST(ReservationTableTest, ReleaseAllRemovesHoldsBeginningBeforeZero) {
   ReservationTable table(1, 0);
-  ASSERT_THAT(table.Reserve(ResourceId(0), -50, 10, 2), IsOk());
-  table.ReleaseAll(2);
+  ASSERT_THAT(table.Reserve(ResourceId(0), -50, 10, OwnerId(2)), IsOk());
+  table.ReleaseAll(OwnerId(2));
   EXPECT_THAT(HoldsOf(table, ResourceId(0)), IsEmpty());
   EXPECT_EQ(table.total_holds(), 0u);
 }
 
 TEST(ReservationTableTest, ReleaseAfterDropsLaterHoldsAndCutsSpanningOnes) {
   ReservationTable table(3, 0);
-  ASSERT_THAT(table.Reserve(ResourceId(0), 0, 100, 1), IsOk());         // ends before t: kept
-  ASSERT_THAT(table.Reserve(ResourceId(1), 100, kForever, 1), IsOk());  // spans t: cut
-  ASSERT_THAT(table.Reserve(ResourceId(2), 300, 400, 1), IsOk());       // after t: dropped
-  ASSERT_THAT(table.Reserve(ResourceId(2), 0, 50, 2), IsOk());          // another owner: untouched
-  table.ReleaseAfter(1, 200);
-  EXPECT_THAT(HoldsOf(table, ResourceId(0)), ElementsAre(Hold{0, 100, 1}));
-  EXPECT_THAT(HoldsOf(table, ResourceId(1)), ElementsAre(Hold{100, 200, 1}));
-  EXPECT_THAT(HoldsOf(table, ResourceId(2)), ElementsAre(Hold{0, 50, 2}));
+  // Owner 1: ends before t (kept), spans t (cut), begins after t (dropped).
+  ASSERT_THAT(table.Reserve(ResourceId(0), 0, 100, OwnerId(1)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(1), 100, kForever, OwnerId(1)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(2), 300, 400, OwnerId(1)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(2), 0, 50, OwnerId(2)), IsOk());  // another owner: untouched
+  table.ReleaseAfter(OwnerId(1), 200);
+  EXPECT_THAT(HoldsOf(table, ResourceId(0)), ElementsAre(Hold{0, 100, OwnerId(1)}));
+  EXPECT_THAT(HoldsOf(table, ResourceId(1)), ElementsAre(Hold{100, 200, OwnerId(1)}));
+  EXPECT_THAT(HoldsOf(table, ResourceId(2)), ElementsAre(Hold{0, 50, OwnerId(2)}));
   EXPECT_EQ(table.total_holds(), 3u);
   // A hold that begins exactly at t keeps the single instant t.
-  ASSERT_THAT(table.Reserve(ResourceId(2), 500, 600, 1), IsOk());
-  table.ReleaseAfter(1, 500);
-  EXPECT_THAT(HoldsOf(table, ResourceId(2)), ElementsAre(Hold{0, 50, 2}, Hold{500, 500, 1}));
+  ASSERT_THAT(table.Reserve(ResourceId(2), 500, 600, OwnerId(1)), IsOk());
+  table.ReleaseAfter(OwnerId(1), 500);
+  EXPECT_THAT(HoldsOf(table, ResourceId(2)),
+              ElementsAre(Hold{0, 50, OwnerId(2)}, Hold{500, 500, OwnerId(1)}));
   // The cut end is free for another owner right after t.
-  EXPECT_THAT(table.Reserve(ResourceId(1), 201, 300, 3), IsOk());
+  EXPECT_THAT(table.Reserve(ResourceId(1), 201, 300, OwnerId(3)), IsOk());
 }
 
 TEST(ReservationTableTest, FreeIntervalsBetweenHolds) {
   ReservationTable table(1, 0);
-  ASSERT_THAT(table.Reserve(ResourceId(0), 10, 19, 0), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(0), 30, 39, 1), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 10, 19, OwnerId(0)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 30, 39, OwnerId(1)), IsOk());
   EXPECT_THAT(table.FreeIntervals(ResourceId(0), 0, 100),
               ElementsAre(Interval{0, 9}, Interval{20, 29}, Interval{40, 100}));
   EXPECT_THAT(table.FreeIntervals(ResourceId(0), 15, 35), ElementsAre(Interval{20, 29}));
@@ -280,7 +303,7 @@ TEST(ReservationTableTest, FreeIntervalsBetweenHolds) {
   EXPECT_THAT(table.FreeIntervals(ResourceId(0), 19, 19), IsEmpty());
   EXPECT_THAT(table.FreeIntervals(ResourceId(0), 20, 20), ElementsAre(Interval{20, 20}));
   // Ignoring owner 0 frees its hold.
-  EXPECT_THAT(table.FreeIntervals(ResourceId(0), 0, 100, 0),
+  EXPECT_THAT(table.FreeIntervals(ResourceId(0), 0, 100, OwnerId(0)),
               ElementsAre(Interval{0, 29}, Interval{40, 100}));
   // Bad queries give nothing.
   EXPECT_THAT(table.FreeIntervals(ResourceId(0), 50, 40), IsEmpty());
@@ -291,21 +314,22 @@ TEST(ReservationTableTest, FreeIntervalsBetweenHolds) {
 // of [lo, kForever] is free, even when the query reaches kForever.
 TEST(ReservationTableTest, FreeIntervalsUpToForeverExcludeParkedHold) {
   ReservationTable table(1, 0);
-  ASSERT_THAT(table.Reserve(ResourceId(0), 5, kForever, 0), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 5, kForever, OwnerId(0)), IsOk());
   EXPECT_THAT(table.FreeIntervals(ResourceId(0), 0, kForever), ElementsAre(Interval{0, 4}));
 }
 
 TEST(ReservationTableTest, ConflictsListsOverlappingHoldsOfOthers) {
   ReservationTable table(1, 0);
-  ASSERT_THAT(table.Reserve(ResourceId(0), 10, 19, 0), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(0), 30, 39, 1), IsOk());
-  ASSERT_THAT(table.Reserve(ResourceId(0), 50, kForever, 2), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 10, 19, OwnerId(0)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 30, 39, OwnerId(1)), IsOk());
+  ASSERT_THAT(table.Reserve(ResourceId(0), 50, kForever, OwnerId(2)), IsOk());
   EXPECT_THAT(table.Conflicts(ResourceId(0), 19, 30),
-              ElementsAre(Hold{10, 19, 0}, Hold{30, 39, 1}));
+              ElementsAre(Hold{10, 19, OwnerId(0)}, Hold{30, 39, OwnerId(1)}));
   EXPECT_THAT(table.Conflicts(ResourceId(0), 20, 29), IsEmpty());
-  EXPECT_THAT(table.Conflicts(ResourceId(0), 19, 30, 0), ElementsAre(Hold{30, 39, 1}));
+  EXPECT_THAT(table.Conflicts(ResourceId(0), 19, 30, OwnerId(0)),
+              ElementsAre(Hold{30, 39, OwnerId(1)}));
   EXPECT_THAT(table.Conflicts(ResourceId(0), kForever, kForever),
-              ElementsAre(Hold{50, kForever, 2}));
+              ElementsAre(Hold{50, kForever, OwnerId(2)}));
   EXPECT_THAT(table.Conflicts(ResourceId(3), 0, 100), IsEmpty());
 }
 

@@ -44,8 +44,8 @@ using ::testing::AnyOf;
 using ::testing::ElementsAre;
 using ::testing::HasSubstr;
 
-constexpr OwnerId kMe = 0;
-constexpr OwnerId kOther = 1;
+constexpr OwnerId kMe{0};
+constexpr OwnerId kOther{1};
 
 Stop StopAt(const map::WarehouseMap& m, absl::string_view id) {
   Stop stop;
