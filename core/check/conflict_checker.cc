@@ -38,7 +38,7 @@ constexpr double kTurnThresholdDeg = 1.0;
 // interval is closed or open depends on the resource kind (see FindOverlaps).
 template <typename Index>
 struct Hold {
-  Index resource;    // the node or the arc
+  Index resource{};  // the node or the arc
   int forklift = 0;  // index into plan.forklifts
   Ticks lo = 0;
   Ticks hi = 0;

@@ -19,11 +19,12 @@
 // A StrongIndex has the size, layout and calling convention of its `Rep`
 // (trivially copyable, passed in a register), and every operation is an
 // inline one-liner on the integer: it costs nothing at run time. It hashes
-// exactly like `Rep` (absl and std containers), compares like `Rep` (==, <,
-// <=> against its own type only), and prints as the bare integer (operator<<,
-// so gtest failure messages and streams read as before). A default-made index
-// holds 0, like a value-initialized integer; there is no arithmetic but ++ and
-// --: an index that needs arithmetic is converted on purpose, with value().
+// exactly like `Rep` (absl and std containers: same values, same code),
+// compares like `Rep` (==, <, <=> against its own type only), and prints as
+// the bare integer (operator<<, so gtest failure messages and streams read as
+// before). It is a trivial type, initialized as an int is (see the default
+// constructor). There is no arithmetic but ++ and --: an index that needs
+// arithmetic is converted on purpose, with value().
 #ifndef FORKLANE_CORE_COMMON_STRONG_INDEX_H_
 #define FORKLANE_CORE_COMMON_STRONG_INDEX_H_
 
@@ -49,11 +50,17 @@ class StrongIndex {
  public:
   using ValueType = Rep;
 
+  // Like an int: NodeIndex() and NodeIndex{} hold 0, a NodeIndex declared
+  // without an initializer holds garbage. (No default member initializer:
+  // that keeps the type trivial, so vectors of indices are filled and moved
+  // with memset and memmove, exactly as vectors of ints are.)
   constexpr StrongIndex() = default;
   constexpr explicit StrongIndex(Rep value) : value_(value) {}
 
   constexpr Rep value() const { return value_; }
-  // The index as a container position. It must not be negative.
+  // The index as a container position: static_cast<size_t>(value()). A
+  // negative index (a "none" such as -1) becomes larger than any container,
+  // so `i.index() < v.size()` is a whole bounds check.
   constexpr size_t index() const { return static_cast<size_t>(value_); }
 
   constexpr StrongIndex& operator++() {
@@ -78,14 +85,19 @@ class StrongIndex {
   friend constexpr bool operator==(const StrongIndex&, const StrongIndex&) = default;
   friend constexpr std::strong_ordering operator<=>(const StrongIndex&, const StrongIndex&) = default;
 
+  // Hashes to what absl::Hash<Rep> gives the integer: absl's fast path for
+  // integers widens them to 64 bits first, so this widens the same way (sign-
+  // or zero-extending as Rep does). Then a hash table of indices computes the
+  // very same hash, with the very same instructions, as one of integers.
   template <typename H>
   friend H AbslHashValue(H h, StrongIndex i) {
-    return H::combine(std::move(h), i.value_);
+    using Wide = std::conditional_t<std::is_signed_v<Rep>, int64_t, uint64_t>;
+    return H::combine(std::move(h), static_cast<Wide>(i.value_));
   }
   friend std::ostream& operator<<(std::ostream& os, StrongIndex i) { return os << i.value_; }
 
  private:
-  Rep value_ = 0;
+  Rep value_;
 };
 
 // The half-open range [begin, end) of indices, for range-for loops:
@@ -116,7 +128,7 @@ class IndexRange {
     friend constexpr bool operator==(const iterator&, const iterator&) = default;
 
    private:
-    Index i_;
+    Index i_{};
   };
 
   constexpr IndexRange(Index begin, Index end) : begin_(begin), end_(end < begin ? begin : end) {}

@@ -150,9 +150,10 @@ class WarehouseMap {
   IndexRange<NodeIndex> node_indices() const { return {NodeIndex(0), NodeIndex(num_nodes())}; }
   IndexRange<ArcIndex> arc_indices() const { return {ArcIndex(0), ArcIndex(num_arcs())}; }
   // True for an index of a node (an arc) of this map; false for kNoNode
-  // (kNoArc) and anything else out of range.
-  bool Contains(NodeIndex i) const { return i.value() >= 0 && i.value() < num_nodes(); }
-  bool Contains(ArcIndex i) const { return i.value() >= 0 && i.value() < num_arcs(); }
+  // (kNoArc) and anything else out of range. (One comparison: a negative
+  // index() is above any size.)
+  bool Contains(NodeIndex i) const { return i.index() < nodes_.size(); }
+  bool Contains(ArcIndex i) const { return i.index() < arcs_.size(); }
 
   // Ways out of `from`, following arc directions.
   const std::vector<Move>& moves_from(NodeIndex from) const { return moves_from_[from.index()]; }

@@ -127,7 +127,7 @@ class FleetPlanner {
   // Every forklift registered so far (retired ones included), in order of
   // registration; whether `f` is one of them.
   IndexRange<OwnerId> forklift_indices() const { return forklifts_.indices(); }
-  bool Contains(OwnerId f) const { return f.value() >= 0 && f.value() < num_forklifts(); }
+  bool Contains(OwnerId f) const { return f.index() < forklifts_.size(); }
 
   // Registers a forklift standing at `node` from time `t`. It holds the node
   // for good until it gets a mission, unless `hold_until` is given (then only

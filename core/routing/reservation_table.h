@@ -65,10 +65,10 @@ class ReservationTable {
   ResourceId NodeResource(map::NodeIndex node) const { return ResourceId(node.value()); }
   ResourceId ArcResource(map::ArcIndex arc) const { return ResourceId(num_nodes_ + arc.value()); }
   // Whether `r` is a resource of this table; the resource of a node; of an
-  // arc.
-  bool Contains(ResourceId r) const { return r.value() >= 0 && r.value() < num_resources(); }
-  bool IsNode(ResourceId r) const { return r.value() >= 0 && r.value() < num_nodes_; }
-  bool IsArc(ResourceId r) const { return r.value() >= num_nodes_ && r.value() < num_resources(); }
+  // arc. (A negative index() is above any size.)
+  bool Contains(ResourceId r) const { return r.index() < holds_.size(); }
+  bool IsNode(ResourceId r) const { return r.index() < static_cast<size_t>(num_nodes_); }
+  bool IsArc(ResourceId r) const { return Contains(r) && !IsNode(r); }
   // The node (the arc) whose resource `r` is; kNoNode (kNoArc) when it is
   // not a node's (an arc's).
   map::NodeIndex NodeOf(ResourceId r) const {

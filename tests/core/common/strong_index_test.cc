@@ -2,6 +2,7 @@
 // compile (checked at compile time), and what the types do at run time.
 #include "core/common/strong_index.h"
 
+#include <climits>
 #include <concepts>
 #include <cstddef>
 #include <cstdint>
@@ -79,6 +80,7 @@ static_assert(sizeof(Apple) == sizeof(int32_t));
 static_assert(alignof(Apple) == alignof(int32_t));
 static_assert(sizeof(Wide) == sizeof(int64_t));
 static_assert(std::is_trivially_copyable_v<Apple>);
+static_assert(std::is_trivial_v<Apple>);  // vectors of them use memset/memmove
 static_assert(std::is_standard_layout_v<Apple>);
 static_assert(std::is_trivially_destructible_v<Apple>);
 static_assert(std::is_same_v<Apple::ValueType, int32_t>);
@@ -88,8 +90,9 @@ static_assert(kSeven == Apple(7) && kSeven < Apple(8) && kSeven.index() == 7u);
 
 // --- At run time. ---
 
-TEST(StrongIndexTest, DefaultIsZeroLikeAValueInitializedInt) {
+TEST(StrongIndexTest, ValueInitializedIsZeroLikeAnInt) {
   EXPECT_EQ(Apple().value(), 0);
+  EXPECT_EQ(Apple{}.value(), 0);
   const std::vector<Apple> v(3);
   EXPECT_THAT(v, ElementsAre(Apple(0), Apple(0), Apple(0)));
 }
@@ -122,7 +125,12 @@ TEST(StrongIndexTest, ComparesLikeItsValue) {
 }
 
 TEST(StrongIndexTest, HashesLikeItsValue) {
-  EXPECT_EQ(absl::Hash<Apple>()(Apple(12345)), absl::Hash<int32_t>()(12345));
+  for (const int32_t v : {0, 1, 12345, -1, INT32_MIN, INT32_MAX}) {
+    EXPECT_EQ(absl::Hash<Apple>()(Apple(v)), absl::Hash<int32_t>()(v)) << v;
+    EXPECT_EQ(absl::Hash<Wide>()(Wide(v)), absl::Hash<int64_t>()(v)) << v;
+  }
+  using Unsigned = StrongIndex<AppleTag, uint32_t>;
+  EXPECT_EQ(absl::Hash<Unsigned>()(Unsigned(4000000000u)), absl::Hash<uint32_t>()(4000000000u));
   EXPECT_EQ(std::hash<Apple>()(Apple(12345)), std::hash<int32_t>()(12345));
   absl::flat_hash_set<Apple> set = {Apple(1), Apple(2)};
   EXPECT_TRUE(set.contains(Apple(2)));
