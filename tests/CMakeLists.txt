@@ -36,6 +36,7 @@ function(fl_add_test name)
   endif()
 endfunction()
 
+add_subdirectory(core/common)
 add_subdirectory(core/map)
 add_subdirectory(core/plan)
 add_subdirectory(core/check)

@@ -7,6 +7,13 @@
 // intervals [a_i, b_i] of Step 2). A resource is a node or an arc; an arc is
 // one resource for both of its directions.
 //
+// Resources are numbered nodes first, then arcs: node v is resource v, arc a
+// is resource num_nodes + a. That encoding lives here and nowhere else:
+// NodeResource / ArcResource make a ResourceId, IsNode / NodeOf / ArcOf take
+// one apart. ResourceId, NodeIndex, ArcIndex and OwnerId are distinct types
+// (core/common/strong_index.h), so none is taken for another (nor an owner
+// for an instant: Reserve(resource, lo, hi, owner)).
+//
 // Holds are closed intervals of ticks [lo, hi]. The planner converts the plan
 // format's rules into them: a node held [arrive, depart] becomes
 // [arrive, depart + margin]; an arc driven during the open interval
@@ -24,14 +31,20 @@
 
 #include "absl/status/status.h"
 #include "absl/types/span.h"
+#include "core/common/strong_index.h"
 #include "core/common/time.h"
 #include "core/map/warehouse_map.h"
 
 namespace forklane::routing {
 
-using ResourceId = int32_t;
-using OwnerId = int32_t;  // a forklift's dense index
-inline constexpr OwnerId kNoOwner = -1;
+struct ResourceIdTag {};
+// A node or an arc of the table (see the numbering above).
+using ResourceId = StrongIndex<ResourceIdTag, int32_t>;
+struct OwnerIdTag {};
+// Who holds a resource: a forklift's dense index (FleetPlanner's order of
+// registration).
+using OwnerId = StrongIndex<OwnerIdTag, int32_t>;
+inline constexpr OwnerId kNoOwner{-1};
 
 struct Hold {
   Ticks lo = 0;
@@ -48,9 +61,25 @@ class ReservationTable {
  public:
   ReservationTable(int num_nodes, int num_arcs);
 
-  ResourceId NodeResource(map::NodeIndex node) const { return node; }
-  ResourceId ArcResource(map::ArcIndex arc) const { return num_nodes_ + arc; }
+  // The resource of a node, of an arc.
+  ResourceId NodeResource(map::NodeIndex node) const { return ResourceId(node.value()); }
+  ResourceId ArcResource(map::ArcIndex arc) const { return ResourceId(num_nodes_ + arc.value()); }
+  // Whether `r` is a resource of this table; the resource of a node; of an
+  // arc. (A negative index() is above any size.)
+  bool Contains(ResourceId r) const { return r.index() < holds_.size(); }
+  bool IsNode(ResourceId r) const { return r.index() < static_cast<size_t>(num_nodes_); }
+  bool IsArc(ResourceId r) const { return Contains(r) && !IsNode(r); }
+  // The node (the arc) whose resource `r` is; kNoNode (kNoArc) when it is
+  // not a node's (an arc's).
+  map::NodeIndex NodeOf(ResourceId r) const {
+    return IsNode(r) ? map::NodeIndex(r.value()) : map::kNoNode;
+  }
+  map::ArcIndex ArcOf(ResourceId r) const {
+    return IsArc(r) ? map::ArcIndex(r.value() - num_nodes_) : map::kNoArc;
+  }
   int num_resources() const { return static_cast<int>(holds_.size()); }
+  // Every resource: the nodes' first, then the arcs'.
+  IndexRange<ResourceId> resources() const { return {ResourceId(0), ResourceId(num_resources())}; }
 
   // Adds the hold [lo, hi] for `owner`. Errors: kInvalidArgument for an unknown
   // resource, a negative owner or lo > hi; kAlreadyExists when the interval
@@ -66,7 +95,7 @@ class ReservationTable {
 
   // The holds of one resource, sorted by lo and disjoint.
   absl::Span<const Hold> holds(ResourceId resource) const {
-    return holds_[static_cast<size_t>(resource)];
+    return holds_[resource.index()];
   }
   // Maximal free sub-intervals of [from, to] on `resource`, ignoring the holds
   // of `ignore` (kNoOwner: ignore none).
@@ -85,7 +114,7 @@ class ReservationTable {
  private:
   int num_nodes_;
   std::vector<std::vector<Hold>> holds_;
-  std::vector<std::vector<ResourceId>> by_owner_;
+  StrongVector<OwnerId, std::vector<ResourceId>> by_owner_;
   size_t total_holds_ = 0;
 };
 

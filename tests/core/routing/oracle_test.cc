@@ -82,18 +82,18 @@ map::WarehouseMap RandomGraph(std::mt19937& rng) {
 
 // The nodes of the largest component (arcs taken as undirected).
 std::vector<map::NodeIndex> LargestComponent(const map::WarehouseMap& m) {
-  std::vector<int> component(static_cast<size_t>(m.num_nodes()), -1);
+  map::NodeVector<map::NodeIndex> component(static_cast<size_t>(m.num_nodes()), map::kNoNode);
   std::vector<map::NodeIndex> best;
-  for (map::NodeIndex s = 0; s < m.num_nodes(); ++s) {
-    if (component[static_cast<size_t>(s)] >= 0) continue;
+  for (map::NodeIndex s : m.node_indices()) {
+    if (component[s] != map::kNoNode) continue;
     std::vector<map::NodeIndex> members{s};
-    component[static_cast<size_t>(s)] = s;
+    component[s] = s;
     for (size_t head = 0; head < members.size(); ++head) {
       const map::NodeIndex v = members[head];
       for (const auto* moves : {&m.moves_from(v), &m.moves_into(v)}) {
         for (const map::Move& move : *moves) {
-          if (component[static_cast<size_t>(move.to)] >= 0) continue;
-          component[static_cast<size_t>(move.to)] = s;
+          if (component[move.to] != map::kNoNode) continue;
+          component[move.to] = s;
           members.push_back(move.to);
         }
       }
@@ -123,7 +123,7 @@ Fleet RandomFleet(std::mt19937& rng, const map::WarehouseMap& m) {
     const std::optional<double> kHeadings[] = {std::nullopt, 0.0, 90.0, 180.0, -90.0, 37.0};
     fleet.headings.push_back(kHeadings[Uniform(rng, 0, 5)]);
     BatchItem item;
-    item.forklift = i;
+    item.forklift = OwnerId(i);
     item.start_time = Uniform(rng, 0, 3) == 0 ? Uniform(rng, 1, 6) * 500 : 0;
     if (Uniform(rng, 0, 3) == 0) {
       Stop via;
@@ -296,12 +296,12 @@ TEST(OracleTest, RandomReplansPassTheChecker) {
       if (old.steps[at].stop >= 0) continue;
       // One replan per forklift: a route made by Replan is replanned again in
       // ReplanTwiceOnTheSameLeg (replan_test.cc).
-      if (replanned[static_cast<size_t>(f)]) continue;
-      replanned[static_cast<size_t>(f)] = true;
+      if (replanned[f.index()]) continue;
+      replanned[f.index()] = true;
       int next_stop = 0;
       while (old.leg_ends[static_cast<size_t>(next_stop)] <= at) ++next_stop;
       const std::optional<double> heading =
-          at == 0 ? fleet.headings[static_cast<size_t>(f)]
+          at == 0 ? fleet.headings[f.index()]
                   : std::optional<double>(map::HeadingDeg(m.node(old.steps[at - 1].node),
                                                           m.node(old.steps[at].node)));
       const auto j = static_cast<size_t>(

@@ -132,13 +132,13 @@ class LadderReplanTest : public ::testing::Test {
 // --- Errors. ---
 
 TEST_F(LadderReplanTest, ReplanRejectsUnknownForklift) {
-  EXPECT_THAT(fleet_.Replan(4, NodeOf(m_, "x0y0"), 0, std::nullopt, 0, std::nullopt),
+  EXPECT_THAT(fleet_.Replan(OwnerId(4), NodeOf(m_, "x0y0"), 0, std::nullopt, 0, std::nullopt),
               StatusIs(absl::StatusCode::kNotFound, HasSubstr("#4")));
 }
 
 TEST_F(LadderReplanTest, ReplanRejectsNodeOutsideMap) {
   ASSERT_NO_FATAL_FAILURE(PlanF1());
-  EXPECT_THAT(fleet_.Replan(f1_, 99, 1000, std::nullopt, 0, std::nullopt),
+  EXPECT_THAT(fleet_.Replan(f1_, map::NodeIndex(99), 1000, std::nullopt, 0, std::nullopt),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("node index 99")));
 }
 
@@ -150,7 +150,7 @@ TEST_F(LadderReplanTest, ReplanRejectsStopBeyondMission) {
 
 TEST_F(LadderReplanTest, ReplanRejectsArcOutsideMap) {
   ASSERT_NO_FATAL_FAILURE(PlanF1());
-  EXPECT_THAT(fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 0, m_.num_arcs()),
+  EXPECT_THAT(fleet_.Replan(f1_, NodeOf(m_, "x1y0"), 1000, 0.0, 0, map::ArcIndex(m_.num_arcs())),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr(absl::StrCat("arc index ", m_.num_arcs()))));
   // Nothing changed.
@@ -550,7 +550,7 @@ TEST_F(LadderReplanTest, SetSpeedFactorRejectsValuesOutOfRange) {
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("'F1'")));
   EXPECT_THAT(fleet_.SetSpeedFactor(f1_, 1.5),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("1.5")));
-  EXPECT_THAT(fleet_.SetSpeedFactor(7, 0.5), StatusIs(absl::StatusCode::kNotFound, HasSubstr("#7")));
+  EXPECT_THAT(fleet_.SetSpeedFactor(OwnerId(7), 0.5), StatusIs(absl::StatusCode::kNotFound, HasSubstr("#7")));
   EXPECT_DOUBLE_EQ(fleet_.speed_factor(f1_), 1.0);
 }
 
