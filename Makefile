@@ -12,7 +12,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkgconf ccache git \
   libspdlog-dev prometheus-cpp-dev libcpp-httplib-dev libsqlite3-dev prometheus \
   golang-github-gogo-googleapis-dev libeigen3-dev python3 time
 
-.PHONY: all deps build test bench run plan plan-modes clean help up down
+.PHONY: all deps build test bench scale-plan run plan plan-modes clean help up down
 
 all: build
 
@@ -23,6 +23,7 @@ help:
 	@echo "make run     run the paper's whole warehouse (services + 6 forklifts) until Ctrl-C"
 	@echo "make plan   plan the paper's scenario offline (forklane-plan) and draw it"
 	@echo "make bench   run the planner benchmarks (MovingAI maps in $(MOVINGAI))"
+	@echo "make scale-plan  generate warehouses of $(SCALE_SIZES) forklifts and plan each (about an hour)"
 	@echo "make up      the paper's warehouse in containers (docker compose; docs/deployment.md)"
 	@echo "make down    stop and remove those containers (their volumes stay)"
 
@@ -66,6 +67,14 @@ bench: build
 	python3 bench/run_bench.py --plan $(PLAN) --movingai $(MOVINGAI) --out $(BUILD)/bench
 	$(BUILD)/bin/planner_microbench --benchmark_min_time=0.2
 	$(BUILD)/bin/sim_vehicle_microbench --benchmark_min_time=0.2
+
+# The generated warehouse (docs/generated-warehouse.md) at growing fleet sizes:
+# each generated, then planned under /usr/bin/time -v; writes
+# $(BUILD)/scale-plan/results.{md,json,svg}, the figures of docs/benchmarks.md.
+# SCALE_SIZES=10,100 for a quick look.
+SCALE_SIZES ?= 10,100,300,1000,2000
+scale-plan: build
+	python3 bench/scale_plan.py --plan $(PLAN) --sizes $(SCALE_SIZES) --out $(BUILD)/scale-plan
 
 clean:
 	rm -rf $(BUILD)
