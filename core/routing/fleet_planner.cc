@@ -193,6 +193,14 @@ Ticks FleetPlanner::MissionLowerBound(map::NodeIndex start, const std::vector<St
   return total;
 }
 
+size_t FleetPlanner::AdvanceClock(Ticks now) {
+  if (now <= clock_) return 0;
+  clock_ = now;
+  if (pruned_at_ != kNoTime && clock_ - pruned_at_ < kPruneEvery) return 0;
+  pruned_at_ = clock_;
+  return table_.PruneBefore(clock_ - kPruneMargin);
+}
+
 absl::StatusOr<PlanResult> FleetPlanner::PlanMission(OwnerId forklift, std::vector<Stop> stops,
                                                      Ticks start_time, PlannerMode mode,
                                                      const SearchLimits& limits) {

@@ -193,6 +193,33 @@ class FleetPlanner {
                                       const ReplanStart& start = {},
                                       const SearchLimits& limits = {});
 
+  // Pruning. Warehouse time passes: the table would otherwise keep every
+  // hold of every route ever planned. AdvanceClock(now) tells the planner the
+  // present (it keeps the latest time it was told); every kPruneEvery of it,
+  // the holds that ended more than kPruneMargin before it are forgotten
+  // (ReservationTable::PruneBefore). No plan changes: a search from any time
+  // at or after `now - kPruneMargin` sees the same table, so requests may be
+  // that far behind the present (a call in flight, another service's clock)
+  // and the margin stays far above any search's look-back (a turn before a
+  // departure, a safety margin). Returns the holds forgotten (0 when it was
+  // not time yet). Not called inside PlanBatch, whose passes start in the past
+  // of their own later items.
+  static constexpr Ticks kPruneMargin = 120 * kTicksPerSecond;
+  static constexpr Ticks kPruneEvery = 10 * kTicksPerSecond;
+  size_t AdvanceClock(Ticks now);
+  // A mission's start time as a sign of the present: the dispatcher plans
+  // from now plus a short lead, so a start at most kMissionLeadMax after the
+  // present known advances it (AdvanceClock); a later one (a mission planned
+  // for the future) does not. Before any AdvanceClock, nothing.
+  static constexpr Ticks kMissionLeadMax = 60 * kTicksPerSecond;
+  size_t NoteMissionStart(Ticks start) {
+    if (clock_ == kNoTime || start - clock_ > kMissionLeadMax) return 0;
+    return AdvanceClock(start);
+  }
+  // The latest present AdvanceClock was told (kNoTime before the first).
+  Ticks clock() const { return clock_; }
+  static constexpr Ticks kNoTime = -kForever;
+
   // Operator closures. Planning after BlockArc avoids the arc; routes already
   // made are not touched (Replan handles the forklifts that meet it).
   void BlockArc(map::ArcIndex arc) { blockages_.arcs.insert(arc); }
@@ -271,6 +298,8 @@ class FleetPlanner {
   Blockages blockages_;
   StrongVector<OwnerId, Forklift> forklifts_;
   absl::flat_hash_map<std::string, OwnerId> by_id_;
+  Ticks clock_ = kNoTime;
+  Ticks pruned_at_ = kNoTime;  // the present of the last pruning
 };
 
 }  // namespace forklane::routing

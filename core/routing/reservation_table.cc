@@ -92,6 +92,29 @@ void ReservationTable::ReleaseAfter(OwnerId owner, Ticks t) {
   mine = std::move(kept);
 }
 
+size_t ReservationTable::PruneBefore(Ticks t) {
+  size_t pruned = 0;
+  for (std::vector<Hold>& v : holds_) {
+    const size_t n = static_cast<size_t>(
+        std::partition_point(v.begin(), v.end(), [t](const Hold& h) { return h.hi < t; }) - v.begin());
+    if (n == 0) continue;
+    v.erase(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(n));
+    pruned += n;
+  }
+  if (pruned == 0) return 0;
+  total_holds_ -= pruned;
+  // Each owner's resources again, from the holds that are left (the lists
+  // also grow by one entry per Reserve: this keeps them bounded too).
+  for (std::vector<ResourceId>& mine : by_owner_) mine.clear();
+  for (ResourceId r : resources()) {
+    for (const Hold& h : holds_[r.index()]) {
+      std::vector<ResourceId>& mine = by_owner_[h.owner];
+      if (mine.empty() || mine.back() != r) mine.push_back(r);
+    }
+  }
+  return pruned;
+}
+
 std::vector<Interval> ReservationTable::FreeIntervals(ResourceId resource, Ticks from, Ticks to,
                                                       OwnerId ignore) const {
   std::vector<Interval> free;

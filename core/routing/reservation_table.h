@@ -92,6 +92,15 @@ class ReservationTable {
   // Removes `owner`'s holds that begin after `t` and cuts those that span `t`
   // so that they end at `t`.
   void ReleaseAfter(OwnerId owner, Ticks t);
+  // Forgets every hold that ended before `t` (hi < t), of every owner, and
+  // returns how many. No lookup from `t` on sees a difference: FreeIntervals
+  // and Conflicts from any time >= t give what they gave before (holds are
+  // sorted and disjoint, so the pruned ones are a prefix of each resource's
+  // list, which holds() and the indices of FirstEndingAtOrAfter lose).
+  // resources_of() is rebuilt from the holds left. O(resources + holds). The routing core calls it as
+  // warehouse time passes (FleetPlanner, "Pruning"), so the table holds the
+  // present and the future, not the whole past.
+  size_t PruneBefore(Ticks t);
 
   // The holds of one resource, sorted by lo and disjoint.
   absl::Span<const Hold> holds(ResourceId resource) const {

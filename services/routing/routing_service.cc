@@ -102,6 +102,7 @@ grpc::Status RoutingService::RegisterForklift(Ctx*, const routing_v1::RegisterFo
   const std::optional<double> heading =
       request->has_heading() ? std::optional<double>(request->heading_deg()) : std::nullopt;
   absl::MutexLock lock(&mu_);
+  (void)fleet_.AdvanceClock(*t);  // the present: past holds are pruned as it moves on
   absl::StatusOr<OwnerId> f = fleet_.AddForklift(request->forklift_id(), *node, *t, heading);
   UpdateGauges();
   return rpc.Done(ToGrpcStatus(f.status()));
@@ -120,6 +121,7 @@ grpc::Status RoutingService::PlanMission(Ctx*, const routing_v1::PlanMissionRequ
   absl::MutexLock lock(&mu_);
   absl::StatusOr<OwnerId> f = Forklift(request->forklift_id());
   if (!f.ok()) return rpc.Done(ToGrpcStatus(f.status()));
+  (void)fleet_.NoteMissionStart(*start);
   const auto began = std::chrono::steady_clock::now();
   absl::StatusOr<::forklane::routing::PlanResult> result = fleet_.PlanMission(*f, *stops, *start, *mode);
   plan_seconds_->Observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count());
@@ -171,6 +173,7 @@ grpc::Status RoutingService::Replan(Ctx*, const routing_v1::ReplanRequest* reque
   absl::MutexLock lock(&mu_);
   absl::StatusOr<OwnerId> f = Forklift(request->forklift_id());
   if (!f.ok()) return rpc.Done(ToGrpcStatus(f.status()));
+  (void)fleet_.AdvanceClock(*now);  // a replan's time is the present (a mission's start may be later)
   const auto began = std::chrono::steady_clock::now();
   absl::StatusOr<::forklane::routing::ReplanReport> report =
       fleet_.Replan(*f, *node, *now, heading, request->next_stop(), faulty, start);

@@ -248,6 +248,52 @@ TEST(FleetPlannerTest, NextMissionStartsWhereTheLastEnded) {
   EXPECT_TRUE(report.ok()) << DescribeProblems(report);
 }
 
+// Issue 13: routing never forgot a past reservation, so its memory grew with
+// warehouse time. Two planners get the same missions for four forklifts
+// crossing a grid for two warehouse hours; the one told the time prunes.
+// Every plan is the same, and its table stays bounded while the other grows.
+TEST(FleetPlannerTest, PruningKeepsTheTableBoundedAndChangesNoPlan) {
+  const map::WarehouseMap m = GridMap(6, 6);
+  const map::MotionModel motion = FreeTurnMotion();
+  FleetPlanner pruned(m, motion), full(m, motion);
+  const std::vector<std::string> corners = {"x0y0", "x5y0", "x5y5", "x0y5"};
+  std::vector<OwnerId> ids;
+  for (size_t f = 0; f < corners.size(); ++f) {
+    ASSERT_THAT(pruned.AddForklift(absl::StrCat("F", f), NodeOf(m, corners[f]), 0, std::nullopt), IsOk());
+    absl::StatusOr<OwnerId> id = full.AddForklift(absl::StrCat("F", f), NodeOf(m, corners[f]), 0, std::nullopt);
+    ASSERT_THAT(id, IsOk());
+    ids.push_back(*id);
+  }
+  Ticks now = 0;
+  size_t peak_early = 0, peak_late = 0;
+  const int rounds = 360;  // 20 s each: two hours
+  for (int round = 0; round < rounds; ++round) {
+    (void)pruned.AdvanceClock(now);
+    for (size_t f = 0; f < ids.size(); ++f) {
+      const Route& was = full.route(ids[f]);
+      const Ticks start = std::max(now, was.empty() ? Ticks{0} : was.end_time());
+      (void)pruned.NoteMissionStart(start);
+      // Round and round the corners, every other one the diagonal.
+      const std::string& goal = corners[(f + static_cast<size_t>(round) + (round % 2 == 0 ? 1 : 2)) % corners.size()];
+      absl::StatusOr<PlanResult> a = pruned.PlanMission(ids[f], {StopAt(m, goal)}, start, PlannerMode::kTimeWindowsManeuvers);
+      absl::StatusOr<PlanResult> b = full.PlanMission(ids[f], {StopAt(m, goal)}, start, PlannerMode::kTimeWindowsManeuvers);
+      ASSERT_THAT(a, IsOk());
+      ASSERT_THAT(b, IsOk());
+      ASSERT_EQ(a->outcome, b->outcome) << "round " << round << " forklift " << f;
+      ASSERT_EQ(TimelineOf(pruned.route(ids[f]), m), TimelineOf(full.route(ids[f]), m))
+          << "round " << round << " forklift " << f;
+    }
+    now += 20 * kTicksPerSecond;
+    const size_t holds = pruned.table().total_holds();
+    if (round >= rounds / 4 && round < rounds / 2) peak_early = std::max(peak_early, holds);
+    if (round >= rounds / 2) peak_late = std::max(peak_late, holds);
+  }
+  EXPECT_GT(peak_early, 0u);
+  EXPECT_LE(peak_late, peak_early + peak_early / 10) << "the pruned table grows with time";
+  EXPECT_GT(full.table().total_holds(), 10 * peak_late);
+  EXPECT_TRUE(CheckFleet(pruned, motion).ok());
+}
+
 // --- PlanBatch. ---
 
 TEST(FleetPlannerTest, PlanBatchRejectsUnknownForklift) {

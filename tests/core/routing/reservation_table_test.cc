@@ -483,5 +483,60 @@ TEST(ReservationTableTest, MatchesNaiveReferenceOnRandomOperations) {
   EXPECT_GT(accepted, 1000);
 }
 
+// Issue 13: past holds are forgotten, and nothing from then on changes.
+TEST(ReservationTableTest, PruneBeforeForgetsEndedHoldsOnly) {
+  ReservationTable table(2, 1);
+  const ResourceId n0 = table.NodeResource(map::NodeIndex(0)), n1 = table.NodeResource(map::NodeIndex(1));
+  const ResourceId arc = table.ArcResource(map::ArcIndex(0));
+  const OwnerId a(0), b(1), c(2);
+  ASSERT_THAT(table.Reserve(n0, 0, 10, a), IsOk());
+  ASSERT_THAT(table.Reserve(n0, 20, 30, b), IsOk());
+  ASSERT_THAT(table.Reserve(n0, 40, kForever, a), IsOk());
+  ASSERT_THAT(table.Reserve(n1, 5, 19, b), IsOk());
+  ASSERT_THAT(table.Reserve(arc, 0, 100, c), IsOk());
+  const std::vector<Interval> free_before = table.FreeIntervals(n0, 20, 50);
+  EXPECT_EQ(table.PruneBefore(20), 2u);  // [0, 10] and [5, 19]: [20, 30] ends at 30
+  EXPECT_THAT(table.holds(n0), ElementsAre(Hold{20, 30, b}, Hold{40, kForever, a}));
+  EXPECT_TRUE(table.holds(n1).empty());
+  EXPECT_THAT(table.holds(arc), ElementsAre(Hold{0, 100, c}));
+  EXPECT_EQ(table.total_holds(), 3u);
+  EXPECT_EQ(table.FreeIntervals(n0, 20, 50), free_before);
+  EXPECT_THAT(table.resources_of(a), ElementsAre(n0));
+  EXPECT_THAT(table.resources_of(b), ElementsAre(n0));
+  EXPECT_THAT(table.resources_of(c), ElementsAre(arc));
+  EXPECT_EQ(table.PruneBefore(20), 0u);
+  table.ReleaseAll(a);
+  EXPECT_THAT(table.holds(n0), ElementsAre(Hold{20, 30, b}));
+  EXPECT_EQ(table.total_holds(), 2u);
+}
+
+// Randomized: after pruning at t, every lookup from t on answers as the
+// unpruned table does; the owner lists stay bounded by what is held.
+TEST(ReservationTableTest, PrunedTableAnswersLikeTheFullOneFromThePruneTimeOn) {
+  std::mt19937 rng(5);
+  ReservationTable full(6, 4), pruned(6, 4);
+  Ticks t = 0;
+  for (int round = 0; round < 200; ++round) {
+    for (int k = 0; k < 20; ++k) {
+      const ResourceId r(static_cast<int32_t>(rng() % 10));
+      const Ticks lo = t + static_cast<Ticks>(rng() % 50);
+      const Ticks hi = lo + static_cast<Ticks>(rng() % 20);
+      const OwnerId o(static_cast<int32_t>(rng() % 3));
+      const absl::Status s = full.Reserve(r, lo, hi, o);
+      ASSERT_EQ(pruned.Reserve(r, lo, hi, o).code(), s.code());
+    }
+    t += 25;
+    pruned.PruneBefore(t);
+    for (ResourceId r : full.resources()) {
+      for (Ticks from = t; from < t + 80; from += 7) {
+        ASSERT_EQ(pruned.FreeIntervals(r, from, from + 30), full.FreeIntervals(r, from, from + 30));
+        ASSERT_EQ(pruned.Conflicts(r, from, from + 30), full.Conflicts(r, from, from + 30));
+      }
+    }
+    for (int o = 0; o < 3; ++o) ASSERT_LE(pruned.resources_of(OwnerId(o)).size(), 10u);
+  }
+  EXPECT_LT(pruned.total_holds(), full.total_holds() / 10);
+}
+
 }  // namespace
 }  // namespace forklane::routing

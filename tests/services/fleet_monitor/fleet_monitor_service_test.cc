@@ -6,7 +6,10 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <atomic>
 #include <memory>
+#include <thread>
+#include <vector>
 #include <string>
 
 #include "absl/strings/str_cat.h"
@@ -630,6 +633,94 @@ TEST_F(FleetMonitorServiceTest, HelloDropsReservationsOfAnEarlierLife) {
   ASSERT_TRUE(routing_->GetRoute(Ctx().get(), get, &after).ok());
   EXPECT_EQ(after.route().waypoints_size(), 0) << "the old route is still reserved";
   EXPECT_TRUE(Close(link).ok());
+}
+
+// Issue 13: at 200 forklifts the monitor died with SIGSEGV in Send: a session
+// kept its stream after the stream's handler had returned, while the body
+// relay or a broadcast still wrote to it (the session registry closes a
+// session before its handler returns). Forklifts standing together report
+// without pause, so that every report is relayed to the others, while more
+// forklifts connect and drop their links abruptly (cancelled, no Goodbye) and
+// world faults are injected and cleared (broadcasts to all): the monitor
+// keeps serving, and the links that stayed still work. (A stray write to an
+// ended stream is a use after free: it crashes here at times, always under
+// AddressSanitizer.)
+TEST_F(FleetMonitorServiceTest, LinksEndingWhileBodiesAndBroadcastsAreWrittenDoNotCrashTheMonitor) {
+  constexpr int kReporters = 4;
+  constexpr int kChurners = 3;
+  const absl::Duration kFor = absl::Seconds(3);
+  std::vector<Link> reporters;
+  for (int i = 0; i < kReporters; ++i) {
+    reporters.push_back(Connect(absl::StrCat("F", i + 1), absl::StrCat("D", i + 1)));
+    ASSERT_TRUE(WaitListed(absl::StrCat("F", i + 1)));
+  }
+  std::atomic<bool> stop{false};
+  std::atomic<int64_t> reports{0}, churned{0}, broadcasts{0};
+  std::vector<std::thread> threads, readers;
+  for (int i = 0; i < kReporters; ++i) {
+    Link* link = &reporters[static_cast<size_t>(i)];
+    readers.emplace_back([link] {  // its reader: bodies and faults
+      fleet_v1::MonitorMessage m;
+      while (link->stream->Read(&m)) {
+      }
+    });
+    threads.emplace_back([&, link, i] {
+      for (int k = 1; !stop.load(); ++k) {
+        fleet_v1::ForkliftMessage m;
+        m.mutable_progress()->set_time_s(k * 1e-3);
+        m.mutable_progress()->mutable_pose()->set_x(1.5 + 0.01 * (k % 50));  // moving: relayed every time
+        m.mutable_progress()->mutable_pose()->set_y(6.0 + i);
+        m.mutable_progress()->set_speed_mps(0.5);
+        if (!link->stream->Write(m)) return;
+        ++reports;
+      }
+    });
+  }
+  for (int c = 0; c < kChurners; ++c) {
+    threads.emplace_back([&, c] {
+      for (int k = 0; !stop.load(); ++k) {
+        Link link = Connect(absl::StrCat("C", c, "-", k % 4), "D6");
+        for (int j = 0; j < 5; ++j) {
+          fleet_v1::ForkliftMessage m;
+          m.mutable_progress()->set_time_s(j * 1e-3);
+          m.mutable_progress()->mutable_pose()->set_x(1.5);
+          m.mutable_progress()->mutable_pose()->set_y(7.0);
+          if (!link.stream->Write(m)) break;
+        }
+        link.ctx->TryCancel();  // gone, mid-stream
+        (void)link.stream->Finish();
+        ++churned;
+      }
+    });
+  }
+  threads.emplace_back([&] {
+    while (!stop.load()) {
+      fleet_v1::Fault obstacle;
+      obstacle.set_kind(fleet_v1::FAULT_KIND_OBSTACLE);
+      obstacle.mutable_position()->set_x(30);
+      obstacle.mutable_position()->set_y(30);
+      fleet_v1::Fault injected;
+      if (!stub_->InjectFault(Ctx().get(), obstacle, &injected).ok()) continue;
+      fleet_v1::ClearFaultRequest clear;
+      clear.set_id(injected.id());
+      fleet_v1::Fault cleared;
+      (void)stub_->ClearFault(Ctx().get(), clear, &cleared);
+      ++broadcasts;
+    }
+  });
+  absl::SleepFor(kFor);  // the load runs this long; nothing waits on a condition
+  stop = true;
+  for (std::thread& t : threads) t.join();
+  for (Link& link : reporters) link.stream->WritesDone();
+  for (std::thread& t : readers) t.join();
+  for (Link& link : reporters) EXPECT_TRUE(link.stream->Finish().ok());
+  EXPECT_GT(reports.load(), 0);
+  EXPECT_GT(churned.load(), 0);
+  EXPECT_GT(broadcasts.load(), 0);
+  // Still serving.
+  fleet_v1::ListForkliftsResponse list;
+  EXPECT_TRUE(stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
+  EXPECT_GE(list.forklifts_size(), kReporters);
 }
 
 TEST(FleetMonitorBinaryTest, MissingMapIsAnError) {
