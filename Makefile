@@ -12,7 +12,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkgconf ccache git \
   libspdlog-dev prometheus-cpp-dev libcpp-httplib-dev libsqlite3-dev prometheus \
   golang-github-gogo-googleapis-dev libeigen3-dev python3 time
 
-.PHONY: all deps build test bench scale-plan run plan plan-modes clean help up down
+.PHONY: all deps build test bench scale-plan run plan plan-modes clean help up down load
 
 all: build
 
@@ -24,6 +24,7 @@ help:
 	@echo "make plan   plan the paper's scenario offline (forklane-plan) and draw it"
 	@echo "make bench   run the planner benchmarks (MovingAI maps in $(MOVINGAI))"
 	@echo "make scale-plan  generate warehouses of $(SCALE_SIZES) forklifts and plan each (about an hour)"
+	@echo "make load    load test: $(FORKLIFTS) virtual forklifts for $(DURATION_S) s (docs/load-test.md)"
 	@echo "make up      the paper's warehouse in containers (docker compose; docs/deployment.md)"
 	@echo "make down    stop and remove those containers (their volumes stay)"
 
@@ -75,6 +76,23 @@ bench: build
 SCALE_SIZES ?= 10,100,300,1000,2000
 scale-plan: build
 	python3 bench/scale_plan.py --plan $(PLAN) --sizes $(SCALE_SIZES) --out $(BUILD)/scale-plan
+
+# The load test (docs/load-test.md): a generated warehouse of FORKLIFTS
+# forklifts, its services (forklane-warehouse --external_forklifts, free
+# ports, time scale LOAD_TIME_SCALE), and forklane-load playing every
+# forklift for DURATION_S wall seconds while it submits ORDERS_PER_S orders
+# per second; writes $(BUILD)/load/report.{json,svg} and stops the warehouse.
+# LOAD_FLAGS adds forklane-load flags (--burst 50 --block_arcs_per_min 2 ...);
+# TARGET_FLAGS aims it at a running warehouse instead (make up: docs/load-test.md).
+FORKLIFTS ?= 300
+DURATION_S ?= 180
+ORDERS_PER_S ?= 2
+LOAD_TIME_SCALE ?= 10
+LOAD_FLAGS ?=
+TARGET_FLAGS ?=
+load: build
+	LOAD_TIME_SCALE=$(LOAD_TIME_SCALE) TARGET_FLAGS="$(TARGET_FLAGS)" tools/load/run_load.sh $(BUILD)/bin $(BUILD)/load \
+	  $(FORKLIFTS) $(DURATION_S) --orders_per_s $(ORDERS_PER_S) $(LOAD_FLAGS)
 
 clean:
 	rm -rf $(BUILD)

@@ -10,12 +10,13 @@ if(FL_BUILD_SERVICES)
     FL_FORKLANECTL="$<TARGET_FILE:forklanectl>" FL_ROUTING_BINARY="$<TARGET_FILE:forklane-routing>")
 endif()
 add_subdirectory(warehouse)
+add_subdirectory(load)
 
 # --help and --version of every binary (every_binary_test.cc).
 set(fl_binaries forklane-plan)
 if(FL_BUILD_SERVICES)
   list(APPEND fl_binaries forklanectl forklane-routing forklane-allocation forklane-fleet-monitor
-       forklane-gateway forklane-forklift forklane-warehouse)
+       forklane-gateway forklane-forklift forklane-warehouse forklane-load)
 endif()
 if(FL_BUILD_BENCH)
   list(APPEND fl_binaries planner_microbench)

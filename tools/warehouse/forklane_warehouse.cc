@@ -74,6 +74,11 @@ ABSL_FLAG(double, margin, 5.0,
 ABSL_FLAG(std::string, motion, "physical",
           "The forklifts' motion: physical (the on-board stack, docs/vehicle.md; their true traces give the "
           "closest distance between two bodies) or ideal (exactly on plan)");
+ABSL_FLAG(bool, external_forklifts, false,
+          "Start the services only: no forklift processes and no orders of the launcher's own (a load "
+          "generator such as forklane-load plays the scenario's forklifts and submits orders). Writes "
+          "<out_dir>/warehouse.json (clock and addresses) once every service serves, then runs until "
+          "SIGINT/SIGTERM (docs/load-test.md)");
 
 namespace {
 
@@ -181,6 +186,9 @@ class Launcher {
   std::optional<int> WaitForParkedFleet();
   int Summarize();
   int HoldUntilStopped();
+  // --external_forklifts: <out_dir>/warehouse.json, what a load generator
+  // needs to join this warehouse (its clock, the services' addresses).
+  std::optional<int> WriteWarehouseFile();
 
   // Waits up to `timeout` for a signal; on a stop request or the death of a
   // service, says so, stops everything and returns `status`. A forklift's
@@ -337,6 +345,7 @@ std::optional<int> Launcher::Setup() {
       return SetupError(absl::StrCat((out_dir_ / "orders.db").string(), ": cannot delete: ", error.message()));
     }
   }
+  std::filesystem::remove(out_dir_ / "warehouse.json", error);  // a waiting load generator reads only this run's
   // One warehouse clock for all: epoch now (whole milliseconds, never in the future).
   epoch_ = std::floor(absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()) * 1000.0) / 1000.0;
   tty_ = isatty(STDOUT_FILENO) != 0;
@@ -709,9 +718,39 @@ int Launcher::HoldUntilStopped() {
   return 0;
 }
 
+std::optional<int> Launcher::WriteWarehouseFile() {
+  std::string services;
+  for (Service* service : services_.all()) {
+    absl::StrAppend(&services, services.empty() ? "" : ",\n", absl::StrFormat(
+        "    \"%s\": {\"grpc\": \"%s\", \"metrics\": \"%s\"}", service->name, Address(service->grpc_port),
+        Address(service->metrics_port)));
+  }
+  const std::string json = absl::StrFormat(
+      "{\n  \"time_scale\": %.17g,\n  \"clock_epoch\": %.3f,\n  \"map\": \"%s\",\n  \"scenario\": \"%s\",\n"
+      "  \"http\": \"%s\",\n  \"launcher_pid\": %d,\n  \"services\": {\n%s\n  }\n}\n",
+      time_scale_, epoch_, absl::StrReplaceAll(map_path_, {{"\\", "\\\\"}, {"\"", "\\\""}}),
+      absl::StrReplaceAll(scenario_path_, {{"\\", "\\\\"}, {"\"", "\\\""}}), Address(http_port_),
+      static_cast<int>(getpid()), services);
+  // Written whole, then renamed: a reader never sees half of it.
+  const std::string path = (out_dir_ / "warehouse.json").string();
+  if (absl::Status s = WriteFile(path + ".tmp", json); !s.ok()) return SetupError(std::string(s.message()));
+  std::error_code error;
+  std::filesystem::rename(path + ".tmp", path, error);
+  if (error) return SetupError(absl::StrCat(path, ": cannot write: ", error.message()));
+  Say(absl::StrCat("  external forklifts: no forklift processes; clock and addresses in ", path));
+  return std::nullopt;
+}
+
 int Launcher::Run() {
   if (std::optional<int> stop = Setup()) return *stop;
   if (std::optional<int> stop = StartServices()) return *stop;
+  if (absl::GetFlag(FLAGS_external_forklifts)) {
+    if (std::optional<int> stop = WriteWarehouseFile()) {
+      children_.StopAll();
+      return *stop;
+    }
+    return HoldUntilStopped();
+  }
   if (std::optional<int> stop = StartForklifts()) return *stop;
   if (std::optional<int> stop = SubmitOrders()) return *stop;
   if (std::optional<int> stop = FollowProgress()) return *stop;
@@ -734,7 +773,7 @@ int main(int argc, char** argv) {
       "runs the whole warehouse on this machine: services, simulated forklifts, a scenario's orders.\n\n"
       "  forklane-warehouse --map sim/scenarios/paper-warehouse.json --scenario sim/scenarios/paper-orders.json\n"
       "      [--time_scale 20] [--http_port 8080] [--grpc_port 50051] [--out_dir build/run]\n"
-      "      [--exit_when_done] [--timeout 600] [--motion physical|ideal] [--margin 5]\n\n"
+      "      [--exit_when_done] [--timeout 600] [--motion physical|ideal] [--margin 5] [--external_forklifts]\n\n"
       "Prints progress, then: forklifts orders submitted done failed cancelled makespan maneuvers\n"
       "reroutes reassignments conflicts. Exit status: 0 every order done and no conflict, 1 bad usage\n"
       "or a failed start, 2 orders not all done or the timeout, 3 conflicts (docs/warehouse-run.md).",
