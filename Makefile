@@ -10,7 +10,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkgconf ccache git \
   libabsl-dev nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev \
   libgrpc++-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler grpc-proto \
   libspdlog-dev prometheus-cpp-dev libcpp-httplib-dev libsqlite3-dev prometheus \
-  golang-github-gogo-googleapis-dev libeigen3-dev python3 time
+  golang-github-gogo-googleapis-dev libeigen3-dev python3 time hey
 
 .PHONY: all deps build test bench scale-plan run plan plan-modes clean help up down
 

@@ -1,2 +1,6 @@
 add_executable(planner_microbench planner_microbench.cc)
 target_link_libraries(planner_microbench PRIVATE fl_routing fl_warnings benchmark::benchmark)
+
+# The allocation service's order book per change (docs/benchmarks.md).
+add_executable(allocation_microbench allocation_microbench.cc)
+target_link_libraries(allocation_microbench PRIVATE fl_allocation fl_warnings benchmark::benchmark)

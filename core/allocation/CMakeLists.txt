@@ -8,7 +8,7 @@ add_library(fl_allocation STATIC
   depot.cc
 )
 target_link_libraries(fl_allocation
-  PUBLIC fl_map fl_common absl::flat_hash_map absl::flat_hash_set absl::status
+  PUBLIC fl_map fl_common absl::btree absl::flat_hash_map absl::flat_hash_set absl::status
          absl::statusor absl::strings
   PRIVATE fl_warnings)
 add_library(forklane::allocation ALIAS fl_allocation)

@@ -130,7 +130,7 @@ absl::Status ValidateOrder(const Order& order, const map::WarehouseMap& map) {
   return CheckDueTime(order);
 }
 
-absl::StatusOr<std::string> OrderBook::Submit(const Order& order) {
+absl::StatusOr<std::string> OrderBook::CheckSubmit(const Order& order) const {
   FL_RETURN_IF_ERROR(CheckOrderIds(order));
   if (auto it = by_request_id_.find(order.request_id); it != by_request_id_.end()) {
     const Order& existing = records_[it->second].order;
@@ -143,30 +143,102 @@ absl::StatusOr<std::string> OrderBook::Submit(const Order& order) {
   if (by_id_.contains(order.id)) {
     return absl::AlreadyExistsError(absl::StrCat("order '", order.id, "' already exists"));
   }
-  OrderRecord record;
-  record.order = order;
-  record.history.push_back({OrderState::kQueued, order.created});
-  by_id_.emplace(order.id, records_.size());
-  by_request_id_.emplace(order.request_id, records_.size());
-  records_.push_back(std::move(record));
   return order.id;
 }
 
-absl::StatusOr<OrderRecord> OrderBook::Get(absl::string_view id) const {
-  auto it = by_id_.find(id);
-  if (it == by_id_.end()) {
-    return absl::NotFoundError(absl::StrCat("order '", id, "' not found"));
-  }
-  return records_[it->second];
+absl::StatusOr<std::string> OrderBook::Submit(const Order& order) {
+  FL_ASSIGN_OR_RETURN(std::string id, CheckSubmit(order));
+  if (id != order.id) return id;  // an idempotent retry
+  OrderRecord record;
+  record.order = order;
+  record.history.push_back({OrderState::kQueued, order.created});
+  const size_t pos = records_.size();
+  by_id_.emplace(order.id, pos);
+  by_request_id_.emplace(order.request_id, pos);
+  records_.push_back(std::move(record));
+  Index(pos, true);
+  return id;
 }
 
-absl::Status OrderBook::Transition(absl::string_view id, OrderState to, Ticks time,
-                                   std::optional<std::string> forklift) {
-  auto it = by_id_.find(id);
-  if (it == by_id_.end()) {
-    return absl::NotFoundError(absl::StrCat("order '", id, "' not found"));
+void OrderBook::Index(size_t pos, bool add) {
+  const OrderRecord& r = records_[pos];
+  const size_t s = static_cast<size_t>(r.state);
+  const bool held = r.state == OrderState::kAssigned || r.state == OrderState::kInProgress;
+  auto erase = [pos](absl::flat_hash_map<std::string, absl::btree_set<size_t>>& index, const std::string& key) {
+    auto it = index.find(key);
+    if (it == index.end()) return;
+    it->second.erase(pos);
+    if (it->second.empty()) index.erase(it);
+  };
+  if (add) {
+    ++counts_[s];
+    by_state_[s].insert(pos);
+    if (r.forklift) by_forklift_[*r.forklift].insert(pos);
+    if (r.forklift && held) held_[*r.forklift].insert(pos);
+    return;
   }
-  OrderRecord& record = records_[it->second];
+  --counts_[s];
+  by_state_[s].erase(pos);
+  if (r.forklift) erase(by_forklift_, *r.forklift);
+  if (r.forklift && held) erase(held_, *r.forklift);
+}
+
+const absl::btree_set<size_t>* OrderBook::HeldBy(absl::string_view forklift) const {
+  auto it = held_.find(forklift);
+  return it == held_.end() ? nullptr : &it->second;
+}
+
+const OrderRecord* OrderBook::Find(absl::string_view id) const {
+  auto it = by_id_.find(id);
+  return it == by_id_.end() ? nullptr : &records_[it->second];
+}
+
+absl::StatusOr<OrderRecord> OrderBook::Get(absl::string_view id) const {
+  const OrderRecord* r = Find(id);
+  if (r == nullptr) return absl::NotFoundError(absl::StrCat("order '", id, "' not found"));
+  return *r;
+}
+
+const absl::btree_set<size_t>* OrderBook::OfForklift(absl::string_view forklift) const {
+  auto it = by_forklift_.find(forklift);
+  return it == by_forklift_.end() ? nullptr : &it->second;
+}
+
+OrderBook::Page OrderBook::Scan(size_t from, size_t limit, std::optional<OrderState> state,
+                                const std::optional<std::string>& forklift) const {
+  Page page;
+  if (limit == 0) limit = 1;
+  // Visits the candidate positions >= from in order; true to go on.
+  auto take = [&](size_t pos) {
+    if (state && records_[pos].state != *state) return true;
+    if (page.records.size() == limit) {
+      page.next = pos;
+      return false;
+    }
+    page.records.push_back(&records_[pos]);
+    return true;
+  };
+  if (forklift) {
+    const absl::btree_set<size_t>* of = OfForklift(*forklift);
+    if (of == nullptr) return page;
+    for (auto it = of->lower_bound(from); it != of->end() && take(*it); ++it) {
+    }
+  } else if (state) {
+    const absl::btree_set<size_t>& in = InState(*state);
+    for (auto it = in.lower_bound(from); it != in.end() && take(*it); ++it) {
+    }
+  } else {
+    for (size_t pos = from; pos < records_.size() && take(pos); ++pos) {
+    }
+  }
+  return page;
+}
+
+absl::Status OrderBook::CheckMove(absl::string_view id, OrderState to, Ticks time,
+                                  const std::optional<std::string>& forklift) const {
+  const OrderRecord* found = Find(id);
+  if (found == nullptr) return absl::NotFoundError(absl::StrCat("order '", id, "' not found"));
+  const OrderRecord& record = *found;
   if (absl::Status s = CheckTransition(record.state, to); !s.ok()) {
     return absl::FailedPreconditionError(absl::StrCat("order '", id, "': ", s.message()));
   }
@@ -185,10 +257,20 @@ absl::Status OrderBook::Transition(absl::string_view id, OrderState to, Ticks ti
         "order '", id, "': time ", time, " ms is before its last event at ",
         record.history.back().time, " ms"));
   }
+  return absl::OkStatus();
+}
+
+absl::Status OrderBook::Transition(absl::string_view id, OrderState to, Ticks time,
+                                   std::optional<std::string> forklift) {
+  FL_RETURN_IF_ERROR(CheckMove(id, to, time, forklift));
+  const size_t pos = by_id_.find(id)->second;
+  Index(pos, false);
+  OrderRecord& record = records_[pos];
   record.state = to;
   if (to == OrderState::kAssigned) record.forklift = std::move(forklift);
   if (to == OrderState::kQueued) record.forklift.reset();
   record.history.push_back({to, time});
+  Index(pos, true);
   return absl::OkStatus();
 }
 

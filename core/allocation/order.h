@@ -21,11 +21,13 @@
 #ifndef FORKLANE_CORE_ALLOCATION_ORDER_H_
 #define FORKLANE_CORE_ALLOCATION_ORDER_H_
 
+#include <array>
 #include <cstddef>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "absl/container/btree_set.h"
 #include "absl/container/flat_hash_map.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -116,7 +118,11 @@ struct OrderRecord {
 };
 
 // The orders known to the allocator, in submission order. Every operation
-// either succeeds completely or changes nothing.
+// either succeeds completely or changes nothing. Costs: Submit, Find, Get,
+// CheckMove and Transition are O(log n) in the number of orders (and the
+// record's own size); the counts by state are kept as the book changes
+// (O(1) to read); Scan pages through the orders (optionally of one state or
+// one forklift) in O(page + log n), never through every order.
 class OrderBook {
  public:
   // Adds `order` in state kQueued and returns its id. Idempotency: when an
@@ -127,10 +133,40 @@ class OrderBook {
   // kAlreadyExists for a known request_id with different content, or a known
   // order id. Submit does not know the map: call ValidateOrder first.
   absl::StatusOr<std::string> Submit(const Order& order);
+  // What Submit would return, changing nothing.
+  absl::StatusOr<std::string> CheckSubmit(const Order& order) const;
 
   // kNotFound for an unknown id.
   absl::StatusOr<OrderRecord> Get(absl::string_view id) const;
+  // The record of `id`, or null; valid until the book changes.
+  const OrderRecord* Find(absl::string_view id) const;
+  // A copy of every record (tests, small books); prefer records() or Scan.
   std::vector<OrderRecord> List() const { return records_; }
+  const std::vector<OrderRecord>& records() const { return records_; }
+  size_t size() const { return records_.size(); }
+  // How many orders are in `state` now.
+  int Count(OrderState state) const { return counts_[static_cast<size_t>(state)]; }
+  // The positions (in records()) of the orders in `state`, ascending.
+  const absl::btree_set<size_t>& InState(OrderState state) const {
+    return by_state_[static_cast<size_t>(state)];
+  }
+  // The positions of the orders that name `forklift` (assigned, in progress,
+  // or final with it), ascending; null when there are none.
+  const absl::btree_set<size_t>* OfForklift(absl::string_view forklift) const;
+  // The positions of the orders `forklift` holds now (assigned or in
+  // progress), ascending; null when it holds none.
+  const absl::btree_set<size_t>* HeldBy(absl::string_view forklift) const;
+
+  // One page of records, in submission order, from position `from` on:
+  // at most `limit` of them (limit >= 1), only those in `state` and/or of
+  // `forklift` when given; `next` is the position to continue from, absent
+  // when nothing further matches.
+  struct Page {
+    std::vector<const OrderRecord*> records;
+    std::optional<size_t> next;
+  };
+  Page Scan(size_t from, size_t limit, std::optional<OrderState> state,
+            const std::optional<std::string>& forklift) const;
 
   // Moves order `id` to state `to` at `time`. Going to kAssigned needs the
   // forklift's id (and only that transition takes one); going back to
@@ -140,11 +176,22 @@ class OrderBook {
   // the order's last event).
   absl::Status Transition(absl::string_view id, OrderState to, Ticks time,
                           std::optional<std::string> forklift = std::nullopt);
+  // The error Transition would return for these arguments (OK: it would
+  // succeed), changing nothing.
+  absl::Status CheckMove(absl::string_view id, OrderState to, Ticks time,
+                         const std::optional<std::string>& forklift) const;
 
  private:
+  static constexpr size_t kStates = 6;
+  void Index(size_t pos, bool add);
+
   std::vector<OrderRecord> records_;
   absl::flat_hash_map<std::string, size_t> by_id_;
   absl::flat_hash_map<std::string, size_t> by_request_id_;
+  std::array<int, kStates> counts_{};
+  std::array<absl::btree_set<size_t>, kStates> by_state_;
+  absl::flat_hash_map<std::string, absl::btree_set<size_t>> by_forklift_;
+  absl::flat_hash_map<std::string, absl::btree_set<size_t>> held_;  // assigned or in progress
 };
 
 }  // namespace forklane::allocation

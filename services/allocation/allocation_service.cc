@@ -1,11 +1,16 @@
 #include "services/allocation/allocation_service.h"
 
+#include <algorithm>
 #include <cstdint>
+#include <cstdlib>
+#include <iterator>
 #include <utility>
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/container/flat_hash_set.h"
+#include "absl/container/btree_set.h"
 #include "absl/strings/ascii.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/strip.h"
 #include "core/allocation/allocator.h"
@@ -29,10 +34,6 @@ constexpr OrderState kAllStates[] = {OrderState::kQueued, OrderState::kAssigned,
 // "queued", "assigned", "in_progress", ...: the state label of the gauge.
 std::string StateLabel(OrderState state) {
   return absl::AsciiStrToLower(absl::StripPrefix(OrderStateName(state), "ORDER_STATE_"));
-}
-
-bool Unfinished(const OrderRecord& r) {
-  return r.state == OrderState::kAssigned || r.state == OrderState::kInProgress;
 }
 
 absl::StatusOr<map::NodeIndex> NodeFromProto(const map::WarehouseMap& map, const std::string& id,
@@ -77,7 +78,9 @@ AllocationService::AllocationService(const map::WarehouseMap& map, const map::Mo
                         .Help("Orders queued again because their forklift was released (taken out of service).")
                         .Register(r)
                         .Add({});
-  for (OrderState s : kAllStates) orders_->Add({{"state", StateLabel(s)}});
+  for (size_t i = 0; i < std::size(kAllStates); ++i) {
+    state_gauges_[i] = &orders_->Add({{"state", StateLabel(kAllStates[i])}});
+  }
 }
 
 absl::StatusOr<std::unique_ptr<AllocationService>> AllocationService::Create(const map::WarehouseMap& map,
@@ -111,7 +114,14 @@ absl::Status AllocationService::Restore() {
                                               " disagrees with its events (", OrderStateName(r.state), ")"));
     }
   }
+  // After the highest id given out: a submission whose commit failed used
+  // its number up, so the count of stored orders may be lower.
   next_number_ = static_cast<int>(stored.size()) + 1;
+  for (const StoredOrder& s : stored) {
+    int n = 0;
+    absl::string_view digits = s.order.id;
+    if (absl::ConsumePrefix(&digits, "o-") && absl::SimpleAtoi(digits, &n)) next_number_ = std::max(next_number_, n + 1);
+  }
   UpdateGauges();
   return absl::OkStatus();
 }
@@ -169,33 +179,66 @@ AllocationService::TravelTable AllocationService::FetchFor(const std::vector<Ord
 std::vector<Order> AllocationService::QueuedOrders() const {
   absl::ReaderMutexLock lock(&mu_);
   std::vector<Order> queued;
-  for (const OrderRecord& r : book_.List()) {
-    if (r.state == OrderState::kQueued) queued.push_back(r.order);
-  }
+  for (size_t pos : book_.InState(OrderState::kQueued)) queued.push_back(book_.records()[pos].order);
   return queued;
 }
 
 absl::Status AllocationService::ApplyMoves(const std::vector<Move>& moves, Ticks time) {
-  OrderBook next = book_;
+  if (moves.empty()) return absl::OkStatus();
   std::vector<StateChange> changes;
+  absl::flat_hash_set<std::string> seen;
   int done = 0;
   for (const Move& m : moves) {
-    FL_RETURN_IF_ERROR(next.Transition(m.order_id, m.to, time, m.forklift));
-    FL_ASSIGN_OR_RETURN(OrderRecord r, next.Get(m.order_id));
-    changes.push_back({m.order_id, {r.state, time, r.forklift}});
+    if (!seen.insert(m.order_id).second) {
+      return absl::InternalError(absl::StrCat("order '", m.order_id, "' moved twice in one change"));
+    }
+    FL_RETURN_IF_ERROR(book_.CheckMove(m.order_id, m.to, time, m.forklift));
+    const OrderRecord& r = *book_.Find(m.order_id);
+    std::optional<std::string> holder = r.forklift;  // kept once final
+    if (m.to == OrderState::kAssigned) holder = m.forklift;
+    if (m.to == OrderState::kQueued) holder.reset();
+    changes.push_back({m.order_id, {m.to, time, std::move(holder)}});
     done += m.to == OrderState::kDone ? 1 : 0;
   }
   FL_RETURN_IF_ERROR(store_.Apply(changes));
-  book_ = std::move(next);
+  for (const Move& m : moves) {
+    // Checked above, under the same lock: cannot fail.
+    if (absl::Status s = book_.Transition(m.order_id, m.to, time, m.forklift); !s.ok()) {
+      spdlog::critical("order book and store disagree: {}", std::string(s.message()));
+      std::abort();
+    }
+  }
   completed_->Increment(done);
   UpdateGauges();
   for (const Move& m : moves) Publish(m.order_id);
   return absl::OkStatus();
 }
 
+void AllocationService::DrainPending() {
+  while (!pending_.empty() && pending_.begin()->second.ticket->done()) {
+    PendingSubmit p = std::move(pending_.begin()->second);
+    pending_.erase(pending_.begin());
+    pending_requests_.erase(p.order.request_id);
+    if (!p.ticket->Wait().ok()) continue;  // not stored: the submitter reports the error
+    if (absl::StatusOr<std::string> id = book_.Submit(p.order); !id.ok() || *id != p.order.id) {
+      spdlog::critical("order book and store disagree on order {}", p.order.id);
+      std::abort();
+    }
+    submitted_->Increment();
+    Publish(p.order.id);
+  }
+  UpdateGauges();
+}
+
+std::optional<std::string> AllocationService::UnfinishedOrderOf(const std::string& forklift) const {
+  const absl::btree_set<size_t>* held = book_.HeldBy(forklift);
+  if (held == nullptr) return std::nullopt;
+  return book_.records()[*held->begin()].order.id;
+}
+
 void AllocationService::Publish(const std::string& order_id) {
   allocation_v1::OrderUpdate update;
-  OrderToProto(*book_.Get(order_id), update.mutable_order());
+  OrderToProto(*book_.Find(order_id), update.mutable_order());
   updates_.Append([&update](int64_t seq) {
     update.set_seq(seq);
     return std::move(update);
@@ -205,9 +248,7 @@ void AllocationService::Publish(const std::string& order_id) {
 void AllocationService::Stop() { updates_.Stop(); }
 
 void AllocationService::UpdateGauges() {
-  absl::flat_hash_map<OrderState, int> counts;
-  for (const OrderRecord& r : book_.List()) ++counts[r.state];
-  for (OrderState s : kAllStates) orders_->Add({{"state", StateLabel(s)}}).Set(counts[s]);
+  for (size_t i = 0; i < std::size(kAllStates); ++i) state_gauges_[i]->Set(book_.Count(kAllStates[i]));
 }
 
 grpc::Status AllocationService::SubmitOrder(Ctx*, const allocation_v1::SubmitOrderRequest* request,
@@ -218,36 +259,57 @@ grpc::Status AllocationService::SubmitOrder(Ctx*, const allocation_v1::SubmitOrd
   }
   absl::StatusOr<Ticks> now = TimeFromProto(request->time_s(), "time_s");
   if (!now.ok()) return rpc.Done(ToGrpcStatus(now.status()));
-  absl::MutexLock lock(&mu_);
   absl::StatusOr<Order> order = OrderFromFields(
-      absl::StrCat("o-", next_number_), request->request_id(), request->pickup_station(),
-      request->dropoff_station(), request->pallets(),
+      "", request->request_id(), request->pickup_station(), request->dropoff_station(), request->pallets(),
       request->has_due_time_s() ? std::optional<double>(request->due_time_s()) : std::nullopt, *now, "");
   if (!order.ok()) return rpc.Done(ToGrpcStatus(order.status()));
-  // Checked under the client's request_id, so that the messages name what
-  // the client sent rather than an id that was never given out; an order no
-  // forklift could ever carry out is refused now, not failed later (in-process
-  // travel times: no call to routing under the lock).
-  Order named = *order;
-  named.id = request->request_id();
-  const auto travel = [this](map::NodeIndex a, map::NodeIndex b) { return Travel(a, b); };
-  if (absl::StatusOr<::forklane::allocation::ServableOrder> servable =
-          ::forklane::allocation::CheckServable(named, map_, travel, times_);
-      !servable.ok()) {
-    return rpc.Done(ToGrpcStatus(servable.status()));
+  OrderStore::TicketPtr ticket;
+  {
+    absl::MutexLock lock(&mu_);
+    order->id = absl::StrCat("o-", next_number_);
+    // Checked under the client's request_id, so that the messages name what
+    // the client sent rather than an id that was never given out; an order no
+    // forklift could ever carry out is refused now, not failed later (in-process
+    // travel times: no call to routing under the lock).
+    Order named = *order;
+    named.id = request->request_id();
+    const auto travel = [this](map::NodeIndex a, map::NodeIndex b) { return Travel(a, b); };
+    if (absl::StatusOr<::forklane::allocation::ServableOrder> servable =
+            ::forklane::allocation::CheckServable(named, map_, travel, times_);
+        !servable.ok()) {
+      return rpc.Done(ToGrpcStatus(servable.status()));
+    }
+    if (auto p = pending_requests_.find(order->request_id); p != pending_requests_.end()) {
+      // A retry of a submission still being committed: its answer.
+      const PendingSubmit& first = pending_.at(p->second);
+      OrderBook probe;  // the idempotency rule, applied to the pending order
+      (void)probe.Submit(first.order);
+      absl::StatusOr<std::string> same = probe.CheckSubmit(*order);
+      if (!same.ok()) return rpc.Done(ToGrpcStatus(same.status()));
+      order->id = first.order.id;
+      ticket = first.ticket;
+    } else {
+      absl::StatusOr<std::string> id = book_.CheckSubmit(*order);
+      if (!id.ok()) return rpc.Done(ToGrpcStatus(id.status()));
+      if (*id != order->id) {  // a retry of a committed order
+        OrderToProto(*book_.Find(*id), response->mutable_order());
+        return rpc.Done(grpc::Status::OK);
+      }
+      ticket = store_.InsertAsync(*order);  // queued in id order, under the lock
+      pending_requests_[order->request_id] = next_number_;
+      pending_[next_number_] = {*order, ticket};
+      ++next_number_;
+    }
   }
-  OrderBook next = book_;
-  absl::StatusOr<std::string> id = next.Submit(*order);
-  if (!id.ok()) return rpc.Done(ToGrpcStatus(id.status()));
-  if (*id == order->id) {  // new, not a retry
-    if (absl::Status stored = store_.Insert(*order); !stored.ok()) return rpc.Done(ToGrpcStatus(stored));
-    book_ = std::move(next);
-    ++next_number_;
-    submitted_->Increment();
-    UpdateGauges();
-    Publish(*id);
+  const absl::Status stored = ticket->Wait();  // the group commit, without the lock
+  absl::MutexLock lock(&mu_);
+  DrainPending();
+  if (!stored.ok()) return rpc.Done(ToGrpcStatus(stored));
+  const OrderRecord* record = book_.Find(order->id);
+  if (record == nullptr) {  // cannot happen: committed in id order, drained above
+    return rpc.Done(ToGrpcStatus(absl::InternalError(absl::StrCat("order '", order->id, "' committed but not booked"))));
   }
-  OrderToProto(*book_.Get(*id), response->mutable_order());
+  OrderToProto(*record, response->mutable_order());
   return rpc.Done(grpc::Status::OK);
 }
 
@@ -256,8 +318,10 @@ grpc::Status AllocationService::GetOrder(Ctx*, const allocation_v1::GetOrderRequ
   RpcScope rpc(metrics_, "GetOrder");
   if (request->id().empty()) return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("id: required")));
   absl::ReaderMutexLock lock(&mu_);
-  absl::StatusOr<OrderRecord> r = book_.Get(request->id());
-  if (!r.ok()) return rpc.Done(ToGrpcStatus(r.status()));
+  const OrderRecord* r = book_.Find(request->id());
+  if (r == nullptr) {
+    return rpc.Done(ToGrpcStatus(absl::NotFoundError(absl::StrCat("order '", request->id(), "' not found"))));
+  }
   OrderToProto(*r, response->mutable_order());
   return rpc.Done(grpc::Status::OK);
 }
@@ -265,16 +329,30 @@ grpc::Status AllocationService::GetOrder(Ctx*, const allocation_v1::GetOrderRequ
 grpc::Status AllocationService::ListOrders(Ctx*, const allocation_v1::ListOrdersRequest* request,
                                            allocation_v1::ListOrdersResponse* response) {
   RpcScope rpc(metrics_, "ListOrders");
-  std::optional<OrderState> only;
-  if (request->has_state()) {
-    absl::StatusOr<OrderState> s = StateFromProto(request->state());
-    if (!s.ok()) return rpc.Done(ToGrpcStatus(s.status()));
-    only = *s;
-  }
+  absl::StatusOr<ListQuery> query = ListQueryFromProto(*request);
+  if (!query.ok()) return rpc.Done(ToGrpcStatus(query.status()));
   absl::ReaderMutexLock lock(&mu_);
-  for (const OrderRecord& r : book_.List()) {
-    if (!only || r.state == *only) OrderToProto(r, response->add_orders());
+  if (query->from > book_.size()) {
+    return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError("page_token: not a token of this service")));
   }
+  const OrderBook::Page page = book_.Scan(query->from, query->page_size, query->state, query->forklift);
+  for (const OrderRecord* r : page.records) OrderToProto(*r, response->add_orders());
+  if (page.next) response->set_next_page_token(PageToken(*query, *page.next));
+  return rpc.Done(grpc::Status::OK);
+}
+
+grpc::Status AllocationService::CountOrders(Ctx*, const allocation_v1::CountOrdersRequest*,
+                                            allocation_v1::CountOrdersResponse* response) {
+  RpcScope rpc(metrics_, "CountOrders");
+  absl::ReaderMutexLock lock(&mu_);
+  allocation_v1::OrderCounts* c = response->mutable_counts();
+  c->set_total(static_cast<int32_t>(book_.size()));
+  c->set_queued(book_.Count(OrderState::kQueued));
+  c->set_assigned(book_.Count(OrderState::kAssigned));
+  c->set_in_progress(book_.Count(OrderState::kInProgress));
+  c->set_done(book_.Count(OrderState::kDone));
+  c->set_failed(book_.Count(OrderState::kFailed));
+  c->set_cancelled(book_.Count(OrderState::kCancelled));
   return rpc.Done(grpc::Status::OK);
 }
 
@@ -288,7 +366,7 @@ grpc::Status AllocationService::CancelOrder(Ctx*, const allocation_v1::CancelOrd
   if (absl::Status s = ApplyMoves({{request->id(), OrderState::kCancelled, std::nullopt}}, *t); !s.ok()) {
     return rpc.Done(ToGrpcStatus(s));
   }
-  OrderToProto(*book_.Get(request->id()), response->mutable_order());
+  OrderToProto(*book_.Find(request->id()), response->mutable_order());
   return rpc.Done(grpc::Status::OK);
 }
 
@@ -350,11 +428,11 @@ grpc::Status AllocationService::AssignOrders(Ctx*, const allocation_v1::AssignOr
   for (const auto& f : forklifts) starts.push_back(f.node);
   const TravelTable travel = FetchFor(QueuedOrders(), starts);  // before the lock: a call to routing
   absl::MutexLock lock(&mu_);
-  for (const OrderRecord& r : book_.List()) {
-    if (Unfinished(r) && ids.contains(*r.forklift)) {
-      return rpc.Done(ToGrpcStatus(absl::FailedPreconditionError(absl::StrCat(
-          "forklift '", *r.forklift, "' is not idle: it holds order '", r.order.id, "' (",
-          OrderStateName(r.state), ")"))));
+  for (const auto& f : forklifts) {
+    if (std::optional<std::string> held = UnfinishedOrderOf(f.id)) {
+      return rpc.Done(ToGrpcStatus(absl::FailedPreconditionError(
+          absl::StrCat("forklift '", f.id, "' is not idle: it holds order '", *held, "' (",
+                       OrderStateName(book_.Find(*held)->state), ")"))));
     }
   }
   absl::StatusOr<::forklane::allocation::Allocation> allocation = AssignLocked(forklifts, *now, {}, travel);
@@ -377,19 +455,32 @@ grpc::Status AllocationService::AssignOrders(Ctx*, const allocation_v1::AssignOr
 absl::StatusOr<::forklane::allocation::Allocation> AllocationService::AssignLocked(
     const std::vector<::forklane::allocation::IdleForklift>& forklifts, Ticks now,
     const absl::flat_hash_set<std::string>& held_back, const TravelTable& travel) {
+  // The queued orders that existed at the round's time: one submitted while
+  // the round was on its way (stamped after `now`) waits for the next round.
   std::vector<Order> queued;
-  for (const OrderRecord& r : book_.List()) {
-    if (r.state == OrderState::kQueued && !held_back.contains(r.order.id)) queued.push_back(r.order);
+  for (size_t pos : book_.InState(OrderState::kQueued)) {
+    const OrderRecord& r = book_.records()[pos];
+    if (r.history.back().time <= now && !held_back.contains(r.order.id)) queued.push_back(r.order);
   }
   ::forklane::allocation::AllocationParams params;
   params.service = times_;
   params.now = now;
   FL_ASSIGN_OR_RETURN(::forklane::allocation::Allocation allocation,
                       ::forklane::allocation::Allocate(queued, forklifts, map_, TravelFn(travel), params));
+  // An assignment the lifecycle refuses leaves that order queued, alone.
   std::vector<Move> moves;
-  for (const ::forklane::allocation::Assignment& a : allocation.assignments) {
+  std::vector<::forklane::allocation::Assignment> kept;
+  for (::forklane::allocation::Assignment& a : allocation.assignments) {
+    if (absl::Status s = book_.CheckMove(a.order_id, OrderState::kAssigned, now, a.forklift_id); !s.ok()) {
+      spdlog::warn("order left queued this round order={} forklift={}: {}", a.order_id, a.forklift_id,
+                   std::string(s.message()));
+      allocation.unassigned_orders.push_back(a.order_id);
+      continue;
+    }
     moves.push_back({a.order_id, OrderState::kAssigned, a.forklift_id});
+    kept.push_back(std::move(a));
   }
+  allocation.assignments = std::move(kept);
   FL_RETURN_IF_ERROR(ApplyMoves(moves, now));
   assignments_->Increment(static_cast<double>(moves.size()));
   return allocation;
@@ -399,7 +490,7 @@ std::vector<::forklane::allocation::Stop> AllocationService::StopsOf(const std::
   // The order's own stops, without a depot (the API's Assignment.stops): a
   // caller of AssignOrders names no home node. The dispatcher's missions add
   // the home depot (MissionStops, core/allocation/depot.h).
-  return ::forklane::allocation::SplitIntoStops(book_.Get(order_id)->order, "", false);
+  return ::forklane::allocation::SplitIntoStops(book_.Find(order_id)->order, "", false);
 }
 
 absl::StatusOr<std::vector<DispatchItem>> AllocationService::AssignIdle(
@@ -409,19 +500,15 @@ absl::StatusOr<std::vector<DispatchItem>> AllocationService::AssignIdle(
   for (const auto& f : forklifts) starts.push_back(f.node);
   const TravelTable travel = FetchFor(QueuedOrders(), starts);  // before the lock: a call to routing
   absl::MutexLock lock(&mu_);
-  absl::flat_hash_set<std::string> busy;
-  for (const OrderRecord& r : book_.List()) {
-    if (Unfinished(r)) busy.insert(*r.forklift);
-  }
   std::vector<::forklane::allocation::IdleForklift> free;
   for (const auto& f : forklifts) {
-    if (!busy.contains(f.id)) free.push_back(f);
+    if (!UnfinishedOrderOf(f.id)) free.push_back(f);
   }
   std::vector<DispatchItem> items;
   if (free.empty()) return items;
   FL_ASSIGN_OR_RETURN(::forklane::allocation::Allocation allocation, AssignLocked(free, now, held_back, travel));
   for (const ::forklane::allocation::Assignment& a : allocation.assignments) {
-    items.push_back({a.forklift_id, book_.Get(a.order_id)->order});
+    items.push_back({a.forklift_id, book_.Find(a.order_id)->order});
   }
   return items;
 }
@@ -433,8 +520,10 @@ absl::Status AllocationService::MoveOrder(const std::string& order_id, OrderStat
 
 std::optional<std::string> AllocationService::InProgressOrderOf(const std::string& forklift) const {
   absl::ReaderMutexLock lock(&mu_);
-  for (const OrderRecord& r : book_.List()) {
-    if (r.state == OrderState::kInProgress && r.forklift == forklift) return r.order.id;
+  if (const absl::btree_set<size_t>* held = book_.HeldBy(forklift)) {
+    for (size_t pos : *held) {
+      if (book_.records()[pos].state == OrderState::kInProgress) return book_.records()[pos].order.id;
+    }
   }
   return std::nullopt;
 }
@@ -457,8 +546,10 @@ grpc::Status AllocationService::ReportOrderState(Ctx*, const allocation_v1::Repo
   absl::StatusOr<Ticks> t = TimeFromProto(request->time_s(), "time_s");
   if (!t.ok()) return rpc.Done(ToGrpcStatus(t.status()));
   absl::MutexLock lock(&mu_);
-  absl::StatusOr<OrderRecord> r = book_.Get(request->order_id());
-  if (!r.ok()) return rpc.Done(ToGrpcStatus(r.status()));
+  const OrderRecord* r = book_.Find(request->order_id());
+  if (r == nullptr) {
+    return rpc.Done(ToGrpcStatus(absl::NotFoundError(absl::StrCat("order '", request->order_id(), "' not found"))));
+  }
   if (r->forklift != request->forklift_id()) {
     return rpc.Done(ToGrpcStatus(absl::FailedPreconditionError(
         absl::StrCat("order '", request->order_id(), "' (", OrderStateName(r->state), ") is not held by forklift '",
@@ -467,7 +558,7 @@ grpc::Status AllocationService::ReportOrderState(Ctx*, const allocation_v1::Repo
   if (absl::Status s = ApplyMoves({{request->order_id(), *to, std::nullopt}}, *t); !s.ok()) {
     return rpc.Done(ToGrpcStatus(s));
   }
-  OrderToProto(*book_.Get(request->order_id()), response->mutable_order());
+  OrderToProto(*book_.Find(request->order_id()), response->mutable_order());
   return rpc.Done(grpc::Status::OK);
 }
 
@@ -484,8 +575,9 @@ grpc::Status AllocationService::ReleaseForklift(Ctx*, const allocation_v1::Relea
   // A release must not fail on a caller's clock a little behind ours (the
   // order went in progress "later"): it then counts at its orders' last event.
   Ticks at = *t;
-  for (const OrderRecord& r : book_.List()) {
-    if (Unfinished(r) && *r.forklift == request->forklift_id()) {
+  if (const absl::btree_set<size_t>* held = book_.HeldBy(request->forklift_id())) {
+    for (size_t pos : *held) {
+      const OrderRecord& r = book_.records()[pos];
       moves.push_back({r.order.id, OrderState::kQueued, std::nullopt});
       at = std::max(at, r.history.back().time);
     }

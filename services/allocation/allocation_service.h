@@ -3,9 +3,22 @@
 // over the allocation core (core/allocation: CheckServable, OrderBook,
 // SizeFleet, Allocate, SplitIntoStops) with its orders persisted in an
 // OrderStore. Calls are serialized on one mutex; a call that changes orders
-// applies the change to a copy of the book, commits it to the store and only
-// then adopts the copy (O(orders) per change, fine for a first version), so
-// memory and disk never disagree and nothing is changed on error.
+// checks the change against the book (OrderBook::CheckMove, CheckSubmit),
+// commits it to the store and only then applies it to the book (O(log n) per
+// change, no copy), so memory and disk never disagree and nothing is changed
+// on error. A submission does not hold the mutex while its write is synced:
+// it is queued for the store's next group commit (order_store.h) under the
+// mutex, waited for outside it, and added to the book, in id order, once
+// committed; so concurrent submissions share one fsync. Until then it is
+// "pending": a retry of it waits for the same commit, and no read, count or
+// assignment round sees it. The order gauges are kept from the book's counts
+// (O(1) per change).
+//
+// An assignment round (AssignOrders, AssignIdle) considers the queued orders
+// that existed at the round's time (queued at or before `now`); orders
+// submitted later, while the round was on its way (a call to routing, the
+// lock), wait for the next round. An order whose assignment the lifecycle
+// refuses is left queued and logged, and the rest of the round goes on.
 //
 // Travel times (sizing and assignment) come from the routing service's
 // TravelTimes (one call per sizing or assignment round, for the nodes that
@@ -24,11 +37,14 @@
 #ifndef FORKLANE_SERVICES_ALLOCATION_ALLOCATION_SERVICE_H_
 #define FORKLANE_SERVICES_ALLOCATION_ALLOCATION_SERVICE_H_
 
+#include <array>
+#include <map>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/container/flat_hash_set.h"
 #include "absl/status/statusor.h"
 #include "absl/synchronization/mutex.h"
@@ -69,6 +85,8 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   grpc::Status GetOrder(Ctx*, const allocation_v1::GetOrderRequest*, allocation_v1::GetOrderResponse*) override;
   grpc::Status ListOrders(Ctx*, const allocation_v1::ListOrdersRequest*,
                           allocation_v1::ListOrdersResponse*) override;
+  grpc::Status CountOrders(Ctx*, const allocation_v1::CountOrdersRequest*,
+                           allocation_v1::CountOrdersResponse*) override;
   grpc::Status CancelOrder(Ctx*, const allocation_v1::CancelOrderRequest*,
                            allocation_v1::CancelOrderResponse*) override;
   grpc::Status SizeFleet(Ctx*, const allocation_v1::SizeFleetRequest*, allocation_v1::SizeFleetResponse*) override;
@@ -142,6 +160,17 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   // Queues the order's current state for WatchOrders.
   void Publish(const std::string& order_id) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void UpdateGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Adds the committed pending submissions to the book, in id order, up to
+  // the first still waiting for its commit; drops the failed ones.
+  void DrainPending() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Whether `forklift` holds an assigned or in-progress order; its id.
+  std::optional<std::string> UnfinishedOrderOf(const std::string& forklift) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
+
+  // A submission queued for the store's next commit, not yet in the book.
+  struct PendingSubmit {
+    ::forklane::allocation::Order order;
+    OrderStore::TicketPtr ticket;
+  };
 
   const map::WarehouseMap& map_;
   ::forklane::allocation::ServiceTimes times_;
@@ -152,10 +181,13 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   mutable absl::Mutex mu_;
   ::forklane::allocation::OrderBook book_ ABSL_GUARDED_BY(mu_);
   int next_number_ ABSL_GUARDED_BY(mu_) = 1;  // of the next order id, "o-<n>"
+  std::map<int, PendingSubmit> pending_ ABSL_GUARDED_BY(mu_);  // by id number
+  absl::flat_hash_map<std::string, int> pending_requests_ ABSL_GUARDED_BY(mu_);  // request_id -> number
 
   EventLog<allocation_v1::OrderUpdate> updates_{1024};  // for WatchOrders (and resumes)
   prometheus::Counter* submitted_;
   prometheus::Family<prometheus::Gauge>* orders_;
+  std::array<prometheus::Gauge*, 6> state_gauges_{};  // by OrderState, as kAllStates
   prometheus::Counter* assignments_;
   prometheus::Counter* completed_;
   prometheus::Counter* reassignments_;

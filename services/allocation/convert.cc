@@ -1,9 +1,15 @@
 #include "services/allocation/convert.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <vector>
 #include <utility>
 
+#include "absl/strings/escaping.h"
+#include "absl/strings/numbers.h"
 #include "absl/strings/str_cat.h"
+#include "absl/strings/str_split.h"
 
 namespace forklane::services::allocation {
 
@@ -88,6 +94,51 @@ void OrderToProto(const OrderRecord& record, allocation_v1::Order* out) {
     event->set_state(StateToProto(e.state));
     event->set_time_s(TicksToSeconds(e.time));
   }
+}
+
+namespace {
+
+// What a token carries besides its position: the filters it was issued for.
+std::string FilterKey(const ListQuery& q) {
+  return absl::StrCat(q.state ? static_cast<int>(*q.state) : -1, "|", q.forklift.value_or(""));
+}
+
+}  // namespace
+
+absl::StatusOr<ListQuery> ListQueryFromProto(const allocation_v1::ListOrdersRequest& request) {
+  ListQuery q;
+  if (request.has_state()) {
+    absl::StatusOr<OrderState> s = StateFromProto(request.state());
+    if (!s.ok()) return s.status();
+    q.state = *s;
+  }
+  if (!request.forklift_id().empty()) q.forklift = request.forklift_id();
+  if (request.page_size() < 0) {
+    return absl::InvalidArgumentError(absl::StrCat("page_size: must be >= 0, got ", request.page_size()));
+  }
+  q.page_size = static_cast<size_t>(request.page_size() == 0 ? kDefaultPageSize
+                                                             : std::min(request.page_size(), kMaxPageSize));
+  if (request.page_token().empty()) return q;
+  // "v1:<position>|<state>|<forklift>", base64url.
+  std::string text;
+  const auto bad = absl::InvalidArgumentError(
+      "page_token: not a token of this service (pass the next_page_token of the previous page)");
+  if (!absl::WebSafeBase64Unescape(request.page_token(), &text)) return bad;
+  const std::vector<std::string> parts = absl::StrSplit(text, absl::MaxSplits('|', 2));
+  if (parts.size() != 3) return bad;
+  std::vector<std::string> head = absl::StrSplit(parts[0], ':');
+  uint64_t from = 0;
+  if (head.size() != 2 || head[0] != "v1" || !absl::SimpleAtoi(head[1], &from)) return bad;
+  if (absl::StrCat(parts[1], "|", parts[2]) != FilterKey(q)) {
+    return absl::InvalidArgumentError(
+        "page_token: was issued for other filters (state, forklift_id): keep them the same while paging");
+  }
+  q.from = static_cast<size_t>(from);
+  return q;
+}
+
+std::string PageToken(const ListQuery& query, size_t next) {
+  return absl::WebSafeBase64Escape(absl::StrCat("v1:", next, "|", FilterKey(query)));
 }
 
 }  // namespace forklane::services::allocation

@@ -41,6 +41,26 @@ absl::StatusOr<::forklane::allocation::Order> OrderFromFields(std::string id, st
 
 void OrderToProto(const ::forklane::allocation::OrderRecord& record, allocation_v1::Order* out);
 
+// ListOrders paging (AIP-158).
+inline constexpr int kDefaultPageSize = 500;
+inline constexpr int kMaxPageSize = 1000;
+
+// One ListOrders request, checked: its filters, its page size (0 gives
+// kDefaultPageSize, more than kMaxPageSize gives kMaxPageSize) and where the
+// page starts (a position in the book; 0 without a token).
+struct ListQuery {
+  std::optional<::forklane::allocation::OrderState> state;
+  std::optional<std::string> forklift;
+  size_t page_size = kDefaultPageSize;
+  size_t from = 0;
+};
+// kInvalidArgument for an explicit ORDER_STATE_UNSPECIFIED, a negative
+// page_size, or a page_token that does not decode or was issued for other
+// filters. (A position past the book's end is the caller's to refuse.)
+absl::StatusOr<ListQuery> ListQueryFromProto(const allocation_v1::ListOrdersRequest& request);
+// The opaque next_page_token that continues `query` at position `next`.
+std::string PageToken(const ListQuery& query, size_t next);
+
 }  // namespace forklane::services::allocation
 
 #endif  // FORKLANE_SERVICES_ALLOCATION_CONVERT_H_

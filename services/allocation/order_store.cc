@@ -105,10 +105,86 @@ absl::StatusOr<std::unique_ptr<OrderStore>> OrderStore::Open(absl::string_view p
   FL_RETURN_IF_ERROR(store->Exec("PRAGMA synchronous=FULL"));
   FL_RETURN_IF_ERROR(store->Exec("PRAGMA foreign_keys=ON"));
   FL_RETURN_IF_ERROR(store->Exec(kSchema));
+  OrderStore* raw = store.get();
+  store->writer_ = std::thread([raw] { raw->WriterLoop(); });
   return store;
 }
 
-OrderStore::~OrderStore() { sqlite3_close(db_); }
+OrderStore::~OrderStore() {
+  {
+    absl::MutexLock lock(&mu_);
+    stopping_ = true;
+  }
+  if (writer_.joinable()) writer_.join();
+  sqlite3_close(db_);
+}
+
+OrderStore::TicketPtr OrderStore::Enqueue(std::function<absl::Status()> run) {
+  auto ticket = std::make_shared<Ticket>();
+  absl::MutexLock lock(&mu_);
+  queue_.push_back({std::move(run), ticket});
+  return ticket;
+}
+
+OrderStore::TicketPtr OrderStore::InsertAsync(const Order& order) {
+  return Enqueue([this, order] { return RunInsert(order); });
+}
+
+OrderStore::TicketPtr OrderStore::ApplyAsync(std::vector<StateChange> changes) {
+  return Enqueue([this, changes = std::move(changes)] { return RunApply(changes); });
+}
+
+OrderStore::Stats OrderStore::stats() const {
+  absl::MutexLock lock(&mu_);
+  return stats_;
+}
+
+void OrderStore::WriterLoop() {
+  // Enough to share one sync among every caller of a busy service, small
+  // enough to keep a transaction short.
+  constexpr size_t kMaxGroup = 1024;
+  for (;;) {
+    std::vector<Write> group;
+    {
+      absl::MutexLock lock(&mu_);
+      mu_.Await(absl::Condition(
+          +[](OrderStore* s) ABSL_EXCLUSIVE_LOCKS_REQUIRED(s->mu_) { return s->stopping_ || !s->queue_.empty(); },
+          this));
+      if (queue_.empty()) return;  // stopping, and everything is committed
+      while (!queue_.empty() && group.size() < kMaxGroup) {
+        group.push_back(std::move(queue_.front()));
+        queue_.pop_front();
+      }
+    }
+    std::vector<absl::Status> results(group.size());
+    absl::Status transaction = Exec("BEGIN IMMEDIATE");
+    if (transaction.ok()) {
+      for (size_t i = 0; i < group.size(); ++i) {
+        // Each write inside its own savepoint: one that fails leaves no trace
+        // and does not fail the others.
+        results[i] = Exec("SAVEPOINT w");
+        if (!results[i].ok()) continue;
+        results[i] = group[i].run();
+        if (!results[i].ok()) Exec("ROLLBACK TO w").IgnoreError();
+        Exec("RELEASE w").IgnoreError();
+      }
+      transaction = Exec("COMMIT");
+      if (!transaction.ok()) Exec("ROLLBACK").IgnoreError();
+    }
+    int64_t written = 0;
+    for (size_t i = 0; i < group.size(); ++i) {
+      Ticket& t = *group[i].ticket;
+      t.status_ = !transaction.ok() ? transaction : results[i];
+      written += t.status_.ok() ? 1 : 0;
+    }
+    {
+      absl::MutexLock lock(&mu_);
+      stats_.commits += transaction.ok() ? 1 : 0;
+      stats_.writes += written;
+    }
+    for (Write& w : group) w.ticket->done_.Notify();
+  }
+}
 
 absl::Status OrderStore::Error(absl::string_view what) const {
   return absl::InternalError(absl::StrCat(path_, ": ", what, ": ", sqlite3_errmsg(db_)));
@@ -167,8 +243,7 @@ absl::StatusOr<std::vector<StoredOrder>> OrderStore::Load() const {
   return out;
 }
 
-absl::Status OrderStore::Insert(const Order& order) {
-  FL_RETURN_IF_ERROR(Exec("BEGIN IMMEDIATE"));
+absl::Status OrderStore::RunInsert(const Order& order) {
   Statement insert(db_,
                    "INSERT INTO orders (id, request_id, pickup_station, dropoff_station, pallets, "
                    "due_ticks, created_ticks, state, forklift) VALUES (?, ?, ?, ?, ?, ?, ?, ?, NULL)");
@@ -198,15 +273,10 @@ absl::Status OrderStore::Insert(const Order& order) {
       if (event.Step() != SQLITE_DONE) status = Error(absl::StrCat("inserting the event of order '", order.id, "'"));
     }
   }
-  if (!status.ok()) {
-    Exec("ROLLBACK").IgnoreError();
-    return status;
-  }
-  return Exec("COMMIT");
+  return status;
 }
 
-absl::Status OrderStore::Apply(const std::vector<StateChange>& changes) {
-  FL_RETURN_IF_ERROR(Exec("BEGIN IMMEDIATE"));
+absl::Status OrderStore::RunApply(const std::vector<StateChange>& changes) {
   absl::Status status;
   for (const StateChange& c : changes) {
     Statement update(db_, "UPDATE orders SET state = ?, forklift = ? WHERE id = ?");
@@ -235,11 +305,7 @@ absl::Status OrderStore::Apply(const std::vector<StateChange>& changes) {
       break;
     }
   }
-  if (!status.ok()) {
-    Exec("ROLLBACK").IgnoreError();
-    return status;
-  }
-  return Exec("COMMIT");
+  return status;
 }
 
 }  // namespace forklane::services::allocation

@@ -79,10 +79,33 @@ grpc::Status GatewayService::ListOrders(Ctx* ctx, const gateway_v1::ListOrdersRe
   RpcScope rpc(metrics_, "ListOrders");
   allocation_v1::ListOrdersRequest forward;
   if (request->state() != allocation_v1::ORDER_STATE_UNSPECIFIED) forward.set_state(request->state());
+  forward.set_page_size(request->page_size());
+  forward.set_page_token(request->page_token());
+  forward.set_forklift_id(request->forklift_id());
   allocation_v1::ListOrdersResponse reply;
   const grpc::Status status = backends_.allocation->ListOrders(CallContext(ctx).get(), forward, &reply);
   if (status.ok()) {
     for (const allocation_v1::Order& order : reply.orders()) *response->add_orders() = OrderToGateway(order);
+    response->set_next_page_token(reply.next_page_token());
+  }
+  return rpc.Done(status);
+}
+
+grpc::Status GatewayService::CountOrders(Ctx* ctx, const gateway_v1::CountOrdersRequest*,
+                                         gateway_v1::OrderCounts* response) {
+  RpcScope rpc(metrics_, "CountOrders");
+  allocation_v1::CountOrdersResponse reply;
+  const grpc::Status status =
+      backends_.allocation->CountOrders(CallContext(ctx).get(), allocation_v1::CountOrdersRequest(), &reply);
+  if (status.ok()) {
+    const allocation_v1::OrderCounts& c = reply.counts();
+    response->set_total(c.total());
+    response->set_queued(c.queued());
+    response->set_assigned(c.assigned());
+    response->set_in_progress(c.in_progress());
+    response->set_done(c.done());
+    response->set_failed(c.failed());
+    response->set_cancelled(c.cancelled());
   }
   return rpc.Done(status);
 }

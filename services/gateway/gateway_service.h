@@ -53,6 +53,8 @@ class GatewayService final : public ::forklane::gateway::v1::Gateway::Service {
                         ::forklane::gateway::v1::Order*) override;
   grpc::Status ListOrders(Ctx*, const ::forklane::gateway::v1::ListOrdersRequest*,
                           ::forklane::gateway::v1::ListOrdersResponse*) override;
+  grpc::Status CountOrders(Ctx*, const ::forklane::gateway::v1::CountOrdersRequest*,
+                           ::forklane::gateway::v1::OrderCounts*) override;
   grpc::Status CancelOrder(Ctx*, const ::forklane::gateway::v1::CancelOrderRequest*,
                            ::forklane::gateway::v1::Order*) override;
   grpc::Status GetFleet(Ctx*, const ::forklane::gateway::v1::GetFleetRequest*,

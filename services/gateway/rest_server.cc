@@ -296,6 +296,7 @@ absl::flat_hash_map<std::string, Handler> Handlers(GatewayService& s) {
       {"SubmitOrder", Unary(s, &GatewayService::SubmitOrder)},
       {"GetOrder", Unary(s, &GatewayService::GetOrder)},
       {"ListOrders", Unary(s, &GatewayService::ListOrders)},
+      {"CountOrders", Unary(s, &GatewayService::CountOrders)},
       {"CancelOrder", Unary(s, &GatewayService::CancelOrder)},
       {"GetFleet", Unary(s, &GatewayService::GetFleet)},
       {"GetMap", Unary(s, &GatewayService::GetMap)},

@@ -525,38 +525,73 @@ void Launcher::InjectDueFaults() {
   }
 }
 
+// Polls the counts of the orders (GET /v1/orders:count, O(1) at the
+// gateway), not their list: the list is read, page by page, only when an
+// event may need it (an order failed or was cancelled, the reassignment
+// counter went up) and once at the end, for the summary.
 std::optional<int> Launcher::FollowProgress() {
   absl::Time next_plain_line = absl::Now();
   wh::Observation last;
+  std::optional<forklane::gateway::v1::OrderCounts> last_counts;
   std::string last_error;
+  auto to_counts = [](const forklane::gateway::v1::OrderCounts& c) {
+    wh::OrderCounts counts;
+    counts.total = c.total();
+    counts.queued = c.queued();
+    counts.assigned = c.assigned();
+    counts.in_progress = c.in_progress();
+    counts.done = c.done();
+    counts.failed = c.failed();
+    counts.cancelled = c.cancelled();
+    return counts;
+  };
   while (submitted_ > 0) {
     InjectDueFaults();
-    absl::StatusOr<std::vector<forklane::gateway::v1::Order>> orders = gateway_->ListOrders();
+    absl::StatusOr<forklane::gateway::v1::OrderCounts> counted = gateway_->CountOrders();
     absl::StatusOr<forklane::gateway::v1::Fleet> fleet = gateway_->GetFleet();
-    if (orders.ok() && fleet.ok()) {
-      orders_ = *std::move(orders);
-      const wh::Observation now = wh::Observe(
-          orders_, *fleet,
-          ScrapeMetric(services_.fleet, "forklane_fleet_reroutes_total").value_or(last.reroutes),
-          ScrapeMetric(services_.allocation, "forklane_allocation_reassignments_total").value_or(last.reassignments));
-      const std::vector<std::string> events = wh::EventsBetween(last, now);
-      last = now;
-      const wh::OrderCounts counts = wh::CountOrders(orders_);
-      const std::string line = wh::ProgressLine(WarehouseNow(), counts, *fleet);
-      if (tty_) {
-        for (const std::string& event : events) std::cout << "\r\033[K" << event << "\n";
-        std::cout << "\r\033[K" << line << std::flush;
-      } else {
-        for (const std::string& event : events) Say(event);
-        if (absl::Now() >= next_plain_line || counts.all_final()) {
-          Say(line);
-          next_plain_line = absl::Now() + kPlainProgressPeriod;
+    absl::Status listed = absl::OkStatus();
+    if (counted.ok() && fleet.ok()) {
+      const wh::OrderCounts counts = to_counts(*counted);
+      const double reassignments =
+          ScrapeMetric(services_.allocation, "forklane_allocation_reassignments_total").value_or(last.reassignments);
+      const bool final_now = counts.all_final() && counts.total >= submitted_;
+      const bool need_list = final_now || reassignments > last.reassignments ||
+                             (last_counts && (counted->failed() != last_counts->failed() ||
+                                              counted->cancelled() != last_counts->cancelled()));
+      if (need_list) {
+        absl::StatusOr<std::vector<forklane::gateway::v1::Order>> orders = gateway_->ListOrders();
+        if (orders.ok()) {
+          orders_ = *std::move(orders);
+        } else {
+          listed = orders.status();
         }
       }
-      last_error.clear();
-      if (counts.all_final() && counts.total >= submitted_) break;
-    } else {
-      const std::string error(!orders.ok() ? orders.status().message() : fleet.status().message());
+      if (listed.ok()) {
+        const wh::Observation now = wh::Observe(
+            orders_, *fleet,
+            ScrapeMetric(services_.fleet, "forklane_fleet_reroutes_total").value_or(last.reroutes), reassignments);
+        const std::vector<std::string> events = wh::EventsBetween(last, now);
+        last = now;
+        last_counts = *counted;
+        const std::string line = wh::ProgressLine(WarehouseNow(), counts, *fleet);
+        if (tty_) {
+          for (const std::string& event : events) std::cout << "\r\033[K" << event << "\n";
+          std::cout << "\r\033[K" << line << std::flush;
+        } else {
+          for (const std::string& event : events) Say(event);
+          if (absl::Now() >= next_plain_line || counts.all_final()) {
+            Say(line);
+            next_plain_line = absl::Now() + kPlainProgressPeriod;
+          }
+        }
+        last_error.clear();
+        if (final_now) break;
+      }
+    }
+    if (!counted.ok() || !fleet.ok() || !listed.ok()) {
+      const std::string error(!counted.ok() ? counted.status().message()
+                              : !fleet.ok() ? fleet.status().message()
+                                            : listed.message());
       if (error != last_error) {
         if (tty_) std::cout << "\n";
         Complain(error);
@@ -568,6 +603,10 @@ std::optional<int> Launcher::FollowProgress() {
       if (tty_) std::cout << "\n";
       Complain(absl::StrCat("timeout: the orders are not all final after ",
                             absl::FormatDuration(absl::Seconds(absl::GetFlag(FLAGS_timeout)))));
+      // The summary's counts and makespan come from the list.
+      if (absl::StatusOr<std::vector<forklane::gateway::v1::Order>> orders = gateway_->ListOrders(); orders.ok()) {
+        orders_ = *std::move(orders);
+      }
       return std::nullopt;
     }
     if (std::optional<int> stop = Pause(kPollPeriod, 2, " before every order was final")) return stop;

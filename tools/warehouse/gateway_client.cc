@@ -14,6 +14,7 @@ namespace {
 
 constexpr int kConnectTimeoutSeconds = 2;
 constexpr int kReadTimeoutSeconds = 10;
+constexpr int kListPageSize = 1000;  // the gateway's maximum
 
 httplib::Client MakeClient(const std::string& host, int port) {
   httplib::Client client(host, port);
@@ -90,15 +91,41 @@ absl::StatusOr<gateway::v1::Order> GatewayClient::SubmitOrder(const OrderSpec& o
   return reply;
 }
 
-absl::StatusOr<std::vector<gateway::v1::Order>> GatewayClient::ListOrders() const {
-  const std::string what = "GET /v1/orders";
+absl::StatusOr<std::vector<gateway::v1::Order>> GatewayClient::ListOrders(allocation::v1::OrderState state) const {
   httplib::Client client = MakeClient(host_, port_);
-  const httplib::Result result = client.Get("/v1/orders");
+  std::vector<gateway::v1::Order> orders;
+  std::string token;
+  // Bounded: every page holds at least one order (or is the last one).
+  for (int page = 0;; ++page) {
+    std::string path = absl::StrCat("/v1/orders?page_size=", kListPageSize);
+    if (state != allocation::v1::ORDER_STATE_UNSPECIFIED) {
+      absl::StrAppend(&path, "&state=", allocation::v1::OrderState_Name(state));
+    }
+    if (!token.empty()) absl::StrAppend(&path, "&page_token=", httplib::detail::encode_query_param(token));
+    const std::string what = absl::StrCat("GET ", path);
+    const httplib::Result result = client.Get(path);
+    if (!result) return NoReply(what, result);
+    if (result->status != 200) return HttpError(what, result->status, result->body);
+    gateway::v1::ListOrdersResponse reply;
+    if (absl::Status s = ParseReply(what, result->body, &reply); !s.ok()) return s;
+    for (gateway::v1::Order& order : *reply.mutable_orders()) orders.push_back(std::move(order));
+    token = reply.next_page_token();
+    if (token.empty()) return orders;
+    if (reply.orders().empty()) {
+      return absl::InternalError(absl::StrCat(what, ": an empty page that is not the last"));
+    }
+  }
+}
+
+absl::StatusOr<gateway::v1::OrderCounts> GatewayClient::CountOrders() const {
+  const std::string what = "GET /v1/orders:count";
+  httplib::Client client = MakeClient(host_, port_);
+  const httplib::Result result = client.Get("/v1/orders:count");
   if (!result) return NoReply(what, result);
   if (result->status != 200) return HttpError(what, result->status, result->body);
-  gateway::v1::ListOrdersResponse reply;
+  gateway::v1::OrderCounts reply;
   if (absl::Status s = ParseReply(what, result->body, &reply); !s.ok()) return s;
-  return std::vector<gateway::v1::Order>(reply.orders().begin(), reply.orders().end());
+  return reply;
 }
 
 absl::StatusOr<gateway::v1::Fleet> GatewayClient::GetFleet() const {

@@ -4,8 +4,8 @@
 //
 // The REST side of the gateway as forklane-warehouse uses it (the
 // google.api.http bindings of proto/forklane/gateway/v1/gateway_service.proto,
-// protobuf's canonical JSON): submit an order, list the orders, read the
-// fleet. Replies are parsed into the gateway's own messages, accepting both
+// protobuf's canonical JSON): submit an order, list the orders (page by
+// page), count them, read the fleet. Replies are parsed into the gateway's own messages, accepting both
 // the lowerCamelCase and the proto field names and ignoring fields this
 // build does not know. Plus a plain GET for the services' /metrics pages.
 #ifndef FORKLANE_TOOLS_WAREHOUSE_GATEWAY_CLIENT_H_
@@ -45,8 +45,13 @@ class GatewayClient {
   // POST /v1/orders. kUnavailable when the gateway answers 503 or cannot be
   // reached (the caller may retry: submission is idempotent).
   absl::StatusOr<gateway::v1::Order> SubmitOrder(const OrderSpec& order) const;
-  // GET /v1/orders: every order, in submission order.
-  absl::StatusOr<std::vector<gateway::v1::Order>> ListOrders() const;
+  // GET /v1/orders, page after page (AIP-158: page_size, page_token,
+  // next_page_token): every order, in submission order; `state` (when not
+  // UNSPECIFIED) keeps only the orders in that state.
+  absl::StatusOr<std::vector<gateway::v1::Order>> ListOrders(
+      allocation::v1::OrderState state = allocation::v1::ORDER_STATE_UNSPECIFIED) const;
+  // GET /v1/orders:count: the orders by state, without listing them.
+  absl::StatusOr<gateway::v1::OrderCounts> CountOrders() const;
   // GET /v1/fleet.
   absl::StatusOr<gateway::v1::Fleet> GetFleet() const;
   // POST /v1/faults with `fault_json` (docs/faults.md); the fault injected.

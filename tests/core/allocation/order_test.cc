@@ -478,5 +478,79 @@ TEST(OrderBookTest, TransitionOfUnknownOrderIsNotFound) {
               StatusIs(absl::StatusCode::kNotFound, HasSubstr("'ghost'")));
 }
 
+TEST(OrderBookTest, CountsAndIndexesFollowEveryTransition) {
+  OrderBook book;
+  for (int i = 1; i <= 4; ++i) {
+    ASSERT_THAT(book.Submit(MakeOrder(absl::StrCat("o", i), absl::StrCat("r", i))), IsOk());
+  }
+  ASSERT_THAT(book.Transition("o2", S::kAssigned, 2'000, "f1"), IsOk());
+  ASSERT_THAT(book.Transition("o3", S::kAssigned, 2'000, "f1"), IsOk());
+  ASSERT_THAT(book.Transition("o3", S::kInProgress, 3'000), IsOk());
+  ASSERT_THAT(book.Transition("o3", S::kDone, 4'000), IsOk());
+  ASSERT_THAT(book.Transition("o4", S::kCancelled, 2'000), IsOk());
+  EXPECT_EQ(book.Count(S::kQueued), 1);
+  EXPECT_EQ(book.Count(S::kAssigned), 1);
+  EXPECT_EQ(book.Count(S::kDone), 1);
+  EXPECT_EQ(book.Count(S::kCancelled), 1);
+  EXPECT_THAT(book.InState(S::kQueued), ElementsAre(0u));
+  ASSERT_NE(book.OfForklift("f1"), nullptr);
+  EXPECT_THAT(*book.OfForklift("f1"), ElementsAre(1u, 2u));  // the final one keeps its forklift
+  ASSERT_NE(book.HeldBy("f1"), nullptr);
+  EXPECT_THAT(*book.HeldBy("f1"), ElementsAre(1u));  // but f1 holds only the assigned one
+  // Back to the queue: the forklift lets go.
+  ASSERT_THAT(book.Transition("o2", S::kQueued, 5'000), IsOk());
+  EXPECT_THAT(*book.OfForklift("f1"), ElementsAre(2u));
+  EXPECT_EQ(book.HeldBy("f1"), nullptr);
+  EXPECT_THAT(book.InState(S::kQueued), ElementsAre(0u, 1u));
+  EXPECT_EQ(book.OfForklift("f9"), nullptr);
+  // A refused transition changes no count.
+  EXPECT_THAT(book.Transition("o3", S::kQueued, 6'000), StatusIs(absl::StatusCode::kFailedPrecondition));
+  EXPECT_EQ(book.Count(S::kDone), 1);
+}
+
+TEST(OrderBookTest, CheckMoveAndCheckSubmitChangeNothing) {
+  OrderBook book;
+  ASSERT_THAT(book.Submit(MakeOrder()), IsOk());
+  EXPECT_THAT(book.CheckMove("o1", S::kAssigned, 2'000, "f1"), IsOk());
+  EXPECT_THAT(book.CheckMove("o1", S::kAssigned, 999, "f1"), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(book.CheckMove("o9", S::kAssigned, 2'000, "f1"), StatusIs(absl::StatusCode::kNotFound));
+  EXPECT_EQ(book.Get("o1")->state, S::kQueued);
+  EXPECT_THAT(book.CheckSubmit(MakeOrder("o2", "r2")), IsOkAndHolds(std::string("o2")));
+  EXPECT_THAT(book.CheckSubmit(MakeOrder("o2", "r1")), IsOkAndHolds("o1"));  // a retry
+  EXPECT_EQ(book.size(), 1u);
+}
+
+TEST(OrderBookTest, ScanPagesWithAndWithoutFilters) {
+  OrderBook book;
+  for (int i = 1; i <= 5; ++i) {
+    ASSERT_THAT(book.Submit(MakeOrder(absl::StrCat("o", i), absl::StrCat("r", i))), IsOk());
+  }
+  ASSERT_THAT(book.Transition("o2", S::kAssigned, 2'000, "f1"), IsOk());
+  ASSERT_THAT(book.Transition("o4", S::kAssigned, 2'000, "f2"), IsOk());
+  auto ids = [](const OrderBook::Page& page) {
+    std::vector<std::string> out;
+    for (const OrderRecord* r : page.records) out.push_back(r->order.id);
+    return out;
+  };
+  OrderBook::Page page = book.Scan(0, 2, std::nullopt, std::nullopt);
+  EXPECT_THAT(ids(page), ElementsAre("o1", "o2"));
+  EXPECT_EQ(page.next, 2u);
+  page = book.Scan(4, 2, std::nullopt, std::nullopt);
+  EXPECT_THAT(ids(page), ElementsAre("o5"));
+  EXPECT_EQ(page.next, std::nullopt);
+  page = book.Scan(0, 2, S::kQueued, std::nullopt);
+  EXPECT_THAT(ids(page), ElementsAre("o1", "o3"));
+  EXPECT_EQ(page.next, 4u);
+  page = book.Scan(*page.next, 2, S::kQueued, std::nullopt);
+  EXPECT_THAT(ids(page), ElementsAre("o5"));
+  EXPECT_EQ(page.next, std::nullopt);
+  page = book.Scan(0, 10, S::kAssigned, std::string("f2"));
+  EXPECT_THAT(ids(page), ElementsAre("o4"));
+  page = book.Scan(0, 10, S::kQueued, std::string("f2"));
+  EXPECT_THAT(ids(page), ::testing::IsEmpty());
+  page = book.Scan(99, 10, std::nullopt, std::nullopt);
+  EXPECT_THAT(ids(page), ::testing::IsEmpty());
+}
+
 }  // namespace
 }  // namespace forklane::allocation

@@ -7,7 +7,9 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <cstdio>
+#include <thread>
 #include <memory>
 #include <set>
 #include <string>
@@ -266,6 +268,103 @@ TEST_F(AllocationServiceTest, ListFiltersByState) {
   ASSERT_TRUE(stub_->ListOrders(Ctx().get(), list, &queued).ok());
   ASSERT_EQ(queued.orders_size(), 1);
   EXPECT_EQ(queued.orders(0).id(), "o-2");
+}
+
+TEST_F(AllocationServiceTest, ListPagesThroughEveryOrderOnceWithTokens) {
+  for (int i = 0; i < 7; ++i) ASSERT_TRUE(Submit(Request(absl::StrCat("r-", i))).ok());
+  std::vector<std::string> seen;
+  std::string token;
+  int pages = 0;
+  do {
+    v1::ListOrdersRequest req;
+    req.set_page_size(3);
+    req.set_page_token(token);
+    v1::ListOrdersResponse resp;
+    ASSERT_TRUE(stub_->ListOrders(Ctx().get(), req, &resp).ok());
+    EXPECT_LE(resp.orders_size(), 3);
+    for (const v1::Order& o : resp.orders()) seen.push_back(o.id());
+    token = resp.next_page_token();
+    if (pages == 0) ASSERT_TRUE(Submit(Request("r-late")).ok());  // appears on a later page
+    ASSERT_LT(++pages, 10);
+  } while (!token.empty());
+  EXPECT_THAT(seen, ElementsAre("o-1", "o-2", "o-3", "o-4", "o-5", "o-6", "o-7", "o-8"));
+  EXPECT_EQ(pages, 3);
+  // No page_size: the default page holds them all; no token then.
+  v1::ListOrdersResponse all;
+  ASSERT_TRUE(stub_->ListOrders(Ctx().get(), v1::ListOrdersRequest(), &all).ok());
+  EXPECT_EQ(all.orders_size(), 8);
+  EXPECT_TRUE(all.next_page_token().empty());
+}
+
+TEST_F(AllocationServiceTest, ListFiltersByStateAndForkliftAcrossPages) {
+  for (int i = 0; i < 4; ++i) ASSERT_TRUE(Submit(Request(absl::StrCat("r-", i))).ok());
+  v1::AssignOrdersResponse assigned;
+  ASSERT_TRUE(Assign({{"F1", "D1"}, {"F2", "D3"}}, &assigned).ok());
+  ASSERT_EQ(assigned.assignments_size(), 2);
+  std::vector<std::string> queued;
+  std::string token;
+  do {
+    v1::ListOrdersRequest req;
+    req.set_state(v1::ORDER_STATE_QUEUED);
+    req.set_page_size(1);
+    req.set_page_token(token);
+    v1::ListOrdersResponse resp;
+    ASSERT_TRUE(stub_->ListOrders(Ctx().get(), req, &resp).ok());
+    for (const v1::Order& o : resp.orders()) {
+      EXPECT_EQ(o.state(), v1::ORDER_STATE_QUEUED);
+      queued.push_back(o.id());
+    }
+    token = resp.next_page_token();
+  } while (!token.empty() && queued.size() < 10);
+  EXPECT_EQ(queued.size(), 2u);
+  v1::ListOrdersRequest of_f1;
+  of_f1.set_forklift_id("F1");
+  v1::ListOrdersResponse f1;
+  ASSERT_TRUE(stub_->ListOrders(Ctx().get(), of_f1, &f1).ok());
+  ASSERT_EQ(f1.orders_size(), 1);
+  EXPECT_EQ(f1.orders(0).forklift_id(), "F1");
+  of_f1.set_forklift_id("F9");
+  ASSERT_TRUE(stub_->ListOrders(Ctx().get(), of_f1, &f1).ok());
+  EXPECT_EQ(f1.orders_size(), 0);
+  // The counts, without a list.
+  v1::CountOrdersResponse counts;
+  ASSERT_TRUE(stub_->CountOrders(Ctx().get(), v1::CountOrdersRequest(), &counts).ok());
+  EXPECT_EQ(counts.counts().total(), 4);
+  EXPECT_EQ(counts.counts().queued(), 2);
+  EXPECT_EQ(counts.counts().assigned(), 2);
+  EXPECT_EQ(counts.counts().done(), 0);
+}
+
+TEST_F(AllocationServiceTest, BadPageSizeOrTokenIsInvalidArgument) {
+  for (int i = 0; i < 3; ++i) ASSERT_TRUE(Submit(Request(absl::StrCat("r-", i))).ok());
+  v1::ListOrdersResponse resp;
+  v1::ListOrdersRequest negative;
+  negative.set_page_size(-1);
+  grpc::Status s = stub_->ListOrders(Ctx().get(), negative, &resp);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(), HasSubstr("page_size"));
+  for (const std::string token : {"garbage!", "bm90IGEgdG9rZW4", "djE6OTk5fC0xfA"}) {  // the last: position 999
+    v1::ListOrdersRequest bad;
+    bad.set_page_token(token);
+    s = stub_->ListOrders(Ctx().get(), bad, &resp);
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << token;
+    EXPECT_THAT(s.error_message(), HasSubstr("page_token")) << token;
+  }
+  // A token used with other filters.
+  v1::ListOrdersRequest first;
+  first.set_page_size(1);
+  ASSERT_TRUE(stub_->ListOrders(Ctx().get(), first, &resp).ok());
+  ASSERT_FALSE(resp.next_page_token().empty());
+  v1::ListOrdersRequest other;
+  other.set_page_token(resp.next_page_token());
+  other.set_state(v1::ORDER_STATE_DONE);
+  s = stub_->ListOrders(Ctx().get(), other, &resp);
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(s.error_message(), HasSubstr("other filters"));
+  // Above the maximum: capped, not refused.
+  v1::ListOrdersRequest huge;
+  huge.set_page_size(1 << 30);
+  EXPECT_TRUE(stub_->ListOrders(Ctx().get(), huge, &resp).ok());
 }
 
 TEST_F(AllocationServiceTest, CancelsAQueuedOrderButNotAFinalOne) {
@@ -610,6 +709,61 @@ TEST_F(AllocationServiceTest, DispatcherCatchesUpOnADoneTheMonitorCouldNotReport
   EXPECT_THAT(dispatcher.Reconcile(listing(fleet::v1::FORKLIFT_STATE_IDLE, order.id())), ::testing::IsEmpty());
 }
 
+// Issue 13: while orders kept arriving, every assignment round failed with
+// "order 'o-14': time 235173 ms is before its last event at 235416 ms": a
+// round takes its time first, then (after a call to routing and the lock)
+// assigns every queued order, including those submitted meanwhile, stamped
+// later. Such an order now waits for the next round; the others are assigned.
+TEST_F(AllocationServiceTest, SteadyOrderStreamDuringRoundsNeverStallsAssignment) {
+  const std::vector<std::pair<std::string, std::string>> docks = {{"A-01", "dock-1"}, {"B-05", "dock-2"},
+                                                                   {"C-02", "dock-3"}, {"D-08", "dock-1"}};
+  int assigned = 0;
+  for (int round = 0; round < 8; ++round) {
+    const double now = 10.0 * (round + 1);
+    // One order before the round's time, and one "during" the round: after it.
+    for (const double at : {now - 5, now + 0.25}) {
+      v1::SubmitOrderRequest req = Request(absl::StrCat("r-", round, "-", at), docks[round % 4].first,
+                                           docks[round % 4].second);
+      req.set_time_s(at);
+      ASSERT_TRUE(Submit(req).ok());
+    }
+    v1::AssignOrdersResponse resp;
+    const std::string forklift = absl::StrCat("F", round);
+    const grpc::Status s = Assign({{forklift, "D1"}, {forklift + "b", "D3"}}, &resp, now);
+    ASSERT_TRUE(s.ok()) << "round " << round << ": " << s.error_message();
+    assigned += resp.assignments_size();
+    for (const v1::Assignment& a : resp.assignments()) EXPECT_LE(Get(a.order_id()).created_s(), now);
+    // Through the dispatcher's entry point too.
+    v1::SubmitOrderRequest late = Request(absl::StrCat("late-", round), docks[(round + 1) % 4].first,
+                                          docks[(round + 1) % 4].second);
+    late.set_time_s(now + 0.5);
+    ASSERT_TRUE(Submit(late).ok());
+    absl::StatusOr<std::vector<DispatchItem>> items =
+        service_->AssignIdle({{absl::StrCat("G", round), *map_->FindNode("D6")}}, SecondsToTicks(now), {});
+    ASSERT_TRUE(items.ok()) << "round " << round << ": " << items.status();
+    assigned += static_cast<int>(items->size());
+  }
+  // Every round assigned what existed at its time: nothing stalled.
+  EXPECT_GE(assigned, 8 * 2);
+}
+
+// One order that cannot be assigned (here: its queued event lies in the far
+// future, a client's clock gone wrong) does not fail the round for the others.
+TEST_F(AllocationServiceTest, OneOrderFromTheFutureDoesNotFailTheRound) {
+  v1::SubmitOrderRequest future = Request("r-future", "A-01", "dock-1");
+  future.set_time_s(1e6);
+  ASSERT_TRUE(Submit(future).ok());
+  v1::SubmitOrderRequest now = Request("r-now", "B-05", "dock-2");
+  now.set_time_s(1);
+  ASSERT_TRUE(Submit(now).ok());
+  v1::AssignOrdersResponse resp;
+  const grpc::Status s = Assign({{"F1", "D1"}, {"F2", "D3"}}, &resp, 2);
+  ASSERT_TRUE(s.ok()) << s.error_message();
+  ASSERT_EQ(resp.assignments_size(), 1);
+  EXPECT_EQ(resp.assignments(0).order_id(), "o-2");
+  EXPECT_EQ(Get("o-1").state(), v1::ORDER_STATE_QUEUED);
+}
+
 TEST_F(AllocationServiceTest, AssignOrdersErrors) {
   ASSERT_TRUE(Submit(Request("r-1")).ok());
   v1::AssignOrdersResponse resp;
@@ -756,6 +910,81 @@ TEST(AllocationBinaryTest, StopsGracefullyOnSigterm) {
   ASSERT_TRUE(WIFEXITED(status)) << "killed by signal " << (WIFSIGNALED(status) ? WTERMSIG(status) : 0);
   EXPECT_EQ(WEXITSTATUS(status), 0);
   EXPECT_EQ(access(db.c_str(), F_OK), 0) << "the database was not created";
+  for (const char* suffix : {"", "-wal", "-shm"}) unlink((db + suffix).c_str());
+}
+
+// Commit before the reply, with group commits: every order the binary
+// acknowledged is in its database after a SIGKILL in the middle of many
+// concurrent submissions (and the orders it did not acknowledge may or may
+// not be; none is half there: each loads back whole).
+TEST(AllocationBinaryTest, EveryAcknowledgedOrderSurvivesASigkillUnderConcurrentSubmission) {
+  const std::string map = std::string(FL_SOURCE_DIR) + "/sim/scenarios/paper-warehouse.json";
+  const std::string listen = absl::StrCat("127.0.0.1:", forklane::testing::FreePort());
+  const std::string db = ::testing::TempDir() + "/allocation_sigkill_" + std::to_string(getpid()) + ".db";
+  for (const char* suffix : {"", "-wal", "-shm"}) unlink((db + suffix).c_str());
+  std::vector<std::string> args = {FL_ALLOCATION_BINARY, "--map", map, "--db", db, "--listen", listen,
+                                   "--metrics_listen", "127.0.0.1:0", "--log_level", "warn"};
+  forklane::testing::ChildProcess server(args);
+  ASSERT_TRUE(server.started());
+  ASSERT_TRUE(forklane::testing::WaitServing(listen)) << "the server did not come up on " << listen;
+
+  constexpr int kThreads = 16;
+  constexpr int kPerThread = 400;  // bounded; the kill comes long before
+  std::atomic<int> acknowledged{0};
+  std::vector<std::vector<std::string>> acked(kThreads);
+  std::vector<std::thread> clients;
+  for (int t = 0; t < kThreads; ++t) {
+    clients.emplace_back([&, t] {
+      auto stub = v1::TaskAllocation::NewStub(grpc::CreateChannel(listen, grpc::InsecureChannelCredentials()));
+      for (int i = 0; i < kPerThread; ++i) {
+        v1::SubmitOrderRequest req;
+        req.set_request_id(absl::StrCat("kill-", t, "-", i));
+        req.set_pickup_station("A-01");
+        req.set_dropoff_station("dock-1");
+        req.set_time_s(i);
+        v1::SubmitOrderResponse resp;
+        grpc::ClientContext ctx;
+        ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+        if (!stub->SubmitOrder(&ctx, req, &resp).ok()) return;  // the server is gone
+        acked[t].push_back(req.request_id());
+        ++acknowledged;
+      }
+    });
+  }
+  // Killed in full flight: some hundreds acknowledged, more on the way.
+  EXPECT_TRUE(forklane::testing::WaitUntil([&] { return acknowledged.load() >= 300; }));
+  const int status = server.Stop(SIGKILL);
+  for (std::thread& c : clients) c.join();
+  EXPECT_TRUE(WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL);
+
+  absl::StatusOr<std::unique_ptr<OrderStore>> store = OrderStore::Open(db);
+  ASSERT_TRUE(store.ok()) << store.status();
+  absl::StatusOr<std::vector<StoredOrder>> stored = (*store)->Load();
+  ASSERT_TRUE(stored.ok()) << stored.status();
+  std::set<std::string> in_db;
+  for (const StoredOrder& o : *stored) {
+    in_db.insert(o.order.request_id);
+    EXPECT_EQ(o.events.size(), 1u) << o.order.id;  // whole: the order and its first event
+  }
+  int checked = 0;
+  for (const std::vector<std::string>& ids : acked) {
+    for (const std::string& id : ids) {
+      EXPECT_EQ(in_db.count(id), 1u) << "acknowledged order " << id << " was lost";
+      ++checked;
+    }
+  }
+  EXPECT_GE(checked, 300);
+  // And the service starts again on that file, with every order.
+  store->reset();
+  forklane::testing::ChildProcess again(args);
+  ASSERT_TRUE(again.started());
+  ASSERT_TRUE(forklane::testing::WaitServing(listen));
+  auto stub = v1::TaskAllocation::NewStub(grpc::CreateChannel(listen, grpc::InsecureChannelCredentials()));
+  v1::CountOrdersResponse counts;
+  grpc::ClientContext ctx;
+  ASSERT_TRUE(stub->CountOrders(&ctx, v1::CountOrdersRequest(), &counts).ok());
+  EXPECT_EQ(counts.counts().total(), static_cast<int>(stored->size()));
+  EXPECT_EQ(WEXITSTATUS(again.Stop(SIGTERM)), 0);
   for (const char* suffix : {"", "-wal", "-shm"}) unlink((db + suffix).c_str());
 }
 

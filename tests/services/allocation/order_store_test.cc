@@ -122,6 +122,40 @@ TEST(OrderStoreTest, UnopenableFileIsUnavailableNamingThePath) {
               StatusIs(absl::StatusCode::kUnavailable, HasSubstr("/nonexistent-dir/orders.db")));
 }
 
+// Group commit: writes queued together commit in the order they were
+// queued, one failing write (a duplicate) fails alone, and writes queued while
+// a commit is syncing share the next one.
+TEST(OrderStoreTest, QueuedWritesCommitInOrderAndAFailingOneFailsAlone) {
+  const std::string path = ::testing::TempDir() + "/order_store_group_" + std::to_string(getpid()) + ".db";
+  for (const char* suffix : {"", "-wal", "-shm"}) unlink((path + suffix).c_str());
+  {
+    std::unique_ptr<OrderStore> store = OpenOrDie(path);
+    ASSERT_NE(store, nullptr);
+    std::vector<OrderStore::TicketPtr> tickets;
+    for (int i = 1; i <= 200; ++i) {
+      tickets.push_back(store->InsertAsync(MakeOrder("o-" + std::to_string(i), "r-" + std::to_string(i))));
+      if (i == 100) tickets.push_back(store->InsertAsync(MakeOrder("o-dup", "r-50")));  // request_id taken
+    }
+    for (size_t i = 0; i < tickets.size(); ++i) {
+      if (i == 100) {
+        EXPECT_THAT(tickets[i]->Wait(), StatusIs(absl::StatusCode::kAlreadyExists));
+      } else {
+        EXPECT_THAT(tickets[i]->Wait(), IsOk()) << i;
+      }
+    }
+    const OrderStore::Stats stats = store->stats();
+    EXPECT_EQ(stats.writes, 200);
+    EXPECT_LT(stats.commits, 200) << "no two writes shared a commit";
+  }
+  std::unique_ptr<OrderStore> again = OpenOrDie(path);
+  absl::StatusOr<std::vector<StoredOrder>> loaded = again->Load();
+  ASSERT_THAT(loaded.status(), IsOk());
+  ASSERT_THAT(*loaded, SizeIs(200));
+  for (int i = 0; i < 200; ++i) EXPECT_EQ((*loaded)[static_cast<size_t>(i)].order.id, "o-" + std::to_string(i + 1));
+  again.reset();
+  for (const char* suffix : {"", "-wal", "-shm"}) unlink((path + suffix).c_str());
+}
+
 TEST(OrderStoreTest, ParsesEveryStateName) {
   EXPECT_EQ(ParseOrderState("ORDER_STATE_IN_PROGRESS"), OrderState::kInProgress);
   EXPECT_EQ(ParseOrderState("ORDER_STATE_CANCELLED"), OrderState::kCancelled);

@@ -526,6 +526,36 @@ TEST_F(GatewayTest, ListOrdersFiltersByState) {
   EXPECT_EQ(BodyOf(Get("/v1/orders"))["orders"].size(), 2u);
 }
 
+TEST_F(GatewayTest, ListOrdersPagesWithTokensAndFiltersOverRest) {
+  for (int i = 1; i <= 5; ++i) Submit(absl::StrCat("r-", i));
+  ASSERT_EQ(Post("/v1/orders/o-2:cancel", "")->status, 200);
+  std::vector<std::string> ids;
+  std::string token;
+  for (int page = 0; page < 10; ++page) {
+    const Json body = BodyOf(Get(absl::StrCat("/v1/orders?page_size=2&state=ORDER_STATE_QUEUED",
+                                              token.empty() ? "" : "&page_token=" + token)));
+    EXPECT_LE(body["orders"].size(), 2u);
+    for (const Json& o : body["orders"]) ids.push_back(o["id"]);
+    if (!body.contains("nextPageToken")) break;
+    token = body["nextPageToken"];
+  }
+  EXPECT_THAT(ids, ::testing::ElementsAre("o-1", "o-3", "o-4", "o-5"));
+  // The counts by state, without a list.
+  const Json counts = BodyOf(Get("/v1/orders:count"));
+  EXPECT_EQ(counts["total"], 5);
+  EXPECT_EQ(counts["queued"], 4);
+  EXPECT_EQ(counts["cancelled"], 1);
+  // A bad token or page size is 400 naming the parameter.
+  httplib::Result res = Get("/v1/orders?page_token=nonsense");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 400);
+  EXPECT_THAT(BodyOf(res)["message"].get<std::string>(), HasSubstr("page_token"));
+  res = Get("/v1/orders?page_size=-3");
+  ASSERT_TRUE(res);
+  EXPECT_EQ(res->status, 400);
+  EXPECT_THAT(BodyOf(res)["message"].get<std::string>(), HasSubstr("page_size"));
+}
+
 TEST_F(GatewayTest, BadEnumInQueryIsBadRequestNamingIt) {
   const httplib::Result res = Get("/v1/orders?state=DONE");
   ASSERT_TRUE(res);

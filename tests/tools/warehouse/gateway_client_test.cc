@@ -5,6 +5,7 @@
 #include <chrono>
 #include <string>
 #include <thread>
+#include <vector>
 
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
@@ -113,6 +114,51 @@ TEST(GatewayClientTest, ListOrdersAcceptsBothFieldNameStyles) {
   EXPECT_EQ((*orders)[0].history(1).time(), 99.5);
   EXPECT_EQ((*orders)[1].forklift_id(), "F3");
   EXPECT_EQ((*orders)[1].state(), allocation::v1::ORDER_STATE_IN_PROGRESS);
+}
+
+TEST(GatewayClientTest, ListOrdersFollowsThePageTokensToTheEnd) {
+  FakeGateway fake;
+  std::vector<std::string> asked;
+  fake.server().Get("/v1/orders", [&](const httplib::Request& req, httplib::Response& res) {
+    const std::string token = req.has_param("page_token") ? req.get_param_value("page_token") : "";
+    asked.push_back(req.get_param_value("page_size") + "/" + token + "/" + req.get_param_value("state"));
+    if (token.empty()) {
+      res.set_content(R"({"orders": [{"id": "o-1"}, {"id": "o-2"}], "nextPageToken": "t2"})", "application/json");
+    } else if (token == "t2") {
+      res.set_content(R"({"orders": [{"id": "o-3"}], "next_page_token": "t3"})", "application/json");
+    } else {
+      res.set_content(R"({"orders": [{"id": "o-4"}]})", "application/json");
+    }
+  });
+  const absl::StatusOr<std::vector<gateway::v1::Order>> orders =
+      GatewayClient("127.0.0.1", fake.port()).ListOrders(allocation::v1::ORDER_STATE_DONE);
+  ASSERT_THAT(orders, IsOk());
+  ASSERT_EQ(orders->size(), 4u);
+  EXPECT_EQ((*orders)[3].id(), "o-4");
+  EXPECT_THAT(asked, ::testing::ElementsAre("1000//ORDER_STATE_DONE", "1000/t2/ORDER_STATE_DONE",
+                                            "1000/t3/ORDER_STATE_DONE"));
+}
+
+TEST(GatewayClientTest, ListOrdersRefusesAnEmptyPageThatIsNotTheLast) {
+  FakeGateway fake;
+  fake.server().Get("/v1/orders", [](const httplib::Request&, httplib::Response& res) {
+    res.set_content(R"({"nextPageToken": "again"})", "application/json");
+  });
+  EXPECT_THAT(GatewayClient("127.0.0.1", fake.port()).ListOrders(),
+              StatusIs(absl::StatusCode::kInternal, HasSubstr("empty page")));
+}
+
+TEST(GatewayClientTest, CountOrdersReadsTheCounts) {
+  FakeGateway fake;
+  fake.server().Get("/v1/orders:count", [](const httplib::Request&, httplib::Response& res) {
+    res.set_content(R"({"total": 12, "inProgress": 5, "done": 6, "queued": 1})", "application/json");
+  });
+  const absl::StatusOr<gateway::v1::OrderCounts> counts = GatewayClient("127.0.0.1", fake.port()).CountOrders();
+  ASSERT_THAT(counts, IsOk());
+  EXPECT_EQ(counts->total(), 12);
+  EXPECT_EQ(counts->in_progress(), 5);
+  EXPECT_EQ(counts->done(), 6);
+  EXPECT_EQ(counts->queued(), 1);
 }
 
 TEST(GatewayClientTest, GetFleetReadsTheForklifts) {
