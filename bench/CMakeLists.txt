@@ -1,2 +1,5 @@
 add_executable(planner_microbench planner_microbench.cc)
 target_link_libraries(planner_microbench PRIVATE fl_routing fl_warnings benchmark::benchmark)
+
+add_executable(assignment_microbench assignment_microbench.cc)
+target_link_libraries(assignment_microbench PRIVATE fl_allocation fl_warnings benchmark::benchmark absl::flat_hash_map)

@@ -5,6 +5,7 @@ add_library(fl_allocation STATIC
   order.cc
   fleet_sizing.cc
   allocator.cc
+  sparse_assignment.cc
   depot.cc
 )
 target_link_libraries(fl_allocation

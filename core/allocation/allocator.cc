@@ -6,9 +6,11 @@
 #include <limits>
 #include <utility>
 
+#include "absl/container/flat_hash_map.h"
 #include "absl/container/flat_hash_set.h"
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "core/allocation/sparse_assignment.h"
 #include "core/common/status_macros.h"
 
 namespace forklane::allocation {
@@ -96,6 +98,100 @@ std::vector<int> SolveAssignment(const std::vector<std::vector<double>>& cost) {
   return column_of;
 }
 
+namespace {
+
+// The k cheapest allowed entries of `costs` (indices into it, among those with
+// `active` set), cheapest first, ties to the lower index.
+void CheapestK(const std::vector<double>& costs, const std::vector<bool>& active, size_t k,
+               std::vector<size_t>& scratch, std::vector<size_t>& out) {
+  scratch.clear();
+  for (size_t j = 0; j < costs.size(); ++j) {
+    if (active[j] && costs[j] != kForbidden) scratch.push_back(j);
+  }
+  auto less = [&](size_t a, size_t b) { return costs[a] != costs[b] ? costs[a] < costs[b] : a < b; };
+  if (scratch.size() > k) {
+    std::nth_element(scratch.begin(), scratch.begin() + static_cast<std::ptrdiff_t>(k), scratch.end(), less);
+    scratch.resize(k);
+  }
+  std::sort(scratch.begin(), scratch.end(), less);
+  out = scratch;
+}
+
+}  // namespace
+
+std::vector<int> SolveAssignmentOnCandidates(const std::vector<std::vector<double>>& cost,
+                                             int candidates, AllocationStats* stats) {
+  const size_t n = cost.size();
+  const size_t m = n == 0 ? 0 : cost[0].size();
+  const size_t k = static_cast<size_t>(std::max(1, candidates));
+  std::vector<int> column_of(n, -1);
+  std::vector<bool> order_open(n, true), forklift_open(m, true);
+  AllocationStats local;
+  AllocationStats& s = stats != nullptr ? *stats : local;
+  s.exact = false;
+  std::vector<size_t> scratch, best;
+  std::vector<double> column_costs(n);
+  for (int pass = 0; pass < kCandidatePasses; ++pass) {
+    // Candidates: each open order's k cheapest open forklifts, and each open
+    // forklift's k cheapest open orders.
+    std::vector<size_t> rows;  // open orders, in input order
+    std::vector<int> row_index(n, -1);
+    for (size_t i = 0; i < n; ++i) {
+      if (!order_open[i]) continue;
+      row_index[i] = static_cast<int>(rows.size());
+      rows.push_back(i);
+    }
+    std::vector<std::vector<Candidate>> lists(rows.size());
+    for (size_t r = 0; r < rows.size(); ++r) {
+      CheapestK(cost[rows[r]], forklift_open, k, scratch, best);
+      for (size_t j : best) lists[r].push_back({static_cast<int>(j), cost[rows[r]][j]});
+    }
+    for (size_t j = 0; j < m; ++j) {
+      if (!forklift_open[j]) continue;
+      for (size_t i = 0; i < n; ++i) column_costs[i] = cost[i][j];
+      CheapestK(column_costs, order_open, k, scratch, best);
+      for (size_t i : best) lists[static_cast<size_t>(row_index[i])].push_back({static_cast<int>(j), cost[i][j]});
+    }
+    int64_t pairs = 0;
+    for (auto& list : lists) {
+      std::sort(list.begin(), list.end(), [](const Candidate& a, const Candidate& b) { return a.column < b.column; });
+      list.erase(std::unique(list.begin(), list.end(),
+                             [](const Candidate& a, const Candidate& b) { return a.column == b.column; }),
+                 list.end());
+      pairs += static_cast<int64_t>(list.size());
+    }
+    if (pairs == 0) break;
+    ++s.passes;
+    s.candidate_pairs += pairs;
+    const std::vector<int> solved = SolveSparseAssignment(lists, static_cast<int>(m));
+    int assigned = 0;
+    for (size_t r = 0; r < rows.size(); ++r) {
+      if (solved[r] < 0) continue;
+      column_of[rows[r]] = solved[r];
+      order_open[rows[r]] = false;
+      forklift_open[static_cast<size_t>(solved[r])] = false;
+      ++assigned;
+    }
+    if (assigned == 0) break;
+  }
+  // What the passes left: each open order in input order takes the cheapest
+  // open forklift that can reach it, so that no order waits while a forklift
+  // that can reach it stays idle.
+  for (size_t i = 0; i < n; ++i) {
+    if (!order_open[i]) continue;
+    size_t pick = m;
+    for (size_t j = 0; j < m; ++j) {
+      if (forklift_open[j] && cost[i][j] != kForbidden && (pick == m || cost[i][j] < cost[i][pick])) pick = j;
+    }
+    if (pick == m) continue;
+    column_of[i] = static_cast<int>(pick);
+    order_open[i] = false;
+    forklift_open[pick] = false;
+    ++s.greedy_pairs;
+  }
+  return column_of;
+}
+
 absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,
                                     const std::vector<IdleForklift>& forklifts,
                                     const map::WarehouseMap& map, const TravelTimeFn& travel,
@@ -105,6 +201,11 @@ absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,
     return absl::InvalidArgumentError(absl::StrCat(
         "allocation: load ", params.service.load_s, " s, unload ", params.service.unload_s,
         " s and lateness_weight ", params.lateness_weight, " must be finite and >= 0"));
+  }
+  if (params.candidates < 1 || params.exact_max_pairs < 0) {
+    return absl::InvalidArgumentError(absl::StrCat("allocation: candidates ", params.candidates,
+                                                   " must be >= 1 and exact_max_pairs ",
+                                                   params.exact_max_pairs, " >= 0"));
   }
   absl::flat_hash_set<std::string> forklift_ids;
   for (const IdleForklift& forklift : forklifts) {
@@ -122,6 +223,9 @@ absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,
 
   absl::flat_hash_set<std::string> order_ids;
   std::vector<std::vector<double>> cost;
+  cost.reserve(orders.size());
+  // The approaches to one pickup are the same for every order from it.
+  absl::flat_hash_map<map::NodeIndex, std::vector<double>> approach_to;
   for (const Order& order : orders) {
     if (!order_ids.insert(order.id).second) {
       return absl::InvalidArgumentError(
@@ -129,9 +233,16 @@ absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,
     }
     FL_ASSIGN_OR_RETURN(const ServableOrder servable,
                         CheckServable(order, map, travel, params.service));
+    auto [it, inserted] = approach_to.try_emplace(servable.pickup);
+    if (inserted) {
+      it->second.reserve(forklifts.size());
+      for (const IdleForklift& forklift : forklifts) it->second.push_back(travel(forklift.node, servable.pickup));
+    }
+    const std::vector<double>& approaches = it->second;
     std::vector<double>& row = cost.emplace_back();
-    for (const IdleForklift& forklift : forklifts) {
-      const double approach_s = travel(forklift.node, servable.pickup);
+    row.reserve(forklifts.size());
+    const double due_in_s = order.due_time.has_value() ? TicksToSeconds(*order.due_time - params.now) : 0.0;
+    for (const double approach_s : approaches) {
       if (!Reachable(approach_s)) {
         row.push_back(kForbidden);
         continue;
@@ -139,14 +250,17 @@ absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,
       double lateness_s = 0.0;
       if (order.due_time.has_value()) {
         const double finish_s = approach_s + servable.service_s;
-        lateness_s = std::max(0.0, finish_s - TicksToSeconds(*order.due_time - params.now));
+        lateness_s = std::max(0.0, finish_s - due_in_s);
       }
       row.push_back(approach_s + params.lateness_weight * lateness_s);
     }
   }
 
-  const std::vector<int> column_of = SolveAssignment(cost);
   Allocation allocation;
+  const int64_t pairs = static_cast<int64_t>(orders.size()) * static_cast<int64_t>(forklifts.size());
+  const std::vector<int> column_of = pairs <= params.exact_max_pairs
+                                         ? SolveAssignment(cost)
+                                         : SolveAssignmentOnCandidates(cost, params.candidates, &allocation.stats);
   for (size_t i = 0; i < orders.size(); ++i) {
     if (column_of[i] < 0) {
       allocation.unassigned_orders.push_back(orders[i].id);

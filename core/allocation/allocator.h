@@ -15,8 +15,16 @@
 // pickup, finish = now + approach + the order's service time
 // (ServiceSeconds in fleet_sizing.h) and the second term is present only for
 // orders with a due time. A pair whose approach is unreachable is never
-// assigned. The optimum is found with the Hungarian algorithm
-// (SolveAssignment).
+// assigned. A round of at most AllocationParams::exact_max_pairs pairs is
+// solved exactly with the Hungarian algorithm (SolveAssignment, O(n^2 m) for
+// n = the smaller side). A larger round keeps only a few candidate pairs
+// (SolveAssignmentOnCandidates): each order's `candidates` cheapest
+// forklifts (for one order, cost grows with the travel time, so these are
+// its nearest by travel time) and each forklift's `candidates` cheapest
+// orders, solves that sparse problem exactly (sparse_assignment.h), repeats
+// on what is left, and lets a last greedy pass give every remaining order a
+// forklift that can reach it, if any is still idle. docs/allocation.md
+// measures the cost against the exact optimum.
 //
 // Split (SplitIntoStops): current position -> load -> unload, once per pallet
 // trip, then the depot when the forklift is to return there; which depot, and
@@ -28,6 +36,7 @@
 #ifndef FORKLANE_CORE_ALLOCATION_ALLOCATOR_H_
 #define FORKLANE_CORE_ALLOCATION_ALLOCATOR_H_
 
+#include <cstdint>
 #include <limits>
 #include <string>
 #include <vector>
@@ -55,6 +64,29 @@ inline constexpr double kForbidden = std::numeric_limits<double>::infinity();
 // Precondition: all rows have the same length.
 std::vector<int> SolveAssignment(const std::vector<std::vector<double>>& cost);
 
+// How a round was solved.
+struct AllocationStats {
+  bool exact = true;            // SolveAssignment over every pair
+  int passes = 0;               // candidate passes (0 when exact)
+  int64_t candidate_pairs = 0;  // candidate pairs over all passes
+  int greedy_pairs = 0;         // pairs of the final greedy pass
+};
+
+// At most this many candidate passes before the greedy one.
+inline constexpr int kCandidatePasses = 8;
+
+// The scalable assignment of the same matrix as SolveAssignment (see the file
+// comment): up to kCandidatePasses passes, each keeping for every open row
+// its `candidates` cheapest open columns and for every open column its
+// `candidates` cheapest open rows (ties to the lower index), solving them
+// with SolveSparseAssignment and closing the rows and columns it paired;
+// then each row left, in order, takes its cheapest open allowed column. The
+// result never uses a forbidden pair, and leaves no row unassigned while an
+// open column allows it. With `candidates` >= both sides it is the exact
+// optimum. Deterministic. `stats` (optional) is filled.
+std::vector<int> SolveAssignmentOnCandidates(const std::vector<std::vector<double>>& cost,
+                                             int candidates, AllocationStats* stats = nullptr);
+
 struct IdleForklift {
   std::string id;
   map::NodeIndex node = map::kNoNode;  // where it stands now
@@ -65,6 +97,12 @@ struct AllocationParams {
   // Cost seconds per second of expected lateness.
   double lateness_weight = 10.0;
   Ticks now = 0;
+  // Rounds of at most this many order x forklift pairs are solved exactly
+  // (SolveAssignment); larger ones on candidates (the file comment). 40,000
+  // pairs (200 x 200) take a few milliseconds exactly.
+  int64_t exact_max_pairs = 40000;
+  // Candidates per order and per forklift in a larger round (>= 1).
+  int candidates = 12;
 };
 
 struct Assignment {
@@ -78,12 +116,14 @@ struct Assignment {
 struct Allocation {
   std::vector<Assignment> assignments;       // in the order of `orders`
   std::vector<std::string> unassigned_orders;  // in the order of `orders`
+  AllocationStats stats;
 };
 
 // One assignment round (see the file comment) for `orders` (the queued ones)
 // and `forklifts` (the idle ones). Errors: kInvalidArgument for negative or
 // non-finite service times or lateness weight, a duplicate forklift id or a
-// forklift node outside the map, or a duplicate order id; then, for the first
+// forklift node outside the map, a duplicate order id, candidates < 1 or
+// exact_max_pairs < 0; then, for the first
 // order that CheckServable (fleet_sizing.h) refuses, its error (kNotFound for
 // an unknown station, kInvalidArgument otherwise).
 absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,

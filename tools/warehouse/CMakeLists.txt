@@ -13,11 +13,13 @@ add_library(fl_warehouse STATIC
   process_supervisor.cc
   run_report.cc
   scenario.cc
+  startup_wait.cc
+  order_submitter.cc
 )
 target_link_libraries(fl_warehouse
   PUBLIC fl_plan fl_check fl_map fl_proto fl_sim_vehicle absl::status absl::statusor absl::strings absl::time
   PRIVATE fl_common fl_warnings PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 
 add_executable(forklane-warehouse forklane_warehouse.cc)
-target_link_libraries(forklane-warehouse PRIVATE fl_warehouse fl_service_common fl_cli fl_warnings absl::flags
+target_link_libraries(forklane-warehouse PRIVATE fl_warehouse fl_service_common fl_cli fl_warnings absl::flags absl::flat_hash_set
   absl::str_format)

@@ -24,8 +24,10 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include "absl/container/flat_hash_set.h"
 #include "absl/flags/flag.h"
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -47,10 +49,12 @@
 #include "tools/warehouse/executed_plan.h"
 #include "tools/warehouse/gateway_client.h"
 #include "tools/warehouse/metrics_text.h"
+#include "tools/warehouse/order_submitter.h"
 #include "tools/warehouse/ports.h"
 #include "tools/warehouse/process_supervisor.h"
 #include "tools/warehouse/run_report.h"
 #include "tools/warehouse/scenario.h"
+#include "tools/warehouse/startup_wait.h"
 
 ABSL_FLAG(std::string, map, "", "Warehouse map (docs/map-format.md)");
 ABSL_FLAG(std::string, scenario, "",
@@ -66,7 +70,11 @@ ABSL_FLAG(std::string, out_dir, "build/run",
 ABSL_FLAG(bool, exit_when_done, false,
           "Stop everything and exit after the summary, instead of running on until SIGINT/SIGTERM");
 ABSL_FLAG(double, timeout, 600.0, "Wall seconds the orders may take, from the first submission");
-ABSL_FLAG(double, startup_timeout, 30.0, "Wall seconds each process may take to start serving");
+ABSL_FLAG(double, startup_timeout, 30.0,
+          "Wall seconds each service may take to start serving; the forklifts may take as long as they keep "
+          "connecting, until this long passes without one more connecting");
+ABSL_FLAG(int, submit_connections, 4,
+          "Connections that post the scenario's orders at once (1..16; 1 posts them one at a time, in file order)");
 ABSL_FLAG(std::string, log_level, "info", "Log level of every process (trace ... off)");
 ABSL_FLAG(double, margin, 5.0,
           "Routing's safety margin after each node and arc hold, s: 5 s keeps the 2.0 x 1.2 m bodies of two "
@@ -281,6 +289,9 @@ std::optional<int> Launcher::Setup() {
   if (!(absl::GetFlag(FLAGS_timeout) > 0.0) || !(absl::GetFlag(FLAGS_startup_timeout) > 0.0)) {
     return SetupError("--timeout and --startup_timeout must be > 0");
   }
+  if (absl::GetFlag(FLAGS_submit_connections) < 1 || absl::GetFlag(FLAGS_submit_connections) > 16) {
+    return SetupError(absl::StrCat("--submit_connections must be in 1..16, got ", absl::GetFlag(FLAGS_submit_connections)));
+  }
   if (http_port_ == grpc_port_) {
     return SetupError(absl::StrCat("--http_port and --grpc_port are both ", http_port_));
   }
@@ -308,8 +319,10 @@ std::optional<int> Launcher::Setup() {
     }
   }
 
-  for (const auto& [port, flag] : {std::pair{http_port_, "--http_port"}, std::pair{grpc_port_, "--grpc_port"}}) {
-    if (absl::Status s = wh::CheckPortFree(port, flag); !s.ok()) return SetupError(std::string(s.message()));
+  // Each probed the way its server binds (ports.h).
+  for (const auto& [port, flag, server] : {std::tuple{http_port_, "--http_port", wh::PortServer::kHttplib},
+                                           std::tuple{grpc_port_, "--grpc_port", wh::PortServer::kGrpc}}) {
+    if (absl::Status s = wh::CheckPortFree(port, flag, server); !s.ok()) return SetupError(std::string(s.message()));
   }
   // Routing, allocation and the fleet monitor: gRPC and metrics; the gateway: metrics.
   absl::StatusOr<std::vector<int>> ports = wh::PickFreePorts(7, {http_port_, grpc_port_});
@@ -446,25 +459,34 @@ std::optional<int> Launcher::StartForklifts() {
       return 1;
     }
   }
-  // A forklift is up when the fleet monitor lists it (it said Hello).
+  // A forklift is up when the fleet monitor lists it (it said Hello). The
+  // wait runs while forklifts keep connecting: it fails only when
+  // --startup_timeout passes without one more (startup_wait.h).
   const absl::Duration limit = absl::Seconds(absl::GetFlag(FLAGS_startup_timeout));
-  const absl::Time deadline = absl::Now() + limit;
+  wh::FleetConnectWait wait(static_cast<int>(scenario_.forklifts.size()), limit, absl::Now());
   std::vector<std::string> missing;
   while (true) {
-    const std::unique_ptr<grpc::ClientContext> context = svc::DeadlineContext(absl::Seconds(1));
+    const std::unique_ptr<grpc::ClientContext> context = svc::DeadlineContext(absl::Seconds(5));
     fleet_v1::ListForkliftsResponse listed;
     const bool ok = fleet_stub_->ListForklifts(context.get(), fleet_v1::ListForkliftsRequest(), &listed).ok();
+    absl::flat_hash_set<std::string> listed_ids;
+    if (ok) {
+      for (const fleet_v1::ForkliftStatus& status : listed.forklifts()) listed_ids.insert(status.forklift_id());
+    }
     missing.clear();
     for (const wh::ForkliftSpec& forklift : scenario_.forklifts) {
-      bool found = false;
-      for (const fleet_v1::ForkliftStatus& status : listed.forklifts()) found = found || status.forklift_id() == forklift.id;
-      if (!ok || !found) missing.push_back(forklift.id);
+      if (!listed_ids.contains(forklift.id)) missing.push_back(forklift.id);
     }
+    wait.Observe(static_cast<int>(scenario_.forklifts.size() - missing.size()), absl::Now());
     if (missing.empty()) break;
-    if (absl::Now() >= deadline) {
-      Complain(absl::StrCat("forklifts ", absl::StrJoin(missing, ", "), " not connected to the fleet monitor within ",
-                            absl::FormatDuration(limit), "; see ", LogPath("forklift-<id>"), " and ",
-                            LogPath(services_.fleet.name)));
+    if (wait.Expired(absl::Now())) {
+      const size_t shown = std::min<size_t>(missing.size(), kMaxListedProblems);
+      Complain(absl::StrCat(
+          "forklifts ", absl::StrJoin(missing.begin(), missing.begin() + static_cast<std::ptrdiff_t>(shown), ", "),
+          missing.size() > shown ? absl::StrCat(" and ", missing.size() - shown, " more") : "",
+          " not connected to the fleet monitor: none more connected within ", absl::FormatDuration(limit), " (",
+          wait.most(), " of ", scenario_.forklifts.size(), " did); see ", LogPath("forklift-<id>"), " and ",
+          LogPath(services_.fleet.name)));
       children_.StopAll();
       return 1;
     }
@@ -488,23 +510,30 @@ std::optional<int> Launcher::StartForklifts() {
 
 std::optional<int> Launcher::SubmitOrders() {
   give_up_ = absl::Now() + absl::Seconds(absl::GetFlag(FLAGS_timeout));
-  for (const wh::OrderSpec& order : scenario_.orders) {
-    const absl::Time give_up = absl::Now() + kSubmitRetryFor;
-    while (true) {
-      const absl::StatusOr<forklane::gateway::v1::Order> reply = gateway_->SubmitOrder(order);
-      if (reply.ok()) {
-        ++submitted_;
-        break;
-      }
-      if (reply.status().code() != absl::StatusCode::kUnavailable || absl::Now() >= give_up) {
-        Complain(absl::StrCat("order not submitted: ", reply.status().message()));
-        break;
-      }
-      if (std::optional<int> stop = Pause(absl::Milliseconds(200), 2, " while submitting orders")) return stop;
+  // A few keep-alive connections at once, in a window over the file order
+  // (order_submitter.h); each order retried while the gateway answers 503.
+  wh::SubmitOptions options;
+  options.connections = absl::GetFlag(FLAGS_submit_connections);
+  options.retry_for = kSubmitRetryFor;
+  const absl::Time start = absl::Now();
+  wh::OrderSubmitter submitter(scenario_.orders, [this] { return wh::KeepAliveSubmitter(kHost, http_port_); },
+                               options);
+  while (!submitter.Wait(absl::ZeroDuration())) {
+    if (std::optional<int> stop = Pause(absl::Milliseconds(20), 2, " while submitting orders")) {
+      submitter.Cancel();
+      return stop;
     }
   }
-  Say(absl::StrFormat("  %d of %d orders submitted to the gateway (POST %s/v1/orders)", submitted_,
-                      scenario_.orders.size(), Address(http_port_)));
+  const double seconds = absl::ToDoubleSeconds(absl::Now() - start);
+  const std::vector<absl::Status> statuses = submitter.statuses();
+  for (const absl::Status& status : statuses) {
+    if (!status.ok()) Complain(absl::StrCat("order not submitted: ", status.message()));
+  }
+  submitted_ = submitter.submitted();
+  Say(absl::StrFormat("  %d of %d orders submitted to the gateway (POST %s/v1/orders) in %.2f s: %.0f orders/s "
+                      "over %d connections",
+                      submitted_, scenario_.orders.size(), Address(http_port_), seconds,
+                      seconds > 0.0 ? submitted_ / seconds : 0.0, options.connections));
   return std::nullopt;
 }
 

@@ -15,18 +15,36 @@
 namespace forklane::warehouse {
 namespace {
 
-// A TCP socket bound to 127.0.0.1:`port` (0: the kernel's choice) and
-// listening, or -1 with errno set.
-int BindLoopback(int port) {
-  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  if (fd < 0) return -1;
-  // Like every server: a port whose old connections linger in TIME_WAIT is free.
-  const int one = 1;
-  setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+sockaddr_in LoopbackAddress(int port) {
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   addr.sin_port = htons(static_cast<uint16_t>(port));
+  return addr;
+}
+
+struct ReuseOptions {
+  bool reuse_addr = false;
+  bool reuse_port = false;
+};
+
+ReuseOptions OptionsOf(PortServer server) {
+  switch (server) {
+    case PortServer::kHttplib: return {false, true};
+    case PortServer::kGrpc: return {true, true};
+  }
+  return {};
+}
+
+// A TCP socket with `options`, bound to 127.0.0.1:`port` (0: the kernel's
+// choice) and listening, or -1 with errno set.
+int BindLoopback(int port, ReuseOptions options) {
+  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return -1;
+  const int one = 1;
+  if (options.reuse_addr) setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
+  if (options.reuse_port) setsockopt(fd, SOL_SOCKET, SO_REUSEPORT, &one, sizeof one);
+  sockaddr_in addr = LoopbackAddress(port);
   if (bind(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0 || listen(fd, 1) != 0) {
     const int error = errno;
     close(fd);
@@ -43,6 +61,20 @@ int BoundPort(int fd) {
   return ntohs(addr.sin_port);
 }
 
+// True when something accepts a TCP connection on 127.0.0.1:`port`.
+bool SomethingListens(int port) {
+  const int fd = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  if (fd < 0) return false;
+  sockaddr_in addr = LoopbackAddress(port);
+  bool connected = connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0;
+  // A port of the ephemeral range can connect to itself (TCP simultaneous
+  // open) when the kernel happens to pick it as the local port: no listener.
+  if (connected && BoundPort(fd) == port) connected = false;
+  close(fd);
+  return connected;
+}
+
+
 }  // namespace
 
 absl::StatusOr<std::vector<int>> PickFreePorts(int count, const std::vector<int>& avoid) {
@@ -51,7 +83,7 @@ absl::StatusOr<std::vector<int>> PickFreePorts(int count, const std::vector<int>
   std::vector<int> ports;
   absl::Status status;
   while (static_cast<int>(ports.size()) < count) {
-    const int fd = BindLoopback(0);
+    const int fd = BindLoopback(0, {});
     if (fd < 0) {
       status = absl::UnavailableError(
           absl::StrCat("cannot pick a free port on 127.0.0.1: ", std::strerror(errno)));
@@ -66,12 +98,16 @@ absl::StatusOr<std::vector<int>> PickFreePorts(int count, const std::vector<int>
   return ports;
 }
 
-absl::Status CheckPortFree(int port, absl::string_view what) {
+absl::Status CheckPortFree(int port, absl::string_view what, PortServer server) {
   if (port < 1 || port > 65535) {
     return absl::InvalidArgumentError(
         absl::StrCat(what, ": port ", port, " is not a TCP port (1..65535)"));
   }
-  const int fd = BindLoopback(port);
+  if (SomethingListens(port)) {
+    return absl::UnavailableError(
+        absl::StrCat(what, ": 127.0.0.1:", port, " is already in use (choose another port)"));
+  }
+  const int fd = BindLoopback(port, OptionsOf(server));
   if (fd < 0) {
     const int error = errno;
     return absl::UnavailableError(absl::StrCat(

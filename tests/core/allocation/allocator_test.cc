@@ -13,6 +13,7 @@
 #include "absl/strings/str_cat.h"
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
+#include "tests/core/allocation/assignment_brute_force.h"
 #include "tests/core/allocation/test_map.h"
 #include "tests/testing/status_matchers.h"
 
@@ -29,49 +30,10 @@ using testing::kS1;
 using testing::kU1;
 using testing::kU2;
 
-using Matrix = std::vector<std::vector<double>>;
-
-// Quality of an assignment: more real pairs first, then lower total cost.
-struct Score {
-  int pairs = 0;
-  double cost = 0.0;
-  bool BetterThan(const Score& other) const {
-    return pairs != other.pairs ? pairs > other.pairs : cost < other.cost;
-  }
-};
-
-// Scores `column_of`, failing the test if it uses a column twice or a
-// forbidden pair.
-Score ScoreOf(const Matrix& cost, const std::vector<int>& column_of) {
-  Score score;
-  std::vector<bool> used(cost.empty() ? 0 : cost[0].size(), false);
-  for (size_t i = 0; i < column_of.size(); ++i) {
-    const int j = column_of[i];
-    if (j < 0) continue;
-    EXPECT_FALSE(used[static_cast<size_t>(j)]) << "column " << j << " used twice";
-    used[static_cast<size_t>(j)] = true;
-    EXPECT_NE(cost[i][static_cast<size_t>(j)], kForbidden) << "forbidden pair " << i << "," << j;
-    ++score.pairs;
-    score.cost += cost[i][static_cast<size_t>(j)];
-  }
-  return score;
-}
-
-// Every partial assignment: each row takes a free, allowed column or none.
-void BruteForce(const Matrix& cost, size_t row, std::vector<bool>& used, Score current,
-                Score& best) {
-  if (row == cost.size()) {
-    if (current.BetterThan(best)) best = current;
-    return;
-  }
-  BruteForce(cost, row + 1, used, current, best);
-  for (size_t j = 0; j < cost[row].size(); ++j) {
-    if (used[j] || cost[row][j] == kForbidden) continue;
-    used[j] = true;
-    BruteForce(cost, row + 1, used, {current.pairs + 1, current.cost + cost[row][j]}, best);
-    used[j] = false;
-  }
-}
+using testing::BruteForce;
+using testing::Matrix;
+using testing::Score;
+using testing::ScoreOf;
 
 TEST(SolveAssignmentTest, MatchesBruteForceOnRandomMatrices) {
   std::mt19937 rng(20100503);

@@ -13,12 +13,13 @@ fl_add_test(warehouse_test LABEL unit
     metrics_text_test.cc
     run_report_test.cc
     scenario_test.cc
+    startup_wait_test.cc
   LIBS fl_warehouse fl_routing fl_check nlohmann_json::nlohmann_json)
 
 # Its gateway client against an in-process HTTP server, and its port checks,
 # on loopback (service).
 fl_add_test(warehouse_loopback_test LABEL service
-  SOURCES gateway_client_test.cc ports_test.cc
+  SOURCES gateway_client_test.cc ports_test.cc order_submitter_test.cc
   LIBS fl_warehouse PkgConfig::HTTPLIB nlohmann_json::nlohmann_json)
 
 # Its process supervisor, on /bin/sh children (integration).

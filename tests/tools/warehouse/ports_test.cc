@@ -6,8 +6,17 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <fstream>
+#include <memory>
 #include <set>
+#include <sstream>
 #include <string>
+#include <thread>
+
+#include "absl/strings/str_format.h"
+#include "grpcpp/grpcpp.h"
+#include "httplib.h"
+#include "tests/testing/wait.h"
 
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
@@ -47,7 +56,7 @@ TEST(PortsTest, PicksDifferentFreePorts) {
   ASSERT_THAT(ports, IsOk());
   ASSERT_EQ(ports->size(), 7u);
   EXPECT_EQ(std::set<int>(ports->begin(), ports->end()).size(), 7u);
-  for (const int port : *ports) EXPECT_THAT(CheckPortFree(port, "test"), IsOk()) << port;
+  for (const int port : *ports) EXPECT_THAT(CheckPortFree(port, "test", PortServer::kHttplib), IsOk()) << port;
 }
 
 TEST(PortsTest, PickedPortsAvoidTheGivenOnes) {
@@ -60,15 +69,106 @@ TEST(PortsTest, PickedPortsAvoidTheGivenOnes) {
 
 TEST(PortsTest, TakenPortIsNamedWithItsFlag) {
   const Listener taken;
-  EXPECT_THAT(CheckPortFree(taken.port(), "--http_port"),
+  EXPECT_THAT(CheckPortFree(taken.port(), "--http_port", PortServer::kHttplib),
               StatusIs(absl::StatusCode::kUnavailable,
                        HasSubstr("--http_port: 127.0.0.1:" + std::to_string(taken.port()) + " is already in use")));
 }
 
+// Connections in TIME_WAIT whose local port is `port` (/proc/net/tcp, state 06).
+int TimeWaitOn(int port) {
+  std::ifstream in("/proc/net/tcp");
+  std::string line;
+  std::getline(in, line);  // the header
+  const std::string local = absl::StrFormat("0100007F:%04X", port);
+  int count = 0;
+  while (std::getline(in, line)) {
+    std::istringstream fields(line);
+    std::string slot, local_address, remote_address, state;
+    fields >> slot >> local_address >> remote_address >> state;
+    if (local_address == local && state == "06") ++count;
+  }
+  return count;
+}
+
+// A cpp-httplib server (the gateway's REST server) on 127.0.0.1:`port`,
+// serving in a thread while it lives; bound() tells whether it could bind.
+class HttpServer {
+ public:
+  explicit HttpServer(int port) {
+    server_.Get("/", [](const httplib::Request&, httplib::Response& response) {
+      response.set_content("ok", "text/plain");
+    });
+    bound_ = server_.bind_to_port("127.0.0.1", port);
+    if (bound_) thread_ = std::thread([this] { server_.listen_after_bind(); });
+  }
+  ~HttpServer() {
+    if (bound_) {
+      server_.stop();
+      thread_.join();
+    }
+  }
+  bool bound() const { return bound_; }
+
+ private:
+  httplib::Server server_;
+  std::thread thread_;
+  bool bound_ = false;
+};
+
+TEST(PortsTest, LiveHttpAndGrpcServersAreTaken) {
+  const absl::StatusOr<std::vector<int>> ports = PickFreePorts(1, {});
+  ASSERT_THAT(ports, IsOk());
+  {
+    const HttpServer http((*ports)[0]);
+    ASSERT_TRUE(http.bound());
+    EXPECT_THAT(CheckPortFree((*ports)[0], "--http_port", PortServer::kHttplib),
+                StatusIs(absl::StatusCode::kUnavailable, HasSubstr("is already in use")));
+  }
+  // gRPC binds with SO_REUSEPORT: a probe with the same options would bind
+  // next to it; the check must still see the listener.
+  int grpc_port = 0;
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &grpc_port);
+  const std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  ASSERT_NE(server, nullptr);
+  ASSERT_GT(grpc_port, 0);
+  EXPECT_THAT(CheckPortFree(grpc_port, "--grpc_port", PortServer::kGrpc),
+              StatusIs(absl::StatusCode::kUnavailable, HasSubstr("is already in use")));
+  server->Shutdown();
+}
+
+// Issue 13: a second run right after the first was refused for up to a
+// minute. The gateway's REST server (cpp-httplib, SO_REUSEPORT only) closed
+// its connections first, so they linger in TIME_WAIT on its port; a probe
+// with SO_REUSEADDR is refused there although the server itself binds.
+TEST(PortsTest, PortWithConnectionsInTimeWaitIsFreeForTheServerThatLeftThem) {
+  const absl::StatusOr<std::vector<int>> ports = PickFreePorts(1, {});
+  ASSERT_THAT(ports, IsOk());
+  const int port = (*ports)[0];
+  {
+    const HttpServer first(port);
+    ASSERT_TRUE(first.bound());
+    httplib::Client client("127.0.0.1", port);
+    client.set_keep_alive(false);
+    for (int i = 0; i < 3; ++i) {
+      const httplib::Result result = client.Get("/", {{"Connection", "close"}});
+      ASSERT_TRUE(result) << httplib::to_string(result.error());
+      EXPECT_EQ(result->status, 200);
+    }
+  }
+  // The server closed first: its side of each connection is in TIME_WAIT.
+  ASSERT_TRUE(::forklane::testing::WaitUntil([&] { return TimeWaitOn(port) > 0; }))
+      << "no connection in TIME_WAIT on " << port;
+  EXPECT_THAT(CheckPortFree(port, "--http_port", PortServer::kHttplib), IsOk());
+  // And the probe agrees with the server: a second one binds there now.
+  const HttpServer second(port);
+  EXPECT_TRUE(second.bound());
+}
+
 TEST(PortsTest, PortOutsideTheTcpRangeIsInvalid) {
-  EXPECT_THAT(CheckPortFree(0, "--grpc_port"),
+  EXPECT_THAT(CheckPortFree(0, "--grpc_port", PortServer::kGrpc),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("--grpc_port: port 0 is not a TCP port")));
-  EXPECT_THAT(CheckPortFree(70000, "--grpc_port"), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_THAT(CheckPortFree(70000, "--grpc_port", PortServer::kGrpc), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
 }  // namespace
