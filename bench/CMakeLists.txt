@@ -4,3 +4,7 @@ target_link_libraries(planner_microbench PRIVATE fl_routing fl_warnings benchmar
 # The allocation service's order book per change (docs/benchmarks.md).
 add_executable(allocation_microbench allocation_microbench.cc)
 target_link_libraries(allocation_microbench PRIVATE fl_allocation fl_warnings benchmark::benchmark)
+
+# The assignment of orders to forklifts at fleet sizes (docs/benchmarks.md).
+add_executable(assignment_microbench assignment_microbench.cc)
+target_link_libraries(assignment_microbench PRIVATE fl_allocation fl_warnings benchmark::benchmark absl::flat_hash_map)
