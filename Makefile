@@ -67,6 +67,7 @@ plan-modes: build
 bench: build
 	python3 bench/run_bench.py --plan $(PLAN) --movingai $(MOVINGAI) --out $(BUILD)/bench
 	$(BUILD)/bin/planner_microbench --benchmark_min_time=0.2
+	$(BUILD)/bin/allocation_microbench --benchmark_min_time=0.2
 	$(BUILD)/bin/assignment_microbench --benchmark_min_time=0.2
 	$(BUILD)/bin/sim_vehicle_microbench --benchmark_min_time=0.2
 
