@@ -73,6 +73,7 @@ absl::Status ProgressMonitor::Register(absl::string_view forklift, Ticks now) {
   }
   Forklift fresh;
   fresh.last_seen = now;
+  fresh.heard = now;
   forklifts_.insert_or_assign(std::string(forklift), std::move(fresh));
   return absl::OkStatus();
 }
@@ -252,16 +253,21 @@ absl::StatusOr<Decision> ProgressMonitor::Report(absl::string_view forklift,
   return *std::move(reroute);
 }
 
+void ProgressMonitor::Heard(absl::string_view forklift, Ticks now) {
+  const auto it = forklifts_.find(forklift);
+  if (it != forklifts_.end()) it->second.heard = std::max(it->second.heard, now);
+}
+
 std::vector<ForkliftDecision> ProgressMonitor::CheckSilence(Ticks now, const absl::flat_hash_set<std::string>& busy) {
   std::vector<ForkliftDecision> silent;
   for (auto& [id, f] : forklifts_) {
     if (f.state == ForkliftState::kOutOfService || busy.contains(id)) continue;
-    if (now - f.last_seen <= config_.silence_timeout) continue;
+    const Ticks since = std::max(f.last_seen, f.heard);
+    if (now - since <= config_.silence_timeout) continue;
     f.state = ForkliftState::kOutOfService;
     f.route = {};
     silent.push_back({id, Simple(TaskStatus::kOperator,
-                                 absl::StrCat("forklift '", id, "' silent for ",
-                                              Seconds(now - f.last_seen)))});
+                                 absl::StrCat("forklift '", id, "' silent for ", Seconds(now - since)))});
   }
   std::sort(silent.begin(), silent.end(),
             [](const ForkliftDecision& a, const ForkliftDecision& b) { return a.forklift < b.forklift; });

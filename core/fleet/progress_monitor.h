@@ -33,8 +33,9 @@
 //     -> kReroute ("late by N s at node X");
 //   * a kReroute is given once per incident: until AssignRoute gives the
 //     forklift its new route, further reasons to reroute yield kOk;
-//   * CheckSilence: a forklift whose last report (or registration) is older
-//     than the silence timeout -> kOperator, once; it is out of service.
+//   * CheckSilence: a forklift whose link has said nothing (registration,
+//     reports, Heard) for longer than the silence timeout -> kOperator, once;
+//     it is out of service.
 //
 // An out-of-service forklift stays in the Snapshot for the fleet listing;
 // Register brings it back, Remove forgets it. Not thread-safe: the service
@@ -164,7 +165,13 @@ class ProgressMonitor {
   // order.
   // `busy`: forklifts whose last report the caller is still acting on (its
   // next one waits on the link until then): not silent.
+  // Silence is measured from the latest of its registration, its reports'
+  // own times and Heard().
   std::vector<ForkliftDecision> CheckSilence(Ticks now, const absl::flat_hash_set<std::string>& busy = {});
+  // The forklift's link spoke at `now` (a report arrived, whatever time it
+  // carries, or the caller is done with one and reads the link again): it is
+  // not silent before now + the silence timeout. No-op for an unknown one.
+  void Heard(absl::string_view forklift, Ticks now);
 
   // A kReroute decision for a forklift on a route, on the fleet's decision
   // (its route crosses a forklift that routing cannot move otherwise); it is
@@ -190,6 +197,7 @@ class ProgressMonitor {
     ForkliftState state = ForkliftState::kIdle;
     std::optional<Position> position;
     Ticks last_seen = 0;
+    Ticks heard = 0;       // the link last spoke (Heard), at the caller's clock
     routing::Route route;  // empty when idle
     size_t reached = 0;    // last route step reached
     std::optional<double> heading_deg;

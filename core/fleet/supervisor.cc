@@ -18,11 +18,20 @@ constexpr double kAtNodeM = 1.0;
 // arc's segment and farther than kLeftNodeM from the node behind it.
 constexpr double kOnArcM = 1.5;
 constexpr double kLeftNodeM = 1.0;
-// Forklifts this close (centre to centre) are told of each other's bodies:
-// beyond the reach of their protective fields, with room for both to move
-// between two reports (8 m: two forklifts at 2 m/s for 2 s).
+// Forklifts within the protective field's reach plus this are told of each
+// other's bodies: room for both to move between two reports (8 m: two
+// forklifts at 2 m/s for 2 s).
 constexpr double kBodyRelaySlackM = 8.0;
-double BodyRelayRangeM() { return map::kProtectiveFieldRangeM + kBodyRelaySlackM; }
+// A body moved from the pose last relayed when it is this far from it or
+// turned this much, or reports at least this speed.
+constexpr double kBodyMovedM = 0.01;
+constexpr double kBodyTurnedDeg = 0.5;
+constexpr double kBodyMovingMps = 0.01;
+
+bool Moved(const Pose& from, const Pose& to) {
+  const double turned = std::abs(std::remainder(to.heading_deg - from.heading_deg, 360.0));
+  return std::hypot(to.x - from.x, to.y - from.y) >= kBodyMovedM || turned >= kBodyTurnedDeg;
+}
 
 LogLine Log(LogLevel level, std::string text) { return LogLine{level, std::move(text)}; }
 
@@ -48,6 +57,8 @@ std::string RerouteNote(const std::string& reason, const ReplanResult& r) {
 int StateIndex(ForkliftState state) { return static_cast<int>(state); }
 
 }  // namespace
+
+double BodyRelayRangeM() { return map::kProtectiveFieldRangeM + kBodyRelaySlackM; }
 
 absl::string_view LogLevelName(LogLevel level) {
   switch (level) {
@@ -309,28 +320,65 @@ void Supervisor::ReopenArcsOf(const Fault& cleared, Out& out) {
 
 // --- Bodies -----------------------------------------------------------------
 
+void Supervisor::PlaceBody(const std::string& id, Record& r) {
+  std::optional<BodyGrid<std::string>::Cell> cell;
+  if (r.connected && r.position) cell = bodies_.CellOf(r.position->x, r.position->y);
+  if (cell == r.cell) return;
+  if (r.cell) bodies_.Remove(*r.cell, id);
+  if (cell) bodies_.Insert(*cell, id);
+  r.cell = cell;
+}
+
+// A report's pose goes to the connected forklifts within range (found in
+// bodies_, 3 x 3 cells around it). A moving body goes to all of them; one
+// standing still at the pose last relayed only to those that do not have it
+// yet (they came within range, or connected again, since), and to all once
+// every kBodyRefresh.
 void Supervisor::RelayBody(const std::string& id, const ForkliftReport& report, Out& out) {
   if (!report.pose || !std::isfinite(report.pose->x) || !std::isfinite(report.pose->y) ||
       !std::isfinite(report.pose->heading_deg)) {
     return;
   }
   const Pose& pose = *report.pose;
+  const Ticks time = report.time.value_or(Now());
+  const double speed = report.speed_mps && std::isfinite(*report.speed_mps) ? *report.speed_mps : 0.0;
   BodySeen body;
   {
     absl::MutexLock lock(&mu_);
-    records_[id].position = Position{pose.x, pose.y};
+    Record& r = records_[id];
+    r.position = Position{pose.x, pose.y};
+    PlaceBody(id, r);
     const double range = BodyRelayRangeM();
-    for (const auto& [other, r] : records_) {
-      if (other == id || !r.connected || !r.position) continue;
-      if (std::hypot(r.position->x - pose.x, r.position->y - pose.y) <= range) body.to.push_back(other);
+    const bool all = std::abs(speed) >= kBodyMovingMps || !r.relayed || Moved(*r.relayed, pose) ||
+                     time - r.relayed_at >= kBodyRefresh || time < r.relayed_at;
+    absl::flat_hash_map<std::string, int64_t> has;
+    bodies_.ForEachNear(pose.x, pose.y, [&](const std::string& other) {
+      if (other == id) return;
+      const auto o = records_.find(other);
+      if (o == records_.end() || !o->second.connected || !o->second.position) return;
+      const Position& p = *o->second.position;
+      if (std::hypot(p.x - pose.x, p.y - pose.y) > range) return;
+      const int64_t link = o->second.link;
+      if (!all) {
+        const auto had = r.relayed_to.find(other);
+        if (had == r.relayed_to.end() || had->second != link) body.to.push_back(other);
+      } else {
+        body.to.push_back(other);
+      }
+      has.emplace(other, link);
+    });
+    if (all) {
+      r.relayed = pose;
+      r.relayed_at = time;
     }
+    r.relayed_to = std::move(has);
   }
   if (body.to.empty()) return;
   std::sort(body.to.begin(), body.to.end());
   body.forklift = id;
   body.pose = pose;
-  body.speed_mps = report.speed_mps && std::isfinite(*report.speed_mps) ? *report.speed_mps : 0.0;
-  body.time = report.time.value_or(Now());
+  body.speed_mps = speed;
+  body.time = time;
   out.push_back(std::move(body));
 }
 
@@ -634,6 +682,10 @@ absl::Status Supervisor::Connect(const Hello& hello, CommandSink& sink) {
   }
   if (!registered.ok()) return registered;
   r.connected = true;
+  ++r.link;
+  r.relayed.reset();  // its body goes to all in range with its next report
+  r.relayed_to.clear();
+  PlaceBody(id, r);
   if (r.home_node == map::kNoNode) r.home_node = hello.node;
   r.last_node = hello.node;
   r.order_id.clear();  // released above
@@ -659,6 +711,7 @@ void Supervisor::Disconnect(const std::string& id, const std::optional<std::stri
     const auto r = records_.find(id);
     if (r == records_.end() || !r->second.connected) return;
     r->second.connected = false;
+    PlaceBody(id, r->second);
     if (stopping_) return;
     // Without its link it stands where it is and follows no route: at once
     // out of service, its reservations and its order released, its body a
@@ -674,14 +727,33 @@ void Supervisor::Disconnect(const std::string& id, const std::optional<std::stri
   if (sign_off) SignOff(id, *goodbye, out);
 }
 
+// The link spoke now: the forklift is not silent while its report is handled
+// (its commands carried out included: the Outbox is flushed before the
+// forklift's link is read again), and its silence counts from when that ends.
 absl::Status Supervisor::Report(const std::string& id, const ForkliftReport& report, CommandSink& sink) {
+  {
+    absl::MutexLock lock(&mu_);
+    monitor_.Heard(id, Now());
+    acting_.insert(id);
+  }
+  absl::Status status;
+  {
+    Out out(sink);
+    status = ReportHeard(id, report, out);
+  }
+  absl::MutexLock lock(&mu_);
+  acting_.erase(id);
+  monitor_.Heard(id, Now());
+  return status;
+}
+
+absl::Status Supervisor::ReportHeard(const std::string& id, const ForkliftReport& report, Out& out) {
   if (report.speed_factor && !(*report.speed_factor > 0.0 && *report.speed_factor <= 1.0)) {
     return absl::InvalidArgumentError(absl::StrCat("speed_factor must be in (0, 1], got ", *report.speed_factor));
   }
   if (report.stalled_until_s && !(std::isfinite(*report.stalled_until_s) && *report.stalled_until_s >= 0.0)) {
     return absl::InvalidArgumentError(absl::StrCat("stalled_until_s must be a time >= 0, got ", *report.stalled_until_s));
   }
-  Out out(sink);
   ProgressReport progress;
   progress.time = report.time.value_or(Now());
   if (report.pose) {
@@ -732,13 +804,7 @@ absl::Status Supervisor::Report(const std::string& id, const ForkliftReport& rep
   if (decision->status == TaskStatus::kOk) return absl::OkStatus();
   out.push_back(Log(LogLevel::kDebug, absl::StrCat("decision forklift=", id, " status=", TaskStatusName(decision->status),
                                                    " reason=\"", decision->reason, "\"")));
-  {
-    absl::MutexLock lock(&mu_);
-    acting_.insert(id);
-  }
   Act(id, *decision, /*depth=*/0, out);
-  absl::MutexLock lock(&mu_);
-  acting_.erase(id);
   return absl::OkStatus();
 }
 

@@ -59,6 +59,7 @@
 #include "absl/strings/string_view.h"
 #include "absl/synchronization/mutex.h"
 #include "core/common/time.h"
+#include "core/fleet/body_grid.h"
 #include "core/fleet/clock.h"
 #include "core/fleet/faults.h"
 #include "core/fleet/ports.h"
@@ -167,6 +168,17 @@ class StatsObserver {
   virtual ~StatsObserver() = default;
   virtual void StatsChanged(const SupervisorStats& stats) = 0;
 };
+
+// --- The body relay ----------------------------------------------------------
+
+// Forklifts this close (centre to centre, metres) are told of each other's
+// bodies (BodySeen): the protective field's reach and room for both to move
+// between two reports.
+double BodyRelayRangeM();
+// A body standing still is relayed again to a forklift that already has that
+// pose only this often (its receivers keep a body 10 s:
+// ProtectiveFieldConfig::forget_after); a moving one goes with every report.
+inline constexpr Ticks kBodyRefresh = 5 * kTicksPerSecond;
 
 // --- Commands out -----------------------------------------------------------
 //
@@ -332,6 +344,14 @@ class Supervisor {
     std::optional<Position> position;
     DispatchedRoute route;  // the last route sent
     int64_t directives = 0;  // routes and stops sent so far (their sequence)
+    int64_t link = 0;        // its links so far (Hellos): one relay per link
+    // In bodies_ while connected with a position: its cell there.
+    std::optional<BodyGrid<std::string>::Cell> cell;
+    // The body relay (RelayBody): the pose last relayed to all in range, its
+    // time, and who has it (at which of their links).
+    std::optional<Pose> relayed;
+    Ticks relayed_at = 0;
+    absl::flat_hash_map<std::string, int64_t> relayed_to;
   };
   using Out = Outbox;
 
@@ -366,6 +386,9 @@ class Supervisor {
   void SendRouteTo(const std::string& id, DispatchedRoute route, Out& out) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   std::vector<std::string> ConnectedBut(absl::string_view except) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
   void RelayBody(const std::string& id, const ForkliftReport& report, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  // Puts `id` in bodies_ where it is now, or takes it out (not connected, no position).
+  void PlaceBody(const std::string& id, Record& r) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  absl::Status ReportHeard(const std::string& id, const ForkliftReport& report, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   std::optional<ForkliftView> ViewOf(const std::string& id) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
   ForkliftView ViewOf(const ForkliftSnapshot& snapshot) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
   void UpdateGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
@@ -386,9 +409,12 @@ class Supervisor {
   ProgressMonitor monitor_ ABSL_GUARDED_BY(mu_);
   absl::flat_hash_map<std::string, Record> records_ ABSL_GUARDED_BY(mu_);
   FaultBook faults_ ABSL_GUARDED_BY(mu_);
-  // Forklifts whose report is being acted on (a replan may take a while):
-  // their next report waits on the link, so they are not silent.
+  // Forklifts whose report is being handled, its commands carried out
+  // included (a replan may take a while, a write to a slow stream may
+  // block): their next report waits on the link, so they are not silent.
   absl::flat_hash_set<std::string> acting_ ABSL_GUARDED_BY(mu_);
+  // The connected forklifts with a position, by cell of BodyRelayRangeM().
+  BodyGrid<std::string> bodies_ ABSL_GUARDED_BY(mu_){BodyRelayRangeM()};
   // Arcs closed in routing because a forklift reported them blocked or a
   // wreck stands in them; reopened when the fault behind them is cleared.
   absl::flat_hash_set<map::ArcIndex> closed_arcs_ ABSL_GUARDED_BY(mu_);

@@ -5,6 +5,9 @@
 #include "core/fleet/supervisor.h"
 
 #include <algorithm>
+#include <cmath>
+#include <functional>
+#include <random>
 #include <memory>
 #include <optional>
 #include <string>
@@ -257,6 +260,7 @@ class SupervisorTest : public ::testing::Test {
   FakeAllocationPort allocation_;
   std::unique_ptr<Supervisor> supervisor_;
   Recorder recorder_;  // of the call running
+  std::vector<Pose> last_;  // BodiesGoToExactlyThoseInRangeInABigFleet: last round's poses
 };
 
 // --- Links ------------------------------------------------------------------
@@ -670,8 +674,61 @@ TEST_F(SupervisorTest, ForkliftWhoseReportIsBeingActedOnIsNotSilent) {
   ASSERT_THAT(Report("F1", At(30, "D1", false), 30).status, IsOk());
   EXPECT_THAT(during, IsEmpty());
   EXPECT_EQ(View("F1")->state, ForkliftState::kMoving);
-  Now(61);  // done acting: its silence counts again (last report at 30 s)
-  EXPECT_THAT(Alerts(Tick()), ElementsAre(HasSubstr("silent for 31.000 s")));
+  // Done acting at 60 s: the monitor listens to its link again from then on
+  // (its next report was waiting there), so its silence counts from 60 s.
+  Now(70);
+  EXPECT_THAT(Alerts(Tick()), IsEmpty());
+  Now(71);
+  EXPECT_THAT(Alerts(Tick()), ElementsAre(HasSubstr("silent for 11.000 s")));
+}
+
+// Issue 13: under load, forklifts that kept reporting were taken for silent.
+// Silence is what the link says, measured when a report arrives, not from the
+// time the forklift stamped on it: a report that waited on a backlogged link
+// (or in a busy monitor) still says the forklift is alive.
+TEST_F(SupervisorTest, AReportThatWaitedOnTheLinkIsNoSilence) {
+  Connect("F1", "D1");
+  ASSERT_THAT(Report("F1", At(1, "D1"), 1).status, IsOk());
+  // Observed at 2 s, received at 14 s: it waited 12 s on the link.
+  ASSERT_THAT(Report("F1", At(2, "D1"), 14).status, IsOk());
+  EXPECT_THAT(Alerts(Tick()), IsEmpty());
+  EXPECT_EQ(View("F1")->last_report, 2 * kS);  // the listing keeps its own time
+  Now(24);
+  EXPECT_THAT(Alerts(Tick()), IsEmpty());
+  Now(25);  // nothing heard for 11 s now
+  EXPECT_THAT(Alerts(Tick()), ElementsAre(HasSubstr("silent for 11.000 s")));
+}
+
+// Its report is being handled for as long as its commands are carried out
+// (the body relay's writes may block on slow streams): the link is not read
+// meanwhile, so the forklift cannot be judged silent then, nor right after.
+TEST_F(SupervisorTest, ForkliftIsNotSilentWhileItsCommandsAreCarriedOut) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  ASSERT_THAT(Report("F2", At(1, "D2"), 1).status, IsOk());
+  class SlowSink final : public CommandSink {
+   public:
+    explicit SlowSink(std::function<void()> slow) : slow_(std::move(slow)) {}
+    void Execute(const Commands& commands) override {
+      if (!All<BodySeen>(commands).empty()) slow_();
+    }
+
+   private:
+    std::function<void()> slow_;
+  };
+  Commands during;
+  SlowSink slow([&] {
+    Now(16);  // the writes of F1's body to F2 take 15 s
+    Recorder inner;
+    supervisor_->Tick(inner);
+    during = inner.got;
+  });
+  clock_.Advance(SecondsToTicks(1) - clock_.Now());
+  ASSERT_THAT(supervisor_->Report("F1", At(1, "D1"), slow), IsOk());
+  EXPECT_THAT(Alerts(during), Not(Contains(HasSubstr("F1"))));
+  EXPECT_THAT(Alerts(during), ElementsAre(HasSubstr("'F2' silent for 15.000 s")));  // F2 said nothing
+  EXPECT_THAT(Alerts(Tick()), IsEmpty());  // at 16 s, just after
+  EXPECT_EQ(View("F1")->state, ForkliftState::kIdle);
 }
 
 TEST_F(SupervisorTest, LostLinkIsStatusTwoAtOnce) {
@@ -866,6 +923,81 @@ TEST_F(SupervisorTest, BodiesAreRelayedToTheForkliftsInRange) {
   EXPECT_DOUBLE_EQ(seen[0].pose.heading_deg, 90.0);
   EXPECT_DOUBLE_EQ(seen[0].speed_mps, 0.8);
   EXPECT_EQ(seen[0].time, 2 * kS);
+}
+
+// A body standing still is relayed again only every kBodyRefresh (its
+// receivers keep it that long and more), a moving one with every report, and
+// a forklift that comes within range gets it at the next report.
+TEST_F(SupervisorTest, StillBodiesAreRelayedOncePerRefresh) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Connect("F3", "D3");
+  ASSERT_THAT(Report("F2", At(1, "D2"), 1).status, IsOk());  // 10 m from D1
+  ASSERT_THAT(Report("F3", At(1, "D3"), 1).status, IsOk());  // 60 m from D1
+  auto to = [&](const Commands& c) {
+    std::vector<std::string> out;
+    for (const BodySeen& b : All<BodySeen>(c)) out.insert(out.end(), b.to.begin(), b.to.end());
+    return out;
+  };
+  EXPECT_THAT(to(Report("F1", At(2, "D1"), 2).commands), ElementsAre("F2"));
+  EXPECT_THAT(to(Report("F1", At(3, "D1"), 3).commands), IsEmpty());  // still, and F2 has it
+  const double refresh_s = TicksToSeconds(kBodyRefresh);
+  EXPECT_THAT(to(Report("F1", At(2 + refresh_s - 0.5, "D1"), 2 + refresh_s - 0.5).commands), IsEmpty());
+  EXPECT_THAT(to(Report("F1", At(2 + refresh_s, "D1"), 2 + refresh_s).commands), ElementsAre("F2"));
+  // F3 drives up to 15 m from D1: F1, still, is relayed to it at once.
+  ASSERT_THAT(Report("F3", AtXY(8, 15, 0), 8).status, IsOk());
+  EXPECT_THAT(to(Report("F1", At(8.5, "D1"), 8.5).commands), ElementsAre("F3"));
+  // Moving (a speed), F1 goes to both with every report.
+  ForkliftReport moving = AtXY(9, 0.5, 0, 0);
+  moving.speed_mps = 0.5;
+  EXPECT_THAT(to(Report("F1", moving, 9).commands), ElementsAre("F2", "F3"));
+  moving.time = 10 * kS;
+  moving.pose->x = 1.0;
+  EXPECT_THAT(to(Report("F1", moving, 10).commands), ElementsAre("F2", "F3"));
+  // A forklift whose link ended gets nothing.
+  (void)Disconnect("F2", std::string("off duty"));
+  moving.time = 11 * kS;
+  moving.pose->x = 1.5;
+  EXPECT_THAT(to(Report("F1", moving, 11).commands), ElementsAre("F3"));
+}
+
+// The grid finds exactly the forklifts within range (against a scan of all).
+TEST_F(SupervisorTest, BodiesGoToExactlyThoseInRangeInABigFleet) {
+  std::vector<std::string> ids;
+  std::vector<Pose> poses;
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> coord(-150.0, 150.0);
+  for (int i = 0; i < 300; ++i) {
+    ids.push_back(absl::StrCat("K", i));
+    ASSERT_THAT(supervisor_->Connect({ids.back(), N("D1"), 0.0, std::nullopt}, recorder_), IsOk());
+  }
+  for (int round = 0; round < 3; ++round) {
+    poses.clear();
+    for (size_t i = 0; i < ids.size(); ++i) poses.push_back({coord(rng), coord(rng), 0.0});
+    for (size_t i = 0; i < ids.size(); ++i) {
+      ForkliftReport r = AtXY(1 + round, poses[i].x, poses[i].y);
+      r.speed_mps = 1.0;
+      const std::vector<BodySeen> seen = All<BodySeen>(Report(ids[i], r, 1 + round).commands);
+      std::vector<std::string> want;
+      for (size_t j = 0; j < ids.size(); ++j) {
+        // Those that reported this round stand at their new pose, the others at the last one.
+        if (j == i || (round == 0 && j > i)) continue;
+        if (std::hypot(poses[j].x - poses[i].x, poses[j].y - poses[i].y) <= BodyRelayRangeM()) want.push_back(ids[j]);
+      }
+      if (round > 0) {
+        want.clear();
+        for (size_t j = 0; j < ids.size(); ++j) {
+          if (j == i) continue;
+          const Pose& pj = j < i ? poses[j] : last_[j];
+          if (std::hypot(pj.x - poses[i].x, pj.y - poses[i].y) <= BodyRelayRangeM()) want.push_back(ids[j]);
+        }
+      }
+      std::sort(want.begin(), want.end());
+      std::vector<std::string> got = seen.empty() ? std::vector<std::string>() : seen[0].to;
+      ASSERT_EQ(got, want) << ids[i] << " round " << round;
+    }
+    last_ = poses;
+  }
 }
 
 TEST_F(SupervisorTest, ForkliftFaultsGoToThatForkliftAndWorldFaultsToAll) {
