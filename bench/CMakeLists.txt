@@ -8,3 +8,7 @@ target_link_libraries(allocation_microbench PRIVATE fl_allocation fl_warnings be
 # The assignment of orders to forklifts at fleet sizes (docs/benchmarks.md).
 add_executable(assignment_microbench assignment_microbench.cc)
 target_link_libraries(assignment_microbench PRIVATE fl_allocation fl_warnings benchmark::benchmark absl::flat_hash_map)
+
+# The fleet supervisor's report handling at fleet sizes (docs/benchmarks.md).
+add_executable(fleet_monitor_bench fleet_monitor_bench.cc)
+target_link_libraries(fleet_monitor_bench PRIVATE fl_fleet fl_warnings benchmark::benchmark)

@@ -284,7 +284,9 @@ TEST_F(AllocationServiceTest, ListPagesThroughEveryOrderOnceWithTokens) {
     EXPECT_LE(resp.orders_size(), 3);
     for (const v1::Order& o : resp.orders()) seen.push_back(o.id());
     token = resp.next_page_token();
-    if (pages == 0) ASSERT_TRUE(Submit(Request("r-late")).ok());  // appears on a later page
+    if (pages == 0) {
+      ASSERT_TRUE(Submit(Request("r-late")).ok());  // appears on a later page
+    }
     ASSERT_LT(++pages, 10);
   } while (!token.empty());
   EXPECT_THAT(seen, ElementsAre("o-1", "o-2", "o-3", "o-4", "o-5", "o-6", "o-7", "o-8"));
