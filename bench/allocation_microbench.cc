@@ -12,6 +12,7 @@
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
+#include "bench/bench_main.h"
 #include "benchmark/benchmark.h"
 #include "core/allocation/order.h"
 
@@ -107,4 +108,4 @@ BENCHMARK_TEMPLATE(BM_ListQueuedPage, false)->Name("BM_ListQueuedPage/index")->A
 
 }  // namespace
 
-BENCHMARK_MAIN();
+FL_BENCHMARK_MAIN("allocation_microbench", "the allocation service's order book per change")

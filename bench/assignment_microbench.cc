@@ -14,6 +14,7 @@
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/strings/str_cat.h"
+#include "bench/bench_main.h"
 #include "benchmark/benchmark.h"
 #include "core/allocation/allocator.h"
 #include "core/common/version.h"
@@ -134,22 +135,4 @@ BENCHMARK(BM_AssignmentRound)
 
 }  // namespace
 
-// Google Benchmark's own flags (--benchmark_filter, ...), plus --version like
-// every Forklane binary.
-int main(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {
-    if (std::string_view(argv[i]) == "--version") {
-      std::printf("allocation_microbench %s\n", forklane::Version());
-      return 0;
-    }
-    if (std::string_view(argv[i]) == "--help") {  // then Google Benchmark's own usage
-      std::printf("allocation_microbench: Google Benchmark of one assignment round (docs/benchmarks.md)\n\n");
-      std::fflush(stdout);
-    }
-  }
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+FL_BENCHMARK_MAIN("assignment_microbench", "one assignment round at fleet sizes")

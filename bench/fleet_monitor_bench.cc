@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "bench/bench_main.h"
 #include "benchmark/benchmark.h"
 #include "core/fleet/clock.h"
 #include "core/fleet/supervisor.h"
@@ -151,4 +152,4 @@ BENCHMARK(BM_ReportMoving)->Arg(100)->Arg(300)->Arg(1000)->Arg(2000)->ArgName("f
 
 }  // namespace
 
-BENCHMARK_MAIN();
+FL_BENCHMARK_MAIN("fleet_monitor_bench", "the fleet supervisor's report handling at fleet sizes")

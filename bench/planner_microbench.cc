@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "absl/strings/str_cat.h"
+#include "bench/bench_main.h"
 #include "benchmark/benchmark.h"
 #include "core/common/version.h"
 #include "core/map/warehouse_map.h"
@@ -92,22 +93,4 @@ BENCHMARK(BM_TableLookup)->Range(8, 1 << 20);
 
 }  // namespace
 
-// Google Benchmark's own flags (--benchmark_filter, ...), plus --version like
-// every Forklane binary.
-int main(int argc, char** argv) {
-  for (int i = 1; i < argc; ++i) {
-    if (std::string_view(argv[i]) == "--version") {
-      std::printf("planner_microbench %s\n", forklane::Version());
-      return 0;
-    }
-    if (std::string_view(argv[i]) == "--help") {  // then Google Benchmark's own usage
-      std::printf("planner_microbench: Google Benchmark of the routing core's hot paths (docs/benchmarks.md)\n\n");
-      std::fflush(stdout);
-    }
-  }
-  benchmark::Initialize(&argc, argv);
-  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
-  benchmark::RunSpecifiedBenchmarks();
-  benchmark::Shutdown();
-  return 0;
-}
+FL_BENCHMARK_MAIN("planner_microbench", "the routing core's hot paths")

@@ -693,6 +693,10 @@ int main(int argc, char** argv) {
     }
   }
   const fleet_v1::GetTrajectoriesResponse trajectories = fleet.Trajectories();
+  // The orders as the run left them, before the forklifts sign off (their
+  // Goodbyes requeue the orders they hold, and the listing then names no
+  // forklift for those).
+  absl::StatusOr<std::vector<json>> listed = ListOrders(target->gateway);
   fleet.Stop(absl::Seconds(10));
   for (ld::ProcWatch& p : procs) p.Sample(absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()));
   absl::SleepFor(absl::Milliseconds(500));  // the monitor counts the last reports
@@ -723,7 +727,6 @@ int main(int argc, char** argv) {
   std::vector<float> lead_s, delivery_ms;
   std::vector<ld::LatencySample> delivery_samples;
   std::string list_error;
-  absl::StatusOr<std::vector<json>> listed = ListOrders(target->gateway);
   if (!listed.ok()) {
     list_error = std::string(listed.status().message());
   } else {

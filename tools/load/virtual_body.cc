@@ -75,7 +75,14 @@ void VirtualBody::Advance(Ticks now) {
 }
 
 void VirtualBody::Drive(Ticks span, double rate) {
-  if (span <= 0 || rate <= 0.0) return;
+  if (span <= 0) return;
+  if (rate <= 0.0) {  // standing still: what it had reached by now happened now
+    for (sim::NodeEvent e : follower_.TakeEvents(tau_)) {
+      e.time = now_;
+      events_.push_back(e);
+    }
+    return;
+  }
   Ticks target = tau_ + static_cast<Ticks>(std::llround(static_cast<double>(span) * rate));
   // Stop in front of a blocked arc: the route clock may not pass the
   // departure onto it.
@@ -94,11 +101,12 @@ void VirtualBody::Drive(Ticks span, double rate) {
       break;
     }
   }
+  // The route clock runs at `rate` from tau_ (up to a blocked arc, then it
+  // stands): an event at route time e happened (e - tau_) / rate after now_.
   const Ticks from_tau = tau_;
-  const double r = static_cast<double>(target - from_tau) / static_cast<double>(span);
   for (const sim::NodeEvent& e : follower_.TakeEvents(target)) {
     sim::NodeEvent real = e;
-    real.time = r > 0.0 ? now_ + static_cast<Ticks>(std::llround(static_cast<double>(e.time - from_tau) / r)) : now_;
+    real.time = now_ + static_cast<Ticks>(std::llround(static_cast<double>(e.time - from_tau) / rate));
     real.time = std::clamp(real.time, now_, now_ + span);
     events_.push_back(real);
   }

@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "absl/strings/str_format.h"
+#include "grpcpp/generic/async_generic_service.h"
 #include "grpcpp/grpcpp.h"
 #include "httplib.h"
 #include "tests/testing/wait.h"
@@ -99,7 +100,12 @@ class HttpServer {
       response.set_content("ok", "text/plain");
     });
     bound_ = server_.bind_to_port("127.0.0.1", port);
-    if (bound_) thread_ = std::thread([this] { server_.listen_after_bind(); });
+    if (bound_) {
+      thread_ = std::thread([this] { server_.listen_after_bind(); });
+      // stop() before the listen loop runs is lost (cpp-httplib checks
+      // is_running()), and the destructor's join would then wait for good.
+      running_ = ::forklane::testing::WaitUntil([this] { return server_.is_running(); }, absl::Seconds(60));
+    }
   }
   ~HttpServer() {
     if (bound_) {
@@ -107,12 +113,13 @@ class HttpServer {
       thread_.join();
     }
   }
-  bool bound() const { return bound_; }
+  bool bound() const { return bound_ && running_; }
 
  private:
   httplib::Server server_;
   std::thread thread_;
   bool bound_ = false;
+  bool running_ = false;
 };
 
 TEST(PortsTest, LiveHttpAndGrpcServersAreTaken) {
@@ -129,12 +136,20 @@ TEST(PortsTest, LiveHttpAndGrpcServersAreTaken) {
   int grpc_port = 0;
   grpc::ServerBuilder builder;
   builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &grpc_port);
+  grpc::AsyncGenericService service;  // a server starts only with a service and its queue
+  builder.RegisterAsyncGenericService(&service);
+  const std::unique_ptr<grpc::ServerCompletionQueue> queue = builder.AddCompletionQueue();
   const std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   ASSERT_NE(server, nullptr);
   ASSERT_GT(grpc_port, 0);
   EXPECT_THAT(CheckPortFree(grpc_port, "--grpc_port", PortServer::kGrpc),
               StatusIs(absl::StatusCode::kUnavailable, HasSubstr("is already in use")));
   server->Shutdown();
+  queue->Shutdown();
+  void* tag = nullptr;
+  bool ok = false;
+  while (queue->Next(&tag, &ok)) {
+  }
 }
 
 // Issue 13: a second run right after the first was refused for up to a
