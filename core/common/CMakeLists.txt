@@ -12,4 +12,4 @@ add_library(forklane::common ALIAS fl_common)
 add_library(fl_cli STATIC cli.cc)
 target_link_libraries(fl_cli
   PUBLIC fl_common absl::flags absl::flags_parse absl::flags_usage
-  PRIVATE fl_warnings)
+  PRIVATE fl_warnings absl::synchronization)

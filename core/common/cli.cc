@@ -9,12 +9,18 @@
 #include "absl/flags/usage.h"
 #include "absl/flags/usage_config.h"
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/mutex.h"
 #include "core/common/version.h"
 
 namespace forklane::cli {
 
 std::vector<std::string> ParseFlags(int argc, char** argv, const std::string& program,
                                     const std::string& usage, const std::string& flags_dir) {
+  // Debian's Abseil is built with the Mutex deadlock detector on (a debug
+  // aid that updates a lock graph on every contended lock: 2% of the fleet
+  // monitor's CPU at 300 forklifts). Forklane's binaries are release builds;
+  // the tests, which do not come through here, keep it.
+  absl::SetMutexDeadlockDetectionMode(absl::OnDeadlockCycle::kIgnore);
   absl::SetProgramUsageMessage(usage);
   absl::FlagsUsageConfig config;
   config.version_string = [program] { return absl::StrCat(program, " ", Version(), "\n"); };

@@ -325,6 +325,12 @@ std::vector<ForkliftSnapshot> ProgressMonitor::Snapshot() const {
   return out;
 }
 
+std::optional<ForkliftState> ProgressMonitor::StateOf(absl::string_view forklift) const {
+  const auto it = forklifts_.find(forklift);
+  if (it == forklifts_.end()) return std::nullopt;
+  return it->second.state;
+}
+
 std::optional<ForkliftSnapshot> ProgressMonitor::SnapshotOf(absl::string_view forklift) const {
   const auto it = forklifts_.find(forklift);
   if (it == forklifts_.end()) return std::nullopt;

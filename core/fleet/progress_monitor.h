@@ -191,6 +191,8 @@ class ProgressMonitor {
   std::vector<ForkliftSnapshot> Snapshot() const;
   // One forklift (absent when unknown), without listing the others.
   std::optional<ForkliftSnapshot> SnapshotOf(absl::string_view forklift) const;
+  // Its state alone (absent when unknown): O(1), nothing copied.
+  std::optional<ForkliftState> StateOf(absl::string_view forklift) const;
 
  private:
   struct Forklift {

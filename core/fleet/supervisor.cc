@@ -177,7 +177,9 @@ void Supervisor::SendRouteTo(const std::string& id, DispatchedRoute route, Out& 
   const auto it = records_.find(id);
   if (it == records_.end() || !it->second.connected) return;
   it->second.route = route;
+  const bool drives = !route.route.empty();
   out.push_back(SendRoute{id, std::move(route), ++it->second.directives});
+  if (drives) SendBodiesNear(id, it->second, out);
 }
 
 void Supervisor::AddEvent(Record& r, const NodeEvent& event) {
@@ -329,8 +331,29 @@ void Supervisor::PlaceBody(const std::string& id, Record& r) {
   r.cell = cell;
 }
 
-// A report's pose goes to the connected forklifts within range (found in
-// bodies_, 3 x 3 cells around it). A moving body goes to all of them; one
+bool Supervisor::WantsBodies(const std::string& id, const Record& r) const {
+  if (!r.connected || !r.position) return false;
+  const std::optional<ForkliftState> state = monitor_.StateOf(id);
+  return state == ForkliftState::kMoving || state == ForkliftState::kRerouting;
+}
+
+void Supervisor::SendBodiesNear(const std::string& id, Record& r, Out& out) {
+  if (!r.connected || !r.position) return;
+  const Position at = *r.position;
+  const double range = BodyRelayRangeM();
+  bodies_.ForEachNear(at.x, at.y, [&](const std::string& other) {
+    if (other == id) return;
+    const auto o = records_.find(other);
+    if (o == records_.end() || !o->second.relayed || !o->second.position) return;
+    Record& sender = o->second;
+    if (std::hypot(sender.position->x - at.x, sender.position->y - at.y) > range) return;
+    out.push_back(BodySeen{{id}, other, *sender.relayed, sender.relayed_speed, sender.relayed_at});
+    sender.relayed_to[id] = r.link;
+  });
+}
+
+// A report's pose goes to the forklifts on a route within range (found in
+// bodies_, 3 x 3 cells around it; WantsBodies). A moving body goes to all of them; one
 // standing still at the pose last relayed only to those that do not have it
 // yet (they came within range, or connected again, since), and to all once
 // every kBodyRefresh.
@@ -355,7 +378,7 @@ void Supervisor::RelayBody(const std::string& id, const ForkliftReport& report, 
     bodies_.ForEachNear(pose.x, pose.y, [&](const std::string& other) {
       if (other == id) return;
       const auto o = records_.find(other);
-      if (o == records_.end() || !o->second.connected || !o->second.position) return;
+      if (o == records_.end() || !WantsBodies(other, o->second)) return;
       const Position& p = *o->second.position;
       if (std::hypot(p.x - pose.x, p.y - pose.y) > range) return;
       const int64_t link = o->second.link;
@@ -369,6 +392,7 @@ void Supervisor::RelayBody(const std::string& id, const ForkliftReport& report, 
     });
     if (all) {
       r.relayed = pose;
+      r.relayed_speed = speed;
       r.relayed_at = time;
     }
     r.relayed_to = std::move(has);

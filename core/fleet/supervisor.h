@@ -350,6 +350,7 @@ class Supervisor {
     // The body relay (RelayBody): the pose last relayed to all in range, its
     // time, and who has it (at which of their links).
     std::optional<Pose> relayed;
+    double relayed_speed = 0.0;
     Ticks relayed_at = 0;
     absl::flat_hash_map<std::string, int64_t> relayed_to;
   };
@@ -388,6 +389,13 @@ class Supervisor {
   void RelayBody(const std::string& id, const ForkliftReport& report, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   // Puts `id` in bodies_ where it is now, or takes it out (not connected, no position).
   void PlaceBody(const std::string& id, Record& r) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // Whether `id` is told of the bodies near it: connected, with a position,
+  // and on a route (moving or rerouting). A forklift standing idle or out of
+  // service does not drive, so its protective field needs none.
+  bool WantsBodies(const std::string& id, const Record& r) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
+  // The bodies within range of `id` as last relayed, to it alone: a
+  // forklift whose route starts learns at once of those standing still.
+  void SendBodiesNear(const std::string& id, Record& r, Out& out) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status ReportHeard(const std::string& id, const ForkliftReport& report, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   std::optional<ForkliftView> ViewOf(const std::string& id) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
   ForkliftView ViewOf(const ForkliftSnapshot& snapshot) const ABSL_SHARED_LOCKS_REQUIRED(mu_);

@@ -37,6 +37,7 @@ using ::testing::HasSubstr;
 using ::testing::IsEmpty;
 using ::testing::Not;
 using ::testing::Optional;
+using ::testing::SizeIs;
 
 constexpr Ticks kS = kTicksPerSecond;
 
@@ -213,6 +214,11 @@ class SupervisorTest : public ::testing::Test {
 
   void Dispatch(const std::string& id, DispatchedRoute route, std::string order = "") {
     ASSERT_THAT(DispatchCall(id, std::move(route), std::move(order)).status(), IsOk());
+  }
+  // A route that holds `id` at `node` for a long time: it is on a route
+  // (told of the bodies near it) without going anywhere.
+  void Hold(const std::string& id, const char* node) {
+    Dispatch(id, Route({{node, 0, 100000, 0}}));
   }
 
   // A report at `t_s` standing at node `at` (its position), naming it as
@@ -705,6 +711,7 @@ TEST_F(SupervisorTest, AReportThatWaitedOnTheLinkIsNoSilence) {
 TEST_F(SupervisorTest, ForkliftIsNotSilentWhileItsCommandsAreCarriedOut) {
   Connect("F1", "D1");
   Connect("F2", "D2");
+  Hold("F2", "D2");  // on a route: told of F1's body
   ASSERT_THAT(Report("F2", At(1, "D2"), 1).status, IsOk());
   class SlowSink final : public CommandSink {
    public:
@@ -911,6 +918,8 @@ TEST_F(SupervisorTest, BodiesAreRelayedToTheForkliftsInRange) {
   Connect("F1", "D1");
   Connect("F2", "D2");
   Connect("F3", "D3");
+  Hold("F2", "D2");
+  Hold("F3", "D3");
   ASSERT_THAT(Report("F2", At(1, "D2"), 1).status, IsOk());  // 10 m from D1
   ASSERT_THAT(Report("F3", At(1, "D3"), 1).status, IsOk());  // 60 m from D1
   ForkliftReport r = AtXY(2, 1.0, 0.5, 90.0);
@@ -932,6 +941,8 @@ TEST_F(SupervisorTest, StillBodiesAreRelayedOncePerRefresh) {
   Connect("F1", "D1");
   Connect("F2", "D2");
   Connect("F3", "D3");
+  Hold("F2", "D2");
+  Hold("F3", "D3");
   ASSERT_THAT(Report("F2", At(1, "D2"), 1).status, IsOk());  // 10 m from D1
   ASSERT_THAT(Report("F3", At(1, "D3"), 1).status, IsOk());  // 60 m from D1
   auto to = [&](const Commands& c) {
@@ -961,6 +972,33 @@ TEST_F(SupervisorTest, StillBodiesAreRelayedOncePerRefresh) {
   EXPECT_THAT(to(Report("F1", moving, 11).commands), ElementsAre("F3"));
 }
 
+// Issue 13: most of a big fleet stands idle, and each body relayed to it was
+// one more stream write. Only forklifts on a route are told of bodies (an
+// idle or out-of-service one does not drive); one whose route starts gets the
+// bodies near it at once, with the route, and then those that move.
+TEST_F(SupervisorTest, OnlyForkliftsOnARouteAreToldOfBodiesAndARouteBringsTheStillOnes) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  ASSERT_THAT(Report("F2", At(1, "D2"), 1).status, IsOk());  // idle, 10 m from D1
+  ForkliftReport moving = AtXY(2, 0.5, 0, 0);
+  moving.speed_mps = 0.5;
+  EXPECT_THAT(All<BodySeen>(Report("F1", moving, 2).commands), IsEmpty());  // F2 stands idle
+  ASSERT_THAT(Report("F1", At(3, "D1"), 3).status, IsOk());                 // F1 stops at D1
+  absl::StatusOr<Commands> sent = DispatchCall("F2", Errand(), "");
+  ASSERT_THAT(sent, IsOk());
+  ASSERT_EQ(All<SendRoute>(*sent).size(), 1u);
+  const std::vector<BodySeen> with_route = All<BodySeen>(*sent);
+  ASSERT_EQ(with_route.size(), 1u);
+  EXPECT_THAT(with_route[0].to, ElementsAre("F2"));
+  EXPECT_EQ(with_route[0].forklift, "F1");
+  EXPECT_DOUBLE_EQ(with_route[0].pose.x, map_.node(N("D1")).x);
+  EXPECT_EQ(with_route[0].time, 3 * kS);
+  // F1 still at D1: F2 has it already, nothing until the refresh.
+  EXPECT_THAT(All<BodySeen>(Report("F1", At(4, "D1"), 4).commands), IsEmpty());
+  moving.time = 5 * kS;
+  EXPECT_THAT(All<BodySeen>(Report("F1", moving, 5).commands), SizeIs(1));  // moving again: to F2
+}
+
 // The grid finds exactly the forklifts within range (against a scan of all).
 TEST_F(SupervisorTest, BodiesGoToExactlyThoseInRangeInABigFleet) {
   std::vector<std::string> ids;
@@ -970,6 +1008,7 @@ TEST_F(SupervisorTest, BodiesGoToExactlyThoseInRangeInABigFleet) {
   for (int i = 0; i < 300; ++i) {
     ids.push_back(absl::StrCat("K", i));
     ASSERT_THAT(supervisor_->Connect({ids.back(), N("D1"), 0.0, std::nullopt}, recorder_), IsOk());
+    Hold(ids.back(), "D1");
   }
   for (int round = 0; round < 3; ++round) {
     poses.clear();
