@@ -8,9 +8,11 @@
 //   * parked: every forklift idle at its depot, in the parking zone of the
 //     generated warehouse (sim/scenarios/generate_warehouse.py: depots 3 m
 //     apart along parking lanes 8 m apart, two spurs per lane), so that each
-//     has dozens of others within the body-relay range;
-//   * moving: forklifts spread over a floor that grows with the fleet
-//     (about 8 nodes, 110 m^2, per forklift), each report 0.2 m further on.
+//     has dozens of others within the body-relay range; idle, they are told
+//     of no body (writes = 0);
+//   * moving: forklifts on a route spread over a floor that grows with the
+//     fleet (about 8 nodes, 110 m^2, per forklift), each report 0.2 m
+//     further on.
 // Counters: `writes` (BodySeen messages per report, one per recipient),
 // `p50_us` / `p99_us` (per-report latency over the run).
 #include <algorithm>
@@ -102,6 +104,13 @@ void Run(benchmark::State& state, const Fleet& f, bool moving) {
     hello.forklift = ids.back();
     hello.node = map::NodeIndex(moving ? 0 : i);
     if (!supervisor.Connect(hello, sink).ok()) state.SkipWithError("connect failed");
+    if (moving) {  // on a route (a long hold where it connected): told of the bodies near it
+      fleet::DispatchedRoute route;
+      route.route.steps.push_back({hello.node, 0, 1000 * 3600 * kTicksPerSecond, 0});
+      route.route.leg_ends.push_back(0);
+      route.actions.push_back({});
+      if (!supervisor.Dispatch(ids.back(), std::move(route), "", sink).ok()) state.SkipWithError("dispatch failed");
+    }
   }
   std::vector<fleet::Pose> poses = f.poses;
   // One round of reports first: every forklift has a pose.
