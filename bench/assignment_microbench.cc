@@ -2,7 +2,7 @@
 // Allocate for F idle forklifts and 1,000 queued orders in a warehouse that
 // grows with the fleet, with the exact Hungarian method ("exact", the method
 // before issue 13 at every size) and the default parameters ("default":
-// exact up to 40,000 pairs, candidates above). Travel times come from a
+// exact up to 10^8 work (s^2 l), candidates above). Travel times come from a
 // precomputed table as in the allocation service (one hash lookup a pair),
 // Manhattan distance at 1 m/s. Figures: docs/benchmarks.md.
 #include <cmath>
@@ -106,7 +106,7 @@ void BM_AssignmentRound(benchmark::State& state) {
   };
   allocation::AllocationParams params;
   params.service = {20.0, 20.0};
-  if (exact) params.exact_max_pairs = int64_t{1} << 40;
+  if (exact) params.exact_max_work = int64_t{1} << 60;
   double cost = 0.0;
   size_t pairs = 0;
   allocation::AllocationStats stats;

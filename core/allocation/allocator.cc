@@ -202,10 +202,10 @@ absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,
         "allocation: load ", params.service.load_s, " s, unload ", params.service.unload_s,
         " s and lateness_weight ", params.lateness_weight, " must be finite and >= 0"));
   }
-  if (params.candidates < 1 || params.exact_max_pairs < 0) {
+  if (params.candidates < 1 || params.exact_max_work < 0) {
     return absl::InvalidArgumentError(absl::StrCat("allocation: candidates ", params.candidates,
-                                                   " must be >= 1 and exact_max_pairs ",
-                                                   params.exact_max_pairs, " >= 0"));
+                                                   " must be >= 1 and exact_max_work ",
+                                                   params.exact_max_work, " >= 0"));
   }
   absl::flat_hash_set<std::string> forklift_ids;
   for (const IdleForklift& forklift : forklifts) {
@@ -257,8 +257,9 @@ absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,
   }
 
   Allocation allocation;
-  const int64_t pairs = static_cast<int64_t>(orders.size()) * static_cast<int64_t>(forklifts.size());
-  const std::vector<int> column_of = pairs <= params.exact_max_pairs
+  const int64_t small = static_cast<int64_t>(std::min(orders.size(), forklifts.size()));
+  const int64_t large = static_cast<int64_t>(std::max(orders.size(), forklifts.size()));
+  const std::vector<int> column_of = small * small * large <= params.exact_max_work
                                          ? SolveAssignment(cost)
                                          : SolveAssignmentOnCandidates(cost, params.candidates, &allocation.stats);
   for (size_t i = 0; i < orders.size(); ++i) {

@@ -15,7 +15,7 @@
 // pickup, finish = now + approach + the order's service time
 // (ServiceSeconds in fleet_sizing.h) and the second term is present only for
 // orders with a due time. A pair whose approach is unreachable is never
-// assigned. A round of at most AllocationParams::exact_max_pairs pairs is
+// assigned. A round of at most AllocationParams::exact_max_work work is
 // solved exactly with the Hungarian algorithm (SolveAssignment, O(n^2 m) for
 // n = the smaller side). A larger round keeps only a few candidate pairs
 // (SolveAssignmentOnCandidates): each order's `candidates` cheapest
@@ -97,10 +97,12 @@ struct AllocationParams {
   // Cost seconds per second of expected lateness.
   double lateness_weight = 10.0;
   Ticks now = 0;
-  // Rounds of at most this many order x forklift pairs are solved exactly
-  // (SolveAssignment); larger ones on candidates (the file comment). 40,000
-  // pairs (200 x 200) take a few milliseconds exactly.
-  int64_t exact_max_pairs = 40000;
+  // Rounds whose exact solution costs at most this much work, s^2 x l for
+  // s the smaller and l the larger side (SolveAssignment is O(s^2 l)), are
+  // solved exactly; larger ones on candidates (the file comment). 10^8 is
+  // 300 forklifts x 1,000 orders, about 4 ms exactly (docs/benchmarks.md,
+  // "Assignment rounds"); 1,000 x 1,000 takes 120 ms.
+  int64_t exact_max_work = 100'000'000;
   // Candidates per order and per forklift in a larger round (>= 1).
   int candidates = 12;
 };
@@ -123,7 +125,7 @@ struct Allocation {
 // and `forklifts` (the idle ones). Errors: kInvalidArgument for negative or
 // non-finite service times or lateness weight, a duplicate forklift id or a
 // forklift node outside the map, a duplicate order id, candidates < 1 or
-// exact_max_pairs < 0; then, for the first
+// exact_max_work < 0; then, for the first
 // order that CheckServable (fleet_sizing.h) refuses, its error (kNotFound for
 // an unknown station, kInvalidArgument otherwise).
 absl::StatusOr<Allocation> Allocate(const std::vector<Order>& orders,

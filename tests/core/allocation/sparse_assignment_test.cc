@@ -248,7 +248,7 @@ TEST_F(LargeRoundTest, RefusesBadParameters) {
   params.candidates = 0;
   EXPECT_THAT(Allocate({}, {}, map_, travel_, params), StatusIs(absl::StatusCode::kInvalidArgument));
   params.candidates = 1;
-  params.exact_max_pairs = -1;
+  params.exact_max_work = -1;
   EXPECT_THAT(Allocate({}, {}, map_, travel_, params), StatusIs(absl::StatusCode::kInvalidArgument));
 }
 
@@ -258,13 +258,13 @@ TEST_F(LargeRoundTest, ARoundAboveTheLimitIsSolvedOnCandidates) {
   const std::vector<Order> orders = {MakeOrder("o1", "L1", "U1"), MakeOrder("o2", "L2", "U2")};
   const std::vector<IdleForklift> forklifts = {{"F", testing::kDep}, {"G", testing::kCh}};
   AllocationParams params;
-  params.exact_max_pairs = 3;
+  params.exact_max_work = 7;  // 2 x 2 x 2 = 8 is above
   params.candidates = 1;
   absl::StatusOr<Allocation> allocation = Allocate(orders, forklifts, map_, travel_, params);
   ASSERT_THAT(allocation, IsOk());
   EXPECT_FALSE(allocation->stats.exact);
   EXPECT_THAT(allocation->assignments, ElementsAre(Assignment{"o1", "F", 10.0}, Assignment{"o2", "G", 30.0}));
-  params.exact_max_pairs = 4;
+  params.exact_max_work = 8;
   allocation = Allocate(orders, forklifts, map_, travel_, params);
   ASSERT_THAT(allocation, IsOk());
   EXPECT_TRUE(allocation->stats.exact);
