@@ -855,6 +855,7 @@ int main(int argc, char** argv) {
   scalars["false_alerts"] = static_cast<double>(false_alerts);
   scalars["kill_alerts"] = static_cast<double>(kill_alerts);
   scalars["dropped_streams"] = static_cast<double>(c.dropped_streams);
+  scalars["links_ended_by_monitor"] = static_cast<double>(c.links_ended_by_monitor);
   scalars["conflicts"] = checked.conflicts();
   scalars["checker_other_problems"] = static_cast<double>(other_problems);
   scalars["orders_submitted"] = static_cast<double>(submitter.ok());

@@ -6,6 +6,7 @@
 #include <deque>
 #include <limits>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "grpcpp/grpcpp.h"
 #include "services/common/route_proto.h"
@@ -163,7 +164,11 @@ class VirtualFleet::Session final : public grpc::ClientBidiReactor<fleet_v1::For
       dropped = !expected_end_ && !fleet_.stopping_;
       done_ = true;
     }
-    if (dropped) {
+    if (dropped && status.error_code() == grpc::StatusCode::CANCELLED &&
+        absl::StrContains(status.error_message(), "Cancelled on the server side")) {
+      fleet_.counters_.links_ended_by_monitor++;
+      spdlog::info("link ended by the monitor forklift={}", forklift_.init.id);
+    } else if (dropped) {
       fleet_.counters_.dropped_streams++;
       spdlog::warn("stream dropped forklift={} code={} message=\"{}\"", forklift_.init.id,
                    static_cast<int>(status.error_code()), status.error_message());

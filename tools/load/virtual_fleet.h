@@ -79,6 +79,10 @@ struct FleetCounters {
   std::atomic<int64_t> faults{0};
   std::atomic<int64_t> bodies_seen{0};
   std::atomic<int64_t> dropped_streams{0};
+  // Links the monitor ended on purpose (it cancels them: a forklift taken
+  // for silent, or brought back after a fault cleared, comes back through a
+  // new Hello). Not dropped streams: the transport did not fail.
+  std::atomic<int64_t> links_ended_by_monitor{0};
   std::atomic<int64_t> bad_routes{0};
   std::atomic<int64_t> stalls{0};
   std::atomic<int64_t> slows{0};
