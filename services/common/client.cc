@@ -59,6 +59,7 @@ grpc::ChannelArguments ChannelArgumentsFor(const ChannelOptions& options) {
   if (IsSet(options.min_connect_timeout)) {
     args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, Millis(options.min_connect_timeout));
   }
+  if (options.own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
   return args;
 }
 

@@ -50,6 +50,11 @@ struct ChannelOptions {
   // GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, but in gRPC 1.51 it is the minimum
   // connect timeout, not a wait between attempts.
   absl::Duration min_connect_timeout = absl::ZeroDuration();
+  // A TCP connection of this channel's own, not shared with other channels
+  // of the process to the same target (gRPC shares one by default): a load
+  // generator playing many forklifts opens one connection per forklift, as
+  // one process per forklift would. GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL.
+  bool own_connection = false;
 };
 
 // For a client that waits for servers starting on this machine: no

@@ -6,7 +6,7 @@ endif()
 
 add_library(fl_load STATIC report.cc stats.cc virtual_body.cc virtual_fleet.cc)
 target_link_libraries(fl_load
-  PUBLIC fl_sim fl_map fl_fleet fl_proto absl::status absl::statusor absl::strings absl::synchronization absl::time
+  PUBLIC fl_sim fl_map fl_fleet fl_proto fl_warehouse absl::status absl::statusor absl::strings absl::synchronization absl::time
   PRIVATE fl_common fl_service_common fl_warnings nlohmann_json::nlohmann_json)
 
 add_executable(forklane-load forklane_load.cc)

@@ -48,6 +48,7 @@
 #include "grpcpp/grpcpp.h"
 #include "httplib.h"
 #include "nlohmann/json.hpp"
+#include "services/common/client.h"
 #include "services/common/logging.h"
 #include "services/common/warehouse_clock.h"
 #include "tools/load/report.h"
@@ -354,7 +355,7 @@ absl::StatusOr<std::string> PostJson(httplib::Client& client, const std::string&
 class AlertWatch final : public grpc::ClientReadReactor<fleet_v1::FleetEvent> {
  public:
   explicit AlertWatch(const HostPort& fleet)
-      : stub_(fleet_v1::FleetMonitor::NewStub(grpc::CreateChannel(fleet.str(), grpc::InsecureChannelCredentials()))) {
+      : stub_(fleet_v1::FleetMonitor::NewStub(forklane::services::MakeChannel(fleet.str()))) {
     stub_->async()->WatchFleet(&context_, &request_, this);
     StartRead(&event_);
     StartCall();
@@ -373,13 +374,8 @@ class AlertWatch final : public grpc::ClientReadReactor<fleet_v1::FleetEvent> {
   }
   void Stop() {
     context_.TryCancel();
-    while (true) {
-      {
-        absl::MutexLock lock(&mu_);
-        if (done_) return;
-      }
-      absl::SleepFor(absl::Milliseconds(10));
-    }
+    absl::MutexLock lock(&mu_);
+    mu_.Await(absl::Condition(&done_));
   }
   std::vector<std::pair<std::string, std::string>> alerts() const {
     absl::MutexLock lock(&mu_);

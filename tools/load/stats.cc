@@ -65,65 +65,6 @@ LatencySummary LatencySeries::SummarySince(double since_s) const {
   return Summarize(std::move(ms));
 }
 
-std::vector<MetricSample> ParseMetrics(absl::string_view exposition) {
-  std::vector<MetricSample> out;
-  for (absl::string_view line : absl::StrSplit(exposition, '\n')) {
-    line = absl::StripAsciiWhitespace(line);
-    if (line.empty() || line[0] == '#') continue;
-    MetricSample s;
-    absl::string_view rest;
-    const size_t brace = line.find('{');
-    const size_t space = line.find(' ');
-    if (brace != absl::string_view::npos && (space == absl::string_view::npos || brace < space)) {
-      s.name = std::string(line.substr(0, brace));
-      const size_t close = line.find('}', brace);
-      if (close == absl::string_view::npos) continue;
-      absl::string_view labels = line.substr(brace + 1, close - brace - 1);
-      // name="value" pairs; values do not hold '",' in Forklane's metrics.
-      while (!labels.empty()) {
-        const size_t eq = labels.find('=');
-        if (eq == absl::string_view::npos || eq + 1 >= labels.size() || labels[eq + 1] != '"') break;
-        const size_t end = labels.find('"', eq + 2);
-        if (end == absl::string_view::npos) break;
-        s.labels[std::string(absl::StripAsciiWhitespace(labels.substr(0, eq)))] =
-            std::string(labels.substr(eq + 2, end - eq - 2));
-        labels.remove_prefix(end + 1);
-        labels = absl::StripLeadingAsciiWhitespace(labels);
-        if (!labels.empty() && labels[0] == ',') labels.remove_prefix(1);
-      }
-      rest = line.substr(close + 1);
-    } else {
-      if (space == absl::string_view::npos) continue;
-      s.name = std::string(line.substr(0, space));
-      rest = line.substr(space);
-    }
-    rest = absl::StripAsciiWhitespace(rest);
-    const absl::string_view number = rest.substr(0, rest.find(' '));
-    if (number == "+Inf") {
-      s.value = std::numeric_limits<double>::infinity();
-    } else if (!absl::SimpleAtod(number, &s.value)) {
-      continue;
-    }
-    out.push_back(std::move(s));
-  }
-  return out;
-}
-
-std::optional<double> SumMetric(const std::vector<MetricSample>& samples, absl::string_view name,
-                                const std::map<std::string, std::string>& match) {
-  std::optional<double> sum;
-  for (const MetricSample& s : samples) {
-    if (s.name != name) continue;
-    bool ok = true;
-    for (const auto& [k, v] : match) {
-      const auto it = s.labels.find(k);
-      ok = ok && it != s.labels.end() && it->second == v;
-    }
-    if (ok) sum = sum.value_or(0.0) + s.value;
-  }
-  return sum;
-}
-
 namespace {
 
 std::map<double, double> Buckets(const std::vector<MetricSample>& samples, absl::string_view name) {

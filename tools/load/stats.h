@@ -21,6 +21,7 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "absl/synchronization/mutex.h"
+#include "tools/warehouse/metrics_text.h"
 
 namespace forklane::load {
 
@@ -57,16 +58,10 @@ class LatencySeries {
 };
 
 // One sample line of the Prometheus text format.
-struct MetricSample {
-  std::string name;
-  std::map<std::string, std::string> labels;
-  double value = 0;
-};
-std::vector<MetricSample> ParseMetrics(absl::string_view exposition);
-// The sum of the samples named `name` whose labels include every pair of
-// `match`; absent when none matches.
-std::optional<double> SumMetric(const std::vector<MetricSample>& samples, absl::string_view name,
-                                const std::map<std::string, std::string>& match = {});
+// The services' /metrics pages are read with tools/warehouse/metrics_text.h.
+using warehouse::MetricSample;
+using warehouse::ParseMetrics;
+using warehouse::SumMetric;
 
 // A histogram's change between two scrapes: cumulative bucket counts by
 // upper bound, the count and the sum.

@@ -9,6 +9,7 @@
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "grpcpp/grpcpp.h"
+#include "services/common/client.h"
 #include "services/common/route_proto.h"
 #include "spdlog/spdlog.h"
 
@@ -23,17 +24,15 @@ constexpr size_t kSentRing = 128;  // reports remembered per forklift, for the r
 std::shared_ptr<grpc::Channel> ForkliftChannel(const std::string& address) {
   // The forklift's own channel options (forklift_agent.cc: the services'
   // keepalive, pinging also without calls, no limit on pings between data
-  // frames), and a subchannel pool of its own: one TCP connection per
-  // virtual forklift, as one process per forklift would have.
-  grpc::ChannelArguments args;
-  args.SetInt(GRPC_ARG_KEEPALIVE_TIME_MS, 10'000);
-  args.SetInt(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 5'000);
-  args.SetInt(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1);
-  args.SetInt(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0);
-  args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
-  args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 100);
-  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 2'000);
-  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+  // frames), its reconnects 100 ms and then up to 2 s apart, and one TCP
+  // connection per virtual forklift, as one process per forklift would have.
+  services::ChannelOptions options;
+  options.keepalive_permit_without_calls = true;
+  options.max_pings_without_data = 0;
+  options.initial_reconnect_backoff = absl::Milliseconds(100);
+  options.max_reconnect_backoff = absl::Seconds(2);
+  options.own_connection = true;
+  return services::MakeChannel(address, options);
 }
 
 }  // namespace

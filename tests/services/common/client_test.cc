@@ -70,13 +70,15 @@ TEST(ChannelOptionsTest, SetsEveryFieldGiven) {
   options.initial_reconnect_backoff = absl::Milliseconds(200);
   options.max_reconnect_backoff = absl::Seconds(5);
   options.min_connect_timeout = absl::Milliseconds(300);
+  options.own_connection = true;
   EXPECT_THAT(IntArgs(options), UnorderedElementsAre(Pair(GRPC_ARG_KEEPALIVE_TIME_MS, 20000),
                                                      Pair(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 2500),
                                                      Pair(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1),
                                                      Pair(GRPC_ARG_HTTP2_MAX_PINGS_WITHOUT_DATA, 0),
                                                      Pair(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 200),
                                                      Pair(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 5000),
-                                                     Pair(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 300)));
+                                                     Pair(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 300),
+                                                     Pair(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1)));
 }
 
 TEST(ChannelOptionsTest, NoKeepaliveTimeMeansNoKeepaliveArguments) {
