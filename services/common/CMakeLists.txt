@@ -5,6 +5,7 @@ add_library(fl_service_common STATIC
   metrics.cc
   route_proto.cc
   server_runner.cc
+  worker_pool.cc
   warehouse_clock.cc
 )
 target_link_libraries(fl_service_common

@@ -1,6 +1,9 @@
 #include "services/fleet_monitor/fleet_monitor_service.h"
 
 #include <algorithm>
+#include <chrono>
+#include <deque>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -13,6 +16,9 @@
 
 namespace forklane::services::fleet_monitor {
 namespace {
+
+const prometheus::Histogram::BucketBoundaries kLatencyBuckets = {
+    0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5};
 
 constexpr fleet::ForkliftState kStates[] = {fleet::ForkliftState::kIdle, fleet::ForkliftState::kMoving,
                                             fleet::ForkliftState::kRerouting, fleet::ForkliftState::kOutOfService};
@@ -32,21 +38,6 @@ void Write(const fleet::LogLine& line) {
     case fleet::LogLevel::kError: spdlog::error("{}", line.text); break;
   }
 }
-
-// Closes a forklift's session when its Connect handler returns, on every path.
-class SessionGuard {
- public:
-  SessionGuard(SessionRegistry& registry, std::string id, std::shared_ptr<SessionRegistry::Session> session)
-      : registry_(registry), id_(std::move(id)), session_(std::move(session)) {}
-  ~SessionGuard() { registry_.Close(id_, session_); }
-  SessionGuard(const SessionGuard&) = delete;
-  SessionGuard& operator=(const SessionGuard&) = delete;
-
- private:
-  SessionRegistry& registry_;
-  std::string id_;
-  std::shared_ptr<SessionRegistry::Session> session_;
-};
 
 }  // namespace
 
@@ -126,13 +117,45 @@ void FleetMonitorService::StatsExporter::StatsChanged(const fleet::SupervisorSta
 FleetMonitorService::FleetMonitorService(
     const map::WarehouseMap& map, const fleet::Clock& clock, fleet::MonitorConfig config, Metrics& metrics,
     std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing,
-    std::shared_ptr<::forklane::allocation::v1::TaskAllocation::StubInterface> allocation)
+    std::shared_ptr<::forklane::allocation::v1::TaskAllocation::StubInterface> allocation, int workers)
     : map_(map),
+      clock_(clock),
       metrics_(metrics),
       routing_(routing ? std::make_unique<GrpcRoutingPort>(map, std::move(routing)) : nullptr),
       allocation_(allocation ? std::make_unique<GrpcAllocationPort>(std::move(allocation)) : nullptr),
       stats_(metrics.registry()),
-      supervisor_(map, clock, config, routing_.get(), allocation_.get(), &stats_) {}
+      supervisor_(map, clock, config, routing_.get(), allocation_.get(), &stats_),
+      bodies_dropped_(&prometheus::BuildCounter()
+                           .Name("forklane_fleet_bodies_dropped_total")
+                           .Help("BodySeen messages not queued for a forklift whose stream had too many waiting "
+                                 "(one that does not read).")
+                           .Register(metrics.registry())
+                           .Add({})),
+      message_wait_(&prometheus::BuildHistogram()
+                         .Name("forklane_fleet_message_wait_seconds")
+                         .Help("From a forklift's message read to its handling starting (waiting for a worker).")
+                         .Register(metrics.registry())
+                         .Add({}, kLatencyBuckets)),
+      message_handling_(&prometheus::BuildHistogram()
+                             .Name("forklane_fleet_message_handling_seconds")
+                             .Help("Handling one forklift message: the supervisor's decisions, calls to routing "
+                                   "and allocation included, and queueing the writes they make.")
+                             .Register(metrics.registry())
+                             .Add({}, kLatencyBuckets)),
+      report_age_(&prometheus::BuildHistogram()
+                       .Name("forklane_fleet_report_age_seconds")
+                       .Help("Warehouse seconds from the time a progress report names to its handling starting "
+                             "(the link's delay and the wait for a worker; a clock skew shows here too).")
+                       .Register(metrics.registry())
+                       .Add({}, prometheus::Histogram::BucketBoundaries{0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
+                                                                        0.1, 0.25, 0.5, 1, 2.5, 5, 10, 25})),
+      write_time_(&prometheus::BuildHistogram()
+                       .Name("forklane_fleet_link_write_seconds")
+                       .Help("From a message queued for a forklift to its write done (the wait behind the "
+                             "messages before it included).")
+                       .Register(metrics.registry())
+                       .Add({}, kLatencyBuckets)),
+      workers_(workers) {}
 
 FleetMonitorService::~FleetMonitorService() { Stop(); }
 
@@ -144,16 +167,17 @@ void FleetMonitorService::Stop() {
 
 void FleetMonitorService::Executor::Execute(const fleet::Commands& commands) {
   const map::WarehouseMap& map = service_.map_;
-  auto send = [this](const std::string& id, const fleet_v1::MonitorMessage& m, int64_t seq = 0) {
+  using Message = std::shared_ptr<const fleet_v1::MonitorMessage>;
+  auto send = [this](const std::string& id, const Message& m, int64_t seq = 0) {
     return service_.sessions_.Send(id, m, seq);
   };
   for (const fleet::Command& command : commands) {
     std::visit(
         Overloaded{
             [&](const fleet::SendRoute& c) {
-              fleet_v1::MonitorMessage m;
-              RouteToWire(map, c.route, c.forklift, m.mutable_route());
-              const SessionRegistry::Sent sent = send(c.forklift, m, c.seq);
+              auto m = std::make_shared<fleet_v1::MonitorMessage>();
+              RouteToWire(map, c.route, c.forklift, m->mutable_route());
+              const SessionRegistry::Sent sent = send(c.forklift, std::move(m), c.seq);
               if (!route_failure_.ok()) return;  // the first one is kept
               if (sent == SessionRegistry::Sent::kNoSession) {
                 route_failure_ = absl::NotFoundError(absl::StrCat("forklift '", c.forklift, "' is not connected"));
@@ -162,18 +186,20 @@ void FleetMonitorService::Executor::Execute(const fleet::Commands& commands) {
               }
             },
             [&](const fleet::StopForklift& c) {
-              fleet_v1::MonitorMessage m;
-              m.mutable_stop()->set_reason(c.reason);
-              (void)send(c.forklift, m, c.seq);
+              auto m = std::make_shared<fleet_v1::MonitorMessage>();
+              m->mutable_stop()->set_reason(c.reason);
+              (void)send(c.forklift, std::move(m), c.seq);
             },
             [&](const fleet::BodySeen& c) {
-              fleet_v1::MonitorMessage m;
-              *m.mutable_body_seen() = BodyToProto(c);
+              auto body = std::make_shared<fleet_v1::MonitorMessage>();
+              *body->mutable_body_seen() = BodyToProto(c);
+              const Message m = std::move(body);
               for (const std::string& id : c.to) (void)send(id, m);
             },
             [&](const fleet::SendFault& c) {
-              fleet_v1::MonitorMessage m;
-              *m.mutable_fault() = FaultToProto(c.fault);
+              auto notice = std::make_shared<fleet_v1::MonitorMessage>();
+              *notice->mutable_fault() = FaultToProto(c.fault);
+              const Message m = std::move(notice);
               for (const std::string& id : c.to) {
                 if (send(id, m) != SessionRegistry::Sent::kSent && c.targeted) {
                   spdlog::error("fault not delivered fault={} forklift={}", c.fault.id, id);
@@ -181,8 +207,9 @@ void FleetMonitorService::Executor::Execute(const fleet::Commands& commands) {
               }
             },
             [&](const fleet::SendFaultCleared& c) {
-              fleet_v1::MonitorMessage m;
-              m.set_fault_cleared(c.fault_id);
+              auto cleared = std::make_shared<fleet_v1::MonitorMessage>();
+              cleared->set_fault_cleared(c.fault_id);
+              const Message m = std::move(cleared);
               for (const std::string& id : c.to) (void)send(id, m);
             },
             [&](const fleet::EndLink& c) {
@@ -200,45 +227,192 @@ void FleetMonitorService::Executor::Execute(const fleet::Commands& commands) {
   }
 }
 
-grpc::Status FleetMonitorService::Connect(grpc::ServerContext* context, SessionRegistry::Stream* stream) {
-  RpcScope rpc(metrics_, "Connect");
-  fleet_v1::ForkliftMessage first;
-  if (!stream->Read(&first) || !first.has_hello() || first.hello().forklift_id().empty()) {
-    return rpc.Done(ToGrpcStatus(
-        absl::InvalidArgumentError("the first message of a stream must be a Hello naming the forklift")));
+// One forklift's stream: the reactor of its Connect call, and the write end
+// its session writes through. Its handling runs on the service's workers,
+// one message at a time (the next read starts when a message is handled);
+// gRPC's callback threads only post it and carry on with the writes.
+class FleetMonitorService::Link final
+    : public grpc::ServerBidiReactor<fleet_v1::ForkliftMessage, fleet_v1::MonitorMessage>,
+      public SessionRegistry::Link {
+ public:
+  Link(FleetMonitorService& service, grpc::CallbackServerContext* context)
+      : service_(service), context_(context), start_(std::chrono::steady_clock::now()) {
+    StartRead(&in_);
   }
-  absl::StatusOr<fleet::Hello> hello = HelloFromProto(map_, first.hello());
-  if (!hello.ok()) return rpc.Done(ToGrpcStatus(hello.status()));
-  const std::string id = hello->forklift;
-  absl::StatusOr<std::shared_ptr<SessionRegistry::Session>> session = sessions_.Open(id, context, stream);
-  if (!session.ok()) return rpc.Done(ToGrpcStatus(session.status()));
-  const SessionGuard guard(sessions_, id, *session);  // no write reaches the stream once this returns
-  Executor executor(*this);
-  if (absl::Status s = supervisor_.Connect(*hello, executor); !s.ok()) return rpc.Done(ToGrpcStatus(s));
-  spdlog::info("forklift connected forklift={} node={}", id, first.hello().node());
 
-  fleet_v1::ForkliftMessage message;
-  std::optional<std::string> goodbye;  // it signed off, and why
-  while (stream->Read(&message)) {
-    if (message.has_goodbye()) {
-      goodbye = message.goodbye().reason().empty() ? "no reason given" : message.goodbye().reason();
-      continue;
+  bool Write(std::shared_ptr<const fleet_v1::MonitorMessage> message) override {
+    const fleet_v1::MonitorMessage* first = nullptr;
+    {
+      absl::MutexLock lock(&write_mu_);
+      if (write_failed_ || ending_.has_value()) return false;
+      if (message->has_body_seen()) {
+        // A newer pose of a body replaces the one still waiting (the front
+        // is under way): a forklift that reads slower than its neighbours
+        // report gets their latest poses, not a backlog.
+        for (size_t i = 1; i < queue_.size(); ++i) {
+          const fleet_v1::MonitorMessage& waiting = *queue_[i].message;
+          if (waiting.has_body_seen() && waiting.body_seen().forklift_id() == message->body_seen().forklift_id()) {
+            queue_[i].message = std::move(message);
+            return true;
+          }
+        }
+        if (queue_.size() >= kMaxQueuedWrites) {
+          service_.bodies_dropped_->Increment();
+          return true;  // it does not read; its neighbours' next reports come again
+        }
+      }
+      queue_.push_back({std::move(message), std::chrono::steady_clock::now()});
+      if (writing_) return true;
+      writing_ = true;
+      first = queue_.front().message.get();
     }
-    if (!message.has_progress()) continue;
-    absl::StatusOr<fleet::ForkliftReport> report = ReportFromProto(map_, message.progress());
-    if (!report.ok()) {
-      spdlog::debug("progress rejected forklift={} error=\"{}\"", id, std::string(report.status().message()));
-      continue;
-    }
-    if (absl::Status s = supervisor_.Report(id, *report, executor); !s.ok()) {
-      spdlog::debug("progress rejected forklift={} error=\"{}\"", id, std::string(s.message()));
+    StartWrite(first);
+    return true;
+  }
+
+  void Cancel() override { context_->TryCancel(); }
+
+  void OnReadDone(bool ok) override {
+    if (ok) {
+      service_.workers_.Post([this, read = std::chrono::steady_clock::now()] {
+        const auto start = std::chrono::steady_clock::now();
+        service_.message_wait_->Observe(std::chrono::duration<double>(start - read).count());
+        Handle(start);
+      });
+    } else {
+      service_.workers_.Post([this] { End(); });
     }
   }
-  // Decided while the session is still open, so that the forklift cannot
-  // come back (a new Hello) before its earlier life is settled.
-  spdlog::info("forklift disconnected forklift={}", id);
-  supervisor_.Disconnect(id, goodbye, executor);
-  return rpc.Done(grpc::Status::OK);
+
+  void OnWriteDone(bool ok) override {
+    const fleet_v1::MonitorMessage* next = nullptr;
+    grpc::WriteOptions options;
+    std::optional<grpc::Status> finish;
+    {
+      absl::MutexLock lock(&write_mu_);
+      service_.write_time_->Observe(
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - queue_.front().since).count());
+      queue_.pop_front();
+      if (!ok) write_failed_ = true;  // the stream is broken: its read ends too
+      if (!ok || ending_.has_value()) queue_.clear();
+      if (!queue_.empty()) {
+        next = queue_.front().message.get();
+        // More waiting: gRPC may hold this one and send it with the next
+        // (one system call for the lot); the last one is sent at once.
+        if (queue_.size() > 1) options.set_buffer_hint();
+      } else {
+        writing_ = false;
+        finish = ending_;
+      }
+    }
+    if (next != nullptr) {
+      StartWrite(next, options);
+    } else if (finish.has_value()) {
+      Finish(*std::move(finish));
+    }
+  }
+
+  void OnDone() override {
+    const std::chrono::duration<double> elapsed = std::chrono::steady_clock::now() - start_;
+    service_.metrics_.RecordRpc("Connect", status_code_, elapsed.count());
+    delete this;
+  }
+
+ private:
+  // A message read: the Hello first, then progress and a Goodbye.
+  void Handle(std::chrono::steady_clock::time_point start) {
+    if (!opened_) return Open();
+    if (in_.has_goodbye()) {
+      goodbye_ = in_.goodbye().reason().empty() ? "no reason given" : in_.goodbye().reason();
+    } else if (in_.has_progress()) {
+      absl::StatusOr<fleet::ForkliftReport> report = ReportFromProto(service_.map_, in_.progress());
+      absl::Status s = report.status();
+      if (report.ok() && report->time.has_value()) {
+        service_.report_age_->Observe(TicksToSeconds(service_.clock_.Now() - *report->time));
+      }
+      if (report.ok()) {
+        Executor executor(service_);
+        s = service_.supervisor_.Report(id_, *report, executor);
+      }
+      if (!s.ok()) spdlog::debug("progress rejected forklift={} error=\"{}\"", id_, std::string(s.message()));
+    }
+    service_.message_handling_->Observe(
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    StartRead(&in_);  // last: the next message may be handled at once, on another worker
+  }
+
+  void Open() {
+    if (!in_.has_hello() || in_.hello().forklift_id().empty()) {
+      return End(absl::InvalidArgumentError("the first message of a stream must be a Hello naming the forklift"));
+    }
+    absl::StatusOr<fleet::Hello> hello = HelloFromProto(service_.map_, in_.hello());
+    if (!hello.ok()) return End(hello.status());
+    absl::StatusOr<std::shared_ptr<SessionRegistry::Session>> session = service_.sessions_.Open(hello->forklift, this);
+    if (!session.ok()) return End(session.status());
+    id_ = hello->forklift;
+    session_ = *std::move(session);
+    opened_ = true;
+    Executor executor(service_);
+    if (absl::Status s = service_.supervisor_.Connect(*hello, executor); !s.ok()) return End(s);
+    spdlog::info("forklift connected forklift={} node={}", id_, in_.hello().node());
+    StartRead(&in_);
+  }
+
+  // The stream ended (`status` OK: the forklift closed it or it was
+  // cancelled). Its life is settled while the session is still open, so
+  // that the forklift cannot come back (a new Hello) before; then the
+  // session is closed, and no write reaches this link any more.
+  void End(absl::Status status = absl::OkStatus()) {
+    if (session_ != nullptr) {
+      if (status.ok()) {
+        spdlog::info("forklift disconnected forklift={}", id_);
+        Executor executor(service_);
+        service_.supervisor_.Disconnect(id_, goodbye_, executor);
+      }
+      service_.sessions_.Close(id_, session_);
+      session_ = nullptr;
+    } else if (status.ok() && !opened_) {
+      status = absl::InvalidArgumentError("the first message of a stream must be a Hello naming the forklift");
+    }
+    const grpc::Status end = ToGrpcStatus(status);
+    status_code_ = end.error_code();
+    bool now = false;
+    {
+      absl::MutexLock lock(&write_mu_);
+      ending_ = end;
+      if (!writing_) {
+        queue_.clear();
+        now = true;
+      }
+    }
+    if (now) Finish(end);  // else the write under way finishes it
+  }
+
+  FleetMonitorService& service_;
+  grpc::CallbackServerContext* const context_;
+  const std::chrono::steady_clock::time_point start_;
+  // The handling's own: one task at a time touches these.
+  fleet_v1::ForkliftMessage in_;
+  bool opened_ = false;
+  std::string id_;
+  std::shared_ptr<SessionRegistry::Session> session_;
+  std::optional<std::string> goodbye_;  // it signed off, and why
+  grpc::StatusCode status_code_ = grpc::StatusCode::OK;
+  // The writes.
+  absl::Mutex write_mu_;
+  struct Queued {
+    std::shared_ptr<const fleet_v1::MonitorMessage> message;
+    std::chrono::steady_clock::time_point since;
+  };
+  std::deque<Queued> queue_ ABSL_GUARDED_BY(write_mu_);  // front: under way
+  bool writing_ ABSL_GUARDED_BY(write_mu_) = false;
+  bool write_failed_ ABSL_GUARDED_BY(write_mu_) = false;
+  std::optional<grpc::Status> ending_ ABSL_GUARDED_BY(write_mu_);  // finish once the write under way is done
+};
+
+grpc::ServerBidiReactor<fleet_v1::ForkliftMessage, fleet_v1::MonitorMessage>* FleetMonitorService::Connect(
+    grpc::CallbackServerContext* context) {
+  return new Link(*this, context);
 }
 
 grpc::Status FleetMonitorService::Dispatch(grpc::ServerContext*, const fleet_v1::DispatchRequest* request,

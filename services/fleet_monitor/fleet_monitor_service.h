@@ -13,7 +13,25 @@
 // forklane_fleet_progress_reports_total, forklane_fleet_orders_done_total,
 // forklane_fleet_faults_injected_total{kind}, forklane_fleet_faults_active
 // (gauge), forklane_fleet_closed_arcs (gauge: arcs closed in routing for
-// faults and wrecks).
+// faults and wrecks), forklane_fleet_bodies_dropped_total (BodySeen messages
+// not queued for a forklift that had kMaxQueuedWrites waiting: one that does
+// not read), forklane_fleet_message_wait_seconds (from a forklift's message
+// read to its handling starting: the queue for the workers) and
+// forklane_fleet_message_handling_seconds (its handling, the supervisor's
+// decisions and the writes they queue), forklane_fleet_report_age_seconds
+// (warehouse seconds from the time a progress report names to its handling
+// starting: the link's delay, the wait and any clock skew together) and
+// forklane_fleet_link_write_seconds (from a message queued for a forklift to
+// its write done).
+//
+// The forklifts' streams (Connect) use gRPC's callback API: no thread per
+// stream. Each stream has one read outstanding at a time; what it reads is
+// handled on a pool of `workers` threads (the supervisor's calls may block on
+// routing and task allocation, which callback threads must not), and the
+// next read starts when the handling is done: a forklift's messages are
+// handled one at a time and in order, and one that sends faster than it is
+// handled waits in gRPC's flow control. Writes are queued per stream and
+// sent one after the other; a writer never waits for a forklift.
 #ifndef FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_
 #define FORKLANE_SERVICES_FLEET_MONITOR_FLEET_MONITOR_SERVICE_H_
 
@@ -30,6 +48,7 @@
 #include "forklane/routing/v1/routing_service.grpc.pb.h"
 #include "services/common/event_log.h"
 #include "services/common/metrics.h"
+#include "services/common/worker_pool.h"
 #include "services/fleet_monitor/grpc_ports.h"
 #include "services/fleet_monitor/session_registry.h"
 
@@ -37,8 +56,14 @@ namespace forklane::services::fleet_monitor {
 
 namespace fleet_v1 = ::forklane::fleet::v1;
 
-class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
+class FleetMonitorService final : public fleet_v1::FleetMonitor::WithCallbackMethod_Connect<fleet_v1::FleetMonitor::Service> {
  public:
+  // Threads that handle the forklifts' messages.
+  static constexpr int kDefaultWorkers = 8;
+  // Messages waiting to be written to one stream beyond which bodies seen
+  // are dropped (routes, stops and fault notices are always queued).
+  static constexpr size_t kMaxQueuedWrites = 256;
+
   // `routing` may be null (then status 1 is reported but no route replanned);
   // `allocation` may be null (then no order states are reported). `map`,
   // `clock` and `metrics` must outlive the service.
@@ -46,10 +71,13 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
                       Metrics& metrics,
                       std::shared_ptr<::forklane::routing::v1::Routing::StubInterface> routing,
                       std::shared_ptr<::forklane::allocation::v1::TaskAllocation::StubInterface> allocation =
-                          nullptr);
+                          nullptr,
+                      int workers = kDefaultWorkers);
   ~FleetMonitorService() override;
 
-  grpc::Status Connect(grpc::ServerContext* context, SessionRegistry::Stream* stream) override;
+  using WithCallbackMethod_Connect::Connect;
+  grpc::ServerBidiReactor<fleet_v1::ForkliftMessage, fleet_v1::MonitorMessage>* Connect(
+      grpc::CallbackServerContext* context) override;
   grpc::Status Dispatch(grpc::ServerContext* context, const fleet_v1::DispatchRequest* request,
                         fleet_v1::DispatchResponse* response) override;
   grpc::Status ListForklifts(grpc::ServerContext* context, const fleet_v1::ListForkliftsRequest* request,
@@ -73,6 +101,8 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   void Stop();
 
  private:
+  class Link;  // one forklift's stream (its reactor)
+
   // The supervisor's stats as Prometheus metrics, updated as they change
   // (under the supervisor's lock: whoever sees a change also sees its metric).
   class StatsExporter final : public fleet::StatsObserver {
@@ -108,6 +138,7 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   };
 
   const map::WarehouseMap& map_;
+  const fleet::Clock& clock_;
   Metrics& metrics_;
   std::unique_ptr<GrpcRoutingPort> routing_;
   std::unique_ptr<GrpcAllocationPort> allocation_;
@@ -115,6 +146,14 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::Service {
   fleet::Supervisor supervisor_;
   SessionRegistry sessions_;
   EventLog<fleet_v1::FleetEvent> events_{1024};  // recent, for WatchFleet
+  prometheus::Counter* bodies_dropped_;
+  prometheus::Histogram* message_wait_;      // read -> its handling starts
+  prometheus::Histogram* message_handling_;  // its handling, to the next read
+  prometheus::Histogram* report_age_;        // a report's own time -> its handling starts
+  prometheus::Histogram* write_time_;        // a message queued -> its write done
+  // Last: destroyed first, after running what is queued (the links' handling
+  // uses everything above).
+  WorkerPool workers_;
 };
 
 }  // namespace forklane::services::fleet_monitor

@@ -36,6 +36,8 @@ ABSL_FLAG(double, silence_timeout, 10.0, "Warehouse seconds of silence before st
 ABSL_FLAG(double, silence_min_wall, 2.0,
           "Wall-clock seconds of silence that are never taken for a lost forklift, whatever the time scale "
           "(a link's hiccup is in wall time: at 40x, 10 warehouse seconds are a quarter of a wall second)");
+ABSL_FLAG(int, workers, forklane::services::fleet_monitor::FleetMonitorService::kDefaultWorkers,
+          "Threads that handle the forklifts' messages (the streams themselves need none)");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
@@ -84,7 +86,11 @@ int main(int argc, char** argv) {
   }
   svc::Metrics metrics("fleet_monitor");
   if (absl::Status s = metrics.Expose(absl::GetFlag(FLAGS_metrics_listen)); !s.ok()) return Fail(s);
-  svc::fleet_monitor::FleetMonitorService service(*warehouse, *clock, config, metrics, routing, allocation);
+  if (absl::GetFlag(FLAGS_workers) < 1 || absl::GetFlag(FLAGS_workers) > 256) {
+    return Fail(absl::InvalidArgumentError("--workers must be between 1 and 256"));
+  }
+  svc::fleet_monitor::FleetMonitorService service(*warehouse, *clock, config, metrics, routing, allocation,
+                                                  absl::GetFlag(FLAGS_workers));
   absl::StatusOr<std::unique_ptr<svc::ServerRunner>> server =
       svc::ServerRunner::Start({absl::GetFlag(FLAGS_listen), {"forklane.fleet.v1.FleetMonitor"}}, {&service});
   if (!server.ok()) return Fail(server.status());

@@ -7,37 +7,35 @@
 
 namespace forklane::services::fleet_monitor {
 
-SessionRegistry::Sent SessionRegistry::Session::Write(const ::forklane::fleet::v1::MonitorMessage& message,
-                                                      int64_t seq) {
+SessionRegistry::Sent SessionRegistry::Session::Write(
+    std::shared_ptr<const ::forklane::fleet::v1::MonitorMessage> message, int64_t seq) {
   absl::MutexLock lock(&mu_);
-  if (stream_ == nullptr) return Sent::kClosed;
+  if (link_ == nullptr) return Sent::kClosed;
   if (seq > 0) {
     if (seq <= last_seq_) return Sent::kStale;
     last_seq_ = seq;
   }
-  return stream_->Write(message) ? Sent::kSent : Sent::kClosed;
+  return link_->Write(std::move(message)) ? Sent::kSent : Sent::kClosed;
 }
 
 bool SessionRegistry::Session::Cancel() {
   absl::MutexLock lock(&mu_);
-  if (context_ == nullptr) return false;
-  context_->TryCancel();
+  if (link_ == nullptr) return false;
+  link_->Cancel();
   return true;
 }
 
 void SessionRegistry::Session::Close() {
   absl::MutexLock lock(&mu_);
-  context_ = nullptr;
-  stream_ = nullptr;
+  link_ = nullptr;
 }
 
 absl::StatusOr<std::shared_ptr<SessionRegistry::Session>> SessionRegistry::Open(const std::string& forklift,
-                                                                                grpc::ServerContext* context,
-                                                                                Stream* stream) {
+                                                                                Link* link) {
   absl::MutexLock lock(&mu_);
   auto [it, added] = sessions_.try_emplace(forklift, nullptr);
   if (!added) return absl::AlreadyExistsError(absl::StrCat("forklift '", forklift, "' is already connected"));
-  it->second = std::make_shared<Session>(context, stream);
+  it->second = std::make_shared<Session>(link);
   return it->second;
 }
 
@@ -57,10 +55,11 @@ std::shared_ptr<SessionRegistry::Session> SessionRegistry::Find(const std::strin
 }
 
 SessionRegistry::Sent SessionRegistry::Send(const std::string& forklift,
-                                            const ::forklane::fleet::v1::MonitorMessage& message, int64_t seq) {
+                                            std::shared_ptr<const ::forklane::fleet::v1::MonitorMessage> message,
+                                            int64_t seq) {
   const std::shared_ptr<Session> session = Find(forklift);
   if (session == nullptr) return Sent::kNoSession;
-  return session->Write(message, seq);
+  return session->Write(std::move(message), seq);
 }
 
 bool SessionRegistry::Cancel(const std::string& forklift) {

@@ -18,6 +18,7 @@
 #include "gmock/gmock.h"
 #include "grpcpp/create_channel.h"
 #include "gtest/gtest.h"
+#include "services/common/client.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
 #include "services/fleet_monitor/fleet_monitor_service.h"
@@ -721,6 +722,57 @@ TEST_F(FleetMonitorServiceTest, LinksEndingWhileBodiesAndBroadcastsAreWrittenDoN
   fleet_v1::ListForkliftsResponse list;
   EXPECT_TRUE(stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
   EXPECT_GE(list.forklifts_size(), kReporters);
+}
+
+// A forklift that stops reading its stream (a hung vehicle computer, a link
+// that takes data but delivers none) holds up no one: what the monitor has
+// for it waits in its queue, a dispatch to it is answered at once, and the
+// other forklifts are served as ever. When it reads again, every route is
+// there, in order. (With a thread per stream and blocking writes, the first
+// write that met its full flow-control window held the dispatch, and every
+// writer behind it, until the stream ended.)
+TEST_F(FleetMonitorServiceTest, ForkliftThatDoesNotReadHoldsUpNoOne) {
+  grpc::ChannelArguments small_window;
+  small_window.SetInt(GRPC_ARG_HTTP2_BDP_PROBE, 0);
+  small_window.SetInt(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, 1024);
+  std::unique_ptr<fleet_v1::FleetMonitor::Stub> hung_stub = fleet_v1::FleetMonitor::NewStub(
+      grpc::CreateCustomChannel(server_->target(), grpc::InsecureChannelCredentials(), small_window));
+  Link hung = forklane::testing::ConnectForklift(*hung_stub, "F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  const routing_v1::PlanMissionResponse plan = PlanMission("F1", {"A-08", "depot-1"});
+  ASSERT_EQ(plan.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE) << plan.reason();
+  fleet_v1::DispatchRequest dispatch;
+  *dispatch.mutable_route() = plan.route();
+  constexpr int kRoutes = 300;  // far more than its window and the sockets' buffers
+  for (int i = 0; i < kRoutes; ++i) {
+    auto ctx = ::forklane::services::DeadlineContext(absl::Seconds(20));
+    fleet_v1::DispatchResponse dispatched;
+    const grpc::Status s = stub_->Dispatch(ctx.get(), dispatch, &dispatched);
+    ASSERT_TRUE(s.ok()) << "dispatch #" << i << ": " << s.error_message();
+  }
+  // Another forklift meanwhile: its route comes down at once.
+  Link other = Connect("F2", "D2");
+  ASSERT_TRUE(WaitListed("F2"));
+  const routing_v1::PlanMissionResponse plan2 = PlanMission("F2", {"B-01", "depot-2"});
+  ASSERT_EQ(plan2.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE) << plan2.reason();
+  fleet_v1::DispatchRequest dispatch2;
+  *dispatch2.mutable_route() = plan2.route();
+  fleet_v1::DispatchResponse dispatched2;
+  {
+    auto ctx = ::forklane::services::DeadlineContext(absl::Seconds(20));
+    ASSERT_TRUE(stub_->Dispatch(ctx.get(), dispatch2, &dispatched2).ok());
+  }
+  fleet_v1::MonitorMessage m;
+  ASSERT_TRUE(ReadSkippingBodies(other, &m));
+  EXPECT_TRUE(m.has_route());
+  // The hung one reads at last: all its routes.
+  int routes = 0;
+  while (routes < kRoutes && ReadSkippingBodies(hung, &m)) {
+    if (m.has_route()) ++routes;
+  }
+  EXPECT_EQ(routes, kRoutes);
+  EXPECT_TRUE(Close(other).ok());
+  EXPECT_TRUE(Close(hung).ok());
 }
 
 TEST(FleetMonitorBinaryTest, MissingMapIsAnError) {

@@ -24,15 +24,30 @@ namespace fleet_v1 = ::forklane::fleet::v1;
 using ::forklane::testing::StatusIs;
 using Sent = SessionRegistry::Sent;
 
+using Stream = grpc::ServerReaderWriter<fleet_v1::MonitorMessage, fleet_v1::ForkliftMessage>;
+
+// A link over a synchronous handler's stream: a write waits for it.
+class StreamLink final : public SessionRegistry::Link {
+ public:
+  StreamLink(grpc::ServerContext* context, Stream* stream) : context_(context), stream_(stream) {}
+  bool Write(std::shared_ptr<const fleet_v1::MonitorMessage> message) override { return stream_->Write(*message); }
+  void Cancel() override { context_->TryCancel(); }
+
+ private:
+  grpc::ServerContext* context_;
+  Stream* stream_;
+};
+
 // A FleetMonitor whose Connect only opens a session for the Hello's
 // forklift, keeps it until the client ends its stream, then closes it.
 class RegistryService final : public fleet_v1::FleetMonitor::Service {
  public:
-  grpc::Status Connect(grpc::ServerContext* context, SessionRegistry::Stream* stream) override {
+  grpc::Status Connect(grpc::ServerContext* context, Stream* stream) override {
     fleet_v1::ForkliftMessage hello;
     if (!stream->Read(&hello)) return grpc::Status::OK;
+    StreamLink link(context, stream);
     absl::StatusOr<std::shared_ptr<SessionRegistry::Session>> session =
-        registry.Open(hello.hello().forklift_id(), context, stream);
+        registry.Open(hello.hello().forklift_id(), &link);
     if (!session.ok()) return grpc::Status(grpc::StatusCode::ALREADY_EXISTS, std::string(session.status().message()));
     {
       absl::MutexLock lock(&mu);
@@ -82,9 +97,9 @@ class SessionRegistryTest : public ::testing::Test {
     }
     return false;
   }
-  static fleet_v1::MonitorMessage Stop(const std::string& reason) {
-    fleet_v1::MonitorMessage m;
-    m.mutable_stop()->set_reason(reason);
+  static std::shared_ptr<const fleet_v1::MonitorMessage> Stop(const std::string& reason) {
+    auto m = std::make_shared<fleet_v1::MonitorMessage>();
+    m->mutable_stop()->set_reason(reason);
     return m;
   }
 
