@@ -337,7 +337,7 @@ void VirtualFleet::TickOne(Forklift& f, absl::Time now, double dt_s) {
       counters_.reports_skipped++;
       return;
     }
-    report = Report(f, clock_.Now(), WallS(now));
+    report = Report(f, clock_.Now(), WallS(absl::Now()));  // the pass may have run a while
     last_words = f.death_reported;
     session = f.session.get();
     if (last_words) session->ExpectEnd();
@@ -422,12 +422,22 @@ void VirtualFleet::OnMessage(Forklift& f, const fleet_v1::MonitorMessage& messag
     if (it == by_id_.end() || it->second == &f) return;
     Forklift& other = *it->second;
     const Ticks t = SecondsToTicks(seen.time_s());
+    // A forklift given a route is told at once of the bodies standing near
+    // it, each with the time it was last relayed (up to a refresh ago):
+    // those are no measure of a report's handling. Only a body reaching a
+    // forklift that had its route before the report was made counts.
+    double route_since = 0.0;
+    {
+      absl::MutexLock lock(&f.mu);
+      if (!f.routes.empty()) route_since = f.routes.back().wall_s;
+    }
     std::optional<double> latency_ms;
     {
       absl::MutexLock lock(&other.mu);
       for (size_t back = 1; back <= kSentRing; ++back) {  // newest first: usually the last one
         const size_t i = (other.sent_next + kSentRing - back) % kSentRing;
         if (other.sent[i].first == t && other.sent[i].second > 0 && !other.measured[i]) {
+          if (other.sent[i].second < route_since) break;  // a replay for the new route
           other.measured[i] = true;
           latency_ms = (wall_s - other.sent[i].second) * 1000.0;
           break;
