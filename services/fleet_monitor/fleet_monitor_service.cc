@@ -125,6 +125,12 @@ FleetMonitorService::FleetMonitorService(
       allocation_(allocation ? std::make_unique<GrpcAllocationPort>(std::move(allocation)) : nullptr),
       stats_(metrics.registry()),
       supervisor_(map, clock, config, routing_.get(), allocation_.get(), &stats_),
+      messages_waiting_(&prometheus::BuildGauge()
+                             .Name("forklane_fleet_messages_waiting")
+                             .Help("Forklifts with a message read and not handled yet (waiting for a worker or "
+                                   "being handled).")
+                             .Register(metrics.registry())
+                             .Add({})),
       bodies_dropped_(&prometheus::BuildCounter()
                            .Name("forklane_fleet_bodies_dropped_total")
                            .Help("BodySeen messages not queued for a forklift whose stream had too many waiting "
@@ -274,6 +280,11 @@ class FleetMonitorService::Link final
 
   void OnReadDone(bool ok) override {
     if (ok) {
+      if (opened_) {  // it spoke: not silent while its message waits for a worker
+        absl::MutexLock lock(&service_.waiting_mu_);
+        service_.waiting_.insert(id_);
+        service_.messages_waiting_->Set(static_cast<double>(service_.waiting_.size()));
+      }
       service_.workers_.Post([this, read = std::chrono::steady_clock::now()] {
         const auto start = std::chrono::steady_clock::now();
         service_.message_wait_->Observe(std::chrono::duration<double>(start - read).count());
@@ -338,6 +349,11 @@ class FleetMonitorService::Link final
     }
     service_.message_handling_->Observe(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+    {
+      absl::MutexLock lock(&service_.waiting_mu_);
+      service_.waiting_.erase(id_);
+      service_.messages_waiting_->Set(static_cast<double>(service_.waiting_.size()));
+    }
     StartRead(&in_);  // last: the next message may be handled at once, on another worker
   }
 
@@ -461,8 +477,13 @@ grpc::Status FleetMonitorService::GetTrajectories(grpc::ServerContext*, const fl
 }
 
 void FleetMonitorService::CheckSilence() {
+  absl::flat_hash_set<std::string> waiting;
+  {
+    absl::MutexLock lock(&waiting_mu_);
+    waiting = waiting_;
+  }
   Executor executor(*this);
-  supervisor_.Tick(executor);
+  supervisor_.Tick(executor, waiting);
 }
 
 grpc::Status FleetMonitorService::InjectFault(grpc::ServerContext*, const fleet_v1::Fault* request,

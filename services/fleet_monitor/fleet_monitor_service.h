@@ -17,7 +17,8 @@
 // not queued for a forklift that had kMaxQueuedWrites waiting: one that does
 // not read), forklane_fleet_message_wait_seconds (from a forklift's message
 // read to its handling starting: the queue for the workers) and
-// forklane_fleet_message_handling_seconds (its handling, the supervisor's
+// forklane_fleet_messages_waiting (gauge: forklifts with a message read and
+// not handled yet), forklane_fleet_message_handling_seconds (its handling, the supervisor's
 // decisions and the writes they queue), forklane_fleet_report_age_seconds
 // (warehouse seconds from the time a progress report names to its handling
 // starting: the link's delay, the wait and any clock skew together) and
@@ -37,6 +38,7 @@
 
 #include <memory>
 
+#include "absl/container/flat_hash_set.h"
 #include "absl/status/status.h"
 #include "absl/synchronization/mutex.h"
 #include "core/fleet/clock.h"
@@ -94,7 +96,8 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::WithCallbackMet
                           fleet_v1::Fault* response) override;
 
   // Takes silent forklifts out of service (status 2) and ends the stalls
-  // whose time is over; call it periodically.
+  // whose time is over; call it periodically. A forklift whose message has
+  // been read and waits for a worker is not silent.
   void CheckSilence();
   // Ends every stream (Connect and WatchFleet) so that a shutdown can drain;
   // the forklifts stay as they are.
@@ -146,6 +149,11 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::WithCallbackMet
   fleet::Supervisor supervisor_;
   SessionRegistry sessions_;
   EventLog<fleet_v1::FleetEvent> events_{1024};  // recent, for WatchFleet
+  // Forklifts with a message read and not handled yet (waiting for a worker
+  // or being handled).
+  absl::Mutex waiting_mu_;
+  absl::flat_hash_set<std::string> waiting_ ABSL_GUARDED_BY(waiting_mu_);
+  prometheus::Gauge* messages_waiting_;  // waiting_.size()
   prometheus::Counter* bodies_dropped_;
   prometheus::Histogram* message_wait_;      // read -> its handling starts
   prometheus::Histogram* message_handling_;  // its handling, to the next read

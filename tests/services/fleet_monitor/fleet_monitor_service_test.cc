@@ -12,6 +12,7 @@
 #include <vector>
 #include <string>
 
+#include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/notification.h"
 #include "core/map/map_json.h"
@@ -773,6 +774,84 @@ TEST_F(FleetMonitorServiceTest, ForkliftThatDoesNotReadHoldsUpNoOne) {
   EXPECT_EQ(routes, kRoutes);
   EXPECT_TRUE(Close(other).ok());
   EXPECT_TRUE(Close(hung).ok());
+}
+
+// A routing service whose RegisterForklift of one forklift waits until the
+// test lets it go (forwarding to a real routing service otherwise): a slow
+// peer that holds up one of the monitor's workers.
+class StallingRouting final : public routing_v1::Routing::Service {
+ public:
+  StallingRouting(routing_v1::Routing::StubInterface& real, std::string stalled)
+      : real_(real), stalled_(std::move(stalled)) {}
+  grpc::Status RegisterForklift(grpc::ServerContext*, const routing_v1::RegisterForkliftRequest* request,
+                                routing_v1::RegisterForkliftResponse* response) override {
+    if (request->forklift_id() == stalled_) {
+      entered.Notify();
+      release.WaitForNotificationWithTimeout(absl::Seconds(60));
+    }
+    auto ctx = ::forklane::services::DeadlineContext(absl::Seconds(20));
+    return real_.RegisterForklift(ctx.get(), *request, response);
+  }
+  grpc::Status ReleaseForklift(grpc::ServerContext*, const routing_v1::ReleaseForkliftRequest* request,
+                               routing_v1::ReleaseForkliftResponse* response) override {
+    auto ctx = ::forklane::services::DeadlineContext(absl::Seconds(20));
+    return real_.ReleaseForklift(ctx.get(), *request, response);
+  }
+  absl::Notification entered;
+  absl::Notification release;
+
+ private:
+  routing_v1::Routing::StubInterface& real_;
+  const std::string stalled_;
+};
+
+// Silence is the link saying nothing: a forklift whose report has arrived
+// and waits for a worker (all of them busy: here the only one waits on a
+// slow routing service for another forklift's Hello) is not silent, however
+// long the wait. (Issue 13: at 2,000 forklifts the Hellos of the start held
+// the workers, and 375 forklifts that kept reporting were taken out.)
+TEST_F(FleetMonitorServiceTest, ForkliftWhoseReportWaitsForAWorkerIsNotSilent) {
+  StallingRouting stalling(*routing_, "F2");
+  auto stalling_server = ServerRunner::Start({"127.0.0.1:0", {}}, {&stalling});
+  ASSERT_TRUE(stalling_server.ok());
+  Metrics metrics("fleet_monitor");
+  ASSERT_TRUE(metrics.Expose("127.0.0.1:0").ok());
+  fleet::MonitorConfig config;
+  config.silence_timeout = 10 * kTicksPerSecond;
+  FleetMonitorService one_worker(*map_, clock_, config, metrics,
+                                 routing_v1::Routing::NewStub(grpc::CreateChannel(
+                                     (*stalling_server)->target(), grpc::InsecureChannelCredentials())),
+                                 nullptr, /*workers=*/1);
+  auto server = ServerRunner::Start({"127.0.0.1:0", {}}, {&one_worker});
+  ASSERT_TRUE(server.ok());
+  auto stub = fleet_v1::FleetMonitor::NewStub(grpc::CreateChannel((*server)->target(), grpc::InsecureChannelCredentials()));
+  auto state_of = [&](const std::string& id) {
+    fleet_v1::ListForkliftsResponse list;
+    EXPECT_TRUE(stub->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
+    for (const auto& f : list.forklifts()) {
+      if (f.forklift_id() == id) return f.state();
+    }
+    return fleet_v1::FORKLIFT_STATE_UNSPECIFIED;
+  };
+  Link f1 = forklane::testing::ConnectForklift(*stub, "F1", "D1");
+  ASSERT_TRUE(forklane::testing::WaitUntil([&] { return state_of("F1") == fleet_v1::FORKLIFT_STATE_IDLE; }));
+  Link f2 = forklane::testing::ConnectForklift(*stub, "F2", "D2");
+  ASSERT_TRUE(stalling.entered.WaitForNotificationWithTimeout(absl::Seconds(30)));  // the worker is held
+  Progress(f1, TicksToSeconds(clock_.Now()), "D1");
+  ASSERT_TRUE(forklane::testing::WaitUntil([&] {
+    return absl::StrContains(forklane::testing::ScrapeMetrics(metrics.port()), "forklane_fleet_messages_waiting 1");
+  }));
+  clock_.AdvanceSeconds(11);  // past the timeout since F1 was last handled
+  one_worker.CheckSilence();
+  EXPECT_EQ(state_of("F1"), fleet_v1::FORKLIFT_STATE_IDLE);
+  stalling.release.Notify();
+  ASSERT_TRUE(forklane::testing::WaitUntil([&] {
+    return absl::StrContains(forklane::testing::ScrapeMetrics(metrics.port()), "forklane_fleet_messages_waiting 0");
+  }));
+  EXPECT_EQ(state_of("F1"), fleet_v1::FORKLIFT_STATE_IDLE);
+  one_worker.Stop();
+  (*server)->Shutdown(absl::Seconds(1));
+  (*stalling_server)->Shutdown(absl::Seconds(1));
 }
 
 TEST(FleetMonitorBinaryTest, MissingMapIsAnError) {
