@@ -279,12 +279,10 @@ class FleetMonitorService::Link final
   void Cancel() override { context_->TryCancel(); }
 
   void OnReadDone(bool ok) override {
+    // It spoke (a message, or the end of its stream: a Goodbye is followed
+    // by that): not silent while this waits for a worker.
+    if (opened_) SetWaiting(true);
     if (ok) {
-      if (opened_) {  // it spoke: not silent while its message waits for a worker
-        absl::MutexLock lock(&service_.waiting_mu_);
-        service_.waiting_.insert(id_);
-        service_.messages_waiting_->Set(static_cast<double>(service_.waiting_.size()));
-      }
       service_.workers_.Post([this, read = std::chrono::steady_clock::now()] {
         const auto start = std::chrono::steady_clock::now();
         service_.message_wait_->Observe(std::chrono::duration<double>(start - read).count());
@@ -349,11 +347,7 @@ class FleetMonitorService::Link final
     }
     service_.message_handling_->Observe(
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
-    {
-      absl::MutexLock lock(&service_.waiting_mu_);
-      service_.waiting_.erase(id_);
-      service_.messages_waiting_->Set(static_cast<double>(service_.waiting_.size()));
-    }
+    SetWaiting(false);
     StartRead(&in_);  // last: the next message may be handled at once, on another worker
   }
 
@@ -374,6 +368,16 @@ class FleetMonitorService::Link final
     StartRead(&in_);
   }
 
+  void SetWaiting(bool waiting) {
+    absl::MutexLock lock(&service_.waiting_mu_);
+    if (waiting) {
+      service_.waiting_.insert(id_);
+    } else {
+      service_.waiting_.erase(id_);
+    }
+    service_.messages_waiting_->Set(static_cast<double>(service_.waiting_.size()));
+  }
+
   // The stream ended (`status` OK: the forklift closed it or it was
   // cancelled). Its life is settled while the session is still open, so
   // that the forklift cannot come back (a new Hello) before; then the
@@ -385,6 +389,7 @@ class FleetMonitorService::Link final
         Executor executor(service_);
         service_.supervisor_.Disconnect(id_, goodbye_, executor);
       }
+      SetWaiting(false);  // before the close: a new link of the forklift may follow
       service_.sessions_.Close(id_, session_);
       session_ = nullptr;
     } else if (status.ok() && !opened_) {

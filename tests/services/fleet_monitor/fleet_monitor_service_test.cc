@@ -805,53 +805,109 @@ class StallingRouting final : public routing_v1::Routing::Service {
   const std::string stalled_;
 };
 
-// Silence is the link saying nothing: a forklift whose report has arrived
-// and waits for a worker (all of them busy: here the only one waits on a
-// slow routing service for another forklift's Hello) is not silent, however
-// long the wait. (Issue 13: at 2,000 forklifts the Hellos of the start held
-// the workers, and 375 forklifts that kept reporting were taken out.)
-TEST_F(FleetMonitorServiceTest, ForkliftWhoseReportWaitsForAWorkerIsNotSilent) {
-  StallingRouting stalling(*routing_, "F2");
-  auto stalling_server = ServerRunner::Start({"127.0.0.1:0", {}}, {&stalling});
-  ASSERT_TRUE(stalling_server.ok());
-  Metrics metrics("fleet_monitor");
-  ASSERT_TRUE(metrics.Expose("127.0.0.1:0").ok());
-  fleet::MonitorConfig config;
-  config.silence_timeout = 10 * kTicksPerSecond;
-  FleetMonitorService one_worker(*map_, clock_, config, metrics,
-                                 routing_v1::Routing::NewStub(grpc::CreateChannel(
-                                     (*stalling_server)->target(), grpc::InsecureChannelCredentials())),
-                                 nullptr, /*workers=*/1);
-  auto server = ServerRunner::Start({"127.0.0.1:0", {}}, {&one_worker});
-  ASSERT_TRUE(server.ok());
-  auto stub = fleet_v1::FleetMonitor::NewStub(grpc::CreateChannel((*server)->target(), grpc::InsecureChannelCredentials()));
-  auto state_of = [&](const std::string& id) {
+// A fleet monitor with one worker, whose routing service stalls the Hello of
+// F2 until the test lets it go: F2's Hello holds the only worker.
+struct OneWorkerMonitor {
+  OneWorkerMonitor(const map::WarehouseMap& map, const fleet::Clock& clock, routing_v1::Routing::StubInterface& real)
+      : stalling(real, "F2"), metrics("fleet_monitor") {
+    auto routing_server = ServerRunner::Start({"127.0.0.1:0", {}}, {&stalling});
+    EXPECT_TRUE(routing_server.ok());
+    stalling_server = std::move(*routing_server);
+    EXPECT_TRUE(metrics.Expose("127.0.0.1:0").ok());
+    fleet::MonitorConfig config;
+    config.silence_timeout = 10 * kTicksPerSecond;
+    service = std::make_unique<FleetMonitorService>(
+        map, clock, config, metrics,
+        routing_v1::Routing::NewStub(grpc::CreateChannel(stalling_server->target(), grpc::InsecureChannelCredentials())),
+        nullptr, /*workers=*/1);
+    auto monitor_server = ServerRunner::Start({"127.0.0.1:0", {}}, {service.get()});
+    EXPECT_TRUE(monitor_server.ok());
+    server = std::move(*monitor_server);
+    stub = fleet_v1::FleetMonitor::NewStub(grpc::CreateChannel(server->target(), grpc::InsecureChannelCredentials()));
+  }
+  ~OneWorkerMonitor() {
+    Release();
+    service->Stop();
+    server->Shutdown(absl::Seconds(1));
+    stalling_server->Shutdown(absl::Seconds(1));
+  }
+  void Release() {
+    if (!stalling.release.HasBeenNotified()) stalling.release.Notify();
+  }
+  fleet_v1::ForkliftState StateOf(const std::string& id) {
     fleet_v1::ListForkliftsResponse list;
-    EXPECT_TRUE(stub->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
+    auto ctx = ::forklane::services::DeadlineContext(absl::Seconds(20));
+    EXPECT_TRUE(stub->ListForklifts(ctx.get(), fleet_v1::ListForkliftsRequest(), &list).ok());
     for (const auto& f : list.forklifts()) {
       if (f.forklift_id() == id) return f.state();
     }
     return fleet_v1::FORKLIFT_STATE_UNSPECIFIED;
-  };
-  Link f1 = forklane::testing::ConnectForklift(*stub, "F1", "D1");
-  ASSERT_TRUE(forklane::testing::WaitUntil([&] { return state_of("F1") == fleet_v1::FORKLIFT_STATE_IDLE; }));
-  Link f2 = forklane::testing::ConnectForklift(*stub, "F2", "D2");
-  ASSERT_TRUE(stalling.entered.WaitForNotificationWithTimeout(absl::Seconds(30)));  // the worker is held
+  }
+  bool MetricReads(const std::string& line) {
+    return forklane::testing::WaitUntil(
+        [&] { return absl::StrContains(forklane::testing::ScrapeMetrics(metrics.port()), line); });
+  }
+  // F1 connected and idle, then F2's Hello holding the worker.
+  void HoldTheWorker(forklane::testing::ForkliftLink& f1, forklane::testing::ForkliftLink& f2) {
+    f1 = forklane::testing::ConnectForklift(*stub, "F1", "D1");
+    ASSERT_TRUE(forklane::testing::WaitUntil([&] { return StateOf("F1") == fleet_v1::FORKLIFT_STATE_IDLE; }));
+    f2 = forklane::testing::ConnectForklift(*stub, "F2", "D2");
+    ASSERT_TRUE(stalling.entered.WaitForNotificationWithTimeout(absl::Seconds(30)));
+  }
+
+  StallingRouting stalling;
+  std::unique_ptr<ServerRunner> stalling_server;
+  Metrics metrics;
+  std::unique_ptr<FleetMonitorService> service;
+  std::unique_ptr<ServerRunner> server;
+  std::unique_ptr<fleet_v1::FleetMonitor::Stub> stub;
+};
+
+// Silence is the link saying nothing: a forklift whose report has arrived
+// and waits for a worker (all of them busy: here the only one waits on a
+// slow routing service for another forklift's Hello) is not silent, however
+// long the wait. (Issue 13: at 2,000 forklifts the Hellos of the start held
+// the workers for seconds.)
+TEST_F(FleetMonitorServiceTest, ForkliftWhoseReportWaitsForAWorkerIsNotSilent) {
+  OneWorkerMonitor monitor(*map_, clock_, *routing_);
+  Link f1, f2;
+  ASSERT_NO_FATAL_FAILURE(monitor.HoldTheWorker(f1, f2));
   Progress(f1, TicksToSeconds(clock_.Now()), "D1");
-  ASSERT_TRUE(forklane::testing::WaitUntil([&] {
-    return absl::StrContains(forklane::testing::ScrapeMetrics(metrics.port()), "forklane_fleet_messages_waiting 1");
-  }));
+  ASSERT_TRUE(monitor.MetricReads("forklane_fleet_messages_waiting 1"));
   clock_.AdvanceSeconds(11);  // past the timeout since F1 was last handled
-  one_worker.CheckSilence();
-  EXPECT_EQ(state_of("F1"), fleet_v1::FORKLIFT_STATE_IDLE);
-  stalling.release.Notify();
-  ASSERT_TRUE(forklane::testing::WaitUntil([&] {
-    return absl::StrContains(forklane::testing::ScrapeMetrics(metrics.port()), "forklane_fleet_messages_waiting 0");
-  }));
-  EXPECT_EQ(state_of("F1"), fleet_v1::FORKLIFT_STATE_IDLE);
-  one_worker.Stop();
-  (*server)->Shutdown(absl::Seconds(1));
-  (*stalling_server)->Shutdown(absl::Seconds(1));
+  monitor.service->CheckSilence();
+  EXPECT_EQ(monitor.StateOf("F1"), fleet_v1::FORKLIFT_STATE_IDLE);
+  monitor.Release();
+  ASSERT_TRUE(monitor.MetricReads("forklane_fleet_messages_waiting 0"));
+  EXPECT_EQ(monitor.StateOf("F1"), fleet_v1::FORKLIFT_STATE_IDLE);
+  EXPECT_TRUE(monitor.MetricReads("forklane_fleet_alerts_total 0"));
+}
+
+// Nor is one that said Goodbye and closed its stream while the end of its
+// link waits for a worker: it signs off, without an alert. (Issue 13: at the
+// end of a 2,000-forklift run the sign-offs queued for seconds, and 242
+// forklifts that had said Goodbye were taken out as silent, with alerts.)
+TEST_F(FleetMonitorServiceTest, ForkliftSigningOffWhileTheWorkersAreBusyIsNotSilent) {
+  OneWorkerMonitor monitor(*map_, clock_, *routing_);
+  Link f1 = forklane::testing::ConnectForklift(*monitor.stub, "F1", "D1");
+  ASSERT_TRUE(forklane::testing::WaitUntil([&] { return monitor.StateOf("F1") == fleet_v1::FORKLIFT_STATE_IDLE; }));
+  fleet_v1::ForkliftMessage bye;
+  bye.mutable_goodbye()->set_reason("shift over");
+  ASSERT_TRUE(f1.stream->Write(bye));
+  ASSERT_TRUE(monitor.MetricReads("forklane_fleet_message_handling_seconds_count 1"));  // the Goodbye
+  Link f2 = forklane::testing::ConnectForklift(*monitor.stub, "F2", "D2");
+  ASSERT_TRUE(monitor.stalling.entered.WaitForNotificationWithTimeout(absl::Seconds(30)));  // the worker is held
+  f1.stream->WritesDone();  // the end of its link now waits for the worker
+  ASSERT_TRUE(monitor.MetricReads("forklane_fleet_messages_waiting 1"));
+  clock_.AdvanceSeconds(11);
+  monitor.service->CheckSilence();
+  monitor.Release();
+  EXPECT_TRUE(monitor.MetricReads(R"(forklane_fleet_forklifts{state="out_of_service"} 1)"));  // signed off
+  EXPECT_TRUE(monitor.MetricReads("forklane_fleet_alerts_total 0"));
+  fleet_v1::MonitorMessage unread;
+  while (f1.stream->Read(&unread)) {
+  }
+  EXPECT_TRUE(f1.stream->Finish().ok());
 }
 
 TEST(FleetMonitorBinaryTest, MissingMapIsAnError) {
