@@ -55,6 +55,7 @@ struct VirtualFleet::Forklift {
   size_t sent_next ABSL_GUARDED_BY(mu) = 0;
   std::vector<RouteArrival> routes ABSL_GUARDED_BY(mu);
   fleet_v1::Trajectory trajectory ABSL_GUARDED_BY(mu);
+  std::vector<sim::NodeEvent> unreported ABSL_GUARDED_BY(mu);  // taken for Trajectories(), recorded
 };
 
 // One Connect stream. Start* calls are made outside the forklift's mutex
@@ -347,6 +348,25 @@ void VirtualFleet::TickOne(Forklift& f, absl::Time now, double dt_s) {
   if (last_words) session->Close();
 }
 
+// Its own record of what it drove (the monitor's GetTrajectories rules).
+void VirtualFleet::Record(Forklift& f, const sim::NodeEvent& e) {
+  const std::string& node = map_.node(e.node).id;
+  fleet_v1::Visit* last =
+      f.trajectory.visits_size() > 0 ? f.trajectory.mutable_visits(f.trajectory.visits_size() - 1) : nullptr;
+  if (e.departed) {
+    if (last != nullptr && !last->has_depart()) {
+      last->set_has_depart(true);
+      last->set_depart_s(TicksToSeconds(e.time));
+    }
+  } else if (last != nullptr && !last->has_depart() && last->node() == node) {
+    // A route that starts where it stands: the same visit.
+  } else {
+    fleet_v1::Visit* v = f.trajectory.add_visits();
+    v->set_node(node);
+    v->set_arrive_s(TicksToSeconds(e.time));
+  }
+}
+
 fleet_v1::ForkliftMessage VirtualFleet::Report(Forklift& f, Ticks now, double wall_s) {
   VirtualBody& body = *f.body;
   body.Advance(now);
@@ -362,26 +382,17 @@ fleet_v1::ForkliftMessage VirtualFleet::Report(Forklift& f, Ticks now, double wa
   p->set_speed_factor(body.speed_factor());
   p->set_stalled_until_s(body.stalled_until() > now ? TicksToSeconds(body.stalled_until()) : 0.0);
   p->set_speed_mps(0.0);  // as the ideal forklift: not modelled
-  for (const sim::NodeEvent& e : body.TakeEvents()) {
+  std::vector<sim::NodeEvent> events = std::move(f.unreported);  // recorded already
+  f.unreported.clear();
+  const size_t recorded = events.size();
+  for (const sim::NodeEvent& e : body.TakeEvents()) events.push_back(e);
+  for (size_t i = 0; i < events.size(); ++i) {
+    const sim::NodeEvent& e = events[i];
     fleet_v1::NodeEvent* out = p->add_node_events();
     out->set_node(map_.node(e.node).id);
     out->set_departed(e.departed);
     out->set_time_s(TicksToSeconds(e.time));
-    // Its own record of what it drove (the monitor's GetTrajectories rules).
-    fleet_v1::Visit* last = f.trajectory.visits_size() > 0 ? f.trajectory.mutable_visits(f.trajectory.visits_size() - 1)
-                                                           : nullptr;
-    if (e.departed) {
-      if (last != nullptr && !last->has_depart()) {
-        last->set_has_depart(true);
-        last->set_depart_s(TicksToSeconds(e.time));
-      }
-    } else if (last != nullptr && !last->has_depart() && last->node() == out->node()) {
-      // A route that starts where it stands: the same visit.
-    } else {
-      fleet_v1::Visit* v = f.trajectory.add_visits();
-      v->set_node(out->node());
-      v->set_arrive_s(TicksToSeconds(e.time));
-    }
+    if (i >= recorded) Record(f, e);
   }
   const int step = body.reached_step();
   if (step > f.reported_step && static_cast<size_t>(step) < body.route().steps.size()) {
@@ -601,13 +612,24 @@ std::vector<std::string> VirtualFleet::Killed() const {
   return out;
 }
 
-fleet_v1::GetTrajectoriesResponse VirtualFleet::Trajectories() const {
+fleet_v1::GetTrajectoriesResponse VirtualFleet::Trajectories() {
   fleet_v1::GetTrajectoriesResponse out;
-  std::vector<const Forklift*> sorted;
+  std::vector<Forklift*> sorted;
   for (const auto& f : forklifts_) sorted.push_back(f.get());
   std::sort(sorted.begin(), sorted.end(), [](const Forklift* a, const Forklift* b) { return a->init.id < b->init.id; });
-  for (const Forklift* f : sorted) {
+  // Every trajectory up to one instant: each forklift's last report was made
+  // at its own moment of the last period, and one that left a node after its
+  // last report would seem to hold it still when another arrives there.
+  const Ticks end = clock_.Now();
+  for (Forklift* f : sorted) {
     absl::MutexLock lock(&f->mu);
+    if (!f->death_reported) {
+      f->body->Advance(end);
+      for (const sim::NodeEvent& e : f->body->TakeEvents()) {
+        Record(*f, e);
+        f->unreported.push_back(e);  // its next report still carries them
+      }
+    }
     fleet_v1::Trajectory* t = out.add_trajectories();
     *t = f->trajectory;
     if (f->death_reported) {

@@ -132,7 +132,7 @@ class VirtualFleet {
   std::vector<std::string> Killed() const;
   // The executed trajectories (as FleetMonitor.GetTrajectories would have
   // them), from each forklift's own node events.
-  ::forklane::fleet::v1::GetTrajectoriesResponse Trajectories() const;
+  ::forklane::fleet::v1::GetTrajectoriesResponse Trajectories();
 
  private:
   struct Forklift;
@@ -140,6 +140,8 @@ class VirtualFleet {
 
   void Tick();
   void TickOne(Forklift& f, absl::Time now, double dt_s);
+  // Adds a node event to the forklift's own trajectory; under f.mu.
+  void Record(Forklift& f, const sim::NodeEvent& e);
   // The report of now (advances the body); under f.mu.
   ::forklane::fleet::v1::ForkliftMessage Report(Forklift& f, Ticks now, double wall_s);
   void OnMessage(Forklift& f, const ::forklane::fleet::v1::MonitorMessage& m);
