@@ -15,8 +15,13 @@ import sys
 
 
 def load(path):
-    with open(path) as f:
-        r = json.load(f)
+    try:
+        with open(path) as f:
+            r = json.load(f)
+    except OSError as e:
+        sys.exit(f"load_scaling: {path}: {e.strerror}")
+    except json.JSONDecodeError as e:
+        sys.exit(f"load_scaling: {path}: not JSON ({e})")
     for key in ("forklifts", "report_handling_p50_ms", "report_handling_p99_ms", "services"):
         if key not in r:
             sys.exit(f"load_scaling: {path}: no '{key}' (is it a forklane-load report?)")
