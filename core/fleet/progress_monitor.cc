@@ -325,6 +325,12 @@ std::vector<ForkliftSnapshot> ProgressMonitor::Snapshot() const {
   return out;
 }
 
+std::array<int, 4> ProgressMonitor::CountByState() const {
+  std::array<int, 4> counts{};
+  for (const auto& [id, f] : forklifts_) ++counts[static_cast<size_t>(f.state)];
+  return counts;
+}
+
 std::optional<ForkliftState> ProgressMonitor::StateOf(absl::string_view forklift) const {
   const auto it = forklifts_.find(forklift);
   if (it == forklifts_.end()) return std::nullopt;

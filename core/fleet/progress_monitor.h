@@ -43,6 +43,7 @@
 #ifndef FORKLANE_CORE_FLEET_PROGRESS_MONITOR_H_
 #define FORKLANE_CORE_FLEET_PROGRESS_MONITOR_H_
 
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -193,6 +194,9 @@ class ProgressMonitor {
   std::optional<ForkliftSnapshot> SnapshotOf(absl::string_view forklift) const;
   // Its state alone (absent when unknown): O(1), nothing copied.
   std::optional<ForkliftState> StateOf(absl::string_view forklift) const;
+  // How many forklifts are in each state (indexed by ForkliftState): one
+  // pass, nothing copied or sorted.
+  std::array<int, 4> CountByState() const;
 
  private:
   struct Forklift {

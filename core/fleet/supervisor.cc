@@ -54,8 +54,6 @@ std::string RerouteNote(const std::string& reason, const ReplanResult& r) {
                       " shifted, the mission ends ", absl::StrFormat("%+.1f", r.delay_s), " s from before", how);
 }
 
-int StateIndex(ForkliftState state) { return static_cast<int>(state); }
-
 }  // namespace
 
 double BodyRelayRangeM() { return map::kProtectiveFieldRangeM + kBodyRelaySlackM; }
@@ -99,8 +97,7 @@ SupervisorStats Supervisor::stats() const {
 }
 
 void Supervisor::UpdateGauges() {
-  stats_.forklifts = {};
-  for (const ForkliftSnapshot& s : monitor_.Snapshot()) ++stats_.forklifts[static_cast<size_t>(StateIndex(s.state))];
+  stats_.forklifts = monitor_.CountByState();  // once per change: a pass, not a sorted copy of the fleet
   StatsChanged();
 }
 

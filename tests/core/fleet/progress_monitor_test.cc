@@ -1,5 +1,6 @@
 #include "core/fleet/progress_monitor.h"
 
+#include <array>
 #include <optional>
 #include <ostream>
 #include <string>
@@ -142,6 +143,19 @@ TEST_F(ProgressMonitorTest, SnapshotOfOneForkliftMatchesTheListing) {
   EXPECT_EQ(one->next_step, 2);
   EXPECT_EQ(one->last_seen, listed.last_seen);
   EXPECT_FALSE(monitor_.SnapshotOf("F9").has_value());
+}
+
+TEST_F(ProgressMonitorTest, CountByStateMatchesTheListing) {
+  ASSERT_THAT(monitor_.Register("F2", clock_.Now()), IsOk());
+  ASSERT_THAT(monitor_.Register("F3", clock_.Now()), IsOk());
+  ASSERT_THAT(monitor_.TakeOutOfService("F3", "a fault"), IsOk());
+  const std::array<int, 4> counts = monitor_.CountByState();
+  std::array<int, 4> listed{};
+  for (const ForkliftSnapshot& s : monitor_.Snapshot()) ++listed[static_cast<size_t>(s.state)];
+  EXPECT_EQ(counts, listed);
+  EXPECT_EQ(counts[static_cast<size_t>(ForkliftState::kMoving)], 1);  // F1, on its route
+  EXPECT_EQ(counts[static_cast<size_t>(ForkliftState::kIdle)], 1);
+  EXPECT_EQ(counts[static_cast<size_t>(ForkliftState::kOutOfService)], 1);
 }
 
 TEST_F(ProgressMonitorTest, MissionDoneFlagFinishesTheTask) {
