@@ -849,19 +849,14 @@ absl::Status Supervisor::Dispatch(const std::string& id, DispatchedRoute route, 
   return absl::OkStatus();
 }
 
-void Supervisor::Tick(CommandSink& sink, const absl::flat_hash_set<std::string>& waiting) {
+void Supervisor::Tick(CommandSink& sink, absl::flat_hash_set<std::string> waiting) {
   Out out(sink);
   std::vector<ForkliftDecision> silent;
   std::vector<Fault> stalls_over;
   {
     absl::MutexLock lock(&mu_);
-    if (waiting.empty()) {
-      silent = monitor_.CheckSilence(Now(), acting_);
-    } else {
-      absl::flat_hash_set<std::string> busy = waiting;
-      busy.insert(acting_.begin(), acting_.end());
-      silent = monitor_.CheckSilence(Now(), busy);
-    }
+    waiting.insert(acting_.begin(), acting_.end());  // and those whose report is being handled
+    silent = monitor_.CheckSilence(Now(), waiting);
     stalls_over = faults_.ExpireStalls(Now());
     if (!stalls_over.empty()) UpdateFaultGauges();
   }

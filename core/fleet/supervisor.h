@@ -304,7 +304,7 @@ class Supervisor {
   // ended) and stalls whose time is over end. Call it periodically.
   // `waiting`: forklifts whose link has delivered a message the caller has
   // not handed over yet (it waits for a thread): they are not silent.
-  void Tick(CommandSink& sink, const absl::flat_hash_set<std::string>& waiting = {});
+  void Tick(CommandSink& sink, absl::flat_hash_set<std::string> waiting = {});
 
   // Injects a fault into the simulated world (NormalizeFault first): a world
   // fault goes to every connected forklift, a forklift's fault to it alone.

@@ -23,11 +23,6 @@ void WorkerPool::Post(absl::AnyInvocable<void() &&> task) {
   tasks_.push_back(std::move(task));
 }
 
-size_t WorkerPool::queued() const {
-  absl::MutexLock lock(&mu_);
-  return tasks_.size();
-}
-
 void WorkerPool::Run() {
   const auto ready = [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return stopping_ || !tasks_.empty(); };
   for (;;) {

@@ -9,9 +9,7 @@
 #ifndef FORKLANE_SERVICES_COMMON_WORKER_POOL_H_
 #define FORKLANE_SERVICES_COMMON_WORKER_POOL_H_
 
-#include <cstddef>
 #include <deque>
-#include <string>
 #include <thread>
 #include <vector>
 
@@ -22,21 +20,18 @@ namespace forklane::services {
 
 class WorkerPool {
  public:
-  // `threads` >= 1.
+  // Starts `threads` threads (at least one).
   explicit WorkerPool(int threads);
   ~WorkerPool();
   WorkerPool(const WorkerPool&) = delete;
   WorkerPool& operator=(const WorkerPool&) = delete;
 
   void Post(absl::AnyInvocable<void() &&> task);
-  // Tasks posted and not started yet.
-  size_t queued() const;
-  int threads() const { return static_cast<int>(threads_.size()); }
 
  private:
   void Run();
 
-  mutable absl::Mutex mu_;
+  absl::Mutex mu_;
   std::deque<absl::AnyInvocable<void() &&>> tasks_ ABSL_GUARDED_BY(mu_);
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;
   std::vector<std::thread> threads_;

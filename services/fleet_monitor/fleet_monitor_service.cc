@@ -20,6 +20,11 @@ namespace {
 const prometheus::Histogram::BucketBoundaries kLatencyBuckets = {
     0.0001, 0.00025, 0.0005, 0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5};
 
+prometheus::Histogram* AddHistogram(prometheus::Registry& registry, const std::string& name, const std::string& help,
+                                    const prometheus::Histogram::BucketBoundaries& buckets = kLatencyBuckets) {
+  return &prometheus::BuildHistogram().Name(name).Help(help).Register(registry).Add({}, buckets);
+}
+
 constexpr fleet::ForkliftState kStates[] = {fleet::ForkliftState::kIdle, fleet::ForkliftState::kMoving,
                                             fleet::ForkliftState::kRerouting, fleet::ForkliftState::kOutOfService};
 
@@ -137,30 +142,18 @@ FleetMonitorService::FleetMonitorService(
                                  "(one that does not read).")
                            .Register(metrics.registry())
                            .Add({})),
-      message_wait_(&prometheus::BuildHistogram()
-                         .Name("forklane_fleet_message_wait_seconds")
-                         .Help("From a forklift's message read to its handling starting (waiting for a worker).")
-                         .Register(metrics.registry())
-                         .Add({}, kLatencyBuckets)),
-      message_handling_(&prometheus::BuildHistogram()
-                             .Name("forklane_fleet_message_handling_seconds")
-                             .Help("Handling one forklift message: the supervisor's decisions, calls to routing "
-                                   "and allocation included, and queueing the writes they make.")
-                             .Register(metrics.registry())
-                             .Add({}, kLatencyBuckets)),
-      report_age_(&prometheus::BuildHistogram()
-                       .Name("forklane_fleet_report_age_seconds")
-                       .Help("Warehouse seconds from the time a progress report names to its handling starting "
-                             "(the link's delay and the wait for a worker; a clock skew shows here too).")
-                       .Register(metrics.registry())
-                       .Add({}, prometheus::Histogram::BucketBoundaries{0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
-                                                                        0.1, 0.25, 0.5, 1, 2.5, 5, 10, 25})),
-      write_time_(&prometheus::BuildHistogram()
-                       .Name("forklane_fleet_link_write_seconds")
-                       .Help("From a message queued for a forklift to its write done (the wait behind the "
-                             "messages before it included).")
-                       .Register(metrics.registry())
-                       .Add({}, kLatencyBuckets)),
+      message_wait_(AddHistogram(metrics.registry(), "forklane_fleet_message_wait_seconds",
+                                 "From a forklift's message read to its handling starting (waiting for a worker).")),
+      message_handling_(AddHistogram(metrics.registry(), "forklane_fleet_message_handling_seconds",
+                                     "Handling one forklift message: the supervisor's decisions, calls to routing "
+                                     "and allocation included, and queueing the writes they make.")),
+      report_age_(AddHistogram(metrics.registry(), "forklane_fleet_report_age_seconds",
+                               "Warehouse seconds from the time a progress report names to its handling starting "
+                               "(the link's delay and the wait for a worker; a clock skew shows here too).",
+                               {0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1, 2.5, 5, 10, 25})),
+      write_time_(AddHistogram(metrics.registry(), "forklane_fleet_link_write_seconds",
+                               "From a message queued for a forklift to its write done (the wait behind the "
+                               "messages before it included).")),
       workers_(workers) {}
 
 FleetMonitorService::~FleetMonitorService() { Stop(); }
@@ -488,7 +481,7 @@ void FleetMonitorService::CheckSilence() {
     waiting = waiting_;
   }
   Executor executor(*this);
-  supervisor_.Tick(executor, waiting);
+  supervisor_.Tick(executor, std::move(waiting));
 }
 
 grpc::Status FleetMonitorService::InjectFault(grpc::ServerContext*, const fleet_v1::Fault* request,
