@@ -38,7 +38,10 @@ map::WarehouseMap Grid(int w, int h) {
 void BM_SippSearch(benchmark::State& state) {
   const map::WarehouseMap grid = Grid(120, 60);
   map::MotionModel motion;
-  motion.turn_rate_dps = std::numeric_limits<double>::infinity();
+  // range(2): the turn rate in deg/s, 0 for free turns (classic MAPF); the
+  // services' default is 5 deg/s (a quarter turn takes 18 s).
+  motion.turn_rate_dps = state.range(2) == 0 ? std::numeric_limits<double>::infinity()
+                                             : static_cast<double>(state.range(2));
   routing::SippPlanner planner(grid, motion);
   routing::ReservationTable table(grid.num_nodes(), grid.num_arcs());
   std::mt19937 rng(7);
@@ -76,8 +79,8 @@ void BM_SippSearch(benchmark::State& state) {
                                                 benchmark::Counter::kAvgIterations);
 }
 BENCHMARK(BM_SippSearch)
-    ->ArgsProduct({{0, 200, 1000}, {1, 2}})
-    ->ArgNames({"walks", "mode"})
+    ->ArgsProduct({{0, 200, 1000}, {1, 2}, {0, 5}})
+    ->ArgNames({"walks", "mode", "turn_dps"})
     ->Unit(benchmark::kMicrosecond);
 
 void BM_TableLookup(benchmark::State& state) {

@@ -104,11 +104,30 @@ absl::string_view PlanOutcomeName(PlanOutcome outcome) {
 // Travel-time tables to recently used goals. Tables are immutable once made
 // and handed out as shared pointers, so eviction never pulls one from under a
 // caller; the mutex makes one planner usable from several threads.
+// Each kind of table has its own budget.
 struct SippPlanner::DistanceCache {
-  static constexpr size_t kBudgetBytes = size_t{512} << 20;  // at most this much in tables
+  static constexpr size_t kBudgetBytes = size_t{512} << 20;  // at most this much in each kind
+  template <typename Table>
+  struct Kind {
+    absl::flat_hash_map<NodeIndex, std::shared_ptr<const Table>> tables;
+    std::deque<NodeIndex> order;  // oldest first
+
+    std::shared_ptr<const Table> Find(NodeIndex goal) const {
+      auto it = tables.find(goal);
+      return it == tables.end() ? nullptr : it->second;
+    }
+    void Add(NodeIndex goal, std::shared_ptr<const Table> table, size_t entries) {
+      const size_t capacity = std::max<size_t>(16, kBudgetBytes / (sizeof(uint32_t) * entries + 1));
+      if (tables.size() >= capacity) {
+        tables.erase(order.front());
+        order.pop_front();
+      }
+      if (tables.emplace(goal, std::move(table)).second) order.push_back(goal);
+    }
+  };
   absl::Mutex mu;
-  absl::flat_hash_map<NodeIndex, std::shared_ptr<const TimeTable>> tables ABSL_GUARDED_BY(mu);
-  std::deque<NodeIndex> order ABSL_GUARDED_BY(mu);
+  Kind<TimeTable> time ABSL_GUARDED_BY(mu);
+  Kind<TurnTable> turn ABSL_GUARDED_BY(mu);
 };
 
 SippPlanner::SippPlanner(const map::WarehouseMap& map, const map::MotionModel& motion)
@@ -136,6 +155,10 @@ SippPlanner::SippPlanner(const map::WarehouseMap& map, const map::MotionModel& m
       }
       in_index_[v].push_back(index);
     }
+  }
+  in_offset_.assign(static_cast<size_t>(map.num_nodes()) + 1, 0);
+  for (NodeIndex v : map.node_indices()) {
+    in_offset_[v.index() + 1] = in_offset_[v.index()] + static_cast<uint32_t>(map.moves_into(v).size());
   }
   time_step_ = uniform_arcs_ && motion.turns_are_free() && !arc_ticks_.empty() ? arc_ticks_.front() : 1;
 }
@@ -202,22 +225,66 @@ SippPlanner::TimeTable ComputeTimeToGoal(const map::WarehouseMap& map,
 
 }  // namespace
 
+// Dijkstra backwards over the turn states (node, way in): the goal's states
+// cost nothing; arriving at u by way k and leaving it along the arc to v
+// costs the turn from way k's heading to the arc's, then the arc. Blocked
+// arcs and nodes are never driven onto, as in the search.
+SippPlanner::TurnTable SippPlanner::ComputeTurnTimeToGoal(NodeIndex goal, const Blockages& blockages) const {
+  TurnTable dist(in_offset_.back(), kUnreachableTime);
+  using Item = std::pair<uint32_t, uint32_t>;  // (time, turn state)
+  std::vector<NodeIndex> node_of(in_offset_.back());
+  for (NodeIndex v : map_.node_indices()) {
+    for (uint32_t s = in_offset_[v.index()]; s < in_offset_[v.index() + 1]; ++s) node_of[s] = v;
+  }
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
+  for (uint32_t s = in_offset_[goal.index()]; s < in_offset_[goal.index() + 1]; ++s) {
+    dist[s] = 0;
+    open.push({0, s});
+  }
+  while (!open.empty()) {
+    const auto [d, s] = open.top();
+    open.pop();
+    if (d != dist[s]) continue;
+    const NodeIndex v = node_of[s];
+    const map::Move& in = map_.moves_into(v)[s - in_offset_[v.index()]];  // in.to: where it came from
+    if (IsBlocked(blockages, in.arc, v)) continue;
+    const NodeIndex u = in.to;
+    const uint64_t after_turn = static_cast<uint64_t>(d) + static_cast<uint64_t>(arc_ticks_[in.arc]);
+    const auto& ways_in = map_.moves_into(u);
+    for (size_t k = 0; k < ways_in.size(); ++k) {
+      const uint64_t nd = after_turn + static_cast<uint64_t>(TurnTicks(ways_in[k].heading_deg, in.heading_deg));
+      const size_t t = in_offset_[u.index()] + k;
+      if (nd < dist[t]) {
+        dist[t] = static_cast<uint32_t>(std::min<uint64_t>(nd, kUnreachableTime - 1));
+        open.push({dist[t], static_cast<uint32_t>(t)});
+      }
+    }
+  }
+  return dist;
+}
+
 std::shared_ptr<const SippPlanner::TimeTable> SippPlanner::TimeToGoal(NodeIndex goal) const {
   {
     absl::MutexLock lock(&cache_->mu);
-    auto it = cache_->tables.find(goal);
-    if (it != cache_->tables.end()) return it->second;
+    if (auto table = cache_->time.Find(goal)) return table;
   }
   auto table = std::make_shared<const TimeTable>(
       ComputeTimeToGoal(map_, arc_ticks_, uniform_arcs_, goal, Blockages{}));
   absl::MutexLock lock(&cache_->mu);
-  const size_t capacity = std::max<size_t>(
-      16, DistanceCache::kBudgetBytes / (sizeof(uint32_t) * static_cast<size_t>(map_.num_nodes()) + 1));
-  if (cache_->tables.size() >= capacity) {
-    cache_->tables.erase(cache_->order.front());
-    cache_->order.pop_front();
+  cache_->time.Add(goal, table, static_cast<size_t>(map_.num_nodes()));
+  return table;
+}
+
+std::shared_ptr<const SippPlanner::TurnTable> SippPlanner::TurnTimeToGoal(NodeIndex goal,
+                                                                         const Blockages& blockages) const {
+  if (!blockages.empty()) return std::make_shared<const TurnTable>(ComputeTurnTimeToGoal(goal, blockages));
+  {
+    absl::MutexLock lock(&cache_->mu);
+    if (auto table = cache_->turn.Find(goal)) return table;
   }
-  if (cache_->tables.emplace(goal, table).second) cache_->order.push_back(goal);
+  auto table = std::make_shared<const TurnTable>(ComputeTurnTimeToGoal(goal, blockages));
+  absl::MutexLock lock(&cache_->mu);
+  cache_->turn.Add(goal, table, std::max<size_t>(1, in_offset_.back()));
   return table;
 }
 
@@ -339,12 +406,6 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
       suffix[s] += (*to_stop[s + 1])[request.stops[s].node];
     }
   }
-  auto estimate = [&](uint8_t stage, NodeIndex v) -> Ticks {
-    if (stage == kTerminalStage) return 0;
-    const uint32_t d = (*to_stop[stage])[v];
-    if (d == kUnreachableTime) return kForever;
-    return static_cast<Ticks>(d) + suffix[stage];
-  };
   auto heading_of = [&](const Label& l, double* deg) -> bool {
     switch (l.heading) {
       case kHeadingFree: return false;
@@ -352,6 +413,42 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
       case kHeadingStation: *deg = *request.stops[l.stage - 1].heading_deg; return true;
       default: *deg = map_.moves_into(l.node)[l.heading].heading_deg; return true;
     }
+  };
+  // When turning takes time the potential counts the turns as well (at full
+  // speed: a lower bound at any speed factor, and consistent).
+  const bool turn_aware = track_heading && !motion_.turns_are_free();
+  std::vector<std::shared_ptr<const TurnTable>> turn_to_stop;
+  if (turn_aware) {
+    for (size_t s = 0; s < num_stops; ++s) turn_to_stop.push_back(TurnTimeToGoal(request.stops[s].node, blockages));
+  }
+  // The turn-aware time to the stop of `l.stage` (at most kUnreachableTime).
+  auto turn_estimate = [&](const Label& l) -> uint64_t {
+    const TurnTable& to = *turn_to_stop[l.stage];
+    if (l.heading < kHeadingStation) return to[TurnStateIndex(l.node, l.heading)];
+    double deg = 0.0;
+    if (!heading_of(l, &deg) || l.node == request.stops[l.stage].node) return 0;
+    // A station's or the start's heading: the best way out from here.
+    uint64_t best = kUnreachableTime;
+    const auto& moves = map_.moves_from(l.node);
+    for (size_t mi = 0; mi < moves.size(); ++mi) {
+      if (IsBlocked(blockages, moves[mi].arc, moves[mi].to)) continue;
+      const uint32_t rest = to[TurnStateIndex(moves[mi].to, in_index_[l.node][mi])];
+      if (rest == kUnreachableTime) continue;
+      best = std::min<uint64_t>(best, static_cast<uint64_t>(TurnTicks(deg, moves[mi].heading_deg)) +
+                                          static_cast<uint64_t>(ArcTicks(moves[mi].arc)) + rest);
+    }
+    return best;
+  };
+  auto estimate = [&](const Label& l) -> Ticks {
+    if (l.stage == kTerminalStage) return 0;
+    uint64_t d = (*to_stop[l.stage])[l.node];
+    if (d == kUnreachableTime) return kForever;
+    if (turn_aware) {
+      const uint64_t turning = turn_estimate(l);
+      if (turning >= kUnreachableTime) return kForever;
+      d = std::max(d, turning);
+    }
+    return static_cast<Ticks>(d) + suffix[l.stage];
   };
 
   std::vector<Label> labels;
@@ -367,7 +464,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
 
   // Adds a label unless a label of the same state dominates it.
   auto push = [&](Label l) {
-    l.f = l.t + estimate(l.stage, l.node);
+    l.f = l.t + estimate(l);
     if (l.f >= kForever || l.t > limits.horizon) return;
     const StateKey key = MakeStateKey(l.stage, l.heading, l.node, l.gap);
     auto [it, inserted] = states.try_emplace(key, -1);

@@ -134,6 +134,17 @@ class SippPlanner {
   // Tables are cached (bounded) and shared; safe to call from several threads.
   std::shared_ptr<const TimeTable> TimeToGoal(map::NodeIndex goal) const;
 
+  // When turning takes time: the travel time to `goal`, turns included, of
+  // a forklift at each node facing the way it came in (the search's
+  // potential then; the turn-free table ignores the 18 s of a quarter turn
+  // at 5 deg/s), indexed by TurnStateIndex; kUnreachableTime where no path
+  // exists. At full speed, avoiding `blockages`. Cached as TimeToGoal when
+  // there are no blockages.
+  using TurnTable = std::vector<uint32_t>;
+  std::shared_ptr<const TurnTable> TurnTimeToGoal(map::NodeIndex goal, const Blockages& blockages = {}) const;
+  // The state of arriving at `node` by its `way`-th way in (moves_into).
+  size_t TurnStateIndex(map::NodeIndex node, size_t way) const { return in_offset_[node.index()] + way; }
+
   // Ticks to drive `arc` (at least 1).
   Ticks ArcTicks(map::ArcIndex arc) const { return arc_ticks_[arc]; }
   // Ticks to turn between two headings (0 when turning is free).
@@ -163,6 +174,7 @@ class SippPlanner {
   absl::StatusOr<PlanResult> PlanShortest(
       const MissionRequest& request, const Blockages& blockages,
       const std::vector<std::shared_ptr<const TimeTable>>& to_stop) const;
+  TurnTable ComputeTurnTimeToGoal(map::NodeIndex goal, const Blockages& blockages) const;
   // As TimeToGoal, avoiding `blockages` (computed afresh when there are any).
   std::shared_ptr<const TimeTable> TimeToGoal(map::NodeIndex goal, const Blockages& blockages) const;
 
@@ -173,6 +185,7 @@ class SippPlanner {
   bool uniform_arcs_ = true;
   bool too_many_ways_in_ = false;
   map::NodeVector<std::vector<uint16_t>> in_index_;
+  std::vector<uint32_t> in_offset_;  // by node index, num_nodes + 1 entries: the first turn state of each
   Ticks time_step_ = 1;
   std::unique_ptr<DistanceCache> cache_;
 };

@@ -308,5 +308,43 @@ TEST(OptimalityTest, SlowTurnArrivalMatchesDijkstraOverHeadings) {
   EXPECT_GE(constrained, 10);  // enough instances where the others are in the way
 }
 
+// The turn-aware potential is exact on an empty road: from every node,
+// facing the way it came in, the table's time to the goal is the earliest
+// arrival alone (so it never overestimates, and the search may rely on it).
+TEST(OptimalityTest, TurnTimeToGoalIsTheArrivalAloneFromEveryTurnState) {
+  constexpr int kMaxSeconds = 400;
+  const map::MotionModel motion = SlowTurnMotion();
+  int compared = 0;
+  int turned = 0;  // states whose time exceeds the turn-free one
+  for (uint32_t seed = 5000; compared < 300 && seed < 5400; ++seed) {
+    std::optional<Instance> instance = RandomInstance(seed, /*whole_seconds=*/true);
+    if (!instance) continue;
+    const SippPlanner planner(instance->map, motion);
+    const ReservationTable empty(instance->map.num_nodes(), instance->map.num_arcs());
+    const auto turn_table = planner.TurnTimeToGoal(instance->goal);
+    const auto free_table = planner.TimeToGoal(instance->goal);
+    for (map::NodeIndex v : instance->map.node_indices()) {
+      const auto& ways_in = instance->map.moves_into(v);
+      for (size_t k = 0; k < ways_in.size() && compared < 300; k += 2) {
+        SCOPED_TRACE(::testing::Message() << "seed " << seed << ", from " << instance->map.node(v).id
+                                          << " facing " << ways_in[k].heading_deg << " to "
+                                          << instance->map.node(instance->goal).id);
+        const uint32_t h = (*turn_table)[planner.TurnStateIndex(v, k)];
+        const std::optional<Ticks> alone = BruteForceSlowTurns(instance->map, empty, v, ways_in[k].heading_deg,
+                                                               instance->goal, kMaxSeconds);
+        if (alone) {
+          EXPECT_EQ(static_cast<Ticks>(h), *alone);
+          if (h > (*free_table)[v]) ++turned;
+        } else {
+          EXPECT_EQ(h, SippPlanner::kUnreachableTime);
+        }
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GE(compared, 300);
+  EXPECT_GE(turned, 50);  // the turns matter in enough of them
+}
+
 }  // namespace
 }  // namespace forklane::routing
