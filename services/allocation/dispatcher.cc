@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/blocking_counter.h"
 #include "core/allocation/depot.h"
 #include "core/common/time.h"
 #include "services/common/client.h"
@@ -56,16 +57,47 @@ Dispatcher::Dispatcher(const map::WarehouseMap& map, const fleet::Clock& clock, 
                         .Help("Idle forklifts with a low battery sent to a charger.")
                         .Register(metrics.registry())
                         .Add({});
+  round_seconds_ = &prometheus::BuildHistogram()
+                        .Name("forklane_allocation_round_duration_seconds")
+                        .Help("Dispatch rounds, from the fleet's listing to the last trip sent (wall time).")
+                        .Register(metrics.registry())
+                        .Add({}, prometheus::Histogram::BucketBoundaries{0.001, 0.0025, 0.005, 0.01, 0.025, 0.05,
+                                                                          0.1, 0.25, 0.5, 1, 2.5, 5, 10, 30});
+  if (config_.parallel > 1) pool_ = std::make_unique<WorkerPool>(config_.parallel);
+}
+
+Dispatcher::~Dispatcher() = default;
+
+void Dispatcher::RunAtOnce(std::vector<absl::AnyInvocable<void() &&>> trips) {
+  if (pool_ == nullptr || trips.size() <= 1) {
+    for (auto& trip : trips) std::move(trip)();
+    return;
+  }
+  absl::BlockingCounter done(static_cast<int>(trips.size()));
+  for (auto& trip : trips) {
+    pool_->Post([&done, trip = std::move(trip)]() mutable {
+      std::move(trip)();
+      done.DecrementCount();
+    });
+  }
+  done.Wait();
 }
 
 std::unique_ptr<grpc::ClientContext> Dispatcher::Call() const { return DeadlineContext(config_.rpc_timeout); }
 
 bool Dispatcher::HeldBack(const std::string& key) const {
+  absl::MutexLock lock(&backoff_mu_);
   const auto it = backoff_.find(key);
   return it != backoff_.end() && it->second.next_try > absl::Now();
 }
 
+void Dispatcher::ClearBackOff(const std::string& key) {
+  absl::MutexLock lock(&backoff_mu_);
+  backoff_.erase(key);
+}
+
 void Dispatcher::BackOff(const std::string& key) {
+  absl::MutexLock lock(&backoff_mu_);
   Backoff& b = backoff_[key];
   b.wait = b.wait == absl::ZeroDuration() ? config_.interval : std::min(2 * b.wait, config_.max_backoff);
   b.next_try = absl::Now() + b.wait;
@@ -99,10 +131,16 @@ void Dispatcher::Run() {
 }
 
 absl::Status Dispatcher::Round() {
+  const auto began = std::chrono::steady_clock::now();
   fleet_v1::ListForkliftsResponse fleet;
   if (grpc::Status s = fleet_->ListForklifts(Call().get(), fleet_v1::ListForkliftsRequest(), &fleet); !s.ok()) {
     return absl::UnavailableError(absl::StrCat("fleet monitor: ", s.error_message()));
   }
+  struct Timed {
+    const std::chrono::steady_clock::time_point began;
+    prometheus::Histogram* seconds;
+    ~Timed() { seconds->Observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count()); }
+  } timed{began, round_seconds_};
   Reconcile(fleet);
   std::vector<Candidate> idle;
   std::vector<Candidate> low;  // battery below charge_below, not at a charger
@@ -115,18 +153,30 @@ absl::Status Dispatcher::Round() {
     (f.battery() < config_.charge_below ? low : idle).push_back({f.forklift_id(), *node, home});
   }
   // Charger trips go first, so that a forklift leaves the station it parked
-  // at before the missions are planned; one with no charger free waits at home.
+  // at before the missions are planned; one with no charger free waits at
+  // home. The chargers are handed out here, the trips run at once.
   absl::flat_hash_set<map::NodeIndex> taken = TakenChargers(fleet);
+  std::vector<absl::AnyInvocable<void() &&>> trips;
   for (const Candidate& c : low) {
-    if (!SendToCharger(c, taken)) SendHome(c);
+    const map::Station* charger = NearestFreeCharger(c, taken);
+    if (charger == nullptr) {
+      trips.push_back([this, &c] { SendHome(c); });
+      continue;
+    }
+    taken.insert(charger->node);
+    trips.push_back([this, &c, charger] { SendToCharger(c, *charger); });
   }
+  RunAtOnce(std::move(trips));
   if (idle.empty()) return absl::OkStatus();
 
   const absl::Time wall = absl::Now();
   absl::flat_hash_set<std::string> held_back;
-  for (const auto& [key, b] : backoff_) {
-    // Order ids (and "home:" and "charge:" keys, never an order id).
-    if (b.next_try > wall) held_back.insert(key);
+  {
+    absl::MutexLock lock(&backoff_mu_);
+    for (const auto& [key, b] : backoff_) {
+      // Order ids (and "home:" and "charge:" keys, never an order id).
+      if (b.next_try > wall) held_back.insert(key);
+    }
   }
   std::vector<::forklane::allocation::IdleForklift> forklifts;
   for (const Candidate& c : idle) forklifts.push_back({c.id, c.node});
@@ -139,23 +189,25 @@ absl::Status Dispatcher::Round() {
   for (const Candidate& c : idle) by_id[c.id] = &c;
   absl::flat_hash_set<std::string> assigned;
   for (const DispatchItem& item : *items) assigned.insert(item.forklift_id);
+  // First the depot returns and the missions of forklifts parked on a
+  // station, which leave it, so that the missions planned after theirs may
+  // use that station; then the others.
+  std::vector<absl::AnyInvocable<void() &&>> leaving, others;
   for (const Candidate& c : idle) {
-    if (!assigned.contains(c.id)) SendHome(c);
+    if (!assigned.contains(c.id)) leaving.push_back([this, &c] { SendHome(c); });
   }
-  // Forklifts parked on a station leave it first, so that the missions
-  // planned after theirs may use that station.
-  std::vector<const DispatchItem*> order;
-  for (const DispatchItem& item : *items) order.push_back(&item);
-  std::stable_sort(order.begin(), order.end(), [&](const DispatchItem* a, const DispatchItem* b) {
-    return OnStation(map_, by_id[a->forklift_id]->node) > OnStation(map_, by_id[b->forklift_id]->node);
-  });
-  for (const DispatchItem* item : order) {
-    if (Dispatch(*item, *by_id[item->forklift_id])) {
-      backoff_.erase(item->order.id);
-      continue;
-    }
-    BackOff(item->order.id);
+  for (const DispatchItem& item : *items) {
+    const Candidate& c = *by_id[item.forklift_id];
+    (OnStation(map_, c.node) ? leaving : others).push_back([this, &item, &c] {
+      if (Dispatch(item, c)) {
+        ClearBackOff(item.order.id);
+      } else {
+        BackOff(item.order.id);
+      }
+    });
   }
+  RunAtOnce(std::move(leaving));
+  RunAtOnce(std::move(others));
   return absl::OkStatus();
 }
 
@@ -253,7 +305,7 @@ void Dispatcher::SendHome(const Candidate& forklift) {
   const std::string outcome =
       PlanAndSend(forklift.id, {station->id}, "", clock_.Now() + SecondsToTicks(config_.lead_s));
   if (outcome == "dispatched") {
-    backoff_.erase(key);
+    ClearBackOff(key);
     depot_returns_->Increment();
     spdlog::info("sent home forklift={} depot={}", forklift.id, station->id);
     return;
@@ -261,7 +313,8 @@ void Dispatcher::SendHome(const Candidate& forklift) {
   BackOff(key);
 }
 
-bool Dispatcher::SendToCharger(const Candidate& forklift, absl::flat_hash_set<map::NodeIndex>& taken) {
+const map::Station* Dispatcher::NearestFreeCharger(const Candidate& forklift,
+                                                   const absl::flat_hash_set<map::NodeIndex>& taken) const {
   const map::Node& from = map_.node(forklift.node);
   const map::Station* nearest = nullptr;
   double best = std::numeric_limits<double>::infinity();
@@ -273,22 +326,23 @@ bool Dispatcher::SendToCharger(const Candidate& forklift, absl::flat_hash_set<ma
       nearest = s;
     }
   }
-  if (nearest == nullptr) return false;
+  return nearest;
+}
+
+void Dispatcher::SendToCharger(const Candidate& forklift, const map::Station& charger) {
   const std::string key = absl::StrCat("charge:", forklift.id);
-  if (HeldBack(key)) return true;
+  if (HeldBack(key)) return;
   // A single stop with no action: the forklift parks at the charger (and
   // charges there) until the battery asks no more.
   const std::string outcome =
-      PlanAndSend(forklift.id, {nearest->id}, "", clock_.Now() + SecondsToTicks(config_.lead_s));
+      PlanAndSend(forklift.id, {charger.id}, "", clock_.Now() + SecondsToTicks(config_.lead_s));
   if (outcome == "dispatched") {
-    backoff_.erase(key);
-    taken.insert(nearest->node);
+    ClearBackOff(key);
     charger_trips_->Increment();
-    spdlog::info("sent to charge forklift={} charger={}", forklift.id, nearest->id);
-    return true;
+    spdlog::info("sent to charge forklift={} charger={}", forklift.id, charger.id);
+    return;
   }
   BackOff(key);
-  return true;
 }
 
 }  // namespace forklane::services::allocation

@@ -29,6 +29,12 @@
 //      reserves it; the order goes IN_PROGRESS and the fleet monitor sends
 //      the route down the forklift's stream. The monitor reports DONE once
 //      the last unload is over.
+// The trips of each step (1; 2 and 3's depot returns with the missions of
+// forklifts parked on a station; the other missions) are planned and sent
+// `parallel` at a time, so that one mission's wait on the fleet monitor and
+// on its order's commit does not hold up the next one's planning (routing
+// plans one mission at a time, against what it has reserved); each step
+// waits for the one before.
 // Each round first reconciles (Reconcile below). An order whose mission
 // cannot be planned or sent goes back to QUEUED and is
 // tried again in a later round, no sooner than its backoff (doubling from one
@@ -39,7 +45,8 @@
 // "dispatched", "no_route" (routing found no route now), "failed" (a call
 // failed); forklane_allocation_depot_returns_total;
 // forklane_allocation_charger_trips_total (low-battery forklifts sent to a
-// charger).
+// charger); forklane_allocation_round_duration_seconds (a round, from the
+// listing to the last mission sent).
 #ifndef FORKLANE_SERVICES_ALLOCATION_DISPATCHER_H_
 #define FORKLANE_SERVICES_ALLOCATION_DISPATCHER_H_
 
@@ -56,7 +63,10 @@
 #include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
 #include "forklane/routing/v1/routing_service.grpc.pb.h"
 #include "services/allocation/allocation_service.h"
+#include "absl/functional/any_invocable.h"
+#include "absl/synchronization/mutex.h"
 #include "services/common/metrics.h"
+#include "services/common/worker_pool.h"
 
 namespace forklane::services::allocation {
 
@@ -70,6 +80,7 @@ struct DispatcherConfig {
   // takes orders (or goes home) again once it reaches `charged_above`.
   double charge_below = 0.3;
   double charged_above = 0.9;
+  int parallel = 4;  // trips planned and sent at once (1: one after the other)
 };
 
 class Dispatcher {
@@ -94,6 +105,7 @@ class Dispatcher {
   // Rounds until Stop().
   void Run();
   void Stop() { stopping_ = true; }
+  ~Dispatcher();
 
  private:
   struct Candidate {
@@ -111,18 +123,24 @@ class Dispatcher {
   // Sends an idle forklift without an order to its home depot
   // (DepotToReturnTo, core/allocation/depot.h), if it is to go anywhere.
   void SendHome(const Candidate& forklift);
-  // Sends a low-battery forklift to the nearest charger not in `taken`, and
-  // adds it there once the trip is dispatched; false when every charger is
-  // taken (a trip that could not be planned or sent waits for its backoff).
-  bool SendToCharger(const Candidate& forklift, absl::flat_hash_set<map::NodeIndex>& taken);
+  // The charger nearest to `forklift` (straight-line) not in `taken`;
+  // nullptr when every charger is taken.
+  const map::Station* NearestFreeCharger(const Candidate& forklift,
+                                         const absl::flat_hash_set<map::NodeIndex>& taken) const;
+  // Sends a low-battery forklift to `charger` (a trip that could not be
+  // planned or sent waits for its backoff).
+  void SendToCharger(const Candidate& forklift, const map::Station& charger);
+  // Runs `trips` at most config_.parallel at a time; returns when all are done.
+  void RunAtOnce(std::vector<absl::AnyInvocable<void() &&>> trips);
   // Plans `stops` for `forklift` and sends the route; the outcome label.
   std::string PlanAndSend(const std::string& forklift, const std::vector<std::string>& stations,
                           const std::string& order_id, Ticks start);
   std::unique_ptr<grpc::ClientContext> Call() const;
   // Whether the backoff of `key` (an order id, "home:<forklift>" or
   // "charge:<forklift>") still holds it back; BackOff doubles it.
-  bool HeldBack(const std::string& key) const;
-  void BackOff(const std::string& key);
+  bool HeldBack(const std::string& key) const ABSL_LOCKS_EXCLUDED(backoff_mu_);
+  void BackOff(const std::string& key) ABSL_LOCKS_EXCLUDED(backoff_mu_);
+  void ClearBackOff(const std::string& key) ABSL_LOCKS_EXCLUDED(backoff_mu_);
 
   const map::WarehouseMap& map_;
   const fleet::Clock& clock_;
@@ -137,11 +155,14 @@ class Dispatcher {
     absl::Time next_try;
     absl::Duration wait;
   };
-  absl::flat_hash_map<std::string, Backoff> backoff_;  // by order id; only touched by Round
+  mutable absl::Mutex backoff_mu_;  // the trips of a round run at once
+  absl::flat_hash_map<std::string, Backoff> backoff_ ABSL_GUARDED_BY(backoff_mu_);  // by key, see HeldBack
+  std::unique_ptr<WorkerPool> pool_;  // the trips' threads; none when config_.parallel is 1
 
   prometheus::Family<prometheus::Counter>* dispatches_;
   prometheus::Counter* depot_returns_;
   prometheus::Counter* charger_trips_;
+  prometheus::Histogram* round_seconds_;
 };
 
 }  // namespace forklane::services::allocation

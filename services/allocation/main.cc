@@ -39,6 +39,9 @@ ABSL_FLAG(double, clock_epoch, 0.0,
           "Unix time at which the warehouse clock read 0 (shared by all processes); 0: now");
 ABSL_FLAG(absl::Duration, dispatch_interval, absl::Milliseconds(250), "Wall time between dispatch rounds");
 ABSL_FLAG(double, dispatch_lead, 2.0, "Warehouse seconds between planning a mission and its start");
+ABSL_FLAG(int, dispatch_parallel, 4,
+          "Trips of a dispatch round planned and sent at once, 1..64 (1: one after the other; routing plans "
+          "one at a time, the others meanwhile wait on the fleet monitor and their order's commit)");
 ABSL_FLAG(double, charge_below, 0.3,
           "Battery level (0..1) below which an idle forklift is sent to a charger instead of taking orders");
 ABSL_FLAG(double, charged_above, 0.9,
@@ -126,6 +129,11 @@ int main(int argc, char** argv) {
     config.lead_s = absl::GetFlag(FLAGS_dispatch_lead);
     config.charge_below = absl::GetFlag(FLAGS_charge_below);
     config.charged_above = absl::GetFlag(FLAGS_charged_above);
+    config.parallel = absl::GetFlag(FLAGS_dispatch_parallel);
+    if (config.parallel < 1 || config.parallel > 64) {
+      return Fail(absl::InvalidArgumentError(
+          absl::StrCat("--dispatch_parallel must be in 1..64, got ", config.parallel)));
+    }
     if (config.interval <= absl::ZeroDuration() || !(config.lead_s >= 0)) {
       return Fail(absl::InvalidArgumentError("--dispatch_interval must be > 0 and --dispatch_lead >= 0"));
     }

@@ -4,6 +4,7 @@
 // whose listing the test writes (battery levels included) records the routes
 // dispatched to it. Also the binary's refusal of bad --charge_below and
 // --charged_above values.
+#include <algorithm>
 #include <chrono>
 #include <memory>
 #include <string>
@@ -53,9 +54,27 @@ class ListingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
     *response = fleet_;
     return grpc::Status::OK;
   }
-  grpc::Status Dispatch(grpc::ServerContext*, const fleet_v1::DispatchRequest* request,
+  // From now on a Dispatch returns only once `n` are in flight together (or
+  // its caller gave up): a round that sends its missions one after the other
+  // never gets there.
+  void HoldDispatchesUntil(int n) {
+    absl::MutexLock lock(&mu_);
+    hold_until_ = n;
+  }
+  int most_in_flight() const {
+    absl::MutexLock lock(&mu_);
+    return most_in_flight_;
+  }
+
+  grpc::Status Dispatch(grpc::ServerContext* ctx, const fleet_v1::DispatchRequest* request,
                         fleet_v1::DispatchResponse*) override {
     absl::MutexLock lock(&mu_);
+    ++in_flight_;
+    most_in_flight_ = std::max(most_in_flight_, in_flight_);
+    auto enough = [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return most_in_flight_ >= hold_until_; };
+    while (!enough() && !ctx->IsCancelled()) mu_.AwaitWithTimeout(absl::Condition(&enough), absl::Milliseconds(50));
+    --in_flight_;
+    if (!enough()) return grpc::Status(grpc::StatusCode::CANCELLED, "the caller gave up");
     dispatched_.push_back(*request);
     return grpc::Status::OK;
   }
@@ -64,6 +83,9 @@ class ListingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
   mutable absl::Mutex mu_;
   fleet_v1::ListForkliftsResponse fleet_ ABSL_GUARDED_BY(mu_);
   std::vector<fleet_v1::DispatchRequest> dispatched_ ABSL_GUARDED_BY(mu_);
+  int hold_until_ ABSL_GUARDED_BY(mu_) = 0;
+  int in_flight_ ABSL_GUARDED_BY(mu_) = 0;
+  int most_in_flight_ ABSL_GUARDED_BY(mu_) = 0;
 };
 
 // Two chargers at the ends of a corridor: C1 at x = 0, C2 at x = 20.
@@ -352,6 +374,26 @@ TEST_F(DispatcherTest, MissionOfAForkliftWithoutAHomeDepotEndsAtTheUnload) {
   EXPECT_EQ(f1[0].order_id(), "o-1");
   EXPECT_EQ(LastNode(f1[0]), map_->node(map_->FindStation("dock-1")->node).id);
   EXPECT_EQ(f1[0].route().leg_ends_size(), 2) << "load, unload";
+}
+
+// Issue 13: a round planned and sent its missions one after the other (each
+// waiting on routing, the fleet monitor and its order's commit): about 3 a
+// second, with hundreds of forklifts idle and orders queued. Now they go
+// `parallel` (4) at a time: both of these are in flight together.
+TEST_F(DispatcherTest, MissionsOfARoundAreSentAtOnce) {
+  Idle("F1", "D1", 1.0);
+  Idle("F2", "D6", 1.0);
+  SubmitOrder("A-01", "dock-1");
+  SubmitOrder("B-05", "dock-2");
+  monitor_->HoldDispatchesUntil(2);
+  Round();
+  EXPECT_EQ(monitor_->most_in_flight(), 2);
+  ASSERT_EQ(SentTo("F1").size(), 1u);
+  ASSERT_EQ(SentTo("F2").size(), 1u);
+  EXPECT_EQ(GetOrder("o-1").state(), v1::ORDER_STATE_IN_PROGRESS);
+  EXPECT_EQ(GetOrder("o-2").state(), v1::ORDER_STATE_IN_PROGRESS);
+  EXPECT_THAT(forklane::testing::ScrapeMetrics(metrics_->port()),
+              HasSubstr("forklane_allocation_round_duration_seconds_count 1"));
 }
 
 // The binary refuses battery levels outside 0 <= --charge_below <
