@@ -28,7 +28,7 @@ absl::StatusOr<Ticks> TimeFromProto(double seconds, absl::string_view field) {
 
 RoutingService::RoutingService(const map::WarehouseMap& map, const map::MotionModel& motion,
                                Metrics& metrics)
-    : map_(map), motion_(motion), metrics_(metrics), fleet_(map, motion) {
+    : map_(map), motion_(motion), metrics_(metrics), fleet_(map, motion), planner_(fleet_.planner()) {
   prometheus::Registry& r = metrics.registry();
   plans_ = &prometheus::BuildCounter()
                 .Name("forklane_routing_plans_total")
@@ -118,6 +118,13 @@ grpc::Status RoutingService::PlanMission(Ctx*, const routing_v1::PlanMissionRequ
   if (!stops.ok()) return rpc.Done(ToGrpcStatus(stops.status()));
   absl::StatusOr<Ticks> start = TimeFromProto(request->start_time_s(), "start_time_s");
   if (!start.ok()) return rpc.Done(ToGrpcStatus(start.status()));
+  // The travel-time tables to the stops (the search's potential) do not
+  // depend on the reservations: those of goals new to the cache are made
+  // here, beside the mission being planned, not under the lock.
+  for (const ::forklane::routing::Stop& stop : *stops) {
+    (void)planner_.TimeToGoal(stop.node);
+    if (!motion_.turns_are_free()) (void)planner_.TurnTimeToGoal(stop.node);
+  }
   absl::MutexLock lock(&mu_);
   absl::StatusOr<OwnerId> f = Forklift(request->forklift_id());
   if (!f.ok()) return rpc.Done(ToGrpcStatus(f.status()));

@@ -58,6 +58,9 @@ class RoutingService final : public ::forklane::routing::v1::Routing::Service {
   Metrics& metrics_;
   mutable absl::Mutex mu_;
   ::forklane::routing::FleetPlanner fleet_ ABSL_GUARDED_BY(mu_);
+  // fleet_'s planner, whose travel-time tables are safe to ask for without
+  // mu_: a mission's are computed before the lock, while others plan.
+  const ::forklane::routing::SippPlanner& planner_;
   prometheus::Family<prometheus::Counter>* plans_;
   prometheus::Family<prometheus::Counter>* replans_;
   prometheus::Histogram* plan_seconds_;
