@@ -50,8 +50,13 @@ ExecutedPlan PlanFromTrajectories(const fleet::v1::GetTrajectoriesResponse& resp
       waypoint.depart = depart;
       forklift.waypoints.push_back(std::move(waypoint));
     }
-    if (trajectory.out_of_service() && !forklift.waypoints.empty()) {
-      forklift.removed_at = forklift.waypoints.back().depart;  // gone from the floor then
+    // Out of service: gone from the floor at its last departure. In service
+    // with a last departure: the record stopped while it drove (a load run
+    // ends at one instant), and it does not park where it came from.
+    const bool ends_driving = trajectory.visits_size() > 0 &&
+                              trajectory.visits(trajectory.visits_size() - 1).has_depart();
+    if ((trajectory.out_of_service() || ends_driving) && !forklift.waypoints.empty()) {
+      forklift.removed_at = forklift.waypoints.back().depart;
     }
     if (!forklift.waypoints.empty()) {
       const double end = forklift.waypoints.back().arrive;

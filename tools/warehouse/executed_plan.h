@@ -19,7 +19,11 @@
 //     holds a last waypoint for good anyway);
 //   * a forklift out of service ends with the visit during which it was taken
 //     out (its depart is that instant), and it left the floor then
-//     (ForkliftPlan::removed_at): its last node is held until then only.
+//     (ForkliftPlan::removed_at): its last node is held until then only;
+//   * so is one in service whose last visit has a depart: the record stopped
+//     while it drove its next arc (forklane-load takes every trajectory up to
+//     one instant), and it holds its last node until it left it, not for good.
+//     The arc it was on is not checked.
 // Times are rounded to the plan format's 1 ms. Visits carry no actions, so a
 // load or unload is an ordinary (long) stay.
 #ifndef FORKLANE_TOOLS_WAREHOUSE_EXECUTED_PLAN_H_
@@ -43,7 +47,8 @@ namespace forklane::warehouse {
 
 struct ExecutedPlan {
   // Metrics: sum_of_costs, makespan and turns of the execution. A forklift out
-  // of service at the end has removed_at: the instant it was taken out.
+  // of service at the end has removed_at: the instant it was taken out; one
+  // recorded up to a departure has it too, that departure.
   plan::Plan plan;
 };
 

@@ -153,6 +153,29 @@ TEST(ExecutedPlanTest, OutOfServiceForkliftNoLongerHoldsItsNodeOnceTakenOut) {
   EXPECT_EQ(check::CheckPlan(map, FreeTurns(), kept).conflicts(), 1);
 }
 
+// Issue 13: a busy 1,000-forklift load run ended with 46 conflicts in its last
+// two wall seconds, "F113 and F429 both hold node pl5-76 from 6664.459 s on":
+// every trajectory is taken up to one instant, and one that had just left a
+// node (on its next arc then) seemed parked there for good when another
+// arrived. It holds that node until it left.
+TEST(ExecutedPlanTest, ForkliftRecordedWhileDrivingDoesNotParkWhereItCameFrom) {
+  const map::WarehouseMap map = TMap();
+  // F1 leaves b at 5 s and the record ends on its way to c; F2 arrives at b at 10 s.
+  const ExecutedPlan executed = PlanFromTrajectories(
+      Response({Trajectory("F1", {{"a", 0, 1}, {"b", 2, 5}}),
+                Trajectory("F2", {{"d", 0, 9}, {"b", 10, std::nullopt}})}),
+      map, {});
+  EXPECT_EQ(executed.plan.forklifts[0].removed_at, 5.0);
+  EXPECT_FALSE(executed.plan.forklifts[1].removed_at.has_value()) << "F2 is parked on b";
+  EXPECT_EQ(CheckExecutedPlan(map, FreeTurns(), executed).conflicts(), 0);
+  // Still a conflict when F2 arrives before F1 has left.
+  const ExecutedPlan early = PlanFromTrajectories(
+      Response({Trajectory("F1", {{"a", 0, 1}, {"b", 2, 5}}),
+                Trajectory("F2", {{"d", 0, 3}, {"b", 4, std::nullopt}})}),
+      map, {});
+  EXPECT_EQ(CheckExecutedPlan(map, FreeTurns(), early).conflicts(), 1);
+}
+
 TEST(ExecutedPlanTest, OutOfServiceForkliftConflictsBeforeRemovalAreKept) {
   const map::WarehouseMap map = TMap();
   // F2 enters b at 20 s while F1 still stands there (taken out at 30 s).
