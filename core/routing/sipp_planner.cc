@@ -104,9 +104,9 @@ absl::string_view PlanOutcomeName(PlanOutcome outcome) {
 // Travel-time tables to recently used goals. Tables are immutable once made
 // and handed out as shared pointers, so eviction never pulls one from under a
 // caller; the mutex makes one planner usable from several threads.
-// Each kind of table has its own budget.
+// Each kind of table has half of the 512 MB budget.
 struct SippPlanner::DistanceCache {
-  static constexpr size_t kBudgetBytes = size_t{512} << 20;  // at most this much in each kind
+  static constexpr size_t kBudgetBytes = size_t{256} << 20;  // at most this much in each kind
   template <typename Table>
   struct Kind {
     absl::flat_hash_map<NodeIndex, std::shared_ptr<const Table>> tables;
