@@ -398,14 +398,6 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
   const Ticks margin_f = slowed.margin;
   const Ticks lead = slowed.lead;
 
-  // A* potential: travel time to the next stop plus the rest of the chain.
-  std::vector<Ticks> suffix(num_stops + 1, 0);
-  for (size_t s = num_stops; s-- > 0;) {
-    suffix[s] = request.stops[s].service + suffix[s + 1];
-    if (s + 1 < num_stops) {
-      suffix[s] += (*to_stop[s + 1])[request.stops[s].node];
-    }
-  }
   auto heading_of = [&](const Label& l, double* deg) -> bool {
     switch (l.heading) {
       case kHeadingFree: return false;
@@ -421,24 +413,46 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
   if (turn_aware) {
     for (size_t s = 0; s < num_stops; ++s) turn_to_stop.push_back(TurnTimeToGoal(request.stops[s].node, blockages));
   }
+  // The turn-aware time from `v`, facing `deg` (turning free when unset), to
+  // the goal of `to` (at most kUnreachableTime): the best way out from here.
+  auto leave_time = [&](const TurnTable& to, NodeIndex v, NodeIndex goal, std::optional<double> deg) -> uint64_t {
+    if (v == goal) return 0;
+    uint64_t best = kUnreachableTime;
+    const auto& moves = map_.moves_from(v);
+    for (size_t mi = 0; mi < moves.size(); ++mi) {
+      if (IsBlocked(blockages, moves[mi].arc, moves[mi].to)) continue;
+      const uint32_t rest = to[TurnStateIndex(moves[mi].to, in_index_[v][mi])];
+      if (rest == kUnreachableTime) continue;
+      const Ticks turn = deg ? TurnTicks(*deg, moves[mi].heading_deg) : 0;
+      best = std::min<uint64_t>(best, static_cast<uint64_t>(turn) + static_cast<uint64_t>(ArcTicks(moves[mi].arc)) + rest);
+    }
+    return best;
+  };
   // The turn-aware time to the stop of `l.stage` (at most kUnreachableTime).
   auto turn_estimate = [&](const Label& l) -> uint64_t {
     const TurnTable& to = *turn_to_stop[l.stage];
     if (l.heading < kHeadingStation) return to[TurnStateIndex(l.node, l.heading)];
     double deg = 0.0;
-    if (!heading_of(l, &deg) || l.node == request.stops[l.stage].node) return 0;
-    // A station's or the start's heading: the best way out from here.
-    uint64_t best = kUnreachableTime;
-    const auto& moves = map_.moves_from(l.node);
-    for (size_t mi = 0; mi < moves.size(); ++mi) {
-      if (IsBlocked(blockages, moves[mi].arc, moves[mi].to)) continue;
-      const uint32_t rest = to[TurnStateIndex(moves[mi].to, in_index_[l.node][mi])];
-      if (rest == kUnreachableTime) continue;
-      best = std::min<uint64_t>(best, static_cast<uint64_t>(TurnTicks(deg, moves[mi].heading_deg)) +
-                                          static_cast<uint64_t>(ArcTicks(moves[mi].arc)) + rest);
-    }
-    return best;
+    if (!heading_of(l, &deg)) return 0;
+    return leave_time(to, l.node, request.stops[l.stage].node, deg);  // a station's or the start's heading
   };
+  // A* potential: travel time to the next stop plus the rest of the chain,
+  // each leg from its stop as the forklift leaves it (facing the station's
+  // heading, or any way when the stop has none), turns included when they
+  // take time.
+  std::vector<Ticks> suffix(num_stops + 1, 0);
+  for (size_t s = num_stops; s-- > 0;) {
+    suffix[s] = request.stops[s].service + suffix[s + 1];
+    if (s + 1 < num_stops) {
+      uint64_t leg = (*to_stop[s + 1])[request.stops[s].node];
+      if (turn_aware) {
+        const uint64_t turning = leave_time(*turn_to_stop[s + 1], request.stops[s].node, request.stops[s + 1].node,
+                                            request.stops[s].heading_deg);
+        if (turning < kUnreachableTime) leg = std::max(leg, turning);
+      }
+      suffix[s] += static_cast<Ticks>(leg);
+    }
+  }
   auto estimate = [&](const Label& l) -> Ticks {
     if (l.stage == kTerminalStage) return 0;
     uint64_t d = (*to_stop[l.stage])[l.node];

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <limits>
 #include <optional>
+#include <queue>
 #include <random>
 #include <string>
 #include <vector>
@@ -344,6 +345,96 @@ TEST(OptimalityTest, TurnTimeToGoalIsTheArrivalAloneFromEveryTurnState) {
   }
   EXPECT_GE(compared, 300);
   EXPECT_GE(turned, 50);  // the turns matter in enough of them
+}
+
+// Earliest end of a mission through `stops` (served in order; a stop with a
+// heading is served facing it, then left facing it) on an empty road with
+// slow turns: Dijkstra over (stage, node, heading slot).
+Ticks MissionAloneByDijkstra(const map::WarehouseMap& m, map::NodeIndex start, std::optional<double> heading,
+                             const std::vector<Stop>& stops) {
+  const size_t n = static_cast<size_t>(m.num_nodes());
+  auto index = [&](size_t stage, map::NodeIndex v, int slot) {
+    return (stage * n + v.index()) * 5 + static_cast<size_t>(slot);
+  };
+  std::vector<Ticks> best((stops.size() + 1) * n * 5, kForever);
+  using Item = std::pair<Ticks, size_t>;
+  std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
+  auto relax = [&](size_t i, Ticks t) {
+    if (t < best[i]) {
+      best[i] = t;
+      open.push({t, i});
+    }
+  };
+  relax(index(0, start, heading ? HeadingSlot(*heading) : kNoHeading), 0);
+  while (!open.empty()) {
+    const auto [t, i] = open.top();
+    open.pop();
+    if (t != best[i]) continue;
+    const int slot = static_cast<int>(i % 5);
+    const map::NodeIndex v(static_cast<int>((i / 5) % n));
+    const size_t stage = i / 5 / n;
+    if (stage == stops.size()) return t;
+    const Stop& stop = stops[stage];
+    if (v == stop.node) {
+      const int served = stop.heading_deg ? HeadingSlot(*stop.heading_deg) : slot;
+      relax(index(stage + 1, v, served), t + (stop.heading_deg ? TurnTicks(slot, served) : 0) + stop.service);
+    }
+    for (const map::Move& move : m.moves_from(v)) {
+      const int to = HeadingSlot(move.heading_deg);
+      relax(index(stage, move.to, to), t + TurnTicks(slot, to) + kSecond);
+    }
+  }
+  return kForever;
+}
+
+// The potential of a mission of several stops counts the turns of every leg
+// from the stop before it (the station's heading): a chain that ignored them
+// made A* expand most of the map. It must stay a lower bound: the planner's
+// end is the optimum, in both modes.
+TEST(OptimalityTest, MultiStopMissionWithSlowTurnsEndsAtTheOptimum) {
+  const map::MotionModel motion = SlowTurnMotion();
+  int compared = 0;
+  for (uint32_t seed = 9000; compared < 150 && seed < 9400; ++seed) {
+    std::mt19937 rng(seed);
+    const int w = Uniform(rng, 4, 7);
+    const int h = Uniform(rng, 4, 7);
+    std::vector<std::pair<int, int>> blocked;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        if (Uniform(rng, 0, 99) < 12) blocked.push_back({x, y});
+      }
+    }
+    const map::WarehouseMap m = GridMap(w, h, blocked);
+    if (m.num_nodes() < 8) continue;
+    const SippPlanner planner(m, motion);
+    const ReservationTable empty(m.num_nodes(), m.num_arcs());
+    MissionRequest request;
+    request.forklift = kTested;
+    request.start = map::NodeIndex(Uniform(rng, 0, m.num_nodes() - 1));
+    if (const int slot = Uniform(rng, 0, 4); slot < 4) request.start_heading_deg = slot * 90.0;
+    const int num_stops = Uniform(rng, 2, 4);
+    for (int k = 0; k < num_stops; ++k) {
+      Stop stop;
+      stop.node = map::NodeIndex(Uniform(rng, 0, m.num_nodes() - 1));
+      if (const int slot = Uniform(rng, 0, 5); slot < 4) stop.heading_deg = slot * 90.0;
+      stop.service = Uniform(rng, 0, 20) * kSecond;
+      request.stops.push_back(stop);
+    }
+    const Ticks optimum = MissionAloneByDijkstra(m, request.start, request.start_heading_deg, request.stops);
+    SCOPED_TRACE(::testing::Message() << "seed " << seed << ", " << num_stops << " stops, optimum " << optimum);
+    for (PlannerMode mode : {PlannerMode::kTimeWindows, PlannerMode::kTimeWindowsManeuvers}) {
+      absl::StatusOr<PlanResult> result = planner.Plan(request, empty, mode);
+      ASSERT_THAT(result, IsOk());
+      if (optimum == kForever) {
+        EXPECT_NE(result->outcome, PlanOutcome::kFeasible) << PlannerModeName(mode);
+        continue;
+      }
+      ASSERT_EQ(result->outcome, PlanOutcome::kFeasible) << PlannerModeName(mode) << ": " << result->reason;
+      EXPECT_EQ(result->route.steps.back().depart, optimum) << PlannerModeName(mode) << ": the last service ends then";
+    }
+    ++compared;
+  }
+  EXPECT_GE(compared, 150);
 }
 
 }  // namespace
