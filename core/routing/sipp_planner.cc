@@ -116,9 +116,11 @@ struct SippPlanner::DistanceCache {
       auto it = tables.find(goal);
       return it == tables.end() ? nullptr : it->second;
     }
+    static size_t Capacity(size_t entries) {
+      return std::max<size_t>(16, kBudgetBytes / (sizeof(uint32_t) * entries + 1));
+    }
     void Add(NodeIndex goal, std::shared_ptr<const Table> table, size_t entries) {
-      const size_t capacity = std::max<size_t>(16, kBudgetBytes / (sizeof(uint32_t) * entries + 1));
-      if (tables.size() >= capacity) {
+      if (tables.size() >= Capacity(entries)) {
         tables.erase(order.front());
         order.pop_front();
       }
@@ -273,6 +275,26 @@ std::shared_ptr<const SippPlanner::TimeTable> SippPlanner::TimeToGoal(NodeIndex 
   absl::MutexLock lock(&cache_->mu);
   cache_->time.Add(goal, table, static_cast<size_t>(map_.num_nodes()));
   return table;
+}
+
+int SippPlanner::Warm(const std::vector<NodeIndex>& goals, const std::function<bool()>& stop) const {
+  const bool turns = !motion_.turns_are_free();
+  const size_t time_entries = static_cast<size_t>(map_.num_nodes());
+  const size_t turn_entries = std::max<size_t>(1, in_offset_.back());
+  int made = 0;
+  for (NodeIndex goal : goals) {
+    if (stop()) break;
+    {
+      absl::MutexLock lock(&cache_->mu);
+      const bool full = cache_->time.tables.size() >= DistanceCache::Kind<TimeTable>::Capacity(time_entries) ||
+                        (turns && cache_->turn.tables.size() >= DistanceCache::Kind<TurnTable>::Capacity(turn_entries));
+      if (full) break;
+    }
+    (void)TimeToGoal(goal);
+    if (turns) (void)TurnTimeToGoal(goal);
+    ++made;
+  }
+  return made;
 }
 
 std::shared_ptr<const SippPlanner::TurnTable> SippPlanner::TurnTimeToGoal(NodeIndex goal,

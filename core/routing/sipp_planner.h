@@ -38,6 +38,7 @@
 #define FORKLANE_CORE_ROUTING_SIPP_PLANNER_H_
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -142,6 +143,14 @@ class SippPlanner {
   // there are no blockages.
   using TurnTable = std::vector<uint32_t>;
   std::shared_ptr<const TurnTable> TurnTimeToGoal(map::NodeIndex goal, const Blockages& blockages = {}) const;
+  // Makes the tables of `goals` ahead (the turn-free ones, and the
+  // turn-aware ones when turning takes time), in order, as many as the
+  // cache holds without evicting, until `stop` says so; returns how many
+  // goals it made. A service calls it beside its work, so that a mission's
+  // first plan to a station does not wait for them and the cache's memory
+  // is taken at the start.
+  int Warm(const std::vector<map::NodeIndex>& goals, const std::function<bool()>& stop) const;
+
   // The state of arriving at `node` by its `way`-th way in (moves_into).
   size_t TurnStateIndex(map::NodeIndex node, size_t way) const { return in_offset_[node.index()] + way; }
 

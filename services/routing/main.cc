@@ -1,12 +1,15 @@
 // forklane-routing: the routing service. Loads the warehouse map, serves
 // forklane.routing.v1.Routing over gRPC (with health and reflection) and
 // Prometheus metrics over HTTP, and stops gracefully on SIGTERM/SIGINT.
+#include <atomic>
 #include <iostream>
 #include <limits>
 #include <string>
+#include <thread>
 
 #include "absl/flags/flag.h"
 #include "absl/strings/str_cat.h"
+#include "absl/time/time.h"
 #include "core/common/cli.h"
 #include "core/map/map_json.h"
 #include "services/common/logging.h"
@@ -23,6 +26,9 @@ ABSL_FLAG(std::string, turn_rate, "5", "Turn rate, deg/s, or inf");
 ABSL_FLAG(double, load_time, 20.0, "Time to load a pallet, s");
 ABSL_FLAG(double, unload_time, 20.0, "Time to unload a pallet, s");
 ABSL_FLAG(double, margin, 1.0, "Safety margin after each node and arc hold, s");
+ABSL_FLAG(bool, warm_station_tables, true,
+          "Make every station's travel-time tables (the search's potential) at the start, beside the first "
+          "requests, as many as the cache's 512 MB hold");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
@@ -69,8 +75,20 @@ int main(int argc, char** argv) {
   (*server)->SetServing(true);
   spdlog::info("serving map={} nodes={} arcs={} grpc_port={} metrics_port={}", warehouse->name(),
                warehouse->num_nodes(), warehouse->num_arcs(), (*server)->port(), metrics.port());
+  // The stations' travel-time tables, made beside the first requests.
+  std::atomic<bool> stopping{false};
+  std::thread warm;
+  if (absl::GetFlag(FLAGS_warm_station_tables)) {
+    warm = std::thread([&] {
+      const absl::Time began = absl::Now();
+      const int made = service.WarmStationTables([&] { return stopping.load(); });
+      spdlog::info("station tables made goals={} seconds={:.2f}", made, absl::ToDoubleSeconds(absl::Now() - began));
+    });
+  }
   const int signal = forklane::services::WaitForTerminationSignal();
   spdlog::info("shutting down signal={}", signal);
+  stopping = true;
+  if (warm.joinable()) warm.join();
   (*server)->Shutdown(absl::Seconds(absl::GetFlag(FLAGS_drain_seconds)));
   spdlog::info("stopped");
   return 0;

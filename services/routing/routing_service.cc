@@ -1,5 +1,7 @@
 #include "services/routing/routing_service.h"
 
+#include "absl/container/flat_hash_set.h"
+
 #include <chrono>
 
 #include "absl/strings/str_cat.h"
@@ -292,6 +294,15 @@ grpc::Status RoutingService::OpenArc(Ctx*, const routing_v1::OpenArcRequest* req
   fleet_.UnblockArc(*arc);
   UpdateGauges();
   return rpc.Done(grpc::Status::OK);
+}
+
+int RoutingService::WarmStationTables(const std::function<bool()>& stop) {
+  std::vector<map::NodeIndex> goals;
+  absl::flat_hash_set<map::NodeIndex> seen;
+  for (const map::Station& station : map_.stations()) {
+    if (seen.insert(station.node).second) goals.push_back(station.node);
+  }
+  return planner_.Warm(goals, stop);
 }
 
 grpc::Status RoutingService::TravelTimes(Ctx*, const routing_v1::TravelTimesRequest* request,

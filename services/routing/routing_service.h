@@ -13,6 +13,8 @@
 #ifndef FORKLANE_SERVICES_ROUTING_ROUTING_SERVICE_H_
 #define FORKLANE_SERVICES_ROUTING_ROUTING_SERVICE_H_
 
+#include <functional>
+
 #include "absl/synchronization/mutex.h"
 #include "core/map/motion_model.h"
 #include "core/map/warehouse_map.h"
@@ -47,6 +49,10 @@ class RoutingService final : public ::forklane::routing::v1::Routing::Service {
   grpc::Status OpenArc(Ctx*, const routing_v1::OpenArcRequest*, routing_v1::OpenArcResponse*) override;
   grpc::Status TravelTimes(Ctx*, const routing_v1::TravelTimesRequest*,
                            routing_v1::TravelTimesResponse*) override;
+
+  // Makes the travel-time tables of every station ahead (SippPlanner::Warm)
+  // until `stop`; returns how many. Safe beside the calls above.
+  int WarmStationTables(const std::function<bool()>& stop);
 
  private:
   absl::StatusOr<::forklane::routing::OwnerId> Forklift(const std::string& id) const

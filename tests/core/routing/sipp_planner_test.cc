@@ -955,6 +955,19 @@ TEST(SippPlannerTest, MultiStopMissionPassesTheChecker) {
 
 // --- ReserveRoute. ---
 
+// Warm makes the tables ahead: the planner hands out those very tables
+// afterwards, and a stop request ends it before the first goal.
+TEST(SippPlannerTest, WarmMakesTheTablesOfEveryGoalAhead) {
+  const map::WarehouseMap m = GridMap(6, 4);
+  const SippPlanner planner(m, SlowTurnMotion());
+  EXPECT_EQ(planner.Warm({NodeOf(m, "x0y0"), NodeOf(m, "x5y3")}, [] { return true; }), 0);
+  EXPECT_EQ(planner.Warm({NodeOf(m, "x0y0"), NodeOf(m, "x5y3")}, [] { return false; }), 2);
+  const auto before = planner.TurnTimeToGoal(NodeOf(m, "x5y3"));
+  EXPECT_EQ(planner.TurnTimeToGoal(NodeOf(m, "x5y3")), before);
+  EXPECT_EQ(planner.TimeToGoal(NodeOf(m, "x0y0")), planner.TimeToGoal(NodeOf(m, "x0y0")));
+  EXPECT_EQ((*planner.TimeToGoal(NodeOf(m, "x0y0")))[NodeOf(m, "x5y3")], 8 * 1000u) << "8 arcs of 1 s";
+}
+
 TEST(ReserveRouteTest, ReservesNodeAndArcHoldsAndParks) {
   const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
   map::MotionModel motion = FreeTurnMotion();
