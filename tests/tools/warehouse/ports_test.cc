@@ -160,20 +160,25 @@ TEST(PortsTest, PortWithConnectionsInTimeWaitIsFreeForTheServerThatLeftThem) {
   const absl::StatusOr<std::vector<int>> ports = PickFreePorts(1, {});
   ASSERT_THAT(ports, IsOk());
   const int port = (*ports)[0];
-  {
-    const HttpServer first(port);
-    ASSERT_TRUE(first.bound());
-    httplib::Client client("127.0.0.1", port);
-    client.set_keep_alive(false);
-    for (int i = 0; i < 3; ++i) {
-      const httplib::Result result = client.Get("/", {{"Connection", "close"}});
-      ASSERT_TRUE(result) << httplib::to_string(result.error());
-      EXPECT_EQ(result->status, 200);
+  // The server closes first, so its side of a connection stays in TIME_WAIT.
+  // On a busy machine the client sometimes closes first (then the TIME_WAIT
+  // is on its own port): serve again until the server's side has one.
+  bool time_wait = false;
+  for (int attempt = 0; attempt < 20 && !time_wait; ++attempt) {
+    {
+      const HttpServer first(port);
+      ASSERT_TRUE(first.bound());
+      httplib::Client client("127.0.0.1", port);
+      client.set_keep_alive(false);
+      for (int i = 0; i < 3; ++i) {
+        const httplib::Result result = client.Get("/", {{"Connection", "close"}});
+        ASSERT_TRUE(result) << httplib::to_string(result.error());
+        EXPECT_EQ(result->status, 200);
+      }
     }
+    time_wait = ::forklane::testing::WaitUntil([&] { return TimeWaitOn(port) > 0; }, absl::Seconds(3));
   }
-  // The server closed first: its side of each connection is in TIME_WAIT.
-  ASSERT_TRUE(::forklane::testing::WaitUntil([&] { return TimeWaitOn(port) > 0; }))
-      << "no connection in TIME_WAIT on " << port;
+  ASSERT_TRUE(time_wait) << "no connection of the server's in TIME_WAIT on " << port << " after 20 tries";
   EXPECT_THAT(CheckPortFree(port, "--http_port", PortServer::kHttplib), IsOk());
   // And the probe agrees with the server: a second one binds there now.
   const HttpServer second(port);
