@@ -116,9 +116,7 @@ absl::flat_hash_set<map::NodeIndex> Dispatcher::TakenChargers(const fleet_v1::Li
   for (const fleet_v1::ForkliftStatus& f : fleet.forklifts()) {
     if (f.state() == fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE) continue;  // routing holds nothing for it
     take(f.last_node());
-    if (f.state() != fleet_v1::FORKLIFT_STATE_IDLE && f.route().waypoints_size() > 0) {
-      take(f.route().waypoints(f.route().waypoints_size() - 1).node());
-    }
+    if (f.state() != fleet_v1::FORKLIFT_STATE_IDLE) take(f.destination_node());
   }
   return taken;
 }
@@ -132,10 +130,21 @@ void Dispatcher::Run() {
 
 absl::Status Dispatcher::Round() {
   const auto began = std::chrono::steady_clock::now();
+  // Without the routes: a busy fleet's full listing outgrows gRPC's 4 MB
+  // messages, and then no round would ever run.
+  fleet_v1::ListForkliftsRequest list;
+  list.set_view(fleet_v1::FORKLIFT_STATUS_VIEW_BASIC);
   fleet_v1::ListForkliftsResponse fleet;
-  if (grpc::Status s = fleet_->ListForklifts(Call().get(), fleet_v1::ListForkliftsRequest(), &fleet); !s.ok()) {
+  if (grpc::Status s = fleet_->ListForklifts(Call().get(), list, &fleet); !s.ok()) {
+    if (!listing_failed_) {  // once until it works again: the monitor may be down a while
+      spdlog::warn("dispatch rounds stopped: the fleet monitor's listing failed code={} message=\"{}\"",
+                   static_cast<int>(s.error_code()), s.error_message());
+    }
+    listing_failed_ = true;
     return absl::UnavailableError(absl::StrCat("fleet monitor: ", s.error_message()));
   }
+  if (listing_failed_) spdlog::info("dispatch rounds resumed: the fleet monitor lists the fleet again");
+  listing_failed_ = false;
   struct Timed {
     const std::chrono::steady_clock::time_point began;
     prometheus::Histogram* seconds;

@@ -150,6 +150,7 @@ class Dispatcher {
   DispatcherConfig config_;
   std::vector<const map::Station*> chargers_;  // the charger stations of the map
   std::atomic<bool> stopping_{false};
+  bool listing_failed_ = false;  // the last round's listing failed; only touched by Round
 
   struct Backoff {
     absl::Time next_try;

@@ -443,10 +443,17 @@ grpc::Status FleetMonitorService::Dispatch(grpc::ServerContext*, const fleet_v1:
   return rpc.Done(ToGrpcStatus(executor.route_failure()));
 }
 
-grpc::Status FleetMonitorService::ListForklifts(grpc::ServerContext*, const fleet_v1::ListForkliftsRequest*,
+grpc::Status FleetMonitorService::ListForklifts(grpc::ServerContext*, const fleet_v1::ListForkliftsRequest* request,
                                                 fleet_v1::ListForkliftsResponse* response) {
   RpcScope rpc(metrics_, "ListForklifts");
-  for (const fleet::ForkliftView& view : supervisor_.Fleet()) *response->add_forklifts() = ViewToProto(map_, view);
+  if (!fleet_v1::ForkliftStatusView_IsValid(request->view())) {
+    return rpc.Done(ToGrpcStatus(absl::InvalidArgumentError(
+        absl::StrCat("view: unknown ForkliftStatusView ", static_cast<int>(request->view())))));
+  }
+  const bool with_route = request->view() != fleet_v1::FORKLIFT_STATUS_VIEW_BASIC;
+  for (const fleet::ForkliftView& view : supervisor_.Fleet()) {
+    *response->add_forklifts() = ViewToProto(map_, view, with_route);
+  }
   return rpc.Done(grpc::Status::OK);
 }
 

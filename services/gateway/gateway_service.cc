@@ -182,9 +182,10 @@ grpc::Status GatewayService::GetFleetSize(Ctx* ctx, const gateway_v1::GetFleetSi
   }
   // The forklifts in service, where they stand (or, before their first
   // report of a node, at home).
+  fleet_v1::ListForkliftsRequest list;
+  list.set_view(fleet_v1::FORKLIFT_STATUS_VIEW_BASIC);  // where they are, not their routes
   fleet_v1::ListForkliftsResponse fleet;
-  const grpc::Status listed =
-      backends_.fleet->ListForklifts(CallContext(ctx).get(), fleet_v1::ListForkliftsRequest(), &fleet);
+  const grpc::Status listed = backends_.fleet->ListForklifts(CallContext(ctx).get(), list, &fleet);
   if (!listed.ok()) return rpc.Done(listed);
   for (const fleet_v1::ForkliftStatus& f : fleet.forklifts()) {
     if (f.state() == fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE) continue;

@@ -48,10 +48,25 @@ class ListingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
     return dispatched_;
   }
 
-  grpc::Status ListForklifts(grpc::ServerContext*, const fleet_v1::ListForkliftsRequest*,
+  // From now on a listing with the routes carries a route of 6.7 MB besides:
+  // a busy fleet's, more than a client takes in one message by default.
+  void ListLongRoutes() {
+    absl::MutexLock lock(&mu_);
+    long_routes_ = true;
+  }
+
+  grpc::Status ListForklifts(grpc::ServerContext*, const fleet_v1::ListForkliftsRequest* request,
                              fleet_v1::ListForkliftsResponse* response) override {
     absl::MutexLock lock(&mu_);
     *response = fleet_;
+    if (request->view() == fleet_v1::FORKLIFT_STATUS_VIEW_BASIC) {
+      for (fleet_v1::ForkliftStatus& f : *response->mutable_forklifts()) f.clear_route();
+    } else if (long_routes_) {
+      fleet_v1::ForkliftStatus* busy = response->add_forklifts();
+      busy->set_forklift_id("F-busy");
+      busy->set_state(fleet_v1::FORKLIFT_STATE_MOVING);
+      for (int i = 0; i < 250000; ++i) busy->mutable_route()->add_waypoints()->set_node(absl::StrCat("W-", i % 10, "-long-name-of-a-node"));
+    }
     return grpc::Status::OK;
   }
   // From now on a Dispatch returns only once `n` are in flight together (or
@@ -84,6 +99,7 @@ class ListingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
   fleet_v1::ListForkliftsResponse fleet_ ABSL_GUARDED_BY(mu_);
   std::vector<fleet_v1::DispatchRequest> dispatched_ ABSL_GUARDED_BY(mu_);
   int hold_until_ ABSL_GUARDED_BY(mu_) = 0;
+  bool long_routes_ ABSL_GUARDED_BY(mu_) = false;
   int in_flight_ ABSL_GUARDED_BY(mu_) = 0;
   int most_in_flight_ ABSL_GUARDED_BY(mu_) = 0;
 };
@@ -345,6 +361,7 @@ TEST_F(DispatcherTest, ChargerAnotherForkliftDrivesToIsSkipped) {
   driving->set_last_node("n2");
   driving->mutable_route()->add_waypoints()->set_node("n1");
   driving->mutable_route()->add_waypoints()->set_node("C1");
+  driving->set_destination_node("C1");  // as the monitor lists it
   Idle("F2", "n1", 0.1);
   Round();
   const std::vector<fleet_v1::DispatchRequest> f2 = SentTo("F2");
@@ -394,6 +411,19 @@ TEST_F(DispatcherTest, MissionsOfARoundAreSentAtOnce) {
   EXPECT_EQ(GetOrder("o-2").state(), v1::ORDER_STATE_IN_PROGRESS);
   EXPECT_THAT(forklane::testing::ScrapeMetrics(metrics_->port()),
               HasSubstr("forklane_allocation_round_duration_seconds_count 1"));
+}
+
+// Issue 13: in a warehouse hour at 1,000 forklifts dispatching stopped for
+// good after 540 s: with half the fleet driving, the fleet's listing with
+// every route outgrew gRPC's 4 MB messages, each round's listing failed, and
+// the orders queued up. The dispatcher lists the fleet without the routes.
+TEST_F(DispatcherTest, BusyFleetsListingDoesNotStopTheRounds) {
+  monitor_->ListLongRoutes();
+  Idle("F1", "D1", 1.0);
+  SubmitOrder("A-01", "dock-1");
+  Round();
+  ASSERT_EQ(SentTo("F1").size(), 1u);
+  EXPECT_EQ(GetOrder("o-1").state(), v1::ORDER_STATE_IN_PROGRESS);
 }
 
 // The binary refuses battery levels outside 0 <= --charge_below <

@@ -224,6 +224,39 @@ TEST_F(FleetMonitorServiceTest, DispatchedRouteGoesDownTheStream) {
   EXPECT_TRUE(link.stream->Finish().ok());
 }
 
+// The listing's views: FULL (and unspecified) with the route, BASIC without
+// it; both name where the route ends. An unknown view is refused.
+TEST_F(FleetMonitorServiceTest, BasicListingLeavesTheRoutesOutButSaysWhereTheyEnd) {
+  Link link = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  routing_v1::PlanMissionResponse plan;
+  fleet_v1::MonitorMessage got;
+  ASSERT_NO_FATAL_FAILURE(DispatchMission(link, &plan, &got));
+  const std::string end = plan.route().waypoints(plan.route().waypoints_size() - 1).node();
+  for (const auto view : {fleet_v1::FORKLIFT_STATUS_VIEW_UNSPECIFIED, fleet_v1::FORKLIFT_STATUS_VIEW_FULL,
+                          fleet_v1::FORKLIFT_STATUS_VIEW_BASIC}) {
+    fleet_v1::ListForkliftsRequest request;
+    request.set_view(view);
+    fleet_v1::ListForkliftsResponse list;
+    ASSERT_TRUE(stub_->ListForklifts(Ctx().get(), request, &list).ok());
+    ASSERT_EQ(list.forklifts_size(), 1);
+    const fleet_v1::ForkliftStatus& f1 = list.forklifts(0);
+    EXPECT_EQ(f1.destination_node(), end) << fleet_v1::ForkliftStatusView_Name(view);
+    EXPECT_EQ(f1.route().waypoints_size(),
+              view == fleet_v1::FORKLIFT_STATUS_VIEW_BASIC ? 0 : plan.route().waypoints_size())
+        << fleet_v1::ForkliftStatusView_Name(view);
+    EXPECT_EQ(f1.home_node(), "D1");
+  }
+  fleet_v1::ListForkliftsRequest bad;
+  bad.set_view(static_cast<fleet_v1::ForkliftStatusView>(7));
+  fleet_v1::ListForkliftsResponse none;
+  const grpc::Status refused = stub_->ListForklifts(Ctx().get(), bad, &none);
+  EXPECT_EQ(refused.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(refused.error_message(), ::testing::HasSubstr("view"));
+  link.stream->WritesDone();
+  EXPECT_TRUE(link.stream->Finish().ok());
+}
+
 // Status 1: late beyond the tolerance, the forklift is replanned by routing
 // and the new route comes down its stream; the event is published.
 TEST_F(FleetMonitorServiceTest, LateForkliftIsReroutedThroughRouting) {
