@@ -277,8 +277,9 @@ std::shared_ptr<const SippPlanner::TimeTable> SippPlanner::TimeToGoal(NodeIndex 
   return table;
 }
 
-int SippPlanner::Warm(const std::vector<NodeIndex>& goals, const std::function<bool()>& stop) const {
-  const bool turns = !motion_.turns_are_free();
+int SippPlanner::Warm(const std::vector<NodeIndex>& goals, const std::function<bool()>& stop,
+                      bool with_turns) const {
+  const bool turns = with_turns && !motion_.turns_are_free();
   const size_t time_entries = static_cast<size_t>(map_.num_nodes());
   const size_t turn_entries = std::max<size_t>(1, in_offset_.back());
   int made = 0;

@@ -149,7 +149,10 @@ class SippPlanner {
   // goals it made. A service calls it beside its work, so that a mission's
   // first plan to a station does not wait for them and the cache's memory
   // is taken at the start.
-  int Warm(const std::vector<map::NodeIndex>& goals, const std::function<bool()>& stop) const;
+  // `with_turns` false: the turn-free tables only (all a caller of TimeToGoal
+  // alone needs).
+  int Warm(const std::vector<map::NodeIndex>& goals, const std::function<bool()>& stop,
+           bool with_turns = true) const;
 
   // The state of arriving at `node` by its `way`-th way in (moves_into).
   size_t TurnStateIndex(map::NodeIndex node, size_t way) const { return in_offset_[node.index()] + way; }

@@ -126,6 +126,15 @@ absl::Status AllocationService::Restore() {
   return absl::OkStatus();
 }
 
+int AllocationService::WarmStationTables(const std::function<bool()>& stop) const {
+  std::vector<map::NodeIndex> goals;
+  absl::flat_hash_set<map::NodeIndex> seen;
+  for (const map::Station& station : map_.stations()) {
+    if (seen.insert(station.node).second) goals.push_back(station.node);
+  }
+  return planner_.Warm(goals, stop, /*with_turns=*/false);
+}
+
 double AllocationService::Travel(map::NodeIndex from, map::NodeIndex to) const {
   const uint32_t t = (*planner_.TimeToGoal(to))[from];
   return t == ::forklane::routing::SippPlanner::kUnreachableTime ? -1.0 : TicksToSeconds(t);
@@ -135,6 +144,11 @@ AllocationService::TravelTable AllocationService::FetchTravel(const std::vector<
                                                              const std::vector<map::NodeIndex>& to) const {
   TravelTable table;
   if (routing_ == nullptr || from.empty() || to.empty()) return table;
+  // The reply (8 bytes a time) must fit in gRPC's 4 MB messages: a larger
+  // matrix (1,000 idle forklifts by the orders queued) is made here, as
+  // routing would make it, without a call that cannot succeed.
+  constexpr size_t kMostTimesAsked = 400'000;
+  if (from.size() * to.size() > kMostTimesAsked) return table;
   ::forklane::routing::v1::TravelTimesRequest request;
   for (map::NodeIndex n : from) request.add_from(map_.node(n).id);
   for (map::NodeIndex n : to) request.add_to(map_.node(n).id);

@@ -4,6 +4,7 @@
 // stops gracefully on SIGTERM/SIGINT. Given the routing and fleet-monitor
 // addresses, it also dispatches: queued orders become missions on the floor
 // (services/allocation/dispatcher.h).
+#include <atomic>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -12,6 +13,7 @@
 #include "absl/flags/flag.h"
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
+#include "absl/time/time.h"
 #include "core/common/cli.h"
 #include "core/fleet/clock.h"
 #include "core/map/map_json.h"
@@ -47,6 +49,9 @@ ABSL_FLAG(double, charge_below, 0.3,
 ABSL_FLAG(double, charged_above, 0.9,
           "Battery level (0..1) a forklift at a charger must reach before it takes orders or goes home");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
+ABSL_FLAG(bool, warm_station_tables, true,
+          "Make every station's travel-time table (the assignment's costs) at the start, beside the first "
+          "requests, as many as the cache's 256 MB hold");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
 namespace {
@@ -149,8 +154,21 @@ int main(int argc, char** argv) {
   (*server)->SetServing(true);
   spdlog::info("serving map={} db={} grpc_port={} metrics_port={} dispatching={}", warehouse->name(),
                (*store)->path(), (*server)->port(), metrics.port(), dispatcher != nullptr);
+  // The stations' travel-time tables (the assignment's costs), made beside
+  // the first requests.
+  std::atomic<bool> stopping{false};
+  std::thread warm;
+  if (absl::GetFlag(FLAGS_warm_station_tables)) {
+    warm = std::thread([&] {
+      const absl::Time began = absl::Now();
+      const int made = (*service)->WarmStationTables([&] { return stopping.load(); });
+      spdlog::info("station tables made goals={} seconds={:.2f}", made, absl::ToDoubleSeconds(absl::Now() - began));
+    });
+  }
   const int signal = forklane::services::WaitForTerminationSignal();
   spdlog::info("shutting down signal={}", signal);
+  stopping = true;
+  if (warm.joinable()) warm.join();
   (*server)->SetServing(false);
   if (dispatcher != nullptr) {
     dispatcher->Stop();
