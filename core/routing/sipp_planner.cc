@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "absl/container/flat_hash_map.h"
+#include "absl/container/flat_hash_set.h"
 #include "absl/strings/str_cat.h"
 #include "absl/synchronization/mutex.h"
 
@@ -116,11 +117,12 @@ struct SippPlanner::DistanceCache {
       auto it = tables.find(goal);
       return it == tables.end() ? nullptr : it->second;
     }
-    static size_t Capacity(size_t entries) {
-      return std::max<size_t>(16, kBudgetBytes / (sizeof(uint32_t) * entries + 1));
+    // Whether it holds as many tables of `entries` as its budget allows.
+    bool Full(size_t entries) const {
+      return tables.size() >= std::max<size_t>(16, kBudgetBytes / (sizeof(uint32_t) * entries + 1));
     }
     void Add(NodeIndex goal, std::shared_ptr<const Table> table, size_t entries) {
-      if (tables.size() >= Capacity(entries)) {
+      if (Full(entries)) {
         tables.erase(order.front());
         order.pop_front();
       }
@@ -161,6 +163,10 @@ SippPlanner::SippPlanner(const map::WarehouseMap& map, const map::MotionModel& m
   in_offset_.assign(static_cast<size_t>(map.num_nodes()) + 1, 0);
   for (NodeIndex v : map.node_indices()) {
     in_offset_[v.index() + 1] = in_offset_[v.index()] + static_cast<uint32_t>(map.moves_into(v).size());
+  }
+  turn_state_node_.resize(in_offset_.back());
+  for (NodeIndex v : map.node_indices()) {
+    for (uint32_t s = in_offset_[v.index()]; s < in_offset_[v.index() + 1]; ++s) turn_state_node_[s] = v;
   }
   time_step_ = uniform_arcs_ && motion.turns_are_free() && !arc_ticks_.empty() ? arc_ticks_.front() : 1;
 }
@@ -232,12 +238,8 @@ SippPlanner::TimeTable ComputeTimeToGoal(const map::WarehouseMap& map,
 // costs the turn from way k's heading to the arc's, then the arc. Blocked
 // arcs and nodes are never driven onto, as in the search.
 SippPlanner::TurnTable SippPlanner::ComputeTurnTimeToGoal(NodeIndex goal, const Blockages& blockages) const {
-  TurnTable dist(in_offset_.back(), kUnreachableTime);
+  TurnTable dist(turn_state_node_.size(), kUnreachableTime);
   using Item = std::pair<uint32_t, uint32_t>;  // (time, turn state)
-  std::vector<NodeIndex> node_of(in_offset_.back());
-  for (NodeIndex v : map_.node_indices()) {
-    for (uint32_t s = in_offset_[v.index()]; s < in_offset_[v.index() + 1]; ++s) node_of[s] = v;
-  }
   std::priority_queue<Item, std::vector<Item>, std::greater<>> open;
   for (uint32_t s = in_offset_[goal.index()]; s < in_offset_[goal.index() + 1]; ++s) {
     dist[s] = 0;
@@ -247,7 +249,7 @@ SippPlanner::TurnTable SippPlanner::ComputeTurnTimeToGoal(NodeIndex goal, const 
     const auto [d, s] = open.top();
     open.pop();
     if (d != dist[s]) continue;
-    const NodeIndex v = node_of[s];
+    const NodeIndex v = turn_state_node_[s];
     const map::Move& in = map_.moves_into(v)[s - in_offset_[v.index()]];  // in.to: where it came from
     if (IsBlocked(blockages, in.arc, v)) continue;
     const NodeIndex u = in.to;
@@ -273,29 +275,34 @@ std::shared_ptr<const SippPlanner::TimeTable> SippPlanner::TimeToGoal(NodeIndex 
   auto table = std::make_shared<const TimeTable>(
       ComputeTimeToGoal(map_, arc_ticks_, uniform_arcs_, goal, Blockages{}));
   absl::MutexLock lock(&cache_->mu);
-  cache_->time.Add(goal, table, static_cast<size_t>(map_.num_nodes()));
+  cache_->time.Add(goal, table, TimeEntries());
   return table;
 }
 
 int SippPlanner::Warm(const std::vector<NodeIndex>& goals, const std::function<bool()>& stop,
                       bool with_turns) const {
   const bool turns = with_turns && !motion_.turns_are_free();
-  const size_t time_entries = static_cast<size_t>(map_.num_nodes());
-  const size_t turn_entries = std::max<size_t>(1, in_offset_.back());
   int made = 0;
   for (NodeIndex goal : goals) {
     if (stop()) break;
     {
       absl::MutexLock lock(&cache_->mu);
-      const bool full = cache_->time.tables.size() >= DistanceCache::Kind<TimeTable>::Capacity(time_entries) ||
-                        (turns && cache_->turn.tables.size() >= DistanceCache::Kind<TurnTable>::Capacity(turn_entries));
-      if (full) break;
+      if (cache_->time.Full(TimeEntries()) || (turns && cache_->turn.Full(TurnEntries()))) break;
     }
     (void)TimeToGoal(goal);
     if (turns) (void)TurnTimeToGoal(goal);
     ++made;
   }
   return made;
+}
+
+int SippPlanner::WarmStations(const std::function<bool()>& stop, bool with_turns) const {
+  std::vector<NodeIndex> goals;
+  absl::flat_hash_set<NodeIndex> seen;
+  for (const map::Station& station : map_.stations()) {
+    if (seen.insert(station.node).second) goals.push_back(station.node);
+  }
+  return Warm(goals, stop, with_turns);
 }
 
 std::shared_ptr<const SippPlanner::TurnTable> SippPlanner::TurnTimeToGoal(NodeIndex goal,
@@ -307,7 +314,7 @@ std::shared_ptr<const SippPlanner::TurnTable> SippPlanner::TurnTimeToGoal(NodeIn
   }
   auto table = std::make_shared<const TurnTable>(ComputeTurnTimeToGoal(goal, blockages));
   absl::MutexLock lock(&cache_->mu);
-  cache_->turn.Add(goal, table, std::max<size_t>(1, in_offset_.back()));
+  cache_->turn.Add(goal, table, TurnEntries());
   return table;
 }
 

@@ -37,6 +37,7 @@
 #ifndef FORKLANE_CORE_ROUTING_SIPP_PLANNER_H_
 #define FORKLANE_CORE_ROUTING_SIPP_PLANNER_H_
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -153,6 +154,8 @@ class SippPlanner {
   // alone needs).
   int Warm(const std::vector<map::NodeIndex>& goals, const std::function<bool()>& stop,
            bool with_turns = true) const;
+  // Warm for the nodes of the map's stations (each once), in their order.
+  int WarmStations(const std::function<bool()>& stop, bool with_turns = true) const;
 
   // The state of arriving at `node` by its `way`-th way in (moves_into).
   size_t TurnStateIndex(map::NodeIndex node, size_t way) const { return in_offset_[node.index()] + way; }
@@ -187,6 +190,9 @@ class SippPlanner {
       const MissionRequest& request, const Blockages& blockages,
       const std::vector<std::shared_ptr<const TimeTable>>& to_stop) const;
   TurnTable ComputeTurnTimeToGoal(map::NodeIndex goal, const Blockages& blockages) const;
+  // Entries of one table of each kind (the cache's budget counts them).
+  size_t TimeEntries() const { return static_cast<size_t>(map_.num_nodes()); }
+  size_t TurnEntries() const { return std::max<size_t>(1, turn_state_node_.size()); }
   // As TimeToGoal, avoiding `blockages` (computed afresh when there are any).
   std::shared_ptr<const TimeTable> TimeToGoal(map::NodeIndex goal, const Blockages& blockages) const;
 
@@ -198,6 +204,7 @@ class SippPlanner {
   bool too_many_ways_in_ = false;
   map::NodeVector<std::vector<uint16_t>> in_index_;
   std::vector<uint32_t> in_offset_;  // by node index, num_nodes + 1 entries: the first turn state of each
+  std::vector<map::NodeIndex> turn_state_node_;  // by turn state: its node
   Ticks time_step_ = 1;
   std::unique_ptr<DistanceCache> cache_;
 };

@@ -127,12 +127,7 @@ absl::Status AllocationService::Restore() {
 }
 
 int AllocationService::WarmStationTables(const std::function<bool()>& stop) const {
-  std::vector<map::NodeIndex> goals;
-  absl::flat_hash_set<map::NodeIndex> seen;
-  for (const map::Station& station : map_.stations()) {
-    if (seen.insert(station.node).second) goals.push_back(station.node);
-  }
-  return planner_.Warm(goals, stop, /*with_turns=*/false);
+  return planner_.WarmStations(stop, /*with_turns=*/false);
 }
 
 double AllocationService::Travel(map::NodeIndex from, map::NodeIndex to) const {

@@ -117,12 +117,12 @@ class AllocationService final : public allocation_v1::TaskAllocation::Service {
   absl::StatusOr<std::vector<DispatchItem>> AssignIdle(
       const std::vector<::forklane::allocation::IdleForklift>& forklifts, Ticks now,
       const absl::flat_hash_set<std::string>& held_back);
+  // Makes the travel-time tables of every station ahead (the in-process
+  // travel times: SippPlanner::WarmStations, turn-free) until `stop`;
+  // returns how many. Safe beside the calls.
+  int WarmStationTables(const std::function<bool()>& stop) const;
   // One lifecycle step of an order (the dispatcher's IN_PROGRESS, or QUEUED
   // when its mission could not be planned or sent), committed.
-  // Makes the travel-time tables of every station ahead (the in-process
-  // travel times: SippPlanner::Warm, turn-free) until `stop`; returns how
-  // many. Safe beside the calls.
-  int WarmStationTables(const std::function<bool()>& stop) const;
   absl::Status MoveOrder(const std::string& order_id, ::forklane::allocation::OrderState to, Ticks time);
   // The order `forklift` holds in progress, if any.
   std::optional<std::string> InProgressOrderOf(const std::string& forklift) const;

@@ -4,8 +4,9 @@
 // stops gracefully on SIGTERM/SIGINT. Given the routing and fleet-monitor
 // addresses, it also dispatches: queued orders become missions on the floor
 // (services/allocation/dispatcher.h).
-#include <atomic>
+#include <functional>
 #include <iostream>
+#include <memory>
 #include <optional>
 #include <string>
 #include <thread>
@@ -13,7 +14,6 @@
 #include "absl/flags/flag.h"
 #include "absl/status/status.h"
 #include "absl/strings/str_cat.h"
-#include "absl/time/time.h"
 #include "core/common/cli.h"
 #include "core/fleet/clock.h"
 #include "core/map/map_json.h"
@@ -21,6 +21,7 @@
 #include "services/allocation/dispatcher.h"
 #include "services/allocation/order_store.h"
 #include "services/common/client.h"
+#include "services/common/background_task.h"
 #include "services/common/logging.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
@@ -156,19 +157,14 @@ int main(int argc, char** argv) {
                (*store)->path(), (*server)->port(), metrics.port(), dispatcher != nullptr);
   // The stations' travel-time tables (the assignment's costs), made beside
   // the first requests.
-  std::atomic<bool> stopping{false};
-  std::thread warm;
+  std::unique_ptr<forklane::services::BackgroundTask> warm;
   if (absl::GetFlag(FLAGS_warm_station_tables)) {
-    warm = std::thread([&] {
-      const absl::Time began = absl::Now();
-      const int made = (*service)->WarmStationTables([&] { return stopping.load(); });
-      spdlog::info("station tables made goals={} seconds={:.2f}", made, absl::ToDoubleSeconds(absl::Now() - began));
-    });
+    warm = forklane::services::WarmStationTablesInBackground(
+        [&](const std::function<bool()>& stop) { return (*service)->WarmStationTables(stop); });
   }
   const int signal = forklane::services::WaitForTerminationSignal();
   spdlog::info("shutting down signal={}", signal);
-  stopping = true;
-  if (warm.joinable()) warm.join();
+  warm.reset();  // stops and joins it
   (*server)->SetServing(false);
   if (dispatcher != nullptr) {
     dispatcher->Stop();

@@ -1,4 +1,5 @@
 add_library(fl_service_common STATIC
+  background_task.cc
   client.cc
   grpc_status.cc
   logging.cc

@@ -1,17 +1,17 @@
 // forklane-routing: the routing service. Loads the warehouse map, serves
 // forklane.routing.v1.Routing over gRPC (with health and reflection) and
 // Prometheus metrics over HTTP, and stops gracefully on SIGTERM/SIGINT.
-#include <atomic>
+#include <functional>
 #include <iostream>
 #include <limits>
+#include <memory>
 #include <string>
-#include <thread>
 
 #include "absl/flags/flag.h"
 #include "absl/strings/str_cat.h"
-#include "absl/time/time.h"
 #include "core/common/cli.h"
 #include "core/map/map_json.h"
+#include "services/common/background_task.h"
 #include "services/common/logging.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
@@ -76,19 +76,14 @@ int main(int argc, char** argv) {
   spdlog::info("serving map={} nodes={} arcs={} grpc_port={} metrics_port={}", warehouse->name(),
                warehouse->num_nodes(), warehouse->num_arcs(), (*server)->port(), metrics.port());
   // The stations' travel-time tables, made beside the first requests.
-  std::atomic<bool> stopping{false};
-  std::thread warm;
+  std::unique_ptr<forklane::services::BackgroundTask> warm;
   if (absl::GetFlag(FLAGS_warm_station_tables)) {
-    warm = std::thread([&] {
-      const absl::Time began = absl::Now();
-      const int made = service.WarmStationTables([&] { return stopping.load(); });
-      spdlog::info("station tables made goals={} seconds={:.2f}", made, absl::ToDoubleSeconds(absl::Now() - began));
-    });
+    warm = forklane::services::WarmStationTablesInBackground(
+        [&](const std::function<bool()>& stop) { return service.WarmStationTables(stop); });
   }
   const int signal = forklane::services::WaitForTerminationSignal();
   spdlog::info("shutting down signal={}", signal);
-  stopping = true;
-  if (warm.joinable()) warm.join();
+  warm.reset();  // stops and joins it
   (*server)->Shutdown(absl::Seconds(absl::GetFlag(FLAGS_drain_seconds)));
   spdlog::info("stopped");
   return 0;

@@ -1,7 +1,5 @@
 #include "services/routing/routing_service.h"
 
-#include "absl/container/flat_hash_set.h"
-
 #include <chrono>
 
 #include "absl/strings/str_cat.h"
@@ -296,14 +294,7 @@ grpc::Status RoutingService::OpenArc(Ctx*, const routing_v1::OpenArcRequest* req
   return rpc.Done(grpc::Status::OK);
 }
 
-int RoutingService::WarmStationTables(const std::function<bool()>& stop) {
-  std::vector<map::NodeIndex> goals;
-  absl::flat_hash_set<map::NodeIndex> seen;
-  for (const map::Station& station : map_.stations()) {
-    if (seen.insert(station.node).second) goals.push_back(station.node);
-  }
-  return planner_.Warm(goals, stop);
-}
+int RoutingService::WarmStationTables(const std::function<bool()>& stop) { return planner_.WarmStations(stop); }
 
 grpc::Status RoutingService::TravelTimes(Ctx*, const routing_v1::TravelTimesRequest* request,
                                          routing_v1::TravelTimesResponse* response) {

@@ -70,6 +70,19 @@ map::WarehouseMap GridMap(int width, int height, const std::vector<std::pair<int
   return map;
 }
 
+map::WarehouseMap RandomGridMap(std::mt19937& rng, int min_side, int max_side, int blocked_percent) {
+  auto uniform = [&rng](int lo, int hi) { return std::uniform_int_distribution<int>(lo, hi)(rng); };
+  const int w = uniform(min_side, max_side);
+  const int h = uniform(min_side, max_side);
+  std::vector<std::pair<int, int>> blocked;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (uniform(0, 99) < blocked_percent) blocked.push_back({x, y});
+    }
+  }
+  return GridMap(w, h, blocked);
+}
+
 map::NodeIndex NodeOf(const map::WarehouseMap& map, absl::string_view id) {
   const std::optional<map::NodeIndex> node = map.FindNode(id);
   if (!node) Die(absl::StrCat("no node '", id, "' in map '", map.name(), "'"));

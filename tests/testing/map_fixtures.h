@@ -10,6 +10,7 @@
 
 #include <optional>
 #include <ostream>
+#include <random>
 #include <string>
 #include <utility>
 #include <vector>
@@ -43,6 +44,11 @@ std::string GridNodeId(int x, int y);
 map::WarehouseMap GridMap(int width, int height,
                           const std::vector<std::pair<int, int>>& blocked = {},
                           std::vector<map::StationSpec> stations = {});
+
+// A GridMap of random size, each side drawn in [min_side, max_side], with
+// each cell blocked at `blocked_percent` percent, drawn from `rng` (width,
+// height, then the cells row by row).
+map::WarehouseMap RandomGridMap(std::mt19937& rng, int min_side, int max_side, int blocked_percent);
 
 // The index of node `id`; aborts when the map has no such node.
 map::NodeIndex NodeOf(const map::WarehouseMap& map, absl::string_view id);

@@ -35,6 +35,7 @@ namespace {
 using ::forklane::testing::FreeTurnMotion;
 using ::forklane::testing::GridMap;
 using ::forklane::testing::IsOk;
+using ::forklane::testing::RandomGridMap;
 using ::forklane::testing::SlowTurnMotion;
 using ::forklane::testing::TimelineOf;
 
@@ -153,15 +154,7 @@ struct Instance {
 // becomes free again on a whole second. Nullopt when the draw is unusable.
 std::optional<Instance> RandomInstance(uint32_t seed, bool whole_seconds) {
   std::mt19937 rng(seed);
-  const int w = Uniform(rng, 5, 7);
-  const int h = Uniform(rng, 5, 7);
-  std::vector<std::pair<int, int>> blocked;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      if (Uniform(rng, 0, 99) < 15) blocked.push_back({x, y});
-    }
-  }
-  map::WarehouseMap m = GridMap(w, h, blocked);
+  map::WarehouseMap m = RandomGridMap(rng, 5, 7, 15);
   if (m.num_nodes() < 10) return std::nullopt;
   std::vector<map::NodeIndex> nodes(static_cast<size_t>(m.num_nodes()));
   for (map::NodeIndex v : m.node_indices()) nodes[v.index()] = v;
@@ -396,15 +389,7 @@ TEST(OptimalityTest, MultiStopMissionWithSlowTurnsEndsAtTheOptimum) {
   int compared = 0;
   for (uint32_t seed = 9000; compared < 150 && seed < 9400; ++seed) {
     std::mt19937 rng(seed);
-    const int w = Uniform(rng, 4, 7);
-    const int h = Uniform(rng, 4, 7);
-    std::vector<std::pair<int, int>> blocked;
-    for (int y = 0; y < h; ++y) {
-      for (int x = 0; x < w; ++x) {
-        if (Uniform(rng, 0, 99) < 12) blocked.push_back({x, y});
-      }
-    }
-    const map::WarehouseMap m = GridMap(w, h, blocked);
+    const map::WarehouseMap m = RandomGridMap(rng, 4, 7, 12);
     if (m.num_nodes() < 8) continue;
     const SippPlanner planner(m, motion);
     const ReservationTable empty(m.num_nodes(), m.num_arcs());

@@ -37,15 +37,7 @@ int Uniform(std::mt19937& rng, int lo, int hi) {
 }
 
 map::WarehouseMap RandomGrid(std::mt19937& rng) {
-  const int w = Uniform(rng, 8, 16);
-  const int h = Uniform(rng, 8, 16);
-  std::vector<std::pair<int, int>> blocked;
-  for (int y = 0; y < h; ++y) {
-    for (int x = 0; x < w; ++x) {
-      if (Uniform(rng, 0, 99) < 20) blocked.push_back({x, y});
-    }
-  }
-  return GridMap(w, h, blocked);
+  return ::forklane::testing::RandomGridMap(rng, 8, 16, 20);
 }
 
 // Nodes at random points of a 20 m square, a random spanning tree plus a few
