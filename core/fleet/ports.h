@@ -76,6 +76,9 @@ struct ReplanResult {
   // supervisor reroutes them.
   std::vector<std::string> crossing_forklifts;
   Ticks start = 0;  // when the new route starts at `node`
+  // The node it was replanned from (the query's, set by the supervisor):
+  // where it stands from `start` when no route was found.
+  map::NodeIndex node = map::kNoNode;
   // How the broken sub-route gets round the trouble: seconds waiting, and
   // seconds of driving beyond the shortest path (a detour).
   double wait_s = 0.0;

@@ -14,6 +14,10 @@ namespace {
 
 // A forklift whose pose is this close to a node stands at it.
 constexpr double kAtNodeM = 1.0;
+// Forklifts rerouted because another one's new route (or its standing still)
+// crosses theirs, and so on: at most this deep; a forklift routing cannot
+// move at the last level is taken out of service.
+constexpr int kMaxRerouteDepth = 3;
 // A forklift is on its way along an arc when its pose is within this of the
 // arc's segment and farther than kLeftNodeM from the node behind it.
 constexpr double kOnArcM = 1.5;
@@ -459,7 +463,9 @@ absl::StatusOr<ReplanResult> Supervisor::Replan(const std::string& id, const Dec
     }
   }
   out.Flush();
-  return routing_->Replan(query);
+  absl::StatusOr<ReplanResult> result = routing_->Replan(query);
+  if (result.ok()) result->node = query.node;
+  return result;
 }
 
 absl::StatusOr<ReplanResult> Supervisor::PlanRest(const std::string& id, const Decision& decision,
@@ -494,6 +500,8 @@ absl::StatusOr<ReplanResult> Supervisor::PlanRest(const std::string& id, const D
   absl::StatusOr<MissionResult> planned = routing_->PlanMission(rest);
   if (!planned.ok()) return planned.status();
   ReplanResult result;
+  result.node = stuck.node;  // where it stays when nothing was found
+  result.start = rest.start;
   result.outcome = planned->outcome;
   result.reason = planned->reason;
   result.route = std::move(planned->route);
@@ -505,7 +513,7 @@ absl::StatusOr<ReplanResult> Supervisor::PlanRest(const std::string& id, const D
 }
 
 void Supervisor::RerouteCrossing(const std::string& id, const std::vector<std::string>& crossing,
-                                 const std::string& reason, Out& out) {
+                                 const std::string& reason, int depth, Out& out) {
   for (const std::string& other : crossing) {
     if (other == id) continue;
     absl::StatusOr<Decision> d;
@@ -513,7 +521,7 @@ void Supervisor::RerouteCrossing(const std::string& id, const std::vector<std::s
       absl::MutexLock lock(&mu_);
       d = monitor_.RequestReroute(other, reason);
     }
-    if (d.ok()) Act(other, *d, /*depth=*/1, out);
+    if (d.ok()) Act(other, *d, depth, out);
   }
 }
 
@@ -525,7 +533,8 @@ void Supervisor::Reroute(const std::string& id, const Decision& decision, int de
     // aisle): routing now holds it where it stands, so those forklifts are
     // rerouted around it first, and then it is tried again: routing ended
     // its mission where it stands, so the rest is planned afresh from there.
-    RerouteCrossing(id, result->crossing_forklifts, absl::StrCat("its route crosses ", id, ", which is stuck"), out);
+    RerouteCrossing(id, result->crossing_forklifts, absl::StrCat("its route crosses ", id, ", which is stuck"),
+                    depth + 1, out);
     out.push_back(Log(LogLevel::kInfo, absl::StrCat("replan forklift=", id, " after rerouting ",
                                                     result->crossing_forklifts.size(), " crossing forklifts")));
     result = PlanRest(id, decision, *result, out);
@@ -543,17 +552,24 @@ void Supervisor::Reroute(const std::string& id, const Decision& decision, int de
     // through that arc meanwhile go round it.
     if (depth == 0) {
       RerouteCrossing(id, result->crossing_forklifts, absl::StrCat("its route uses the arc where ", id, " stands"),
-                      out);
+                      depth + 1, out);
     }
     absl::ReaderMutexLock lock(&mu_);
     event.status = ViewOf(id);
     return;
   }
-  // Routing could not move it: status 2, the operator must, and its orders
-  // go to other forklifts.
   const std::string why = absl::StrCat("cannot be rerouted (",
                                        result.ok() ? result->reason : std::string(result.status().message()),
                                        "): ", decision.reason);
+  // Routing could not move it, but it is sound and routing parks it where it
+  // stands: it waits there in service, and its orders go to other forklifts
+  // (the dispatcher gives it work again as soon as a way is open). Only at
+  // the end of a chain of forklifts in each other's way, or without an
+  // answer from routing, is it status 2: the operator must.
+  if (result.ok() && result->node != map::kNoNode && depth < kMaxRerouteDepth) {
+    WaitInPlace(id, *result, why, depth, event, out);
+    return;
+  }
   absl::StatusOr<Decision> taken_out;
   {
     absl::MutexLock lock(&mu_);
@@ -567,6 +583,36 @@ void Supervisor::Reroute(const std::string& id, const Decision& decision, int de
   event.alert = absl::StrCat("forklift ", id, " ", why);
   absl::MutexLock lock(&mu_);
   Count(stats_.alerts);
+}
+
+void Supervisor::WaitInPlace(const std::string& id, const ReplanResult& stuck, const std::string& why, int depth,
+                             FleetEvent& event, Out& out) {
+  // Its route is the node where it stands (or that it is driving to): it
+  // stops there, and the monitor finds it done and idle once it is.
+  DispatchedRoute hold;
+  const Ticks from = std::max(stuck.start, Now());
+  hold.route.steps.push_back({stuck.node, from, from, -1});
+  hold.actions.resize(1);
+  {
+    absl::MutexLock lock(&mu_);
+    Count(stats_.waits);
+    Record& r = records_[id];
+    r.order_id.clear();
+    r.order_done_step = -1;
+    (void)monitor_.AssignRoute(id, hold.route);
+    SendRouteTo(id, std::move(hold), out);
+  }
+  ReleaseInAllocation(id, out);
+  event.note = absl::StrCat("waits at node ", map_.node(stuck.node).id, " in service, its order back in the queue: ",
+                            why);
+  out.push_back(Log(LogLevel::kInfo, absl::StrCat("forklift waits forklift=", id, " node=", map_.node(stuck.node).id,
+                                                  " reason=\"", why, "\"")));
+  // Routing holds the node for it only until the first forklift planned
+  // through it: those go round it.
+  RerouteCrossing(id, stuck.crossing_forklifts, absl::StrCat("its route crosses ", id, ", which waits"), depth + 1,
+                  out);
+  absl::ReaderMutexLock lock(&mu_);
+  event.status = ViewOf(id);
 }
 
 // --- Status 2 ---------------------------------------------------------------

@@ -152,6 +152,7 @@ struct SupervisorStats {
   int64_t reports = 0;       // progress reports accepted for checking
   int64_t reroutes = 0;      // status 1 decisions acted on
   int64_t alerts = 0;        // operator alerts raised
+  int64_t waits = 0;         // forklifts routing could not move, told to wait in service
   int64_t orders_done = 0;   // orders task allocation recorded as done
   std::array<int64_t, kNumFaultKinds> faults_injected{};  // by FaultKind, wrecks included
   std::array<int, 4> forklifts{};  // by ForkliftState
@@ -364,8 +365,15 @@ class Supervisor {
   void Act(const std::string& id, const Decision& decision, int depth, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   void Reroute(const std::string& id, const Decision& decision, int depth, FleetEvent& event, Out& out)
       ABSL_LOCKS_EXCLUDED(mu_);
+  // Reroutes the forklifts `crossing` (routing's answer for `id`) at `depth`.
   void RerouteCrossing(const std::string& id, const std::vector<std::string>& crossing, const std::string& reason,
-                       Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+                       int depth, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  // Routing could not move `id`, a sound forklift: it waits where routing
+  // now parks it (`stuck`'s node, from its start), in service, its orders
+  // back in the queue, and those planned through that node go round it
+  // (at `depth` + 1).
+  void WaitInPlace(const std::string& id, const ReplanResult& stuck, const std::string& why, int depth,
+                   FleetEvent& event, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   absl::StatusOr<ReplanResult> Replan(const std::string& id, const Decision& decision, Out& out)
       ABSL_LOCKS_EXCLUDED(mu_);
   // The stuck forklift's remaining stops planned afresh from where it stands.

@@ -62,6 +62,12 @@ FleetMonitorService::StatsExporter::StatsExporter(prometheus::Registry& r) {
                  .Help("Status 2 decisions: operator alerts, the forklift taken out of service.")
                  .Register(r)
                  .Add({});
+  waits_ = &prometheus::BuildCounter()
+                .Name("forklane_fleet_waits_total")
+                .Help("Forklifts that routing could not move, told to wait where they stand, in service, their "
+                      "orders back in the queue.")
+                .Register(r)
+                .Add({});
   reports_ = &prometheus::BuildCounter()
                   .Name("forklane_fleet_progress_reports_total")
                   .Help("Progress reports received from forklifts.")
@@ -101,6 +107,7 @@ void FleetMonitorService::StatsExporter::StatsChanged(const fleet::SupervisorSta
   add(reports_, now.reports, was.reports);
   add(reroutes_, now.reroutes, was.reroutes);
   add(alerts_, now.alerts, was.alerts);
+  add(waits_, now.waits, was.waits);
   add(orders_done_, now.orders_done, was.orders_done);
   for (int k = 1; k < fleet::kNumFaultKinds; ++k) {
     const size_t i = static_cast<size_t>(k);

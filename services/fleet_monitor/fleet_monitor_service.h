@@ -9,7 +9,7 @@
 // (grpc_ports.h) and exports its stats as metrics.
 //
 // Metrics: forklane_fleet_forklifts{state} (gauge),
-// forklane_fleet_reroutes_total, forklane_fleet_alerts_total,
+// forklane_fleet_reroutes_total, forklane_fleet_alerts_total, forklane_fleet_waits_total,
 // forklane_fleet_progress_reports_total, forklane_fleet_orders_done_total,
 // forklane_fleet_faults_injected_total{kind}, forklane_fleet_faults_active
 // (gauge), forklane_fleet_closed_arcs (gauge: arcs closed in routing for
@@ -119,6 +119,7 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::WithCallbackMet
     prometheus::Family<prometheus::Gauge>* forklifts_;
     prometheus::Counter* reroutes_;
     prometheus::Counter* alerts_;
+    prometheus::Counter* waits_;
     prometheus::Counter* reports_;
     prometheus::Counter* orders_done_;
     prometheus::Family<prometheus::Counter>* faults_injected_;

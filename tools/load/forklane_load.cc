@@ -899,6 +899,7 @@ int main(int argc, char** argv) {
         std::pair{"fleet_progress_reports", delta("fleet-monitor", "forklane_fleet_progress_reports_total")},
         std::pair{"fleet_alerts", delta("fleet-monitor", "forklane_fleet_alerts_total")},
         std::pair{"fleet_reroutes", delta("fleet-monitor", "forklane_fleet_reroutes_total")},
+        std::pair{"fleet_waits", delta("fleet-monitor", "forklane_fleet_waits_total")},
         std::pair{"fleet_orders_done", delta("fleet-monitor", "forklane_fleet_orders_done_total")},
         std::pair{"routing_replans", delta("routing", "forklane_routing_replans_total")}}) {
     services_counted[key] = value ? json(*value) : json();

@@ -546,7 +546,9 @@ TEST_F(SupervisorTest, StuckForkliftHasTheCrossingOnesReroutedFirstThenItsRestPl
   EXPECT_THAT(Alerts(c), IsEmpty());
 }
 
-TEST_F(SupervisorTest, StuckForkliftWithNoWayLeftIsTakenOutAndComesBackWhenAFaultClears) {
+// A sound forklift that routing cannot move is not a wreck: it waits where
+// it stands, in service, and its order goes to another forklift.
+TEST_F(SupervisorTest, StuckForkliftWithNoWayLeftWaitsInServiceWhereItStandsAndItsOrderGoesBack) {
   Connect("F1", "D1");
   Connect("F2", "D2");
   ASSERT_THAT(Report("F2", At(1, "D2"), 1).status, IsOk());
@@ -556,24 +558,123 @@ TEST_F(SupervisorTest, StuckForkliftWithNoWayLeftIsTakenOutAndComesBackWhenAFaul
     ReplanResult stuck;
     stuck.outcome = routing::PlanOutcome::kNoRouteInWindow;
     stuck.reason = "boxed in";
+    stuck.start = 31 * kS;
     return stuck;
   };
+  routing_.calls.clear();
   const Commands c = Report("F1", At(30, "D1", false), 30).commands;
-  ASSERT_THAT(Alerts(c), ElementsAre("forklift F1 out of service: cannot be rerouted (boxed in): "
-                                     "late by 20.000 s at node A"));
-  const std::vector<StopForklift> stops = All<StopForklift>(c);
-  ASSERT_EQ(stops.size(), 1u);
-  EXPECT_EQ(stops[0].forklift, "F1");
-  EXPECT_EQ(View("F1")->state, ForkliftState::kOutOfService);
+  EXPECT_THAT(Alerts(c), IsEmpty());
+  EXPECT_THAT(All<StopForklift>(c), IsEmpty());
+  EXPECT_THAT(All<SendFault>(c), IsEmpty());  // no wreck, no arc closed
+  EXPECT_THAT(Arcs(routing_.calls, "close"), IsEmpty());
+  EXPECT_THAT(Arcs(routing_.calls, "release"), IsEmpty());  // routing keeps it parked where it stands
+  // Its route is where it stands, from when it can be there.
+  const std::vector<SendRoute> routes = All<SendRoute>(c);
+  ASSERT_EQ(routes.size(), 1u);
+  EXPECT_EQ(routes[0].forklift, "F1");
+  ASSERT_EQ(routes[0].route.route.steps.size(), 1u);
+  EXPECT_EQ(Name(routes[0].route.route.steps[0].node), "D1");
+  EXPECT_EQ(routes[0].route.route.steps[0].arrive, 31 * kS);
   EXPECT_THAT(allocation_.calls, Contains("release F1").Times(2));  // at its Hello, and now
-  // Its wreck stands at D1: the others are told, its arc is closed.
-  const std::vector<SendFault> wreck = All<SendFault>(c);
-  ASSERT_EQ(wreck.size(), 1u);
-  EXPECT_THAT(wreck[0].to, ElementsAre("F2"));
-  EXPECT_EQ(wreck[0].fault.kind, FaultKind::kKillForklift);
-  EXPECT_THAT(Arcs(routing_.calls, "close"), ElementsAre("close D1-A fault-1"));
+  const std::vector<PublishEvent> events = All<PublishEvent>(c);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_THAT(events[0].event.note,
+              HasSubstr("waits at node D1 in service, its order back in the queue: cannot be rerouted (boxed in)"));
+  EXPECT_NE(View("F1")->state, ForkliftState::kOutOfService);
+  EXPECT_EQ(View("F1")->order_id, "");
+  EXPECT_EQ(supervisor_->stats().waits, 1);
+  EXPECT_EQ(supervisor_->stats().alerts, 0);
+  // Once there, it is idle: the dispatcher's to give work again.
+  const Outcome there = Report("F1", At(32, "D1"), 32);
+  ASSERT_THAT(there.status, IsOk());
+  EXPECT_EQ(View("F1")->state, ForkliftState::kIdle);
+  EXPECT_THAT(allocation_.calls, Not(Contains(HasSubstr("done"))));
+}
 
-  // An operator clears another fault: the hemmed-in forklift is tried again.
+// The CI failure of 2026-12-24: F2 stuck at a dead end behind a blocked arc,
+// F1 driving in to where F2 stands. Routing can move neither; before, F1 was
+// taken out as a wreck that closed the only way out for F2, which was then
+// taken out too, and F1's order (at F2's node) was never served again.
+TEST_F(SupervisorTest, TwoForkliftsInEachOthersWayBothWaitInServiceAndNoArcIsClosed) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Dispatch("F1", Mission(), "o-1");
+  Dispatch("F2", Errand(), "o-2");
+  allocation_.held["F1"] = {"o-1"};
+  allocation_.held["F2"] = {"o-2"};
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    ReplanResult stuck;
+    stuck.outcome = routing::PlanOutcome::kNoRouteInWindow;
+    stuck.reason = absl::StrCat(q.forklift, " is boxed in");
+    stuck.start = 31 * kS;
+    if (q.forklift == "F2") stuck.crossing_forklifts = {"F1"};
+    return stuck;
+  };
+  routing_.on_mission = [&](const MissionQuery& q) -> absl::StatusOr<MissionResult> {
+    MissionResult m;
+    m.outcome = routing::PlanOutcome::kUnreachable;
+    m.reason = absl::StrCat(q.forklift, " cannot get out");
+    return m;
+  };
+  ForkliftReport blocked = At(30, "D2", false);
+  blocked.problem = Problem::kBlockedArc;
+  blocked.arc_from = N("D2");
+  blocked.arc_to = N("F");
+  const Commands c = Report("F2", blocked, 30).commands;
+  EXPECT_THAT(Alerts(c), IsEmpty());
+  EXPECT_THAT(All<SendFault>(c), IsEmpty());
+  EXPECT_THAT(Arcs(routing_.calls, "close"), IsEmpty());  // the blocked arc alone, with the replan
+  // F1 waits first (where it stands), then F2, each on a one-step route.
+  const std::vector<SendRoute> routes = All<SendRoute>(c);
+  ASSERT_EQ(routes.size(), 2u);
+  EXPECT_EQ(routes[0].forklift, "F1");
+  EXPECT_EQ(routes[1].forklift, "F2");
+  for (const SendRoute& r : routes) EXPECT_EQ(r.route.route.steps.size(), 1u) << r.forklift;
+  EXPECT_EQ(Name(routes[1].route.route.steps[0].node), "D2");
+  for (const char* id : {"F1", "F2"}) {
+    EXPECT_NE(View(id)->state, ForkliftState::kOutOfService) << id;
+    EXPECT_EQ(View(id)->order_id, "") << id;
+    EXPECT_THAT(allocation_.calls, Contains(absl::StrCat("release ", id)).Times(2)) << id;
+  }
+  EXPECT_EQ(supervisor_->stats().waits, 2);
+  EXPECT_EQ(supervisor_->stats().closed_arcs, 1);  // the one reported
+}
+
+// Each forklift that waits has those planned through its node rerouted in
+// turn; at the end of a chain three deep, one that still cannot move is
+// taken out of service (status 2) and comes back when a fault clears.
+TEST_F(SupervisorTest, AChainOfForkliftsInTheWayWaitsUntilItsEndWhereTheLastIsTakenOut) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Connect("F3", "D3");
+  Connect("F4", "G");
+  Dispatch("F1", Mission());
+  Hold("F2", "D2");
+  Hold("F3", "D3");
+  Hold("F4", "G");
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    ReplanResult stuck;
+    stuck.outcome = routing::PlanOutcome::kNoRouteInWindow;
+    stuck.reason = "boxed in";
+    stuck.start = 30 * kS;
+    if (q.forklift != "F4") stuck.crossing_forklifts = {absl::StrCat("F", q.forklift[1] - '0' + 1)};
+    return stuck;
+  };
+  routing_.on_mission = [&](const MissionQuery&) -> absl::StatusOr<MissionResult> {
+    MissionResult m;
+    m.outcome = routing::PlanOutcome::kNoRouteInWindow;
+    m.reason = "still boxed in";
+    return m;
+  };
+  const Commands c = Report("F1", At(30, "D1", false), 30).commands;
+  EXPECT_THAT(routing_.calls, ::testing::IsSupersetOf({"replan F1 from D1", "replan F2 from D2", "replan F3 from D3",
+                                                       "replan F4 from G"}));
+  ASSERT_THAT(Alerts(c), ElementsAre(HasSubstr("forklift F4 out of service: cannot be rerouted (boxed in)")));
+  EXPECT_EQ(View("F4")->state, ForkliftState::kOutOfService);
+  for (const char* id : {"F1", "F2", "F3"}) EXPECT_NE(View(id)->state, ForkliftState::kOutOfService) << id;
+  EXPECT_EQ(supervisor_->stats().waits, 3);
+
+  // An operator clears a fault: the one taken out is tried again.
   Fault block;
   block.kind = FaultKind::kBlockArc;
   block.arc_from = "E";
@@ -582,15 +683,9 @@ TEST_F(SupervisorTest, StuckForkliftWithNoWayLeftIsTakenOutAndComesBackWhenAFaul
   ASSERT_THAT(injected.status(), IsOk());
   absl::StatusOr<FaultOutcome> cleared = Clear(injected->fault.id);
   ASSERT_THAT(cleared.status(), IsOk());
-  const std::vector<SendFaultCleared> notices = All<SendFaultCleared>(cleared->commands);
-  ASSERT_EQ(notices.size(), 2u);
-  EXPECT_EQ(notices[0].fault_id, injected->fault.id);
-  EXPECT_EQ(notices[1].fault_id, "fault-1");  // its wreck is towed
-  EXPECT_THAT(notices[1].to, ElementsAre("F2"));
-  EXPECT_THAT(Arcs(routing_.calls, "open"), ElementsAre("open D1-A fault-1"));
   const std::vector<EndLink> ended = All<EndLink>(cleared->commands);
   ASSERT_EQ(ended.size(), 1u);
-  EXPECT_EQ(ended[0].forklift, "F1");  // it comes back through a new Hello
+  EXPECT_EQ(ended[0].forklift, "F4");  // it comes back through a new Hello
 }
 
 TEST_F(SupervisorTest, WithoutRoutingALateForkliftIsAnAlert) {

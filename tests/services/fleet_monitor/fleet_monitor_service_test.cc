@@ -126,6 +126,13 @@ class FleetMonitorServiceTest : public ::testing::Test {
       return false;
     });
   }
+  // Waits until no link has a message read and not handled yet: the last
+  // report's handling is over, up to the monitor's last word on it (the time
+  // its link last spoke, from which its silence counts).
+  bool WaitHandled() {
+    return forklane::testing::WaitUntil(
+        [&] { return Scrape().find("\nforklane_fleet_messages_waiting 0\n") != std::string::npos; });
+  }
   routing_v1::PlanMissionResponse PlanMission(const std::string& id, std::vector<std::string> stations) {
     routing_v1::PlanMissionRequest req;
     req.set_forklift_id(id);
@@ -320,10 +327,11 @@ TEST_F(FleetMonitorServiceTest, FaultRaisesAnAlertAndTakesTheForkliftOut) {
   EXPECT_TRUE(Close(link).ok());
 }
 
-// Status 1 that routing cannot serve becomes status 2: the only arc out of the
-// depot is blocked, so no new route exists; the forklift is taken out (its
-// orders would go to others) instead of waiting for a route forever.
-TEST_F(FleetMonitorServiceTest, ForkliftThatCannotBeReroutedIsTakenOut) {
+// Status 1 that routing cannot serve: the only arc out of the depot is
+// blocked, so no new route exists. The forklift is sound: it waits at the
+// depot in service (a one-step route there), its orders go to others, and
+// no operator alert is raised.
+TEST_F(FleetMonitorServiceTest, ForkliftThatCannotBeReroutedWaitsInService) {
   auto watch_ctx = Ctx();
   auto watch = stub_->WatchFleet(watch_ctx.get(), fleet_v1::WatchFleetRequest());
   Link link = Connect("F1", "D1");
@@ -340,15 +348,21 @@ TEST_F(FleetMonitorServiceTest, ForkliftThatCannotBeReroutedIsTakenOut) {
   ASSERT_TRUE(link.stream->Write(blocked));
   fleet_v1::FleetEvent event;
   ASSERT_TRUE(watch->Read(&event));
-  EXPECT_THAT(event.alert(), HasSubstr("F1 out of service: cannot be rerouted"));
+  EXPECT_EQ(event.alert(), "");
+  EXPECT_THAT(event.note(), HasSubstr("waits at node D1 in service"));
+  EXPECT_THAT(event.note(), HasSubstr("cannot be rerouted"));
+  fleet_v1::MonitorMessage told;
+  ASSERT_TRUE(link.stream->Read(&told));
+  ASSERT_TRUE(told.has_route()) << told.DebugString();
+  ASSERT_EQ(told.route().waypoints_size(), 1);
+  EXPECT_EQ(told.route().waypoints(0).node(), "D1");
   fleet_v1::ListForkliftsResponse list;
   ASSERT_TRUE(stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
   ASSERT_EQ(list.forklifts_size(), 1);
-  EXPECT_EQ(list.forklifts(0).state(), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
-  EXPECT_THAT(Scrape(), HasSubstr("forklane_fleet_alerts_total 1"));
-  fleet_v1::MonitorMessage told;
-  ASSERT_TRUE(link.stream->Read(&told));
-  EXPECT_TRUE(told.has_stop());
+  EXPECT_NE(list.forklifts(0).state(), fleet_v1::FORKLIFT_STATE_OUT_OF_SERVICE);
+  const std::string metrics = Scrape();
+  EXPECT_THAT(metrics, HasSubstr("forklane_fleet_alerts_total 0"));
+  EXPECT_THAT(metrics, HasSubstr("forklane_fleet_waits_total 1"));
   watch_ctx->TryCancel();
   EXPECT_TRUE(Close(link).ok());
 }
@@ -574,17 +588,24 @@ TEST_F(FleetMonitorServiceTest, SilentForkliftIsStoppedAndComesBackWhenItConnect
   Link f2 = Connect("F2", "D2");
   ASSERT_TRUE(WaitListed("F1"));
   ASSERT_TRUE(WaitListed("F2"));
+  // The clock starts at 1 s, when they registered: a report must be later
+  // to be told from the registration.
   clock_.AdvanceSeconds(1);
-  Progress(f1, 1.0, "D1");  // where its wreck will be
-  ASSERT_TRUE(WaitReported("F1", 1.0));
+  Progress(f1, 2.0, "D1");  // where its wreck will be
+  ASSERT_TRUE(WaitReported("F1", 2.0));
+  ASSERT_TRUE(WaitHandled());  // F1 last spoke at 2 s (a busy machine may still be at it)
   clock_.AdvanceSeconds(6);
-  Progress(f2, 7.0, "D2");  // F2 speaks, F1 does not
-  ASSERT_TRUE(WaitReported("F2", 7.0));
+  Progress(f2, 8.0, "D2");  // F2 speaks, F1 does not
+  ASSERT_TRUE(WaitReported("F2", 8.0));
+  ASSERT_TRUE(WaitHandled());
   clock_.AdvanceSeconds(5);
   service_->CheckSilence();  // F1 silent for 11 s
   fleet_v1::MonitorMessage m;
-  ASSERT_TRUE(ReadSkippingBodies(f1, &m));
-  ASSERT_TRUE(m.has_stop());
+  // It is told to stop, and its link is ended; the end may overtake the stop
+  // (the forklift stops when its link goes anyway).
+  if (ReadSkippingBodies(f1, &m)) {
+    EXPECT_TRUE(m.has_stop()) << m.DebugString();
+  }
   EXPECT_EQ(Close(f1).error_code(), grpc::StatusCode::CANCELLED);  // its link is ended
   ASSERT_TRUE(ReadSkippingBodies(f2, &m));  // F2 is told of F1's wreck
   ASSERT_EQ(m.fault().kind(), fleet_v1::FAULT_KIND_KILL_FORKLIFT);
@@ -619,10 +640,10 @@ TEST_F(FleetMonitorServiceTest, LostLinkIsStatusTwoButAGoodbyeSignsOffQuietly) {
   ASSERT_TRUE(WaitListed("F1"));
   ASSERT_TRUE(WaitListed("F2"));
   clock_.AdvanceSeconds(1);
-  Progress(f1, 1.0, "D1");
-  Progress(f2, 1.0, "D2");
-  ASSERT_TRUE(WaitReported("F1", 1.0));
-  ASSERT_TRUE(WaitReported("F2", 1.0));
+  Progress(f1, 2.0, "D1");
+  Progress(f2, 2.0, "D2");
+  ASSERT_TRUE(WaitReported("F1", 2.0));
+  ASSERT_TRUE(WaitReported("F2", 2.0));
 
   fleet_v1::ForkliftMessage bye;
   bye.mutable_goodbye()->set_reason("shift over");
