@@ -519,6 +519,15 @@ void Supervisor::RerouteCrossing(const std::string& id, const std::vector<std::s
     absl::StatusOr<Decision> d;
     {
       absl::MutexLock lock(&mu_);
+      // One without a mission (waiting where it stands, or done) has nothing
+      // to replan: routing keeps it parked.
+      const auto r = records_.find(other);
+      if (r == records_.end() || r->second.route.route.leg_ends.empty()) continue;
+      const std::optional<ForkliftSnapshot> snap = monitor_.SnapshotOf(other);
+      if (!snap || snap->next_step < 0 ||
+          static_cast<size_t>(snap->next_step) > r->second.route.route.leg_ends.back()) {
+        continue;  // every stop reached: it stands at its last one
+      }
       d = monitor_.RequestReroute(other, reason);
     }
     if (d.ok()) Act(other, *d, depth, out);
@@ -527,7 +536,7 @@ void Supervisor::RerouteCrossing(const std::string& id, const std::vector<std::s
 
 void Supervisor::Reroute(const std::string& id, const Decision& decision, int depth, FleetEvent& event, Out& out) {
   absl::StatusOr<ReplanResult> result = Replan(id, decision, out);
-  if (depth == 0 && result.ok() && result->outcome != routing::PlanOutcome::kFeasible &&
+  if (depth == 0 && result.ok() && result->outcome != routing::PlanOutcome::kFeasible && result->route.empty() &&
       !result->crossing_forklifts.empty()) {
     // Stuck behind forklifts whose windows close every way (a dead-end
     // aisle): routing now holds it where it stands, so those forklifts are
@@ -539,14 +548,28 @@ void Supervisor::Reroute(const std::string& id, const Decision& decision, int de
                                                     result->crossing_forklifts.size(), " crossing forklifts")));
     result = PlanRest(id, decision, *result, out);
   }
-  if (result.ok() && result->outcome == routing::PlanOutcome::kFeasible) {
+  // A route, also one that ends the mission early (a later stop cannot be
+  // reached now): routing has reserved it, so the forklift drives it.
+  if (result.ok() && (result->outcome == routing::PlanOutcome::kFeasible || !result->route.empty())) {
+    const bool cut_short = result->outcome != routing::PlanOutcome::kFeasible;
+    bool order_back = false;
     {
       absl::MutexLock lock(&mu_);
       (void)monitor_.AssignRoute(id, result->route.route);
-      records_[id].order_done_step = result->route.LastUnloadStep();
+      Record& r = records_[id];
+      r.order_done_step = result->route.LastUnloadStep();
+      // Cut short before its unload: the order cannot be done on this
+      // route, and goes back to the queue.
+      order_back = cut_short && r.order_done_step < 0 && !r.order_id.empty();
+      if (order_back) r.order_id.clear();
       SendRouteTo(id, result->route, out);
     }
+    if (order_back) ReleaseInAllocation(id, out);
     event.note = RerouteNote(decision.reason, *result);
+    if (cut_short) {
+      absl::StrAppend(&event.note, "; the mission ends early (", result->reason, ")",
+                      order_back ? ", its order back in the queue" : "");
+    }
     out.push_back(Log(LogLevel::kInfo, absl::StrCat("rerouted forklift=", id, " ", event.note)));
     // It now holds the arc it stands on longer than planned: those planned
     // through that arc meanwhile go round it.

@@ -546,6 +546,52 @@ TEST_F(SupervisorTest, StuckForkliftHasTheCrossingOnesReroutedFirstThenItsRestPl
   EXPECT_THAT(Alerts(c), IsEmpty());
 }
 
+// Routing may end a mission early (a later stop cannot be reached now): it
+// reserved that route, so the forklift drives it; the order stays when the
+// route still serves its unload, and goes back to the queue when it does not.
+// (In a 300-forklift run with faults, such forklifts were told to wait while
+// routing held them busy on that route: no mission could be planned for them.)
+TEST_F(SupervisorTest, ARouteThatEndsTheMissionEarlyIsDrivenAndAnOrderItCannotFinishGoesBack) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Dispatch("F1", Mission(), "o-1");
+  Dispatch("F2", Mission(), "o-2");
+  allocation_.held["F1"] = {"o-1"};
+  allocation_.held["F2"] = {"o-2"};
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    ReplanResult r;
+    r.outcome = routing::PlanOutcome::kUnreachable;
+    r.reason = "sub-route to stop #2: node 'D1' cannot be reached";
+    if (q.forklift == "F1") {  // to its load, and no further
+      r.route = Route({{"D1", 30, 30}, {"A", 40, 40}, {"B", 50, 50}, {"C", 60, 65, 0, plan::Action::kLoad, "load-C"}});
+    } else {  // to its unload, and no further
+      r.route = Route({{"D1", 30, 30}, {"A", 40, 40}, {"B", 50, 50}, {"C", 60, 65, 0, plan::Action::kLoad, "load-C"},
+                       {"B", 75, 75}, {"E", 85, 90, 1, plan::Action::kUnload, "dock-E"}});
+    }
+    return r;
+  };
+  for (const char* id : {"F1", "F2"}) {
+    allocation_.calls.clear();
+    const Commands c = Report(id, At(30, "D1", false), 30).commands;
+    EXPECT_THAT(Alerts(c), IsEmpty()) << id;
+    const std::vector<SendRoute> routes = All<SendRoute>(c);
+    ASSERT_EQ(routes.size(), 1u) << id;
+    EXPECT_EQ(routes[0].route.route.steps.size(), id == std::string("F1") ? 4u : 6u) << id;
+    const std::vector<PublishEvent> events = All<PublishEvent>(c);
+    ASSERT_EQ(events.size(), 1u) << id;
+    EXPECT_THAT(events[0].event.note, HasSubstr("the mission ends early (sub-route to stop #2")) << id;
+    if (id == std::string("F1")) {
+      EXPECT_THAT(allocation_.calls, ElementsAre("release F1"));
+    } else {
+      EXPECT_THAT(allocation_.calls, IsEmpty());  // F2's order stays with it
+    }
+  }
+  EXPECT_EQ(View("F1")->order_id, "");  // it cannot finish it: back in the queue
+  EXPECT_EQ(View("F2")->order_id, "o-2");
+  EXPECT_EQ(supervisor_->stats().waits, 0);
+  EXPECT_EQ(supervisor_->stats().alerts, 0);
+}
+
 // A sound forklift that routing cannot move is not a wreck: it waits where
 // it stands, in service, and its order goes to another forklift.
 TEST_F(SupervisorTest, StuckForkliftWithNoWayLeftWaitsInServiceWhereItStandsAndItsOrderGoesBack) {
@@ -649,9 +695,9 @@ TEST_F(SupervisorTest, AChainOfForkliftsInTheWayWaitsUntilItsEndWhereTheLastIsTa
   Connect("F3", "D3");
   Connect("F4", "G");
   Dispatch("F1", Mission());
-  Hold("F2", "D2");
-  Hold("F3", "D3");
-  Hold("F4", "G");
+  Dispatch("F2", Route({{"D2", 0, 0}, {"F", 1000, 1000, 0}}));
+  Dispatch("F3", Route({{"D3", 0, 0}, {"G", 1000, 1000, 0}}));
+  Dispatch("F4", Route({{"G", 0, 0}, {"C", 1000, 1000, 0}}));
   routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
     ReplanResult stuck;
     stuck.outcome = routing::PlanOutcome::kNoRouteInWindow;
