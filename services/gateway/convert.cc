@@ -41,6 +41,7 @@ gateway_v1::Forklift ForkliftToGateway(const fleet_v1::ForkliftStatus& status) {
   out.set_order_id(status.order_id());
   out.set_last_report_time(status.last_report_s());
   out.set_battery(status.battery());
+  out.set_destination_node(status.destination_node());
   return out;
 }
 

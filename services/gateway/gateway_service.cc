@@ -122,11 +122,13 @@ grpc::Status GatewayService::CancelOrder(Ctx* ctx, const gateway_v1::CancelOrder
   return rpc.Done(status);
 }
 
-grpc::Status GatewayService::GetFleet(Ctx* ctx, const gateway_v1::GetFleetRequest*, gateway_v1::Fleet* response) {
+grpc::Status GatewayService::GetFleet(Ctx* ctx, const gateway_v1::GetFleetRequest* request,
+                                      gateway_v1::Fleet* response) {
   RpcScope rpc(metrics_, "GetFleet");
+  fleet_v1::ListForkliftsRequest list;
+  list.set_view(request->view());
   fleet_v1::ListForkliftsResponse reply;
-  const grpc::Status status =
-      backends_.fleet->ListForklifts(CallContext(ctx).get(), fleet_v1::ListForkliftsRequest(), &reply);
+  const grpc::Status status = backends_.fleet->ListForklifts(CallContext(ctx).get(), list, &reply);
   if (status.ok()) {
     for (const fleet_v1::ForkliftStatus& f : reply.forklifts()) *response->add_forklifts() = ForkliftToGateway(f);
   }

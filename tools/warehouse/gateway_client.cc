@@ -128,10 +128,13 @@ absl::StatusOr<gateway::v1::OrderCounts> GatewayClient::CountOrders() const {
   return reply;
 }
 
-absl::StatusOr<gateway::v1::Fleet> GatewayClient::GetFleet() const {
+absl::StatusOr<gateway::v1::Fleet> GatewayClient::GetFleet(fleet::v1::ForkliftStatusView view) const {
   const std::string what = "GET /v1/fleet";
   httplib::Client client = MakeClient(host_, port_);
-  const httplib::Result result = client.Get("/v1/fleet");
+  const std::string target = view == fleet::v1::FORKLIFT_STATUS_VIEW_UNSPECIFIED
+                                 ? "/v1/fleet"
+                                 : absl::StrCat("/v1/fleet?view=", fleet::v1::ForkliftStatusView_Name(view));
+  const httplib::Result result = client.Get(target);
   if (!result) return NoReply(what, result);
   if (result->status != 200) return HttpError(what, result->status, result->body);
   gateway::v1::Fleet reply;

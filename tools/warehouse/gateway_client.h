@@ -52,8 +52,10 @@ class GatewayClient {
       allocation::v1::OrderState state = allocation::v1::ORDER_STATE_UNSPECIFIED) const;
   // GET /v1/orders:count: the orders by state, without listing them.
   absl::StatusOr<gateway::v1::OrderCounts> CountOrders() const;
-  // GET /v1/fleet.
-  absl::StatusOr<gateway::v1::Fleet> GetFleet() const;
+  // GET /v1/fleet, by default in view BASIC (no routes: the launcher needs
+  // the states, and a busy large fleet's routes outgrow a reply).
+  absl::StatusOr<gateway::v1::Fleet> GetFleet(
+      fleet::v1::ForkliftStatusView view = fleet::v1::FORKLIFT_STATUS_VIEW_BASIC) const;
   // POST /v1/faults with `fault_json` (docs/faults.md); the fault injected.
   absl::StatusOr<fleet::v1::Fault> InjectFault(const std::string& fault_json) const;
 

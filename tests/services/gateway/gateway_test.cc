@@ -642,6 +642,42 @@ TEST_F(GatewayTest, FleetListsAConnectedForklift) {
   Hangup(link);
 }
 
+// View BASIC leaves the routes out and says where each one ends; FULL (the
+// default) carries them; a view that is not one is a 400 naming it.
+TEST_F(GatewayTest, FleetBasicViewLeavesTheRoutesOutButSaysWhereTheyEnd) {
+  Link link = Connect("F1", "D1");
+  ASSERT_TRUE(WaitListed("F1"));
+  auto routing = routing_v1::Routing::NewStub(
+      grpc::CreateChannel(routing_server_->target(), grpc::InsecureChannelCredentials()));
+  routing_v1::PlanMissionRequest plan;
+  plan.set_forklift_id("F1");
+  plan.add_stops()->set_station("depot-2");
+  plan.set_start_time_s(TicksToSeconds(clock_.Now()));
+  plan.set_mode(routing_v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS);
+  routing_v1::PlanMissionResponse planned;
+  ASSERT_TRUE(routing->PlanMission(Ctx().get(), plan, &planned).ok());
+  ASSERT_EQ(planned.outcome(), routing_v1::PLAN_OUTCOME_FEASIBLE) << planned.reason();
+  fleet_v1::DispatchRequest dispatch;
+  *dispatch.mutable_route() = planned.route();
+  fleet_v1::DispatchResponse sent;
+  ASSERT_TRUE(fleet_->Dispatch(Ctx().get(), dispatch, &sent).ok());
+
+  const Json full = BodyOf(Get("/v1/fleet"));
+  ASSERT_EQ(full["forklifts"].size(), 1u);
+  EXPECT_TRUE(full["forklifts"][0].contains("route")) << full.dump();
+  EXPECT_EQ(full["forklifts"][0].value("destinationNode", ""), "D2");
+  const Json basic = BodyOf(Get("/v1/fleet?view=FORKLIFT_STATUS_VIEW_BASIC"));
+  ASSERT_EQ(basic["forklifts"].size(), 1u);
+  EXPECT_FALSE(basic["forklifts"][0].contains("route")) << basic.dump();
+  EXPECT_EQ(basic["forklifts"][0].value("destinationNode", ""), "D2");
+  EXPECT_EQ(basic["forklifts"][0].value("state", ""), "FORKLIFT_STATE_MOVING");
+  const httplib::Result bad = Get("/v1/fleet?view=SOME");
+  ASSERT_TRUE(bad);
+  EXPECT_EQ(bad->status, 400);
+  EXPECT_THAT(BodyOf(bad).value("message", ""), HasSubstr("view"));
+  Hangup(link);
+}
+
 TEST_F(GatewayTest, ReservationsShowAParkedForklift) {
   Link link = Connect("F1", "D1");
   ASSERT_TRUE(WaitListed("F1"));

@@ -163,7 +163,9 @@ TEST(GatewayClientTest, CountOrdersReadsTheCounts) {
 
 TEST(GatewayClientTest, GetFleetReadsTheForklifts) {
   FakeGateway fake;
-  fake.server().Get("/v1/fleet", [](const httplib::Request&, httplib::Response& res) {
+  std::string view;  // the launcher asks for the states, not the routes
+  fake.server().Get("/v1/fleet", [&view](const httplib::Request& req, httplib::Response& res) {
+    view = req.get_param_value("view");
     res.set_content(R"({"forklifts": [{"id": "F1", "state": "FORKLIFT_STATE_MOVING", "lastNode": "W-09"}]})",
                     "application/json");
   });
@@ -172,6 +174,7 @@ TEST(GatewayClientTest, GetFleetReadsTheForklifts) {
   ASSERT_EQ(fleet->forklifts_size(), 1);
   EXPECT_EQ(fleet->forklifts(0).state(), fleet::v1::FORKLIFT_STATE_MOVING);
   EXPECT_EQ(fleet->forklifts(0).last_node(), "W-09");
+  EXPECT_EQ(view, "FORKLIFT_STATUS_VIEW_BASIC");
 }
 
 TEST(GatewayClientTest, MalformedReplyIsAnError) {
