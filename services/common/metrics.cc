@@ -57,6 +57,7 @@ absl::Status Metrics::Expose(const std::string& address) {
   if (host.size() > 2 && host.front() == '[' && host.back() == ']') host = host.substr(1, host.size() - 2);
   auto http = std::make_unique<HttpServer>();
   std::weak_ptr<prometheus::Registry> registry = registry_;
+  http->server.set_tcp_nodelay(true);  // headers and body in two writes: no delayed-ACK wait
   http->server.Get("/metrics", [registry](const httplib::Request&, httplib::Response& res) {
     std::shared_ptr<prometheus::Registry> r = registry.lock();
     if (!r) {

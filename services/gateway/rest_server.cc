@@ -717,6 +717,9 @@ absl::StatusOr<std::unique_ptr<RestServer>> RestServer::Start(const RestOptions&
   server.new_task_queue = [threads = options.threads] { return new httplib::ThreadPool(threads); };
   server.set_payload_max_length(options.max_body_bytes);
   server.set_keep_alive_timeout(kKeepAliveSeconds);
+  // httplib writes a response's headers and body apart: with Nagle's
+  // algorithm the body waits for the client's delayed ACK (up to 40 ms).
+  server.set_tcp_nodelay(true);
   server.set_read_timeout(absl::ToChronoMicroseconds(options.read_timeout));
   // Every method and path goes to Handle, which knows the routes (404, 405).
   const httplib::Server::Handler handle = [self](const httplib::Request& req, httplib::Response& res) {

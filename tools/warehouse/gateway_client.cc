@@ -20,6 +20,9 @@ httplib::Client MakeClient(const std::string& host, int port) {
   httplib::Client client(host, port);
   client.set_connection_timeout(kConnectTimeoutSeconds, 0);
   client.set_read_timeout(kReadTimeoutSeconds, 0);
+  // A request's headers and body go out in two writes: without this the
+  // body waits for the gateway's delayed ACK.
+  client.set_tcp_nodelay(true);
   return client;
 }
 

@@ -10,6 +10,8 @@
 // monitor (a real gRPC server on loopback), which checks the gateway's
 // forwarding in isolation.
 #include <arpa/inet.h>
+#include <dirent.h>
+#include <netinet/tcp.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -604,6 +606,53 @@ TEST_F(GatewayTest, PostWithoutContentLengthIsServedAtOnce) {
   EXPECT_LT(absl::Now() - start, kReadTimeout / 2);
   EXPECT_THAT(reply, StartsWith("HTTP/1.1 200 OK"));
   EXPECT_THAT(reply, HasSubstr("ORDER_STATE_CANCELLED"));
+}
+
+// httplib writes a response's headers and its body with two writes: with
+// Nagle's algorithm on, the body waited for the client's delayed ACK (up to
+// 40 ms a response; order intake at 500/s had p99 92 ms). The connection the
+// server accepted (in this process: found among its descriptors) has
+// TCP_NODELAY set.
+TEST_F(GatewayTest, AcceptedConnectionsSendWithoutNagleDelay) {
+  const int client = socket(AF_INET, SOCK_STREAM, 0);
+  ASSERT_GE(client, 0);
+  sockaddr_in addr{};
+  addr.sin_family = AF_INET;
+  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  addr.sin_port = htons(static_cast<uint16_t>(rest_->port()));
+  timeval timeout{static_cast<time_t>(absl::ToInt64Seconds(forklane::testing::kWaitLimit)), 0};
+  setsockopt(client, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  ASSERT_EQ(connect(client, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
+  // One request answered on a connection kept open: the server has it.
+  const std::string request = "GET /v1/map HTTP/1.1\r\nHost: gateway\r\n\r\n";
+  ASSERT_EQ(send(client, request.data(), request.size(), 0), static_cast<ssize_t>(request.size()));
+  char buf[256];
+  ASSERT_GT(recv(client, buf, sizeof buf, 0), 0);
+  sockaddr_in mine{};
+  socklen_t len = sizeof mine;
+  ASSERT_EQ(getsockname(client, reinterpret_cast<sockaddr*>(&mine), &len), 0);
+
+  std::optional<int> nodelay;  // of the server's end of this connection
+  DIR* fds = opendir("/proc/self/fd");
+  ASSERT_NE(fds, nullptr);
+  while (dirent* e = readdir(fds)) {
+    int fd = -1;
+    if (!absl::SimpleAtoi(e->d_name, &fd) || fd == client) continue;
+    sockaddr_in local{}, peer{};
+    socklen_t l = sizeof local, p = sizeof peer;
+    if (getsockname(fd, reinterpret_cast<sockaddr*>(&local), &l) != 0 || local.sin_family != AF_INET ||
+        getpeername(fd, reinterpret_cast<sockaddr*>(&peer), &p) != 0) {
+      continue;
+    }
+    if (ntohs(local.sin_port) != rest_->port() || peer.sin_port != mine.sin_port) continue;
+    int on = 0;
+    socklen_t size = sizeof on;
+    if (getsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &on, &size) == 0) nodelay = on;
+  }
+  closedir(fds);
+  close(client);
+  ASSERT_TRUE(nodelay.has_value()) << "the server's end of the connection was not found";
+  EXPECT_NE(*nodelay, 0);
 }
 
 TEST_F(GatewayTest, CancelUnknownOrderIsNotFound) {
