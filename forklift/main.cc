@@ -18,6 +18,7 @@
 #include "services/common/server_runner.h"
 #include "services/common/warehouse_clock.h"
 #include "forklift/forklift_agent.h"
+#include "services/common/malloc_arenas.h"
 #include "spdlog/spdlog.h"
 
 ABSL_FLAG(std::string, id, "", "This forklift's id (unique in the fleet)");
@@ -50,6 +51,7 @@ int Fail(const absl::Status& status) {
 
 int main(int argc, char** argv) {
   namespace svc = forklane::services;
+  svc::LimitMallocArenas();
   svc::BlockTerminationSignals();
   forklane::cli::ParseFlags(argc, argv, "forklane-forklift",
                             "one simulated forklift, linked to the fleet monitor.\n\n"

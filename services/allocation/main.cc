@@ -23,6 +23,7 @@
 #include "services/common/client.h"
 #include "services/common/background_task.h"
 #include "services/common/logging.h"
+#include "services/common/malloc_arenas.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
 #include "services/common/warehouse_clock.h"
@@ -80,6 +81,7 @@ absl::Status ValidateBatteryLevels(double charge_below, double charged_above) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  forklane::services::LimitMallocArenas();
   forklane::services::BlockTerminationSignals();
   forklane::cli::ParseFlags(argc, argv, "forklane-allocation",
                             "the task-allocation service: owns the orders, sizes the fleet and assigns\n"

@@ -3,6 +3,7 @@ add_library(fl_service_common STATIC
   client.cc
   grpc_status.cc
   logging.cc
+  malloc_arenas.cc
   metrics.cc
   route_proto.cc
   server_runner.cc

@@ -16,6 +16,7 @@
 #include "core/map/map_json.h"
 #include "services/common/client.h"
 #include "services/common/logging.h"
+#include "services/common/malloc_arenas.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
 #include "services/common/warehouse_clock.h"
@@ -52,6 +53,7 @@ int Fail(const absl::Status& status) {
 
 int main(int argc, char** argv) {
   namespace svc = forklane::services;
+  svc::LimitMallocArenas();
   svc::BlockTerminationSignals();
   forklane::cli::ParseFlags(argc, argv, "forklane-fleet-monitor",
                             "the fleet monitor: watches every forklift against its time windows.\n\n"

@@ -12,6 +12,7 @@
 #include "absl/strings/str_cat.h"
 #include "core/common/cli.h"
 #include "services/common/logging.h"
+#include "services/common/malloc_arenas.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
 #include "services/common/warehouse_clock.h"
@@ -45,6 +46,7 @@ int Fail(const absl::Status& status) {
 int main(int argc, char** argv) {
   namespace svc = forklane::services;
   namespace gw = forklane::services::gateway;
+  svc::LimitMallocArenas();
   svc::BlockTerminationSignals();
   forklane::cli::ParseFlags(argc, argv, "forklane-gateway",
                             "the public API of the warehouse: REST/JSON with Server-Sent Events, and gRPC.\n\n"

@@ -13,6 +13,7 @@
 #include "core/map/map_json.h"
 #include "services/common/background_task.h"
 #include "services/common/logging.h"
+#include "services/common/malloc_arenas.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
 #include "services/routing/routing_service.h"
@@ -42,6 +43,7 @@ int Fail(const absl::Status& status) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  forklane::services::LimitMallocArenas();
   forklane::services::BlockTerminationSignals();
   forklane::cli::ParseFlags(argc, argv, "forklane-routing",
                             "the routing service: plans and replans conflict-free timed routes.\n\n"
