@@ -249,6 +249,9 @@ class Submitter {
   void Run() {
     httplib::Client client(gateway_.host, gateway_.port);
     client.set_keep_alive(true);
+    // A POST's headers and body go in two writes: without this the body
+    // waits for the gateway's delayed ACK (about 40 ms an order).
+    client.set_tcp_nodelay(true);
     client.set_connection_timeout(5, 0);
     client.set_read_timeout(30, 0);
     client.set_write_timeout(30, 0);
@@ -564,6 +567,7 @@ int main(int argc, char** argv) {
                       due, start, absl::GetFlag(FLAGS_submit_clients));
   httplib::Client faults_client(target->gateway.host, target->gateway.port);
   faults_client.set_read_timeout(30, 0);
+  faults_client.set_tcp_nodelay(true);
   std::vector<InjectedFault> faults;
   std::map<std::string, int64_t> fault_errors;
   std::set<std::string> kill_targets;

@@ -10,8 +10,6 @@
 // monitor (a real gRPC server on loopback), which checks the gateway's
 // forwarding in isolation.
 #include <arpa/inet.h>
-#include <dirent.h>
-#include <netinet/tcp.h>
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
@@ -54,6 +52,7 @@
 #include "tests/testing/free_port.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
+#include "tests/testing/socket_options.h"
 #include "tests/testing/wait.h"
 #include "tests/testing/wait_serving.h"
 
@@ -632,27 +631,10 @@ TEST_F(GatewayTest, AcceptedConnectionsSendWithoutNagleDelay) {
   socklen_t len = sizeof mine;
   ASSERT_EQ(getsockname(client, reinterpret_cast<sockaddr*>(&mine), &len), 0);
 
-  std::optional<int> nodelay;  // of the server's end of this connection
-  DIR* fds = opendir("/proc/self/fd");
-  ASSERT_NE(fds, nullptr);
-  while (dirent* e = readdir(fds)) {
-    int fd = -1;
-    if (!absl::SimpleAtoi(e->d_name, &fd) || fd == client) continue;
-    sockaddr_in local{}, peer{};
-    socklen_t l = sizeof local, p = sizeof peer;
-    if (getsockname(fd, reinterpret_cast<sockaddr*>(&local), &l) != 0 || local.sin_family != AF_INET ||
-        getpeername(fd, reinterpret_cast<sockaddr*>(&peer), &p) != 0) {
-      continue;
-    }
-    if (ntohs(local.sin_port) != rest_->port() || peer.sin_port != mine.sin_port) continue;
-    int on = 0;
-    socklen_t size = sizeof on;
-    if (getsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &on, &size) == 0) nodelay = on;
-  }
-  closedir(fds);
+  const std::optional<bool> nodelay = forklane::testing::TcpNoDelayOf(rest_->port(), ntohs(mine.sin_port));
   close(client);
   ASSERT_TRUE(nodelay.has_value()) << "the server's end of the connection was not found";
-  EXPECT_NE(*nodelay, 0);
+  EXPECT_TRUE(*nodelay);
 }
 
 TEST_F(GatewayTest, CancelUnknownOrderIsNotFound) {

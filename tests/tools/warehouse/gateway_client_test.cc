@@ -3,6 +3,7 @@
 #include "tools/warehouse/gateway_client.h"
 
 #include <chrono>
+#include <optional>
 #include <string>
 #include <thread>
 #include <vector>
@@ -11,6 +12,7 @@
 #include "gtest/gtest.h"
 #include "httplib.h"
 #include "nlohmann/json.hpp"
+#include "tests/testing/socket_options.h"
 #include "tests/testing/status_matchers.h"
 
 namespace forklane::warehouse {
@@ -64,6 +66,23 @@ TEST(GatewayClientTest, SubmitOrderReadsTheCreatedOrder) {
   EXPECT_EQ(order->state(), allocation::v1::ORDER_STATE_QUEUED);
   EXPECT_EQ(order->created_time(), 2.5);
   EXPECT_EQ(posted, SubmitOrderJson(kOrder));
+}
+
+// A POST's headers and body go out in two writes: with Nagle's algorithm
+// the body waited for the gateway's delayed ACK (forklane-load measured order
+// submission p50 45 ms at 12 orders/s). The client's end of the connection,
+// looked up while the fake gateway answers, has TCP_NODELAY.
+TEST(GatewayClientTest, RequestsGoOutWithoutNagleDelay) {
+  FakeGateway fake;
+  std::optional<bool> nodelay;
+  fake.server().Post("/v1/orders", [&](const httplib::Request& req, httplib::Response& res) {
+    nodelay = forklane::testing::TcpNoDelayOf(req.remote_port, fake.port());
+    res.set_content(R"({"id": "o-1", "requestId": "paper-orders-F1-T1", "state": "ORDER_STATE_QUEUED"})",
+                    "application/json");
+  });
+  ASSERT_THAT(GatewayClient("127.0.0.1", fake.port()).SubmitOrder(kOrder), IsOk());
+  ASSERT_TRUE(nodelay.has_value()) << "the client's end of the connection was not found";
+  EXPECT_TRUE(*nodelay);
 }
 
 TEST(GatewayClientTest, ServiceUnavailableIsUnavailable) {
