@@ -66,6 +66,11 @@ struct MonitorConfig {
   Ticks silence_timeout = 10 * kTicksPerSecond;
   // A forklift this close (metres) to a node stands at it.
   double position_tolerance_m = 0.5;
+  // How long the supervisor keeps a visit of a forklift's executed
+  // trajectory after it ended (warehouse time): older ones are dropped as new
+  // ones come, so that what it holds does not grow with the warehouse's
+  // time. 0 keeps every visit (a run checked whole at its end).
+  Ticks trajectory_retention = 0;
 };
 
 // What the forklift's local navigation found (Table II, "Problems in route

@@ -155,9 +155,16 @@ std::vector<Trajectory> Supervisor::Trajectories() const {
   absl::ReaderMutexLock lock(&mu_);
   std::vector<Trajectory> out;
   out.reserve(records_.size());
-  for (const auto& [id, r] : records_) out.push_back({id, r.trajectory, r.out_of_service});
+  for (const auto& [id, r] : records_) {
+    out.push_back({id, {r.trajectory.begin(), r.trajectory.end()}, r.out_of_service});
+  }
   std::sort(out.begin(), out.end(), [](const Trajectory& a, const Trajectory& b) { return a.forklift < b.forklift; });
   return out;
+}
+
+Ticks Supervisor::TrajectoriesKeptSince() const {
+  if (config_.trajectory_retention <= 0) return 0;
+  return std::max<Ticks>(0, Now() - config_.trajectory_retention);
 }
 
 std::vector<Fault> Supervisor::ActiveFaults() const {
@@ -183,11 +190,18 @@ void Supervisor::SendRouteTo(const std::string& id, DispatchedRoute route, Out& 
   if (drives) SendBodiesNear(id, it->second, out);
 }
 
-void Supervisor::AddEvent(Record& r, const NodeEvent& event) {
+void Supervisor::AddEvent(Record& r, const NodeEvent& event) const {
   const bool open = !r.trajectory.empty() && !r.trajectory.back().depart;
   if (!event.departed) {
     if (open && r.trajectory.back().node == event.node) return;  // still there (a new route starts here)
     r.trajectory.push_back({event.node, event.time, std::nullopt});
+    // Visits that ended before the retention window go (the open one never).
+    if (config_.trajectory_retention > 0) {
+      const Ticks keep_from = event.time - config_.trajectory_retention;
+      while (r.trajectory.size() > 1 && r.trajectory.front().depart && *r.trajectory.front().depart < keep_from) {
+        r.trajectory.pop_front();
+      }
+    }
     return;
   }
   if (open && r.trajectory.back().node == event.node) r.trajectory.back().depart = event.time;

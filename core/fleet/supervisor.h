@@ -46,6 +46,7 @@
 
 #include <array>
 #include <cstdint>
+#include <deque>
 #include <optional>
 #include <utility>
 #include <string>
@@ -322,7 +323,11 @@ class Supervisor {
 
   // Every forklift known, in id order.
   std::vector<ForkliftView> Fleet() const;
-  std::vector<Trajectory> Trajectories() const;  // in id order
+  // In id order: the visits kept (MonitorConfig::trajectory_retention).
+  std::vector<Trajectory> Trajectories() const;
+  // Every visit that ended at or after this time is among them: 0 when all
+  // are kept, else now less the retention.
+  Ticks TrajectoriesKeptSince() const;
   std::vector<Fault> ActiveFaults() const;       // oldest first
   SupervisorStats stats() const;
 
@@ -335,7 +340,7 @@ class Supervisor {
     std::string order_id;      // the order its current route serves, until done
     int order_done_step = -1;  // the route step whose service (the last unload) finishes it
     std::string last_done_order_id;
-    std::vector<Visit> trajectory;
+    std::deque<Visit> trajectory;  // the visits kept (MonitorConfig::trajectory_retention)
     bool out_of_service = false;
     double battery = 1.0;
     double speed_factor = 1.0;     // as last reported
@@ -359,7 +364,7 @@ class Supervisor {
   };
   using Out = Outbox;
 
-  static void AddEvent(Record& r, const NodeEvent& event);
+  void AddEvent(Record& r, const NodeEvent& event) const;
   bool OrderFinished(const std::string& id, const Record& r, const ForkliftReport& report) const
       ABSL_SHARED_LOCKS_REQUIRED(mu_);
   void Act(const std::string& id, const Decision& decision, int depth, Out& out) ABSL_LOCKS_EXCLUDED(mu_);

@@ -485,6 +485,7 @@ grpc::Status FleetMonitorService::GetTrajectories(grpc::ServerContext*, const fl
   for (const fleet::Trajectory& t : supervisor_.Trajectories()) {
     *response->add_trajectories() = TrajectoryToProto(map_, t);
   }
+  response->set_kept_since_s(TicksToSeconds(supervisor_.TrajectoriesKeptSince()));
   return rpc.Done(grpc::Status::OK);
 }
 

@@ -39,6 +39,9 @@ ABSL_FLAG(double, silence_min_wall, 2.0,
           "(a link's hiccup is in wall time: at 40x, 10 warehouse seconds are a quarter of a wall second)");
 ABSL_FLAG(int, workers, forklane::services::fleet_monitor::FleetMonitorService::kDefaultWorkers,
           "Threads that handle the forklifts' messages (the streams themselves need none)");
+ABSL_FLAG(double, trajectory_retention_s, 600.0,
+          "Warehouse seconds a visit of an executed trajectory is kept after it ended, for GetTrajectories "
+          "(0: every visit, for a run checked whole at its end)");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
@@ -77,6 +80,12 @@ int main(int argc, char** argv) {
   const double silence_s = std::max(absl::GetFlag(FLAGS_silence_timeout),
                                     absl::GetFlag(FLAGS_silence_min_wall) * absl::GetFlag(FLAGS_time_scale));
   config.silence_timeout = forklane::DurationToTicksCeil(silence_s);
+  const double retention_s = absl::GetFlag(FLAGS_trajectory_retention_s);
+  if (!(retention_s >= 0) || !std::isfinite(retention_s)) {
+    return Fail(absl::InvalidArgumentError(
+        absl::StrCat("--trajectory_retention_s must be a number >= 0 (0 keeps every visit), got ", retention_s)));
+  }
+  config.trajectory_retention = forklane::DurationToTicksCeil(retention_s);
 
   std::shared_ptr<forklane::routing::v1::Routing::StubInterface> routing;
   if (!absl::GetFlag(FLAGS_routing).empty()) {

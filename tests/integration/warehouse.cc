@@ -80,7 +80,7 @@ bool Warehouse::Start(std::string* error) {
   Spawn("fleet", with({Binary("forklane-fleet-monitor"), "--listen", fleet(), metrics,
                        Address(ports_["fleet_metrics"]), "--map", options_.map_path, "--routing", routing(),
                        "--allocation", allocation(), "--drain_seconds", "0.5", "--silence_timeout",
-                       absl::StrCat(options_.silence_timeout_s)},
+                       absl::StrCat(options_.silence_timeout_s), "--trajectory_retention_s", "0"},
                       clock));
   Spawn("gateway", with({Binary("forklane-gateway"), "--listen", gateway_grpc(), "--http_listen",
                          Address(gateway_http_port()), metrics, Address(ports_["gateway_metrics"]),

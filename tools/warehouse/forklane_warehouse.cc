@@ -376,6 +376,12 @@ std::optional<int> Launcher::StartServices() {
                                "--fleet", Address(services_.fleet.grpc_port)};
   services_.fleet.args = {"--map", map_path_, "--routing", Address(services_.routing.grpc_port),
                           "--allocation", Address(services_.allocation.grpc_port)};
+  // The run is checked whole at its end (Summarize): the monitor keeps every
+  // visit. A load generator's forklifts check their own trajectories, and the
+  // monitor keeps its default window, as it would at a site.
+  if (!absl::GetFlag(FLAGS_external_forklifts)) {
+    services_.fleet.args.insert(services_.fleet.args.end(), {"--trajectory_retention_s", "0"});
+  }
   services_.gateway.args = {"--http_listen", Address(http_port_),
                             "--allocation", Address(services_.allocation.grpc_port),
                             "--fleet", Address(services_.fleet.grpc_port),

@@ -128,8 +128,8 @@ class SupervisorTest : public ::testing::Test {
     return config;
   }
   // A fresh supervisor (with `routing`, null for none).
-  void Reset(RoutingPort* routing) {
-    supervisor_ = std::make_unique<Supervisor>(map_, clock_, Config(), routing, &allocation_);
+  void Reset(RoutingPort* routing, MonitorConfig config = Config()) {
+    supervisor_ = std::make_unique<Supervisor>(map_, clock_, config, routing, &allocation_);
   }
 
   map::NodeIndex N(absl::string_view id) const { return testing::NodeOf(map_, id); }
@@ -1033,6 +1033,38 @@ TEST_F(SupervisorTest, TrajectoryFollowsTheNodeEvents) {
   EXPECT_EQ(Name(t[0].visits[1].node), "A");
   EXPECT_EQ(t[0].visits[1].arrive, 10 * kS);
   EXPECT_FALSE(t[0].visits[1].depart.has_value());
+  EXPECT_EQ(supervisor_->TrajectoriesKeptSince(), 0);  // every visit kept
+}
+
+// With a retention window, what a forklift's trajectory holds stops growing
+// with the warehouse's time: a visit that ended before the window goes when
+// a new one comes, the open one stays.
+TEST_F(SupervisorTest, TrajectoryKeepsTheVisitsOfItsRetentionWindow) {
+  MonitorConfig config = Config();
+  config.trajectory_retention = 30 * kS;
+  Reset(&routing_, config);
+  Connect("F1", "D1");
+  Dispatch("F1", Mission());
+  const auto report = [&](int t, absl::string_view at, NodeEvent left, NodeEvent came) {
+    ForkliftReport r = At(t, at);
+    r.node_events = {left, came};
+    ASSERT_THAT(Report("F1", r, t).status, IsOk()) << t;
+  };
+  report(10, "A", {N("D1"), true, 1 * kS}, {N("A"), false, 10 * kS});
+  report(20, "B", {N("A"), true, 11 * kS}, {N("B"), false, 20 * kS});
+  report(35, "C", {N("B"), true, 21 * kS}, {N("C"), false, 30 * kS});
+  ASSERT_EQ(supervisor_->Trajectories()[0].visits.size(), 4u);  // D1 left at 1 s: still in the window at 30 s
+  report(46, "B", {N("C"), true, 36 * kS}, {N("B"), false, 45 * kS});
+  const std::vector<Trajectory> t = supervisor_->Trajectories();
+  ASSERT_EQ(t.size(), 1u);
+  // At 45 s the window starts at 15 s: D1 (left at 1 s) and A (at 11 s) went.
+  ASSERT_EQ(t[0].visits.size(), 3u);
+  EXPECT_EQ(Name(t[0].visits[0].node), "B");
+  EXPECT_EQ(t[0].visits[0].arrive, 20 * kS);
+  EXPECT_EQ(Name(t[0].visits[1].node), "C");
+  EXPECT_EQ(Name(t[0].visits[2].node), "B");
+  EXPECT_FALSE(t[0].visits[2].depart.has_value());
+  EXPECT_EQ(supervisor_->TrajectoriesKeptSince(), clock_.Now() - 30 * kS);
 }
 
 // --- Reports, bodies, faults --------------------------------------------------

@@ -407,6 +407,7 @@ TEST_F(FleetMonitorServiceTest, ListingAndTrajectoryFollowTheReports) {
   EXPECT_EQ(t.visits(1).node(), w1.node());
   EXPECT_DOUBLE_EQ(t.visits(1).arrive_s(), w1.arrive_s());
   EXPECT_FALSE(t.visits(1).has_depart());
+  EXPECT_EQ(trajectories.kept_since_s(), 0.0);  // this monitor keeps every visit
   fleet_v1::ListForkliftsResponse list;
   ASSERT_TRUE(stub_->ListForklifts(Ctx().get(), fleet_v1::ListForkliftsRequest(), &list).ok());
   ASSERT_EQ(list.forklifts_size(), 1);
@@ -969,6 +970,16 @@ TEST(FleetMonitorBinaryTest, MissingMapIsAnError) {
       forklane::testing::RunCommand(absl::StrCat(FL_FLEET_MONITOR_BINARY, " --listen 127.0.0.1:0"));
   EXPECT_EQ(run.exit_code, 1);
   EXPECT_THAT(run.output, HasSubstr("--map is required"));
+}
+
+TEST(FleetMonitorBinaryTest, NegativeTrajectoryRetentionIsAnError) {
+  for (const char* bad : {"-1", "nan", "inf"}) {
+    const forklane::testing::CommandResult run = forklane::testing::RunCommand(
+        absl::StrCat(FL_FLEET_MONITOR_BINARY, " --listen 127.0.0.1:0 --metrics_listen 127.0.0.1:0 --map ",
+                     FL_SOURCE_DIR, "/sim/scenarios/paper-warehouse.json --trajectory_retention_s=", bad));
+    EXPECT_EQ(run.exit_code, 1) << bad;
+    EXPECT_THAT(run.output, HasSubstr("--trajectory_retention_s must be a number >= 0")) << bad;
+  }
 }
 
 }  // namespace

@@ -217,5 +217,37 @@ TEST_F(WarehouseCliTest, ChildrenDieWithTheLauncher) {
   EXPECT_THAT(children, IsEmpty());
 }
 
+// The launcher checks a run whole at its end, so its fleet monitor keeps
+// every visit of the trajectories; for external forklifts (a load test, a
+// site's vehicles) the monitor keeps its bounded default.
+TEST_F(WarehouseCliTest, FleetMonitorKeepsEveryVisitOnlyWhenTheLauncherChecksTheRun) {
+  for (const bool external : {false, true}) {
+    const FakeBinDir bin;
+    std::vector<std::string> args = {FL_WAREHOUSE_BINARY, "--map", Src("sim/scenarios/paper-warehouse.json"),
+                                     "--scenario", Src("sim/scenarios/paper-orders.json"), "--bin_dir", bin.path(),
+                                     "--out_dir", out_.path(), "--http_port",
+                                     absl::StrCat(::forklane::testing::FreePort()), "--grpc_port",
+                                     absl::StrCat(::forklane::testing::FreePort()), "--startup_timeout", "60"};
+    if (external) args.push_back("--external_forklifts");
+    ::forklane::testing::ChildProcess launcher(args);
+    ASSERT_TRUE(launcher.started());
+    std::string monitor;
+    ::forklane::testing::WaitUntil([&] {
+      for (const std::string& p : ProcessesMentioning(bin.marker())) {
+        if (absl::StrContains(p, "forklane-fleet-monitor ")) monitor = p;
+      }
+      return !monitor.empty();
+    });
+    ASSERT_FALSE(monitor.empty()) << "external=" << external;
+    if (external) {
+      EXPECT_THAT(monitor, Not(HasSubstr("--trajectory_retention_s"))) << monitor;
+    } else {
+      EXPECT_THAT(monitor, HasSubstr("--trajectory_retention_s 0")) << monitor;
+    }
+    launcher.Stop(SIGTERM);
+    ::forklane::testing::WaitUntil([&] { return ProcessesMentioning(bin.marker()).empty(); });
+  }
+}
+
 }  // namespace
 }  // namespace forklane
