@@ -120,7 +120,7 @@ void Supervisor::StatsChanged() {
   if (observer_ != nullptr) observer_->StatsChanged(stats_);
 }
 
-ForkliftView Supervisor::ViewOf(const ForkliftSnapshot& s) const {
+ForkliftView Supervisor::ViewOf(const ForkliftSnapshot& s, bool with_route) const {
   ForkliftView view;
   view.id = s.id;
   view.state = s.state;
@@ -128,7 +128,11 @@ ForkliftView Supervisor::ViewOf(const ForkliftSnapshot& s) const {
   view.last_report = s.last_seen;
   view.lateness_s = s.lateness_s;
   if (const auto r = records_.find(s.id); r != records_.end()) {
-    if (r->second.connected && s.state != ForkliftState::kIdle) view.route = r->second.route;
+    if (r->second.connected && s.state != ForkliftState::kIdle) {
+      const DispatchedRoute& route = r->second.route;
+      if (!route.empty()) view.destination_node = route.route.steps.back().node;
+      if (with_route) view.route = route;
+    }
     view.last_node = r->second.last_node;
     view.home_node = r->second.home_node;
     view.order_id = r->second.order_id;
@@ -144,10 +148,10 @@ std::optional<ForkliftView> Supervisor::ViewOf(const std::string& id) const {
   return ViewOf(*s);
 }
 
-std::vector<ForkliftView> Supervisor::Fleet() const {
+std::vector<ForkliftView> Supervisor::Fleet(bool with_routes) const {
   absl::ReaderMutexLock lock(&mu_);
   std::vector<ForkliftView> out;
-  for (const ForkliftSnapshot& s : monitor_.Snapshot()) out.push_back(ViewOf(s));
+  for (const ForkliftSnapshot& s : monitor_.Snapshot()) out.push_back(ViewOf(s, with_routes));
   return out;
 }
 

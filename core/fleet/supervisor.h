@@ -118,6 +118,8 @@ struct ForkliftView {
   Ticks last_report = 0;
   double lateness_s = 0.0;
   std::optional<DispatchedRoute> route;  // the last sent, while connected and not idle
+  // Where that route ends (kNoNode without one), also in a view without it.
+  map::NodeIndex destination_node = map::kNoNode;
   map::NodeIndex last_node = map::kNoNode;
   map::NodeIndex home_node = map::kNoNode;  // of its first Hello
   std::string order_id;                     // the order its route serves, until done
@@ -322,7 +324,10 @@ class Supervisor {
   void Stop();
 
   // Every forklift known, in id order.
-  std::vector<ForkliftView> Fleet() const;
+  // Without `with_routes`, the views leave the routes out (their
+  // destination_node stays): a fleet of long routes is not copied for a
+  // listing that drops them.
+  std::vector<ForkliftView> Fleet(bool with_routes = true) const;
   // In id order: the visits kept (MonitorConfig::trajectory_retention).
   std::vector<Trajectory> Trajectories() const;
   // Every visit that ended at or after this time is among them: 0 when all
@@ -413,7 +418,8 @@ class Supervisor {
   void SendBodiesNear(const std::string& id, Record& r, Out& out) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   absl::Status ReportHeard(const std::string& id, const ForkliftReport& report, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   std::optional<ForkliftView> ViewOf(const std::string& id) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
-  ForkliftView ViewOf(const ForkliftSnapshot& snapshot) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
+  ForkliftView ViewOf(const ForkliftSnapshot& snapshot, bool with_route = true) const
+      ABSL_SHARED_LOCKS_REQUIRED(mu_);
   void UpdateGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void UpdateFaultGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   void Count(int64_t& counter) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);

@@ -178,10 +178,8 @@ fleet_v1::ForkliftStatus ViewToProto(const map::WarehouseMap& map, const fleet::
   }
   status.set_last_report_s(TicksToSeconds(view.last_report));
   status.set_lateness_s(view.lateness_s);
-  if (view.route) {
-    if (with_route) RouteToWire(map, *view.route, view.id, status.mutable_route());
-    if (!view.route->empty()) status.set_destination_node(NodeId(map, view.route->route.steps.back().node));
-  }
+  if (view.route && with_route) RouteToWire(map, *view.route, view.id, status.mutable_route());
+  if (view.destination_node != map::kNoNode) status.set_destination_node(NodeId(map, view.destination_node));
   status.set_last_node(NodeId(map, view.last_node));
   status.set_home_node(NodeId(map, view.home_node));
   status.set_order_id(view.order_id);

@@ -458,7 +458,7 @@ grpc::Status FleetMonitorService::ListForklifts(grpc::ServerContext*, const flee
         absl::StrCat("view: unknown ForkliftStatusView ", static_cast<int>(request->view())))));
   }
   const bool with_route = request->view() != fleet_v1::FORKLIFT_STATUS_VIEW_BASIC;
-  for (const fleet::ForkliftView& view : supervisor_.Fleet()) {
+  for (const fleet::ForkliftView& view : supervisor_.Fleet(with_route)) {
     *response->add_forklifts() = ViewToProto(map_, view, with_route);
   }
   return rpc.Done(grpc::Status::OK);

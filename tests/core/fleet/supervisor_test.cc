@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <map>
 #include <random>
 #include <memory>
 #include <optional>
@@ -1017,6 +1018,27 @@ TEST_F(SupervisorTest, RouteDoneFinishesTheOrderAndTheForkliftIsIdle) {
   ASSERT_TRUE(events[0].event.status.has_value());
   EXPECT_EQ(events[0].event.status->state, ForkliftState::kIdle);
   EXPECT_EQ(events[0].event.status->last_done_order_id, "o-2");
+}
+
+// A listing without routes (the dispatcher's, every round) copies none, but
+// still says where each route ends.
+TEST_F(SupervisorTest, FleetWithoutRoutesKeepsWhereEachRouteEnds) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Dispatch("F1", Mission());
+  std::map<std::string, ForkliftView> full, basic;
+  for (ForkliftView& v : supervisor_->Fleet()) full[v.id] = std::move(v);
+  for (ForkliftView& v : supervisor_->Fleet(/*with_routes=*/false)) basic[v.id] = std::move(v);
+  ASSERT_EQ(full.size(), 2u);
+  ASSERT_EQ(basic.size(), 2u);
+  ASSERT_TRUE(full["F1"].route.has_value());
+  EXPECT_EQ(full["F1"].destination_node, full["F1"].route->route.steps.back().node);
+  EXPECT_FALSE(basic["F1"].route.has_value());
+  EXPECT_EQ(basic["F1"].destination_node, full["F1"].destination_node);
+  EXPECT_NE(basic["F1"].destination_node, map::kNoNode);
+  EXPECT_EQ(basic["F2"].destination_node, map::kNoNode);  // idle: no route
+  EXPECT_EQ(basic["F1"].state, full["F1"].state);
+  EXPECT_EQ(basic["F1"].home_node, full["F1"].home_node);
 }
 
 TEST_F(SupervisorTest, TrajectoryFollowsTheNodeEvents) {
