@@ -822,7 +822,22 @@ int main(int argc, char** argv) {
   const forklane::check::CheckReport checked =
       wh::CheckExecutedPlan(*map, wh::ExecutedCheckMotion(motion, /*physical=*/false), executed);
   std::vector<std::string> conflict_texts;
+  json conflict_details = json::array();
   int64_t other_problems = 0;
+  // The visits of a conflict's two forklifts within a minute of it: what
+  // each drove there, to tell a fault of the plan from one of the drive.
+  const auto visits_near = [&trajectories](const std::string& id, double at) {
+    json out = json::array();
+    for (const fleet_v1::Trajectory& t : trajectories.trajectories()) {
+      if (t.forklift_id() != id) continue;
+      for (const fleet_v1::Visit& v : t.visits()) {
+        if (v.arrive_s() > at + 60 || (v.has_depart() && v.depart_s() < at - 60)) continue;
+        out.push_back({{"node", v.node()}, {"arrive_s", v.arrive_s()},
+                       {"depart_s", v.has_depart() ? json(v.depart_s()) : json("open")}});
+      }
+    }
+    return out;
+  };
   for (const forklane::check::Problem& p : checked.problems) {
     const bool conflict =
         p.kind == forklane::check::ProblemKind::kNodeOverlap || p.kind == forklane::check::ProblemKind::kArcOverlap;
@@ -830,6 +845,11 @@ int main(int argc, char** argv) {
       ++other_problems;
     } else if (conflict_texts.size() < 20) {
       conflict_texts.push_back(p.message);
+      if (conflict_details.size() < 5) {
+        conflict_details.push_back({{"conflict", p.message},
+                                    {p.forklift, visits_near(p.forklift, p.start)},
+                                    {p.other_forklift, visits_near(p.other_forklift, p.start)}});
+      }
     }
   }
 
@@ -914,6 +934,7 @@ int main(int argc, char** argv) {
                 {"services_counted", services_counted},
                 {"false_alert_examples", false_alert_texts},
                 {"conflict_examples", conflict_texts},
+                {"conflict_details", conflict_details},
                 {"target", {{"fleet", target->fleet.str()}, {"gateway", target->gateway.str()},
                             {"map", target->map_path}, {"scenario", target->scenario_path}}}};
   for (const auto& [code, count] : submit_codes) {
