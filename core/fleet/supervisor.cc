@@ -917,9 +917,17 @@ absl::Status Supervisor::ReportHeard(const std::string& id, const ForkliftReport
 }
 
 absl::Status Supervisor::Dispatch(const std::string& id, DispatchedRoute route, std::string order_id,
-                                  CommandSink& sink) {
+                                  CommandSink& sink, absl::Time deadline) {
   Out out(sink);
   absl::MutexLock lock(&mu_);
+  // The lock may have been long in coming under load: a dispatcher that gave
+  // up meanwhile has released this route in routing and may plan the
+  // forklift afresh from where the route starts (a route it got anyway would
+  // be driven without reservations, and the next one from a node it left).
+  if (absl::Now() > deadline) {
+    return absl::DeadlineExceededError(
+        absl::StrCat("route of forklift '", id, "' not sent: the caller's deadline passed before it could be"));
+  }
   const auto r = records_.find(id);
   if (r == records_.end() || !r->second.connected) {
     return absl::NotFoundError(absl::StrCat("forklift '", id, "' is not connected"));

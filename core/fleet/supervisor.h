@@ -59,6 +59,8 @@
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
 #include "absl/synchronization/mutex.h"
+#include "absl/time/clock.h"
+#include "absl/time/time.h"
 #include "core/common/time.h"
 #include "core/fleet/body_grid.h"
 #include "core/fleet/clock.h"
@@ -301,8 +303,12 @@ class Supervisor {
 
   // Sends a route to a connected forklift, for `order_id` ("" for none):
   // the order is done once its last unload is. Errors: kNotFound when not
-  // connected, and ProgressMonitor::AssignRoute's.
-  absl::Status Dispatch(const std::string& forklift, DispatchedRoute route, std::string order_id, CommandSink& sink);
+  // connected, and ProgressMonitor::AssignRoute's; kDeadlineExceeded, with
+  // nothing sent, when `deadline` (the caller's, in wall time) passed before
+  // the supervisor could act: a caller that gave up takes the route for not
+  // sent and releases it in routing, so it must not reach the forklift.
+  absl::Status Dispatch(const std::string& forklift, DispatchedRoute route, std::string order_id, CommandSink& sink,
+                        absl::Time deadline = absl::InfiniteFuture());
 
   // The clock ticked: silent forklifts are taken out (status 2, their links
   // ended) and stalls whose time is over end. Call it periodically.

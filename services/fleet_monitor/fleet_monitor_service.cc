@@ -436,7 +436,7 @@ grpc::ServerBidiReactor<fleet_v1::ForkliftMessage, fleet_v1::MonitorMessage>* Fl
   return new Link(*this, context);
 }
 
-grpc::Status FleetMonitorService::Dispatch(grpc::ServerContext*, const fleet_v1::DispatchRequest* request,
+grpc::Status FleetMonitorService::Dispatch(grpc::ServerContext* context, const fleet_v1::DispatchRequest* request,
                                            fleet_v1::DispatchResponse*) {
   RpcScope rpc(metrics_, "Dispatch");
   const std::string& id = request->route().forklift_id();
@@ -444,7 +444,11 @@ grpc::Status FleetMonitorService::Dispatch(grpc::ServerContext*, const fleet_v1:
   absl::StatusOr<fleet::DispatchedRoute> route = RouteFromWire(map_, request->route());
   if (!route.ok()) return rpc.Done(ToGrpcStatus(route.status()));
   Executor executor(*this);
-  if (absl::Status s = supervisor_.Dispatch(id, *std::move(route), request->order_id(), executor); !s.ok()) {
+  const absl::Time deadline = context->deadline() == std::chrono::system_clock::time_point::max()
+                                 ? absl::InfiniteFuture()
+                                 : absl::FromChrono(context->deadline());
+  if (absl::Status s = supervisor_.Dispatch(id, *std::move(route), request->order_id(), executor, deadline);
+      !s.ok()) {
     return rpc.Done(ToGrpcStatus(s));
   }
   return rpc.Done(ToGrpcStatus(executor.route_failure()));

@@ -329,6 +329,24 @@ TEST_F(SupervisorTest, DispatchSendsTheRouteToAConnectedForkliftOnly) {
   EXPECT_EQ(v->route->route.steps.size(), 9u);
 }
 
+// A dispatcher whose call timed out takes the route for not sent and
+// releases it in routing: one whose deadline passed before the supervisor
+// could act is not sent (sent anyway, it would be driven unreserved, and the
+// forklift's next mission planned from a node it has left).
+TEST_F(SupervisorTest, DispatchAfterTheCallersDeadlineSendsNothing) {
+  Connect("F1", "D1");
+  recorder_ = Recorder();
+  EXPECT_THAT(supervisor_->Dispatch("F1", Mission(), "o-1", recorder_, absl::Now() - absl::Milliseconds(1)),
+              StatusIs(absl::StatusCode::kDeadlineExceeded));
+  EXPECT_THAT(All<SendRoute>(recorder_.got), IsEmpty());
+  const std::optional<ForkliftView> v = View("F1");
+  EXPECT_EQ(v->state, ForkliftState::kIdle);
+  EXPECT_EQ(v->order_id, "");
+  recorder_ = Recorder();
+  EXPECT_THAT(supervisor_->Dispatch("F1", Mission(), "o-1", recorder_, absl::Now() + absl::Seconds(30)), IsOk());
+  EXPECT_EQ(All<SendRoute>(recorder_.got).size(), 1u);
+}
+
 // --- Status 1 ---------------------------------------------------------------
 
 TEST_F(SupervisorTest, LateForkliftIsReplannedAndWaitsRatherThanDetours) {
