@@ -7,7 +7,7 @@
 #   tools/load/run_load.sh BIN_DIR OUT_DIR FORKLIFTS DURATION_S [forklane-load flags...]
 #
 # Environment: LOAD_SEED (1), LOAD_TIME_SCALE (10), LOAD_MARGIN (5),
-# LOAD_ORDERS_PER_FORKLIFT (2). With TARGET_FLAGS set, no warehouse is
+# LOAD_ORDERS_PER_FORKLIFT (2), LOAD_LOG_LEVEL (warn: the services' logs). With TARGET_FLAGS set, no warehouse is
 # started: forklane-load is aimed at the one those flags name (make up).
 set -eu
 bin=$1 out=$2 forklifts=$3 duration=$4
@@ -33,7 +33,7 @@ http_port=${ports% *} grpc_port=${ports#* }
 rm -f "$out/run/warehouse.json"
 "$bin/forklane-warehouse" --map "$map" --scenario "$orders" --external_forklifts --out_dir "$out/run" \
   --http_port "$http_port" --grpc_port "$grpc_port" --time_scale "$scale" --margin "$margin" --motion ideal \
-  --startup_timeout 120 --log_level warn >"$out/warehouse.log" 2>&1 &
+  --startup_timeout 120 --log_level "${LOAD_LOG_LEVEL:-warn}" >"$out/warehouse.log" 2>&1 &
 warehouse=$!
 stop() {
   kill -TERM "$warehouse" 2>/dev/null || true
