@@ -14,11 +14,11 @@
 #include "core/common/cli.h"
 #include "core/map/map_json.h"
 #include "services/common/logging.h"
+#include "services/common/malloc_arenas.h"
 #include "services/common/metrics.h"
 #include "services/common/server_runner.h"
 #include "services/common/warehouse_clock.h"
 #include "forklift/forklift_agent.h"
-#include "services/common/malloc_arenas.h"
 #include "spdlog/spdlog.h"
 
 ABSL_FLAG(std::string, id, "", "This forklift's id (unique in the fleet)");

@@ -167,8 +167,7 @@ fleet_v1::ForkliftState StateToProto(fleet::ForkliftState state) {
   return fleet_v1::FORKLIFT_STATE_UNSPECIFIED;
 }
 
-fleet_v1::ForkliftStatus ViewToProto(const map::WarehouseMap& map, const fleet::ForkliftView& view,
-                                      bool with_route) {
+fleet_v1::ForkliftStatus ViewToProto(const map::WarehouseMap& map, const fleet::ForkliftView& view) {
   fleet_v1::ForkliftStatus status;
   status.set_forklift_id(view.id);
   status.set_state(StateToProto(view.state));
@@ -178,7 +177,7 @@ fleet_v1::ForkliftStatus ViewToProto(const map::WarehouseMap& map, const fleet::
   }
   status.set_last_report_s(TicksToSeconds(view.last_report));
   status.set_lateness_s(view.lateness_s);
-  if (view.route && with_route) RouteToWire(map, *view.route, view.id, status.mutable_route());
+  if (view.route) RouteToWire(map, *view.route, view.id, status.mutable_route());
   if (view.destination_node != map::kNoNode) status.set_destination_node(NodeId(map, view.destination_node));
   status.set_last_node(NodeId(map, view.last_node));
   status.set_home_node(NodeId(map, view.home_node));

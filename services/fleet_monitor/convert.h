@@ -45,8 +45,8 @@ fleet_v1::Fault FaultToProto(const fleet::Fault& fault);
 fleet_v1::FaultKind FaultKindToProto(fleet::FaultKind kind);
 
 fleet_v1::ForkliftState StateToProto(fleet::ForkliftState state);
-fleet_v1::ForkliftStatus ViewToProto(const map::WarehouseMap& map, const fleet::ForkliftView& view,
-                                      bool with_route = true);
+// The route goes along when the view has it (Supervisor::Fleet's with_routes).
+fleet_v1::ForkliftStatus ViewToProto(const map::WarehouseMap& map, const fleet::ForkliftView& view);
 fleet_v1::FleetEvent EventToProto(const map::WarehouseMap& map, const fleet::FleetEvent& event);
 fleet_v1::Trajectory TrajectoryToProto(const map::WarehouseMap& map, const fleet::Trajectory& trajectory);
 fleet_v1::BodySeen BodyToProto(const fleet::BodySeen& body);

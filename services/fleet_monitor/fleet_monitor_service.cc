@@ -444,10 +444,8 @@ grpc::Status FleetMonitorService::Dispatch(grpc::ServerContext* context, const f
   absl::StatusOr<fleet::DispatchedRoute> route = RouteFromWire(map_, request->route());
   if (!route.ok()) return rpc.Done(ToGrpcStatus(route.status()));
   Executor executor(*this);
-  const absl::Time deadline = context->deadline() == std::chrono::system_clock::time_point::max()
-                                 ? absl::InfiniteFuture()
-                                 : absl::FromChrono(context->deadline());
-  if (absl::Status s = supervisor_.Dispatch(id, *std::move(route), request->order_id(), executor, deadline);
+  if (absl::Status s = supervisor_.Dispatch(id, *std::move(route), request->order_id(), executor,
+                                            absl::FromChrono(context->deadline()));
       !s.ok()) {
     return rpc.Done(ToGrpcStatus(s));
   }
@@ -463,7 +461,7 @@ grpc::Status FleetMonitorService::ListForklifts(grpc::ServerContext*, const flee
   }
   const bool with_route = request->view() != fleet_v1::FORKLIFT_STATUS_VIEW_BASIC;
   for (const fleet::ForkliftView& view : supervisor_.Fleet(with_route)) {
-    *response->add_forklifts() = ViewToProto(map_, view, with_route);
+    *response->add_forklifts() = ViewToProto(map_, view);
   }
   return rpc.Done(grpc::Status::OK);
 }

@@ -247,13 +247,8 @@ class Submitter {
 
  private:
   void Run() {
-    httplib::Client client(gateway_.host, gateway_.port);
+    httplib::Client client = wh::GatewayHttpClient(gateway_.host, gateway_.port, absl::Seconds(30), absl::Seconds(5));
     client.set_keep_alive(true);
-    // A POST's headers and body go in two writes: without this the body
-    // waits for the gateway's delayed ACK (about 40 ms an order).
-    client.set_tcp_nodelay(true);
-    client.set_connection_timeout(5, 0);
-    client.set_read_timeout(30, 0);
     client.set_write_timeout(30, 0);
     while (!stop_ && !g_stop) {
       const int64_t k = next_++;
@@ -397,8 +392,7 @@ class AlertWatch final : public grpc::ClientReadReactor<fleet_v1::FleetEvent> {
 
 // The orders as the gateway lists them (every page).
 absl::StatusOr<std::vector<json>> ListOrders(const HostPort& gateway) {
-  httplib::Client client(gateway.host, gateway.port);
-  client.set_read_timeout(60, 0);
+  httplib::Client client = wh::GatewayHttpClient(gateway.host, gateway.port, absl::Seconds(60));
   std::vector<json> out;
   std::string token;
   for (int page = 0; page < 100000; ++page) {
@@ -565,9 +559,7 @@ int main(int argc, char** argv) {
   Submitter submitter(target->gateway,
                       MakeOrders(*map, *scenario, due.size(), absl::GetFlag(FLAGS_orders) == "scenario", tag, rng),
                       due, start, absl::GetFlag(FLAGS_submit_clients));
-  httplib::Client faults_client(target->gateway.host, target->gateway.port);
-  faults_client.set_read_timeout(30, 0);
-  faults_client.set_tcp_nodelay(true);
+  httplib::Client faults_client = wh::GatewayHttpClient(target->gateway.host, target->gateway.port, absl::Seconds(30));
   std::vector<InjectedFault> faults;
   std::map<std::string, int64_t> fault_errors;
   std::set<std::string> kill_targets;

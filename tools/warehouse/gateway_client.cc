@@ -17,13 +17,7 @@ constexpr int kReadTimeoutSeconds = 10;
 constexpr int kListPageSize = 1000;  // the gateway's maximum
 
 httplib::Client MakeClient(const std::string& host, int port) {
-  httplib::Client client(host, port);
-  client.set_connection_timeout(kConnectTimeoutSeconds, 0);
-  client.set_read_timeout(kReadTimeoutSeconds, 0);
-  // A request's headers and body go out in two writes: without this the
-  // body waits for the gateway's delayed ACK.
-  client.set_tcp_nodelay(true);
-  return client;
+  return GatewayHttpClient(host, port, absl::Seconds(kReadTimeoutSeconds), absl::Seconds(kConnectTimeoutSeconds));
 }
 
 absl::Status NoReply(absl::string_view what, const httplib::Result& result) {
@@ -45,6 +39,15 @@ absl::Status ParseReply(absl::string_view what, const std::string& body,
 }
 
 }  // namespace
+
+httplib::Client GatewayHttpClient(const std::string& host, int port, absl::Duration read_timeout,
+                                  absl::Duration connect_timeout) {
+  httplib::Client client(host, port);
+  client.set_connection_timeout(absl::ToChronoMicroseconds(connect_timeout));
+  client.set_read_timeout(absl::ToChronoMicroseconds(read_timeout));
+  client.set_tcp_nodelay(true);
+  return client;
+}
 
 absl::StatusCode HttpStatusToCode(int http_status) {
   switch (http_status) {

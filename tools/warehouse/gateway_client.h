@@ -2,7 +2,7 @@
 // File: gateway_client.h
 // -----------------------------------------------------------------------------
 //
-// The REST side of the gateway as forklane-warehouse uses it (the
+// The REST side of the gateway as forklane-warehouse (and forklane-load) use it (the
 // google.api.http bindings of proto/forklane/gateway/v1/gateway_service.proto,
 // protobuf's canonical JSON): submit an order, list the orders (page by
 // page), count them, read the fleet. Replies are parsed into the gateway's own messages, accepting both
@@ -17,7 +17,9 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/string_view.h"
+#include "absl/time/time.h"
 #include "forklane/gateway/v1/gateway_service.pb.h"
+#include "httplib.h"
 #include "tools/warehouse/scenario.h"
 
 namespace forklane::warehouse {
@@ -33,6 +35,13 @@ absl::StatusCode HttpStatusToCode(int http_status);
 // code of the HTTP status; the message "<what>: HTTP <status>: <message of
 // the JSON body, or the raw body>".
 absl::Status HttpError(absl::string_view what, int http_status, absl::string_view body);
+
+// An HTTP client of the gateway (or of a service's /metrics) as every
+// Forklane tool makes one: these timeouts, and TCP_NODELAY (httplib sends a
+// request's headers and body in two writes; without it the body waits for
+// the server's delayed ACK, up to 40 ms a request).
+httplib::Client GatewayHttpClient(const std::string& host, int port, absl::Duration read_timeout,
+                                  absl::Duration connect_timeout = absl::Seconds(2));
 
 // The JSON body of POST /v1/orders for `order` (one pallet, the request id
 // as idempotency key).

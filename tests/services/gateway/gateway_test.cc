@@ -85,22 +85,33 @@ std::string OrderBody(const std::string& pickup, const std::string& dropoff, int
 
 // Sends `request` as is to 127.0.0.1:`port` and reads until the server
 // closes the connection (or it sends nothing for kWaitLimit).
-std::string RawHttp(int port, const std::string& request) {
+// A socket connected to `port` on loopback, its reads bounded by the wait
+// limit; -1 when it cannot connect.
+int ConnectLoopback(int port) {
   const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  if (fd < 0) return -1;
   sockaddr_in addr{};
   addr.sin_family = AF_INET;
   addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   addr.sin_port = htons(static_cast<uint16_t>(port));
   timeval timeout{static_cast<time_t>(absl::ToInt64Seconds(forklane::testing::kWaitLimit)), 0};
   setsockopt(fd, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
+  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) != 0) {
+    close(fd);
+    return -1;
+  }
+  return fd;
+}
+
+std::string RawHttp(int port, const std::string& request) {
+  const int fd = ConnectLoopback(port);
   std::string reply;
-  if (connect(fd, reinterpret_cast<sockaddr*>(&addr), sizeof addr) == 0 &&
-      send(fd, request.data(), request.size(), 0) == static_cast<ssize_t>(request.size())) {
+  if (fd >= 0 && send(fd, request.data(), request.size(), 0) == static_cast<ssize_t>(request.size())) {
     char buf[4096];
     ssize_t n = 0;
     while ((n = recv(fd, buf, sizeof buf, 0)) > 0) reply.append(buf, static_cast<size_t>(n));
   }
-  close(fd);
+  if (fd >= 0) close(fd);
   return reply;
 }
 
@@ -613,15 +624,8 @@ TEST_F(GatewayTest, PostWithoutContentLengthIsServedAtOnce) {
 // server accepted (in this process: found among its descriptors) has
 // TCP_NODELAY set.
 TEST_F(GatewayTest, AcceptedConnectionsSendWithoutNagleDelay) {
-  const int client = socket(AF_INET, SOCK_STREAM, 0);
+  const int client = ConnectLoopback(rest_->port());
   ASSERT_GE(client, 0);
-  sockaddr_in addr{};
-  addr.sin_family = AF_INET;
-  addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  addr.sin_port = htons(static_cast<uint16_t>(rest_->port()));
-  timeval timeout{static_cast<time_t>(absl::ToInt64Seconds(forklane::testing::kWaitLimit)), 0};
-  setsockopt(client, SOL_SOCKET, SO_RCVTIMEO, &timeout, sizeof timeout);
-  ASSERT_EQ(connect(client, reinterpret_cast<sockaddr*>(&addr), sizeof addr), 0);
   // One request answered on a connection kept open: the server has it.
   const std::string request = "GET /v1/map HTTP/1.1\r\nHost: gateway\r\n\r\n";
   ASSERT_EQ(send(client, request.data(), request.size(), 0), static_cast<ssize_t>(request.size()));
