@@ -11,9 +11,12 @@ void RouteFollower::SetRoute(routing::Route route, Ticks now) {
   standing_ = At(now).pose;
   route_ = std::move(route);
   next_event_ = 0;
+  set_at_ = now;
+  lag_ = route_.steps.empty() ? 0 : std::max<Ticks>(0, now - route_.steps.front().depart);
 }
 
-FollowState RouteFollower::At(Ticks t) const {
+FollowState RouteFollower::At(Ticks now) const {
+  const Ticks t = now - lag_;  // the route's own time
   FollowState state;
   state.pose = standing_;
   const std::vector<routing::RouteStep>& steps = route_.steps;
@@ -50,7 +53,7 @@ std::vector<NodeEvent> RouteFollower::TakeEvents(Ticks t) {
     const routing::RouteStep& step = steps[next_event_ / 2];
     const bool departure = next_event_ % 2 == 1;
     if (departure && next_event_ / 2 + 1 == steps.size()) break;  // parked at the last node
-    const Ticks when = departure ? step.depart : step.arrive;
+    const Ticks when = std::max(set_at_, (departure ? step.depart : step.arrive) + lag_);
     if (when > t) break;
     events.push_back({step.node, departure, when});
     ++next_event_;

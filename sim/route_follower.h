@@ -10,9 +10,14 @@
 // direction during the stay. The on-board stack with kinematics, sensors and
 // localization replaces it in a later version.
 //
+// A route that reaches it after its first departure (it was planned from a
+// start that is over) is driven late, at the planned pace: every time of it
+// shifted by how late it came, for no forklift leaves before it has its
+// route, and none is at a node before it has driven there.
+//
 // Invariants: At(t) is continuous in position over the route, equals node k's
-// position during [arrive_k, depart_k], and the route's last node after its
-// last arrival.
+// position during [arrive_k + lag, depart_k + lag], and the route's last node
+// after its last arrival (plus the lag).
 #ifndef FORKLANE_SIM_ROUTE_FOLLOWER_H_
 #define FORKLANE_SIM_ROUTE_FOLLOWER_H_
 
@@ -55,9 +60,14 @@ class RouteFollower {
   RouteFollower(const map::WarehouseMap& map, map::NodeIndex node, double heading_deg);
 
   // Follows `route` from now on (replacing any earlier one). An empty route
-  // leaves it standing where it is.
+  // leaves it standing where it is. A route whose first departure is before
+  // `now` is driven that much later (lag()).
   void SetRoute(routing::Route route, Ticks now);
   const routing::Route& route() const { return route_; }
+  // How much later than planned it drives its route (0: on time).
+  Ticks lag() const { return lag_; }
+  // The rest of the route happens `ticks` later (a drive that stood still).
+  void Delay(Ticks ticks) { lag_ += ticks; }
 
   // Where the forklift is at time `t` (t must not go backwards between calls
   // for reached_step to be meaningful).
@@ -65,8 +75,9 @@ class RouteFollower {
 
   // The arrivals and departures of the route at or before `t` that no
   // earlier call returned, in the order they happened, at their exact times
-  // (an ideal forklift keeps the planned ones). The last node is never
-  // departed. A new route starts over with the arrival at its first node.
+  // (an ideal forklift keeps the planned ones, plus its lag). The last node
+  // is never departed. A new route starts over with the arrival at its first
+  // node (at `now` of SetRoute when it was there already).
   std::vector<NodeEvent> TakeEvents(Ticks t);
 
  private:
@@ -74,6 +85,8 @@ class RouteFollower {
   Pose standing_;
   routing::Route route_;
   size_t next_event_ = 0;  // 2k: arrival at step k, 2k + 1: departure from it
+  Ticks lag_ = 0;
+  Ticks set_at_ = 0;  // `now` of SetRoute: no event of the route is earlier
 };
 
 }  // namespace forklane::sim

@@ -91,5 +91,34 @@ TEST_F(RouteFollowerTest, ANewRouteStartsItsEventsOver) {
                                      NodeEvent{kB, false, 10500}));
 }
 
+TEST_F(RouteFollowerTest, ARouteThatCameAfterItsFirstDepartureIsDrivenThatMuchLate) {
+  // It should have left A at 2 s; it gets the route at 4 s, standing at A.
+  routing::Route late = follower_.route();
+  RouteFollower follower(map_, kA, 90.0);
+  follower.SetRoute(late, 4000);
+  EXPECT_EQ(follower.lag(), 2000);
+  EXPECT_DOUBLE_EQ(follower.At(4000).pose.x, 0.0);
+  EXPECT_DOUBLE_EQ(follower.At(4500).pose.x, 0.5);  // half way to B, a second after it left
+  EXPECT_FALSE(follower.At(8999).done);
+  EXPECT_TRUE(follower.At(9000).done);
+  // Nothing before it had the route: it stood at A then.
+  EXPECT_THAT(follower.TakeEvents(100000),
+              ::testing::ElementsAre(NodeEvent{kA, false, 4000}, NodeEvent{kA, true, 4000},
+                                     NodeEvent{kB, false, 5000}, NodeEvent{kB, true, 7000},
+                                     NodeEvent{kC, false, 9000}));
+}
+
+TEST_F(RouteFollowerTest, ARouteThatWaitsWhereItStandsIsOnTimeThoughItsArrivalIsPast) {
+  routing::Route wait;
+  wait.steps = {{kA, 0, 6000, -1}, {kB, 7000, 7000, 0}};
+  wait.leg_ends = {1};
+  RouteFollower follower(map_, kA, 90.0);
+  follower.SetRoute(wait, 4000);
+  EXPECT_EQ(follower.lag(), 0);
+  EXPECT_THAT(follower.TakeEvents(100000),
+              ::testing::ElementsAre(NodeEvent{kA, false, 4000}, NodeEvent{kA, true, 6000},
+                                     NodeEvent{kB, false, 7000}));
+}
+
 }  // namespace
 }  // namespace forklane::sim

@@ -11,8 +11,11 @@ VirtualBody::VirtualBody(const map::WarehouseMap& map, map::NodeIndex start, dou
 void VirtualBody::SetRoute(routing::Route route, Ticks now) {
   if (dead_) return;
   Advance(now);
-  follower_.SetRoute(std::move(route), tau_);  // it stands where the route clock left it
+  // It stands where the route clock left it; the new route starts from now
+  // (driven late when it came after its first departure).
+  follower_.Delay(now_ - tau_);
   tau_ = now_;
+  follower_.SetRoute(std::move(route), tau_);
   reported_block_step_ = -1;
   blocked_ahead_.reset();
 }
@@ -87,13 +90,14 @@ void VirtualBody::Drive(Ticks span, double rate) {
   // Stop in front of a blocked arc: the route clock may not pass the
   // departure onto it.
   const std::vector<routing::RouteStep>& steps = follower_.route().steps;
+  const Ticks lag = follower_.lag();  // a route that came late is driven late
   if (!blocks_.empty() && !steps.empty()) {
     const int from = std::max(0, follower_.At(tau_).reached_step);
-    for (size_t k = static_cast<size_t>(from); k + 1 < steps.size() && steps[k].depart <= target; ++k) {
-      if (steps[k].node == steps[k + 1].node || steps[k].depart < tau_) continue;
+    for (size_t k = static_cast<size_t>(from); k + 1 < steps.size() && steps[k].depart + lag <= target; ++k) {
+      if (steps[k].node == steps[k + 1].node || steps[k].depart + lag < tau_) continue;
       std::string id;
       if (!Blocked(steps[k].node, steps[k + 1].node, &id)) continue;
-      target = std::max(tau_, steps[k].depart - 1);
+      target = std::max(tau_, steps[k].depart + lag - 1);
       if (reported_block_step_ != static_cast<int>(k)) {
         reported_block_step_ = static_cast<int>(k);
         blocked_ahead_ = BlockedAhead{steps[k].node, steps[k + 1].node, id};
@@ -144,7 +148,7 @@ bool VirtualBody::RouteAhead(map::NodeIndex a, map::NodeIndex b) const {
     const map::NodeIndex x = steps[k].node;
     const map::NodeIndex y = steps[k + 1].node;
     if ((x == a && y == b) || (x == b && y == a)) {
-      if (steps[k].depart >= tau_) return true;
+      if (steps[k].depart + follower_.lag() >= tau_) return true;
     }
   }
   return false;

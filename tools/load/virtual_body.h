@@ -11,7 +11,8 @@
 //     its pose is the follower's pose at the route clock, and its node
 //     events are stamped with the warehouse times at which they really
 //     happen (the lag added). A new route resets the lag (it is planned from
-//     now);
+//     now), unless it came after its first departure: then it is driven that
+//     much late (sim::RouteFollower), never jumped ahead;
 //   * blocked arcs (a world fault it was told of): it stops at the node
 //     before a blocked arc of its route, as the physical forklift's local
 //     planner does, and reports PROBLEM_BLOCKED_ARC once for that arc and
@@ -74,8 +75,9 @@ class VirtualBody {
   // The drive as its software knows it (Progress.speed_factor, stalled_until_s).
   double speed_factor() const;
   Ticks stalled_until() const { return stalled_until_ > now_ ? stalled_until_ : 0; }
-  // Warehouse time minus route time: how late it runs now.
-  Ticks lag() const { return now_ - tau_; }
+  // How late it runs now: warehouse time minus route time, plus how late
+  // its route came.
+  Ticks lag() const { return now_ - tau_ + follower_.lag(); }
   // The node events since the last call, at their warehouse times.
   std::vector<sim::NodeEvent> TakeEvents();
   // A blocked arc it stopped in front of, once per arc and route.

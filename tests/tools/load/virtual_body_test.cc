@@ -83,6 +83,21 @@ TEST(VirtualBodyTest, ANewRouteResetsTheLag) {
   EXPECT_THAT(Times(body.TakeEvents()), ElementsAre(0, 3000, 4000, 5000, 6000, 7000));
 }
 
+TEST(VirtualBodyTest, ARouteThatCameLateIsDrivenLateNotJumpedAhead) {
+  // The route left A at 1 s and reached B at 2 s; it comes at 2.5 s. The
+  // body was at A all along: it leaves now, and is nowhere before it drove
+  // there (no arrival at B at 2.5 s, then at C).
+  const map::WarehouseMap map = testing::CorridorMap({"A", "B", "C"});
+  VirtualBody body(map, testing::NodeOf(map, "A"), 0.0, 0);
+  body.SetRoute(Abc(map), 2500);
+  EXPECT_EQ(body.lag(), 1500);
+  body.Advance(3000);
+  EXPECT_DOUBLE_EQ(body.pose().x, 0.5);
+  body.Advance(8000);
+  EXPECT_THAT(Times(body.TakeEvents()), ElementsAre(2500, 2500, 3500, 4500, 5500));
+  EXPECT_TRUE(body.route_done());
+}
+
 TEST(VirtualBodyTest, StopsBeforeABlockedArcAndReportsItOnce) {
   const map::WarehouseMap map = testing::CorridorMap({"A", "B", "C"});
   VirtualBody body(map, testing::NodeOf(map, "A"), 0.0, 0);
