@@ -176,6 +176,30 @@ absl::Status FleetPlanner::Retire(OwnerId forklift) {
   return absl::OkStatus();
 }
 
+absl::Status FleetPlanner::TakeBackMission(OwnerId forklift, map::NodeIndex node, Ticks t) {
+  if (!Contains(forklift)) {
+    return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift.value()));
+  }
+  Forklift& fl = forklifts_[forklift];
+  if (fl.retired) {
+    return absl::FailedPreconditionError(absl::StrCat("forklift '", fl.id, "' is out of service"));
+  }
+  if (!map_.Contains(node)) {
+    return absl::InvalidArgumentError(absl::StrCat("forklift '", fl.id, "': node index ", node.value(),
+                                                   " is not in map '", map_.name(), "'"));
+  }
+  if (const std::vector<Hold> held = table_.Conflicts(table_.NodeResource(node), t, t, forklift); !held.empty()) {
+    return absl::AlreadyExistsError(absl::StrCat("forklift '", fl.id, "': node '", map_.node(node).id,
+                                                 "' is held by forklift '", forklifts_[held.front().owner].id,
+                                                 "' at ", TicksToSeconds(t), " s"));
+  }
+  table_.ReleaseAll(forklift);
+  RegrowParkedHolds(forklift);
+  fl.stops.clear();
+  fl.failure.reset();
+  return Park(forklift, node, t, std::nullopt);
+}
+
 std::optional<double> FleetPlanner::ArrivalHeading(const Route& route, size_t step,
                                                    std::optional<double> start_heading) const {
   if (step == 0) return start_heading;

@@ -164,6 +164,15 @@ class FleetPlanner {
                                          Ticks start_time, PlannerMode mode,
                                          const SearchLimits& limits = {});
 
+  // Takes back the mission of `forklift`, which it never got (it came too
+  // late to be sent, or could not be sent): its holds are released and it
+  // stands at `node` from `t`, holding it as AddForklift does, in one step
+  // (no plan slips into the node in between). Errors, with nothing changed:
+  // kNotFound; kFailedPrecondition for one out of service; kInvalidArgument
+  // for a node outside the map; kAlreadyExists when another forklift holds
+  // `node` at `t` (it was planned there after the mission's departure).
+  absl::Status TakeBackMission(OwnerId forklift, map::NodeIndex node, Ticks t);
+
   // Plans many missions (see the priority rule above). Forklifts left
   // unplanned keep standing where they are.
   absl::StatusOr<BatchResult> PlanBatch(const std::vector<BatchItem>& items,

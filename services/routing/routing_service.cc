@@ -213,10 +213,20 @@ grpc::Status RoutingService::SetSpeedFactor(Ctx*, const routing_v1::SetSpeedFact
 grpc::Status RoutingService::ReleaseForklift(Ctx*, const routing_v1::ReleaseForkliftRequest* request,
                                              routing_v1::ReleaseForkliftResponse*) {
   RpcScope rpc(metrics_, "ReleaseForklift");
+  std::optional<map::NodeIndex> park;
+  Ticks park_time = 0;
+  if (!request->park_node().empty()) {
+    absl::StatusOr<map::NodeIndex> node = NodeFromProto(map_, request->park_node(), "park_node");
+    if (!node.ok()) return rpc.Done(ToGrpcStatus(node.status()));
+    absl::StatusOr<Ticks> t = TimeFromProto(request->park_time_s(), "park_time_s");
+    if (!t.ok()) return rpc.Done(ToGrpcStatus(t.status()));
+    park = *node;
+    park_time = *t;
+  }
   absl::MutexLock lock(&mu_);
   absl::StatusOr<OwnerId> f = Forklift(request->forklift_id());
   if (!f.ok()) return rpc.Done(ToGrpcStatus(f.status()));
-  const absl::Status status = fleet_.Retire(*f);
+  const absl::Status status = park ? fleet_.TakeBackMission(*f, *park, park_time) : fleet_.Retire(*f);
   UpdateGauges();
   return rpc.Done(ToGrpcStatus(status));
 }

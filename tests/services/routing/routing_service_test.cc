@@ -319,6 +319,56 @@ TEST_F(RoutingServiceTest, ClosedArcIsAvoidedAndReopenedArcUsedAgain) {
   EXPECT_EQ(again.route().waypoints(1).node(), first.route().waypoints(1).node());
 }
 
+TEST_F(RoutingServiceTest, AMissionNeverSentIsTakenBackAndTheForkliftParkedInOneStep) {
+  ASSERT_TRUE(Register("F1", "D1").ok());
+  ASSERT_TRUE(Register("F2", "D2").ok());
+  v1::PlanMissionResponse plan;
+  ASSERT_TRUE(stub_->PlanMission(Ctx().get(), Mission("F1", {"A-01"}), &plan).ok());
+  ASSERT_EQ(plan.outcome(), v1::PLAN_OUTCOME_FEASIBLE);
+  v1::ReleaseForkliftRequest back;
+  back.set_forklift_id("F1");
+  v1::ReleaseForkliftResponse released;
+  // Bad requests change nothing: the mission is still F1's.
+  back.set_park_node("Z9");
+  EXPECT_EQ(stub_->ReleaseForklift(Ctx().get(), back, &released).error_code(), grpc::StatusCode::NOT_FOUND);
+  back.set_park_node("D1");
+  back.set_park_time_s(-1);
+  const grpc::Status negative = stub_->ReleaseForklift(Ctx().get(), back, &released);
+  EXPECT_EQ(negative.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(negative.error_message(), HasSubstr("park_time_s"));
+  back.set_park_node("D2");  // F2 stands there
+  back.set_park_time_s(1);
+  const grpc::Status taken = stub_->ReleaseForklift(Ctx().get(), back, &released);
+  EXPECT_EQ(taken.error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  EXPECT_THAT(taken.error_message(), HasSubstr("'F2'"));
+  v1::GetRouteRequest which;
+  which.set_forklift_id("F1");
+  v1::GetRouteResponse route;
+  ASSERT_TRUE(stub_->GetRoute(Ctx().get(), which, &route).ok());
+  EXPECT_EQ(route.route().waypoints_size(), plan.route().waypoints_size());
+
+  back.set_park_node("D1");
+  ASSERT_TRUE(stub_->ReleaseForklift(Ctx().get(), back, &released).ok());
+  ASSERT_TRUE(stub_->GetRoute(Ctx().get(), which, &route).ok());
+  EXPECT_EQ(route.route().waypoints_size(), 0);  // parked, in service
+  // It holds D1 from 1 s for good, and nothing of the mission.
+  v1::ListReservationsRequest list;
+  list.set_forklift_id("F1");
+  v1::ListReservationsResponse held;
+  ASSERT_TRUE(stub_->ListReservations(Ctx().get(), list, &held).ok());
+  ASSERT_EQ(held.reservations_size(), 1);
+  EXPECT_EQ(held.reservations(0).node(), "D1");
+  EXPECT_EQ(held.reservations(0).from_s(), 1.0);
+  EXPECT_FALSE(held.reservations(0).has_end());
+  EXPECT_EQ(Register("F3", "D1", 50).error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  v1::PlanMissionRequest again = Mission("F1", {"A-02"});
+  again.set_start_time_s(2);
+  v1::PlanMissionResponse replanned;
+  ASSERT_TRUE(stub_->PlanMission(Ctx().get(), again, &replanned).ok());
+  EXPECT_EQ(replanned.outcome(), v1::PLAN_OUTCOME_FEASIBLE);
+  EXPECT_EQ(replanned.route().waypoints(0).node(), "D1");
+}
+
 TEST_F(RoutingServiceTest, TravelTimesAreTurnFreeShortestTimes) {
   v1::TravelTimesRequest req;
   req.add_from("D1");
