@@ -46,7 +46,14 @@ Dispatcher::Dispatcher(const map::WarehouseMap& map, const fleet::Clock& clock, 
                      .Name("forklane_allocation_dispatches_total")
                      .Help("Missions of assigned orders handed to routing and the fleet monitor, by outcome.")
                      .Register(metrics.registry());
-  for (const char* outcome : {"dispatched", "no_route", "failed"}) dispatches_->Add({{"outcome", outcome}});
+  for (const char* outcome : {"dispatched", "no_route", "late", "failed"}) dispatches_->Add({{"outcome", outcome}});
+  lead_seconds_ = &prometheus::BuildGauge()
+                       .Name("forklane_allocation_dispatch_lead_seconds")
+                       .Help("How far ahead of now (warehouse seconds) missions are planned to start: at least "
+                             "--dispatch_lead, more when planning and sending take longer.")
+                       .Register(metrics.registry())
+                       .Add({});
+  lead_seconds_->Set(config_.lead_s);
   depot_returns_ = &prometheus::BuildCounter()
                         .Name("forklane_allocation_depot_returns_total")
                         .Help("Idle forklifts sent back to their depot.")
@@ -101,6 +108,31 @@ void Dispatcher::BackOff(const std::string& key) {
   Backoff& b = backoff_[key];
   b.wait = b.wait == absl::ZeroDuration() ? config_.interval : std::min(2 * b.wait, config_.max_backoff);
   b.next_try = absl::Now() + b.wait;
+}
+
+Ticks Dispatcher::Lead() const {
+  absl::MutexLock lock(&lead_mu_);
+  const Ticks trip = planning_.Max() + SendGuardLocked();
+  return std::max(SecondsToTicks(config_.lead_s), trip + trip / 2);
+}
+
+Ticks Dispatcher::SendGuard() const {
+  absl::MutexLock lock(&lead_mu_);
+  return SendGuardLocked();
+}
+
+Ticks Dispatcher::SendGuardLocked() const {
+  // At least half the least lead: the first trips have no sending measured.
+  return std::max(SecondsToTicks(config_.lead_s) / 2, sending_.Max());
+}
+
+void Dispatcher::Took(Ticks planning, std::optional<Ticks> sending) {
+  {
+    absl::MutexLock lock(&lead_mu_);
+    planning_.Add(planning);
+    if (sending) sending_.Add(*sending);
+  }
+  lead_seconds_->Set(TicksToSeconds(Lead()));
 }
 
 bool Dispatcher::AtCharger(map::NodeIndex node) const {
@@ -238,11 +270,12 @@ std::vector<std::string> Dispatcher::Reconcile(const fleet_v1::ListForkliftsResp
 }
 
 std::string Dispatcher::PlanAndSend(const std::string& forklift, const std::vector<std::string>& stations,
-                                    const std::string& order_id, Ticks start) {
+                                    const std::string& order_id) {
+  const Ticks asked = clock_.Now();
   routing_v1::PlanMissionRequest plan;
   plan.set_forklift_id(forklift);
   for (const std::string& station : stations) plan.add_stops()->set_station(station);
-  plan.set_start_time_s(TicksToSeconds(start));
+  plan.set_start_time_s(TicksToSeconds(asked + Lead()));
   plan.set_mode(routing_v1::PLANNER_MODE_TIME_WINDOWS_MANEUVERS);
   routing_v1::PlanMissionResponse planned;
   if (grpc::Status s = routing_->PlanMission(Call().get(), plan, &planned); !s.ok()) {
@@ -255,6 +288,23 @@ std::string Dispatcher::PlanAndSend(const std::string& forklift, const std::vect
                  routing_v1::PlanOutcome_Name(planned.outcome()), planned.reason());
     return "no_route";
   }
+  if (planned.route().waypoints().empty()) {
+    spdlog::warn("routing planned no waypoints forklift={} order={}", forklift, order_id);
+    return "failed";
+  }
+  const Ticks planned_at = clock_.Now();
+  const ::forklane::common::v1::Waypoint& first = planned.route().waypoints(0);
+  if (planned.route().waypoints_size() > 1 && planned_at + SendGuard() >= SecondsToTicks(first.depart_s())) {
+    // Sent now, it would reach the forklift after it should have left.
+    Took(planned_at - asked, std::nullopt);
+    if (TakeBack(forklift, first.node())) {
+      spdlog::info("planned too late to send forklift={} order={} departs_s={:.3f} now_s={:.3f} lead_s={:.3f}",
+                   forklift, order_id, first.depart_s(), TicksToSeconds(planned_at), TicksToSeconds(Lead()));
+      return "late";
+    }
+    spdlog::warn("route sent late forklift={} order={} departs_s={:.3f} now_s={:.3f}: routing could not take it back",
+                 forklift, order_id, first.depart_s(), TicksToSeconds(planned_at));
+  }
   if (!order_id.empty()) {
     if (absl::Status s = service_.MoveOrder(order_id, OrderState::kInProgress, clock_.Now()); !s.ok()) {
       spdlog::warn("order {} cannot start: {}", order_id, std::string(s.message()));
@@ -264,24 +314,31 @@ std::string Dispatcher::PlanAndSend(const std::string& forklift, const std::vect
   *dispatch.mutable_route() = planned.route();
   dispatch.set_order_id(order_id);
   fleet_v1::DispatchResponse sent;
-  if (grpc::Status s = fleet_->Dispatch(Call().get(), dispatch, &sent); !s.ok()) {
+  const grpc::Status s = fleet_->Dispatch(Call().get(), dispatch, &sent);
+  Took(planned_at - asked, clock_.Now() - planned_at);
+  if (!s.ok()) {
     spdlog::warn("dispatch failed forklift={} order={} code={} message=\"{}\"", forklift, order_id,
                  static_cast<int>(s.error_code()), s.error_message());
-    // Routing holds a mission that nobody drives: park the forklift again
+    // Routing holds a mission that nobody drives: the forklift parks again
     // where it stands, so that its windows do not block the others.
-    routing_v1::ReleaseForkliftRequest release;
-    release.set_forklift_id(forklift);
-    routing_v1::ReleaseForkliftResponse released;
-    (void)routing_->ReleaseForklift(Call().get(), release, &released);
-    routing_v1::RegisterForkliftRequest again;
-    again.set_forklift_id(forklift);
-    again.set_node(planned.route().waypoints(0).node());
-    again.set_time_s(TicksToSeconds(clock_.Now()));
-    routing_v1::RegisterForkliftResponse registered;
-    (void)routing_->RegisterForklift(Call().get(), again, &registered);
+    (void)TakeBack(forklift, first.node());
     return "failed";
   }
   return "dispatched";
+}
+
+bool Dispatcher::TakeBack(const std::string& forklift, const std::string& node) {
+  routing_v1::ReleaseForkliftRequest back;
+  back.set_forklift_id(forklift);
+  back.set_park_node(node);
+  back.set_park_time_s(TicksToSeconds(clock_.Now()));
+  routing_v1::ReleaseForkliftResponse parked;
+  if (grpc::Status s = routing_->ReleaseForklift(Call().get(), back, &parked); !s.ok()) {
+    spdlog::warn("routing could not take back the mission forklift={} node={} code={} message=\"{}\"", forklift,
+                 node, static_cast<int>(s.error_code()), s.error_message());
+    return false;
+  }
+  return true;
 }
 
 bool Dispatcher::Dispatch(const DispatchItem& item, const Candidate& forklift) {
@@ -291,8 +348,7 @@ bool Dispatcher::Dispatch(const DispatchItem& item, const Candidate& forklift) {
   for (const ::forklane::allocation::Stop& stop : MissionStops(item.order, map_, forklift.home)) {
     stations.push_back(stop.station);
   }
-  const std::string outcome =
-      PlanAndSend(item.forklift_id, stations, item.order.id, clock_.Now() + SecondsToTicks(config_.lead_s));
+  const std::string outcome = PlanAndSend(item.forklift_id, stations, item.order.id);
   dispatches_->Add({{"outcome", outcome}}).Increment();
   if (outcome == "dispatched") {
     spdlog::info("dispatched order={} forklift={} from={} stops={}", item.order.id, item.forklift_id,
@@ -311,8 +367,7 @@ void Dispatcher::SendHome(const Candidate& forklift) {
   if (station == nullptr) return;
   const std::string key = absl::StrCat("home:", forklift.id);
   if (HeldBack(key)) return;
-  const std::string outcome =
-      PlanAndSend(forklift.id, {station->id}, "", clock_.Now() + SecondsToTicks(config_.lead_s));
+  const std::string outcome = PlanAndSend(forklift.id, {station->id}, "");
   if (outcome == "dispatched") {
     ClearBackOff(key);
     depot_returns_->Increment();
@@ -343,8 +398,7 @@ void Dispatcher::SendToCharger(const Candidate& forklift, const map::Station& ch
   if (HeldBack(key)) return;
   // A single stop with no action: the forklift parks at the charger (and
   // charges there) until the battery asks no more.
-  const std::string outcome =
-      PlanAndSend(forklift.id, {charger.id}, "", clock_.Now() + SecondsToTicks(config_.lead_s));
+  const std::string outcome = PlanAndSend(forklift.id, {charger.id}, "");
   if (outcome == "dispatched") {
     ClearBackOff(key);
     charger_trips_->Increment();

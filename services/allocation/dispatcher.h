@@ -25,10 +25,24 @@
 //      (where home is, and when to go: the depot rule, core/allocation/depot.h);
 //   4. for each assignment routing plans the mission (stops: load at the
 //      pickup, unload at the dropoff, once per pallet, then back to the
-//      forklift's depot, Fig. 3) from `lead` warehouse seconds ahead and
-//      reserves it; the order goes IN_PROGRESS and the fleet monitor sends
-//      the route down the forklift's stream. The monitor reports DONE once
-//      the last unload is over.
+//      forklift's depot, Fig. 3) from a lead ahead and reserves it; the
+//      order goes IN_PROGRESS and the fleet monitor sends the route down
+//      the forklift's stream. The monitor reports DONE once the last unload
+//      is over.
+// The lead: a route must reach its forklift before its first departure, or
+// the forklift drives all of it late, out of the windows it was planned in
+// (and the others were planned around). Under load, planning and sending
+// take a while (routing plans one mission at a time; a round's trips wait
+// on each other): the lead is the larger of `lead_s` and 1.5 times the
+// longest planning plus the longest sending (each of the last 64 trips,
+// sending at least lead_s / 2), in warehouse time. A route that comes back
+// from routing too late anyway (its first departure closer than that
+// sending time) is not sent: routing
+// takes the mission back and parks the forklift where it stands, in one call
+// (ReleaseForklift with park_node), and the trip is tried again after its
+// backoff, with the longer lead. (Should routing have given the node to
+// another forklift meanwhile, the route is sent after all: late, as the
+// lesser harm, and the fleet monitor reroutes it.)
 // The trips of each step (1; 2 and 3's depot returns with the missions of
 // forklifts parked on a station; the other missions) are planned and sent
 // `parallel` at a time, so that one mission's wait on the fleet monitor and
@@ -42,8 +56,10 @@
 // could not be planned or sent. Rounds run one at a time.
 //
 // Metrics: forklane_allocation_dispatches_total{outcome} with outcome
-// "dispatched", "no_route" (routing found no route now), "failed" (a call
-// failed); forklane_allocation_depot_returns_total;
+// "dispatched", "no_route" (routing found no route now), "late" (planned
+// too late to be sent), "failed" (a call failed);
+// forklane_allocation_dispatch_lead_seconds (the lead now, warehouse
+// seconds); forklane_allocation_depot_returns_total;
 // forklane_allocation_charger_trips_total (low-battery forklifts sent to a
 // charger); forklane_allocation_round_duration_seconds (a round, from the
 // listing to the last mission sent).
@@ -52,12 +68,14 @@
 
 #include <atomic>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "absl/container/flat_hash_map.h"
 #include "absl/container/flat_hash_set.h"
 #include "absl/time/time.h"
+#include "core/common/recent_max.h"
 #include "core/fleet/clock.h"
 #include "core/map/warehouse_map.h"
 #include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
@@ -72,7 +90,7 @@ namespace forklane::services::allocation {
 
 struct DispatcherConfig {
   absl::Duration interval = absl::Milliseconds(250);  // wall time between rounds
-  double lead_s = 2.0;  // warehouse seconds between planning and the mission's start
+  double lead_s = 2.0;  // warehouse seconds between planning and the mission's start, at least
   absl::Duration rpc_timeout = absl::Seconds(5);
   absl::Duration max_backoff = absl::Seconds(10);  // wall time
   // Battery levels (0..1), 0 <= charge_below < charged_above <= 1: an idle
@@ -132,9 +150,20 @@ class Dispatcher {
   void SendToCharger(const Candidate& forklift, const map::Station& charger);
   // Runs `trips` at most config_.parallel at a time; returns when all are done.
   void RunAtOnce(std::vector<absl::AnyInvocable<void() &&>> trips);
-  // Plans `stops` for `forklift` and sends the route; the outcome label.
+  // Plans `stops` for `forklift` from the lead ahead and sends the route;
+  // the outcome label.
   std::string PlanAndSend(const std::string& forklift, const std::vector<std::string>& stations,
-                          const std::string& order_id, Ticks start);
+                          const std::string& order_id);
+  // Routing takes back the mission of `forklift` (not sent) and parks it at
+  // `node`, where it stands; false when routing could not.
+  bool TakeBack(const std::string& forklift, const std::string& node);
+
+  // The lead of a mission planned now (see the file comment), and the
+  // longest send of late; a trip's planning and sending took these.
+  Ticks Lead() const ABSL_LOCKS_EXCLUDED(lead_mu_);
+  Ticks SendGuard() const ABSL_LOCKS_EXCLUDED(lead_mu_);
+  Ticks SendGuardLocked() const ABSL_EXCLUSIVE_LOCKS_REQUIRED(lead_mu_);
+  void Took(Ticks planning, std::optional<Ticks> sending) ABSL_LOCKS_EXCLUDED(lead_mu_);
   std::unique_ptr<grpc::ClientContext> Call() const;
   // Whether the backoff of `key` (an order id, "home:<forklift>" or
   // "charge:<forklift>") still holds it back; BackOff doubles it.
@@ -159,6 +188,12 @@ class Dispatcher {
   mutable absl::Mutex backoff_mu_;  // the trips of a round run at once
   absl::flat_hash_map<std::string, Backoff> backoff_ ABSL_GUARDED_BY(backoff_mu_);  // by key, see HeldBack
   std::unique_ptr<WorkerPool> pool_;  // the trips' threads; none when config_.parallel is 1
+
+  // The last trips' planning and sending times (warehouse ticks).
+  mutable absl::Mutex lead_mu_;
+  RecentMax planning_ ABSL_GUARDED_BY(lead_mu_){64};
+  RecentMax sending_ ABSL_GUARDED_BY(lead_mu_){64};
+  prometheus::Gauge* lead_seconds_;
 
   prometheus::Family<prometheus::Counter>* dispatches_;
   prometheus::Counter* depot_returns_;

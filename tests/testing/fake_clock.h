@@ -14,12 +14,18 @@ class FakeClock : public fleet::Clock {
  public:
   explicit FakeClock(Ticks start = 0) : now_(start) {}
 
-  Ticks Now() const override { return now_.load(); }
+  // With RunOnEveryRead, every reading finds the clock `step` later than
+  // the one before (work that takes long in warehouse time).
+  Ticks Now() const override { return now_.fetch_add(step_.load()) + step_.load(); }
   void Advance(Ticks delta) { now_ += delta; }
   void AdvanceSeconds(double seconds) { now_ += SecondsToTicks(seconds); }
+  void RunOnEveryRead(Ticks step) { step_ = step; }
+  // The time now, without moving it.
+  Ticks Peek() const { return now_.load(); }
 
  private:
-  std::atomic<Ticks> now_;
+  mutable std::atomic<Ticks> now_;
+  std::atomic<Ticks> step_{0};
 };
 
 }  // namespace forklane::testing

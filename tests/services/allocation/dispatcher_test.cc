@@ -80,6 +80,15 @@ class ListingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
     absl::MutexLock lock(&mu_);
     return most_in_flight_;
   }
+  // When each dispatch came, on `clock` (once set).
+  void Timestamp(const testing::FakeClock* clock) {
+    absl::MutexLock lock(&mu_);
+    clock_ = clock;
+  }
+  std::vector<Ticks> received_at() const {
+    absl::MutexLock lock(&mu_);
+    return received_at_;
+  }
 
   grpc::Status Dispatch(grpc::ServerContext* ctx, const fleet_v1::DispatchRequest* request,
                         fleet_v1::DispatchResponse*) override {
@@ -91,6 +100,7 @@ class ListingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
     --in_flight_;
     if (!enough()) return grpc::Status(grpc::StatusCode::CANCELLED, "the caller gave up");
     dispatched_.push_back(*request);
+    received_at_.push_back(clock_ != nullptr ? clock_->Peek() : 0);
     return grpc::Status::OK;
   }
 
@@ -102,6 +112,8 @@ class ListingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
   bool long_routes_ ABSL_GUARDED_BY(mu_) = false;
   int in_flight_ ABSL_GUARDED_BY(mu_) = 0;
   int most_in_flight_ ABSL_GUARDED_BY(mu_) = 0;
+  const testing::FakeClock* clock_ ABSL_GUARDED_BY(mu_) = nullptr;
+  std::vector<Ticks> received_at_ ABSL_GUARDED_BY(mu_);
 };
 
 // Two chargers at the ends of a corridor: C1 at x = 0, C2 at x = 20.
@@ -423,6 +435,41 @@ TEST_F(DispatcherTest, BusyFleetsListingDoesNotStopTheRounds) {
   SubmitOrder("A-01", "dock-1");
   Round();
   ASSERT_EQ(SentTo("F1").size(), 1u);
+  EXPECT_EQ(GetOrder("o-1").state(), v1::ORDER_STATE_IN_PROGRESS);
+}
+
+// Issue 13: at 1,000 forklifts, missions were planned to start 2 warehouse
+// seconds after they were asked for, while planning them took up to 19 (a
+// round's trips queue at routing): the routes came after their first
+// departure, the forklifts drove them late, out of their windows, and two
+// met at a node. A route planned too late is not sent: routing takes it
+// back, the forklift stays parked where it stands, and the next try plans
+// with a lead that covers how long planning took.
+TEST_F(DispatcherTest, AMissionPlannedTooLateToBeDrivenOnTimeIsNotSentAndPlannedAgainFurtherAhead) {
+  Idle("F1", "D1", 1.0);
+  SubmitOrder("A-01", "dock-1");
+  clock_.RunOnEveryRead(SecondsToTicks(3));  // every look at the clock: 3 s later
+  monitor_->Timestamp(&clock_);
+  Round();
+  EXPECT_THAT(Sent(), IsEmpty());
+  EXPECT_EQ(GetOrder("o-1").state(), v1::ORDER_STATE_QUEUED);
+  routing_v1::GetRouteRequest which;
+  which.set_forklift_id("F1");
+  routing_v1::GetRouteResponse route;
+  ASSERT_TRUE(routing_->GetRoute(Ctx().get(), which, &route).ok());
+  EXPECT_EQ(route.route().waypoints_size(), 0);  // parked at D1 again, in service
+  EXPECT_THAT(forklane::testing::ScrapeMetrics(metrics_->port()),
+              HasSubstr("forklane_allocation_dispatches_total{outcome=\"late\"} 1"));
+
+  // Tried again after its backoff, planned from further ahead: sent.
+  ASSERT_TRUE(forklane::testing::WaitUntil([&] {
+    Round();
+    return !SentTo("F1").empty();
+  }));
+  const fleet_v1::DispatchRequest sent = SentTo("F1").front();
+  EXPECT_EQ(sent.route().waypoints(0).node(), "D1");
+  // It came no later than its forklift is to leave.
+  EXPECT_GE(SecondsToTicks(sent.route().waypoints(0).depart_s()), monitor_->received_at().front());
   EXPECT_EQ(GetOrder("o-1").state(), v1::ORDER_STATE_IN_PROGRESS);
 }
 
