@@ -117,6 +117,10 @@ class RoutingPort {
   virtual absl::Status SetSpeedFactor(const std::string& forklift, double speed_factor) = 0;
   // All its reservations go. kNotFound for a forklift routing does not know.
   virtual absl::Status ReleaseForklift(const std::string& forklift) = 0;
+  // Its mission goes, and it stands at `node` from `time` for good, holding
+  // the node (a body that stays where it stopped). kAlreadyExists, with
+  // nothing changed, when another forklift holds the node then; kNotFound.
+  virtual absl::Status ParkForklift(const std::string& forklift, map::NodeIndex node, Ticks time) = 0;
   // Closes (or reopens) an arc for later plans, for the fault `fault_id`
   // (named in the logs).
   virtual absl::Status SetArcOpen(map::ArcIndex arc, bool open, const std::string& fault_id) = 0;

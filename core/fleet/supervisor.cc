@@ -257,7 +257,7 @@ void Supervisor::SetArcsInRouting(const std::vector<map::ArcIndex>& arcs, bool o
   for (map::ArcIndex arc : arcs) (void)routing_->SetArcOpen(arc, open, fault_id);
 }
 
-void Supervisor::Release(const std::string& id, Ticks time, Out& out) {
+void Supervisor::Release(const std::string& id, Ticks time, Out& out, map::NodeIndex stays_at) {
   {
     absl::MutexLock lock(&mu_);
     Record& r = records_[id];
@@ -266,6 +266,13 @@ void Supervisor::Release(const std::string& id, Ticks time, Out& out) {
     if (!r.trajectory.empty() && !r.trajectory.back().depart) r.trajectory.back().depart = time;
   }
   ReleaseInAllocation(id, out);
+  if (stays_at != map::kNoNode && routing_ != nullptr) {
+    out.Flush();
+    const absl::Status parked = routing_->ParkForklift(id, stays_at, time);
+    if (parked.ok()) return;
+    out.push_back(Log(LogLevel::kWarn, absl::StrCat("forklift ", id, " not held at node ", map_.node(stays_at).id,
+                                                    " in routing: ", parked.message())));
+  }
   ReleaseInRouting(id, out);
 }
 
@@ -733,7 +740,15 @@ void Supervisor::SignOff(const std::string& id, const std::string& reason, Out& 
     if (!monitor_.TakeOutOfService(id, absl::StrCat("signed off: ", reason)).ok()) return;
   }
   out.push_back(Log(LogLevel::kInfo, absl::StrCat("forklift signed off forklift=", id, " reason=\"", reason, "\"")));
-  Release(id, event.time, out);
+  // Its body stays where it stopped: routing keeps its node for it (until it
+  // connects again), or others would be planned into it.
+  map::NodeIndex stands = map::kNoNode;
+  {
+    absl::MutexLock lock(&mu_);
+    const auto r = records_.find(id);
+    if (r != records_.end()) stands = r->second.last_node;
+  }
+  Release(id, event.time, out, stands);
   event.note = absl::StrCat("signed off (", reason, "): out of service until it connects again");
   {
     absl::MutexLock lock(&mu_);

@@ -398,8 +398,11 @@ class Supervisor {
       ABSL_LOCKS_EXCLUDED(mu_);
   void SignOff(const std::string& id, const std::string& reason, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   // Out of service (its trajectory closed at `time`) and released in task
-  // allocation (its orders queued again) and routing.
-  void Release(const std::string& id, Ticks time, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  // allocation (its orders queued again) and routing; with `stays_at`, its
+  // body stays there: routing parks it at that node instead (released only
+  // when another forklift holds the node already).
+  void Release(const std::string& id, Ticks time, Out& out, map::NodeIndex stays_at = map::kNoNode)
+      ABSL_LOCKS_EXCLUDED(mu_);
   void ReleaseInAllocation(const std::string& id, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   void ReleaseInRouting(const std::string& id, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   void ReportDone(const std::string& id, const std::string& order_id, Out& out) ABSL_LOCKS_EXCLUDED(mu_);

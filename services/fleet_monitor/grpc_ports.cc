@@ -79,6 +79,15 @@ absl::Status GrpcRoutingPort::ReleaseForklift(const std::string& forklift) {
   return ToAbslStatus(s);
 }
 
+absl::Status GrpcRoutingPort::ParkForklift(const std::string& forklift, map::NodeIndex node, Ticks time) {
+  routing_v1::ReleaseForkliftRequest request;
+  request.set_forklift_id(forklift);
+  request.set_park_node(map_.node(node).id);
+  request.set_park_time_s(TicksToSeconds(time));
+  routing_v1::ReleaseForkliftResponse response;
+  return ToAbslStatus(stub_->ReleaseForklift(CallContext().get(), request, &response));
+}
+
 absl::Status GrpcRoutingPort::SetArcOpen(map::ArcIndex arc, bool open, const std::string& fault_id) {
   const common_v1::ArcRef ref = ArcToProto(map_, arc);
   grpc::Status s;

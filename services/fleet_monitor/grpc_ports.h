@@ -28,6 +28,7 @@ class GrpcRoutingPort final : public fleet::RoutingPort {
   absl::StatusOr<fleet::MissionResult> PlanMission(const fleet::MissionQuery& query) override;
   absl::Status SetSpeedFactor(const std::string& forklift, double speed_factor) override;
   absl::Status ReleaseForklift(const std::string& forklift) override;
+  absl::Status ParkForklift(const std::string& forklift, map::NodeIndex node, Ticks time) override;
   absl::Status SetArcOpen(map::ArcIndex arc, bool open, const std::string& fault_id) override;
 
  private:

@@ -60,6 +60,11 @@ class FakeRoutingPort final : public fleet::RoutingPort {
     calls.push_back(absl::StrCat("release ", forklift));
     return absl::OkStatus();
   }
+  absl::Status ParkForklift(const std::string& forklift, map::NodeIndex node, Ticks time) override {
+    calls.push_back(absl::StrCat("park ", forklift, " ", map_.node(node).id, " ", time));
+    return park_status;
+  }
+  absl::Status park_status;  // what ParkForklift answers
   absl::Status SetArcOpen(map::ArcIndex arc, bool open, const std::string& fault_id) override {
     calls.push_back(absl::StrCat(open ? "open " : "close ", ArcName(arc), " ", fault_id));
     return absl::OkStatus();

@@ -118,6 +118,15 @@ std::vector<std::string> Alerts(const Commands& commands) {
   return out;
 }
 
+// The texts of the log lines of `level` among `commands`.
+std::vector<std::string> LogsOf(const Commands& commands, LogLevel level) {
+  std::vector<std::string> out;
+  for (const LogLine& l : All<LogLine>(commands)) {
+    if (l.level == level) out.push_back(l.text);
+  }
+  return out;
+}
+
 class SupervisorTest : public ::testing::Test {
  protected:
   SupervisorTest() : map_(TestMap()), routing_(map_) { Reset(&routing_); }
@@ -928,9 +937,30 @@ TEST_F(SupervisorTest, GoodbyeSignsOffWithoutAnAlertOrAWreck) {
   EXPECT_EQ(events[0].event.note, "signed off (shift over): out of service until it connects again");
   ASSERT_TRUE(events[0].event.status.has_value());
   EXPECT_EQ(events[0].event.status->state, ForkliftState::kOutOfService);
-  EXPECT_THAT(routing_.calls, Contains("release F1").Times(2));
   EXPECT_EQ(supervisor_->stats().alerts, 0);
   EXPECT_TRUE(supervisor_->ActiveFaults().empty());
+}
+
+// Issue 13: at the end of a 1,000-forklift run, forklifts that had signed off
+// were released in routing while their bodies stood on, and forklifts still
+// at work were planned into their nodes (three conflicts in the last seconds
+// of a run). A forklift that signs off stays parked in routing where it
+// stands, until it connects again.
+TEST_F(SupervisorTest, AForkliftThatSignsOffKeepsItsNodeInRouting) {
+  Connect("F1", "D1");
+  ASSERT_THAT(Report("F1", At(1, "D1"), 1).status, IsOk());
+  Now(3);
+  (void)Disconnect("F1", std::string("shift over"));
+  EXPECT_THAT(routing_.calls, Contains("release F1").Times(1));  // only the one of its Hello
+  EXPECT_THAT(routing_.calls, Contains("park F1 D1 3000"));
+}
+
+TEST_F(SupervisorTest, AForkliftThatSignsOffWhereAnotherIsPlannedIsReleasedWithAWarning) {
+  Connect("F1", "D1");
+  routing_.park_status = absl::AlreadyExistsError("node 'D1' is held by forklift 'F2' at 0 s");
+  const Commands c = Disconnect("F1", std::string("shift over"));
+  EXPECT_THAT(routing_.calls, Contains("release F1").Times(2));
+  EXPECT_THAT(LogsOf(c, LogLevel::kWarn), Contains(HasSubstr("forklift F1 not held at node D1 in routing")));
 }
 
 TEST_F(SupervisorTest, LinksThatEndWhileTheMonitorStopsAreNotLost) {

@@ -662,10 +662,15 @@ TEST_F(FleetMonitorServiceTest, LostLinkIsStatusTwoButAGoodbyeSignsOffQuietly) {
   ASSERT_TRUE(stub_->ListFaults(Ctx().get(), fleet_v1::ListFaultsRequest(), &faults).ok());
   ASSERT_EQ(faults.faults_size(), 1);  // F1's wreck, none of F2
   EXPECT_EQ(faults.faults(0).forklift_id(), "F1");
-  routing_v1::GetRouteRequest get;
-  get.set_forklift_id("F2");
-  routing_v1::GetRouteResponse route;
-  EXPECT_EQ(routing_->GetRoute(Ctx().get(), get, &route).error_code(), grpc::StatusCode::NOT_FOUND);  // released
+  // F2's body stays where it signed off: routing keeps D2 for it, with no
+  // route, so that nobody is planned into it.
+  routing_v1::ListReservationsRequest list;
+  list.set_forklift_id("F2");
+  routing_v1::ListReservationsResponse held;
+  ASSERT_TRUE(routing_->ListReservations(Ctx().get(), list, &held).ok());
+  ASSERT_EQ(held.reservations_size(), 1);
+  EXPECT_EQ(held.reservations(0).node(), "D2");
+  EXPECT_FALSE(held.reservations(0).has_end());
 }
 
 // A monitor that restarted does not know the forklifts that connect to it,
