@@ -435,6 +435,17 @@ void Supervisor::RelayBody(const std::string& id, const ForkliftReport& report, 
 
 // --- Status 1 ---------------------------------------------------------------
 
+Ticks Supervisor::RoutingLead() const {
+  absl::MutexLock lock(&lead_mu_);
+  const Ticks longest = routing_took_.Max();
+  return longest + longest / 2;
+}
+
+void Supervisor::RoutingTook(Ticks took) {
+  absl::MutexLock lock(&lead_mu_);
+  routing_took_.Add(std::max<Ticks>(0, took));
+}
+
 absl::StatusOr<ReplanResult> Supervisor::Replan(const std::string& id, const Decision& given, Out& out) {
   ReplanQuery query;
   query.forklift = id;
@@ -483,13 +494,19 @@ absl::StatusOr<ReplanResult> Supervisor::Replan(const std::string& id, const Dec
         query.ready = SecondsToTicks(r->second.stalled_until_s);
       }
     }
+    // It leaves on its new route no sooner than the route can reach it.
+    if (const Ticks lead = RoutingLead(); lead > 0 && query.ready.value_or(0) < query.time + lead) {
+      query.ready = query.time + lead;
+    }
     if (given.faulty_arc) {
       closed_arcs_.insert(*given.faulty_arc);  // routing closes it with the replan
       UpdateFaultGauges();
     }
   }
   out.Flush();
+  const Ticks asked = Now();
   absl::StatusOr<ReplanResult> result = routing_->Replan(query);
+  RoutingTook(Now() - asked);
   if (result.ok()) result->node = query.node;
   return result;
 }
@@ -504,10 +521,11 @@ absl::StatusOr<ReplanResult> Supervisor::PlanRest(const std::string& id, const D
     const auto r = records_.find(id);
     if (r != records_.end()) {
       if (r->second.connected) old = r->second.route;
-      // Not before it is at the node, and not while it is stalled.
-      rest.start = std::max({Now(), stuck.start, SecondsToTicks(r->second.stalled_until_s)});
+      // Not before it is at the node, not while it is stalled, and not
+      // before the route can reach it.
+      rest.start = std::max({Now() + RoutingLead(), stuck.start, SecondsToTicks(r->second.stalled_until_s)});
     } else {
-      rest.start = std::max(Now(), stuck.start);
+      rest.start = std::max(Now() + RoutingLead(), stuck.start);
     }
   }
   const routing::Route& was = old.route;
@@ -523,7 +541,9 @@ absl::StatusOr<ReplanResult> Supervisor::PlanRest(const std::string& id, const D
     rest.stops.push_back(std::move(stop));
   }
   out.Flush();
+  const Ticks asked = Now();
   absl::StatusOr<MissionResult> planned = routing_->PlanMission(rest);
+  RoutingTook(Now() - asked);
   if (!planned.ok()) return planned.status();
   ReplanResult result;
   result.node = stuck.node;  // where it stays when nothing was found

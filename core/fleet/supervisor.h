@@ -24,7 +24,10 @@
 //   * status 1 (late, a blocked arc, an obstacle): routing's Replan from
 //     where the forklift really is (mid-arc: from the node ahead), and the
 //     forklifts crossing it rerouted in turn; a forklift stuck behind others
-//     has those rerouted first and its remaining stops planned afresh;
+//     has those rerouted first and its remaining stops planned afresh. The
+//     new route leaves no sooner than routing's answers take to come (1.5
+//     times the longest of the last 64 calls, warehouse time): a forklift
+//     cannot leave on a route before it has it;
 //   * status 2 (a fault, silence, a lost link, no route left): stop it,
 //     release it in routing and task allocation (its orders are queued
 //     again), leave its wreck (a fault the others are told of, its arcs
@@ -60,6 +63,7 @@
 #include "absl/strings/string_view.h"
 #include "absl/synchronization/mutex.h"
 #include "absl/time/time.h"
+#include "core/common/recent_max.h"
 #include "core/common/time.h"
 #include "core/fleet/body_grid.h"
 #include "core/fleet/clock.h"
@@ -440,6 +444,13 @@ class Supervisor {
   RoutingPort* const routing_;
   AllocationPort* const allocation_;
   StatsObserver* const observer_;
+
+  // How long routing's Replan and PlanMission took (warehouse ticks): the
+  // lead of a replanned route's departure.
+  Ticks RoutingLead() const ABSL_LOCKS_EXCLUDED(lead_mu_);
+  void RoutingTook(Ticks took) ABSL_LOCKS_EXCLUDED(lead_mu_);
+  mutable absl::Mutex lead_mu_;
+  RecentMax routing_took_ ABSL_GUARDED_BY(lead_mu_){64};
 
   mutable absl::Mutex mu_;
   bool stopping_ ABSL_GUARDED_BY(mu_) = false;

@@ -392,6 +392,29 @@ TEST_F(SupervisorTest, LateForkliftIsReplannedAndWaitsRatherThanDetours) {
   EXPECT_THAT(All<SendRoute>(Report("F1", At(40, "D1"), 40).commands), IsEmpty());
 }
 
+// Issue 13: under the load of 1,000 forklifts routing took 2 to 3 s of wall
+// time (20 to 30 warehouse s) to answer, and a rerouted forklift's new route
+// left at the moment of asking: it came late, the forklift drove it late.
+// Once routing is seen to take a while, a replanned route leaves no sooner
+// than 1.5 times that after the question.
+TEST_F(SupervisorTest, AReplannedRouteLeavesNoSoonerThanRoutingTakesToAnswer) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Dispatch("F1", Mission(), "o-1");
+  Dispatch("F2", Errand());
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    Now(TicksToSeconds(clock_.Now()) + 4);  // routing under load
+    return Replanned(q.forklift == "F1" ? "D1" : "D2", TicksToSeconds(q.time));
+  };
+  ASSERT_THAT(Report("F1", At(30, "D1", /*reached=*/false), 30).status, IsOk());
+  ASSERT_EQ(routing_.replans.size(), 1u);
+  EXPECT_FALSE(routing_.replans[0].ready.has_value());  // nothing measured yet
+  ASSERT_THAT(Report("F2", At(40, "D2", /*reached=*/false), 40).status, IsOk());
+  ASSERT_EQ(routing_.replans.size(), 2u);
+  EXPECT_EQ(routing_.replans[1].time, 40 * kS);
+  EXPECT_THAT(routing_.replans[1].ready, Optional(46 * kS));
+}
+
 TEST_F(SupervisorTest, LateForkliftThatDetoursIsToldSo) {
   Connect("F1", "D1");
   Dispatch("F1", Mission());
