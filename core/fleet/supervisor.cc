@@ -972,6 +972,16 @@ absl::Status Supervisor::Dispatch(const std::string& id, DispatchedRoute route, 
     return absl::InvalidArgumentError(absl::StrCat("route of forklift '", id, "': ", route.actions.size(),
                                                    " step actions for ", route.route.steps.size(), " steps"));
   }
+  // A forklift standing somewhere else would have to jump to the route's
+  // start: routing planned it from where it thinks the forklift is.
+  const std::optional<ForkliftSnapshot> snap = monitor_.SnapshotOf(id);
+  if (snap && snap->state == ForkliftState::kIdle && !route.route.steps.empty() &&
+      r->second.last_node != map::kNoNode && route.route.steps.front().node != r->second.last_node) {
+    return absl::FailedPreconditionError(absl::StrCat("route of forklift '", id, "' starts at node '",
+                                                      map_.node(route.route.steps.front().node).id,
+                                                      "', but it stands at '", map_.node(r->second.last_node).id,
+                                                      "'"));
+  }
   if (absl::Status s = monitor_.AssignRoute(id, route.route); !s.ok()) return s;
   r->second.order_id = std::move(order_id);
   r->second.order_done_step = route.LastUnloadStep();

@@ -269,8 +269,8 @@ std::vector<std::string> Dispatcher::Reconcile(const fleet_v1::ListForkliftsResp
   return finished;
 }
 
-std::string Dispatcher::PlanAndSend(const std::string& forklift, const std::vector<std::string>& stations,
-                                    const std::string& order_id) {
+std::string Dispatcher::PlanAndSend(const std::string& forklift, map::NodeIndex stands,
+                                    const std::vector<std::string>& stations, const std::string& order_id) {
   const Ticks asked = clock_.Now();
   routing_v1::PlanMissionRequest plan;
   plan.set_forklift_id(forklift);
@@ -297,7 +297,7 @@ std::string Dispatcher::PlanAndSend(const std::string& forklift, const std::vect
   if (planned.route().waypoints_size() > 1 && planned_at + SendGuard() >= SecondsToTicks(first.depart_s())) {
     // Sent now, it would reach the forklift after it should have left.
     Took(planned_at - asked, std::nullopt);
-    if (TakeBack(forklift, first.node())) {
+    if (TakeBack(forklift, map_.node(stands).id)) {
       spdlog::info("planned too late to send forklift={} order={} departs_s={:.3f} now_s={:.3f} lead_s={:.3f}",
                    forklift, order_id, first.depart_s(), TicksToSeconds(planned_at), TicksToSeconds(Lead()));
       return "late";
@@ -320,8 +320,10 @@ std::string Dispatcher::PlanAndSend(const std::string& forklift, const std::vect
     spdlog::warn("dispatch failed forklift={} order={} code={} message=\"{}\"", forklift, order_id,
                  static_cast<int>(s.error_code()), s.error_message());
     // Routing holds a mission that nobody drives: the forklift parks again
-    // where it stands, so that its windows do not block the others.
-    (void)TakeBack(forklift, first.node());
+    // where it stands (as the fleet monitor knows it: routing may have
+    // planned it from elsewhere, which the monitor refuses), so that its
+    // windows do not block the others.
+    (void)TakeBack(forklift, map_.node(stands).id);
     return "failed";
   }
   return "dispatched";
@@ -348,7 +350,7 @@ bool Dispatcher::Dispatch(const DispatchItem& item, const Candidate& forklift) {
   for (const ::forklane::allocation::Stop& stop : MissionStops(item.order, map_, forklift.home)) {
     stations.push_back(stop.station);
   }
-  const std::string outcome = PlanAndSend(item.forklift_id, stations, item.order.id);
+  const std::string outcome = PlanAndSend(item.forklift_id, forklift.node, stations, item.order.id);
   dispatches_->Add({{"outcome", outcome}}).Increment();
   if (outcome == "dispatched") {
     spdlog::info("dispatched order={} forklift={} from={} stops={}", item.order.id, item.forklift_id,
@@ -367,7 +369,7 @@ void Dispatcher::SendHome(const Candidate& forklift) {
   if (station == nullptr) return;
   const std::string key = absl::StrCat("home:", forklift.id);
   if (HeldBack(key)) return;
-  const std::string outcome = PlanAndSend(forklift.id, {station->id}, "");
+  const std::string outcome = PlanAndSend(forklift.id, forklift.node, {station->id}, "");
   if (outcome == "dispatched") {
     ClearBackOff(key);
     depot_returns_->Increment();
@@ -398,7 +400,7 @@ void Dispatcher::SendToCharger(const Candidate& forklift, const map::Station& ch
   if (HeldBack(key)) return;
   // A single stop with no action: the forklift parks at the charger (and
   // charges there) until the battery asks no more.
-  const std::string outcome = PlanAndSend(forklift.id, {charger.id}, "");
+  const std::string outcome = PlanAndSend(forklift.id, forklift.node, {charger.id}, "");
   if (outcome == "dispatched") {
     ClearBackOff(key);
     charger_trips_->Increment();

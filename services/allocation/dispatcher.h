@@ -150,10 +150,11 @@ class Dispatcher {
   void SendToCharger(const Candidate& forklift, const map::Station& charger);
   // Runs `trips` at most config_.parallel at a time; returns when all are done.
   void RunAtOnce(std::vector<absl::AnyInvocable<void() &&>> trips);
-  // Plans `stops` for `forklift` from the lead ahead and sends the route;
-  // the outcome label.
-  std::string PlanAndSend(const std::string& forklift, const std::vector<std::string>& stations,
-                          const std::string& order_id);
+  // Plans `stops` for `forklift`, which stands at `stands` (the fleet
+  // monitor's listing), from the lead ahead and sends the route; the
+  // outcome label.
+  std::string PlanAndSend(const std::string& forklift, map::NodeIndex stands,
+                          const std::vector<std::string>& stations, const std::string& order_id);
   // Routing takes back the mission of `forklift` (not sent) and parks it at
   // `node`, where it stands; false when routing could not.
   bool TakeBack(const std::string& forklift, const std::string& node);

@@ -397,6 +397,18 @@ TEST_F(SupervisorTest, LateForkliftIsReplannedAndWaitsRatherThanDetours) {
 // left at the moment of asking: it came late, the forklift drove it late.
 // Once routing is seen to take a while, a replanned route leaves no sooner
 // than 1.5 times that after the question.
+// Routing plans from where it thinks a forklift is; a route from anywhere
+// else would have it jump there.
+TEST_F(SupervisorTest, ARouteThatDoesNotStartWhereTheIdleForkliftStandsIsRefused) {
+  Connect("F1", "D2");
+  EXPECT_THAT(DispatchCall("F1", Mission(), "o-1").status(),
+              StatusIs(absl::StatusCode::kFailedPrecondition,
+                       HasSubstr("route of forklift 'F1' starts at node 'D1', but it stands at 'D2'")));
+  EXPECT_EQ(View("F1")->state, ForkliftState::kIdle);
+  Connect("F2", "D1");
+  EXPECT_THAT(DispatchCall("F2", Mission(), "o-2").status(), IsOk());
+}
+
 TEST_F(SupervisorTest, AReplannedRouteLeavesNoSoonerThanRoutingTakesToAnswer) {
   Connect("F1", "D1");
   Connect("F2", "D2");
@@ -604,7 +616,7 @@ TEST_F(SupervisorTest, StuckForkliftHasTheCrossingOnesReroutedFirstThenItsRestPl
 // routing held them busy on that route: no mission could be planned for them.)
 TEST_F(SupervisorTest, ARouteThatEndsTheMissionEarlyIsDrivenAndAnOrderItCannotFinishGoesBack) {
   Connect("F1", "D1");
-  Connect("F2", "D2");
+  Connect("F2", "D1");  // both missions start there (one after the other, in this test's story)
   Dispatch("F1", Mission(), "o-1");
   Dispatch("F2", Mission(), "o-2");
   allocation_.held["F1"] = {"o-1"};

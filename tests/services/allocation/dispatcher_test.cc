@@ -80,6 +80,11 @@ class ListingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
     absl::MutexLock lock(&mu_);
     return most_in_flight_;
   }
+  // From now on every Dispatch answers `status` (OK: as usual).
+  void AnswerDispatches(grpc::Status status) {
+    absl::MutexLock lock(&mu_);
+    answer_ = std::move(status);
+  }
   // When each dispatch came, on `clock` (once set).
   void Timestamp(const testing::FakeClock* clock) {
     absl::MutexLock lock(&mu_);
@@ -99,6 +104,7 @@ class ListingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
     while (!enough() && !ctx->IsCancelled()) mu_.AwaitWithTimeout(absl::Condition(&enough), absl::Milliseconds(50));
     --in_flight_;
     if (!enough()) return grpc::Status(grpc::StatusCode::CANCELLED, "the caller gave up");
+    if (!answer_.ok()) return answer_;
     dispatched_.push_back(*request);
     received_at_.push_back(clock_ != nullptr ? clock_->Peek() : 0);
     return grpc::Status::OK;
@@ -114,6 +120,7 @@ class ListingFleetMonitor final : public fleet_v1::FleetMonitor::Service {
   int most_in_flight_ ABSL_GUARDED_BY(mu_) = 0;
   const testing::FakeClock* clock_ ABSL_GUARDED_BY(mu_) = nullptr;
   std::vector<Ticks> received_at_ ABSL_GUARDED_BY(mu_);
+  grpc::Status answer_ ABSL_GUARDED_BY(mu_);
 };
 
 // Two chargers at the ends of a corridor: C1 at x = 0, C2 at x = 20.
@@ -471,6 +478,26 @@ TEST_F(DispatcherTest, AMissionPlannedTooLateToBeDrivenOnTimeIsNotSentAndPlanned
   // It came no later than its forklift is to leave.
   EXPECT_GE(SecondsToTicks(sent.route().waypoints(0).depart_s()), monitor_->received_at().front());
   EXPECT_EQ(GetOrder("o-1").state(), v1::ORDER_STATE_IN_PROGRESS);
+}
+
+// A route the fleet monitor refuses (one that does not start where the
+// forklift stands) is taken back in routing, and the forklift parked again
+// where the monitor's listing has it; the order goes back to the queue.
+TEST_F(DispatcherTest, ARouteTheMonitorRefusesIsTakenBackAndTheForkliftParkedWhereItStands) {
+  Idle("F1", "D1", 1.0);
+  SubmitOrder("A-01", "dock-1");
+  monitor_->AnswerDispatches(grpc::Status(grpc::StatusCode::FAILED_PRECONDITION, "it stands elsewhere"));
+  Round();
+  EXPECT_EQ(GetOrder("o-1").state(), v1::ORDER_STATE_QUEUED);
+  routing_v1::ListReservationsRequest list;
+  list.set_forklift_id("F1");
+  routing_v1::ListReservationsResponse held;
+  ASSERT_TRUE(routing_->ListReservations(Ctx().get(), list, &held).ok());
+  ASSERT_EQ(held.reservations_size(), 1);  // nothing of the mission
+  EXPECT_EQ(held.reservations(0).node(), "D1");
+  EXPECT_FALSE(held.reservations(0).has_end());
+  EXPECT_THAT(forklane::testing::ScrapeMetrics(metrics_->port()),
+              HasSubstr("forklane_allocation_dispatches_total{outcome=\"failed\"} 1"));
 }
 
 // The binary refuses battery levels outside 0 <= --charge_below <
