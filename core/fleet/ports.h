@@ -119,7 +119,8 @@ class RoutingPort {
   virtual absl::Status ReleaseForklift(const std::string& forklift) = 0;
   // Its mission goes, and it stands at `node` from `time` for good, holding
   // the node (a body that stays where it stopped). kAlreadyExists, with
-  // nothing changed, when another forklift holds the node then; kNotFound.
+  // nothing changed, when another forklift holds the node at any time from
+  // `time` on; kNotFound.
   virtual absl::Status ParkForklift(const std::string& forklift, map::NodeIndex node, Ticks time) = 0;
   // Closes (or reopens) an arc for later plans, for the fault `fault_id`
   // (named in the logs).

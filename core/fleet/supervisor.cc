@@ -257,7 +257,7 @@ void Supervisor::SetArcsInRouting(const std::vector<map::ArcIndex>& arcs, bool o
   for (map::ArcIndex arc : arcs) (void)routing_->SetArcOpen(arc, open, fault_id);
 }
 
-void Supervisor::Release(const std::string& id, Ticks time, Out& out, map::NodeIndex stays_at) {
+bool Supervisor::Release(const std::string& id, Ticks time, Out& out, map::NodeIndex stays_at) {
   {
     absl::MutexLock lock(&mu_);
     Record& r = records_[id];
@@ -269,11 +269,12 @@ void Supervisor::Release(const std::string& id, Ticks time, Out& out, map::NodeI
   if (stays_at != map::kNoNode && routing_ != nullptr) {
     out.Flush();
     const absl::Status parked = routing_->ParkForklift(id, stays_at, time);
-    if (parked.ok()) return;
+    if (parked.ok()) return true;
     out.push_back(Log(LogLevel::kWarn, absl::StrCat("forklift ", id, " not held at node ", map_.node(stays_at).id,
                                                     " in routing: ", parked.message())));
   }
   ReleaseInRouting(id, out);
+  return stays_at == map::kNoNode;
 }
 
 // --- Wrecks -----------------------------------------------------------------
@@ -768,8 +769,17 @@ void Supervisor::SignOff(const std::string& id, const std::string& reason, Out& 
     const auto r = records_.find(id);
     if (r != records_.end()) stands = r->second.last_node;
   }
-  Release(id, event.time, out, stands);
-  event.note = absl::StrCat("signed off (", reason, "): out of service until it connects again");
+  if (Release(id, event.time, out, stands)) {
+    event.note = absl::StrCat("signed off (", reason, "): out of service until it connects again");
+  } else {
+    // Stopped where routing cannot keep it (on an arc, or at a node others
+    // are planned through): its body is an obstacle there, a wreck until it
+    // connects again.
+    LeaveWreck(id, out);
+    event.note = absl::StrCat("signed off (", reason,
+                              ") where it cannot be parked: out of service, a wreck where it stopped until it "
+                              "connects again");
+  }
   {
     absl::MutexLock lock(&mu_);
     event.status = ViewOf(id);

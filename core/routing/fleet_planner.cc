@@ -176,7 +176,7 @@ absl::Status FleetPlanner::Retire(OwnerId forklift) {
   return absl::OkStatus();
 }
 
-absl::Status FleetPlanner::TakeBackMission(OwnerId forklift, map::NodeIndex node, Ticks t) {
+absl::Status FleetPlanner::TakeBackMission(OwnerId forklift, map::NodeIndex node, Ticks t, bool for_good) {
   if (!Contains(forklift)) {
     return absl::NotFoundError(absl::StrCat("unknown forklift #", forklift.value()));
   }
@@ -188,10 +188,11 @@ absl::Status FleetPlanner::TakeBackMission(OwnerId forklift, map::NodeIndex node
     return absl::InvalidArgumentError(absl::StrCat("forklift '", fl.id, "': node index ", node.value(),
                                                    " is not in map '", map_.name(), "'"));
   }
-  if (const std::vector<Hold> held = table_.Conflicts(table_.NodeResource(node), t, t, forklift); !held.empty()) {
+  const std::vector<Hold> held = table_.Conflicts(table_.NodeResource(node), t, for_good ? kForever : t, forklift);
+  if (!held.empty()) {
     return absl::AlreadyExistsError(absl::StrCat("forklift '", fl.id, "': node '", map_.node(node).id,
                                                  "' is held by forklift '", forklifts_[held.front().owner].id,
-                                                 "' at ", TicksToSeconds(t), " s"));
+                                                 "' from ", TicksToSeconds(std::max(t, held.front().lo)), " s"));
   }
   table_.ReleaseAll(forklift);
   RegrowParkedHolds(forklift);

@@ -170,8 +170,9 @@ class FleetPlanner {
   // (no plan slips into the node in between). Errors, with nothing changed:
   // kNotFound; kFailedPrecondition for one out of service; kInvalidArgument
   // for a node outside the map; kAlreadyExists when another forklift holds
-  // `node` at `t` (it was planned there after the mission's departure).
-  absl::Status TakeBackMission(OwnerId forklift, map::NodeIndex node, Ticks t);
+  // `node` at `t` (it was planned there after the mission's departure), or,
+  // with `for_good` (a body that cannot move aside), at any time from `t` on.
+  absl::Status TakeBackMission(OwnerId forklift, map::NodeIndex node, Ticks t, bool for_good = false);
 
   // Plans many missions (see the priority rule above). Forklifts left
   // unplanned keep standing where they are.

@@ -84,6 +84,7 @@ absl::Status GrpcRoutingPort::ParkForklift(const std::string& forklift, map::Nod
   request.set_forklift_id(forklift);
   request.set_park_node(map_.node(node).id);
   request.set_park_time_s(TicksToSeconds(time));
+  request.set_park_for_good(true);  // a body that signed off cannot move aside
   routing_v1::ReleaseForkliftResponse response;
   return ToAbslStatus(stub_->ReleaseForklift(CallContext().get(), request, &response));
 }

@@ -226,7 +226,8 @@ grpc::Status RoutingService::ReleaseForklift(Ctx*, const routing_v1::ReleaseFork
   absl::MutexLock lock(&mu_);
   absl::StatusOr<OwnerId> f = Forklift(request->forklift_id());
   if (!f.ok()) return rpc.Done(ToGrpcStatus(f.status()));
-  const absl::Status status = park ? fleet_.TakeBackMission(*f, *park, park_time) : fleet_.Retire(*f);
+  const absl::Status status =
+      park ? fleet_.TakeBackMission(*f, *park, park_time, request->park_for_good()) : fleet_.Retire(*f);
   UpdateGauges();
   return rpc.Done(ToGrpcStatus(status));
 }

@@ -990,12 +990,24 @@ TEST_F(SupervisorTest, AForkliftThatSignsOffKeepsItsNodeInRouting) {
   EXPECT_THAT(routing_.calls, Contains("park F1 D1 3000"));
 }
 
-TEST_F(SupervisorTest, AForkliftThatSignsOffWhereAnotherIsPlannedIsReleasedWithAWarning) {
+// One that stops where routing cannot keep it (on an arc, or at a node that
+// others are planned through) is an obstacle there: a wreck, told to the
+// others, until it connects again.
+TEST_F(SupervisorTest, AForkliftThatSignsOffWhereItCannotBeParkedLeavesAWreck) {
   Connect("F1", "D1");
-  routing_.park_status = absl::AlreadyExistsError("node 'D1' is held by forklift 'F2' at 0 s");
+  Connect("F2", "D2");
+  ASSERT_THAT(Report("F1", At(1, "D1"), 1).status, IsOk());
+  routing_.park_status = absl::AlreadyExistsError("node 'D1' is held by forklift 'F2' from 4 s");
   const Commands c = Disconnect("F1", std::string("shift over"));
   EXPECT_THAT(routing_.calls, Contains("release F1").Times(2));
   EXPECT_THAT(LogsOf(c, LogLevel::kWarn), Contains(HasSubstr("forklift F1 not held at node D1 in routing")));
+  const std::vector<SendFault> wreck = All<SendFault>(c);
+  ASSERT_EQ(wreck.size(), 1u);
+  EXPECT_THAT(wreck[0].to, ElementsAre("F2"));
+  EXPECT_THAT(Alerts(c), IsEmpty());
+  const std::vector<PublishEvent> events = All<PublishEvent>(c);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_THAT(events[0].event.note, HasSubstr("where it cannot be parked"));
 }
 
 TEST_F(SupervisorTest, LinksThatEndWhileTheMonitorStopsAreNotLost) {

@@ -347,7 +347,20 @@ TEST_F(RoutingServiceTest, AMissionNeverSentIsTakenBackAndTheForkliftParkedInOne
   ASSERT_TRUE(stub_->GetRoute(Ctx().get(), which, &route).ok());
   EXPECT_EQ(route.route().waypoints_size(), plan.route().waypoints_size());
 
+  // A body that cannot move aside is refused a node that another forklift
+  // is planned through later.
+  v1::PlanMissionResponse f2;
+  ASSERT_TRUE(stub_->PlanMission(Ctx().get(), Mission("F2", {"A-02"}), &f2).ok());
+  ASSERT_GE(f2.route().waypoints_size(), 2);
+  back.set_park_node(f2.route().waypoints(1).node());
+  back.set_park_time_s(0);
+  back.set_park_for_good(true);
+  const grpc::Status later = stub_->ReleaseForklift(Ctx().get(), back, &released);
+  EXPECT_EQ(later.error_code(), grpc::StatusCode::ALREADY_EXISTS) << later.error_message();
+  EXPECT_THAT(later.error_message(), HasSubstr("'F2' from"));
+
   back.set_park_node("D1");
+  back.set_park_time_s(1);
   ASSERT_TRUE(stub_->ReleaseForklift(Ctx().get(), back, &released).ok());
   ASSERT_TRUE(stub_->GetRoute(Ctx().get(), which, &route).ok());
   EXPECT_EQ(route.route().waypoints_size(), 0);  // parked, in service
@@ -361,7 +374,7 @@ TEST_F(RoutingServiceTest, AMissionNeverSentIsTakenBackAndTheForkliftParkedInOne
   EXPECT_EQ(held.reservations(0).from_s(), 1.0);
   EXPECT_FALSE(held.reservations(0).has_end());
   EXPECT_EQ(Register("F3", "D1", 50).error_code(), grpc::StatusCode::ALREADY_EXISTS);
-  v1::PlanMissionRequest again = Mission("F1", {"A-02"});
+  v1::PlanMissionRequest again = Mission("F1", {"A-01"});
   again.set_start_time_s(2);
   v1::PlanMissionResponse replanned;
   ASSERT_TRUE(stub_->PlanMission(Ctx().get(), again, &replanned).ok());
