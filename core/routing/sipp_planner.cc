@@ -102,6 +102,37 @@ absl::string_view PlanOutcomeName(PlanOutcome outcome) {
   return "unreachable";
 }
 
+// Search buffers kept from one plan to the next, one set per plan running at
+// once (the planner may be used from several threads).
+struct SippPlanner::ScratchPool {
+  struct Buffers {
+    std::vector<Label> labels;
+    std::vector<QueueEntry> open;  // a heap
+    size_t states = 0;             // how many states the last search made
+  };
+  // Buffers beyond this are given back to the allocator after a plan.
+  static constexpr size_t kKeepLabels = size_t{1} << 21;
+
+  std::unique_ptr<Buffers> Take() {
+    absl::MutexLock lock(&mu);
+    if (free.empty()) return std::make_unique<Buffers>();
+    std::unique_ptr<Buffers> b = std::move(free.back());
+    free.pop_back();
+    return b;
+  }
+  void Give(std::unique_ptr<Buffers> b) {
+    b->labels.clear();
+    b->open.clear();
+    if (b->labels.capacity() > kKeepLabels) b->labels.shrink_to_fit();
+    if (b->open.capacity() > kKeepLabels) b->open.shrink_to_fit();
+    absl::MutexLock lock(&mu);
+    free.push_back(std::move(b));
+  }
+
+  absl::Mutex mu;
+  std::vector<std::unique_ptr<Buffers>> free ABSL_GUARDED_BY(mu);
+};
+
 // Travel-time tables to recently used goals. Tables are immutable once made
 // and handed out as shared pointers, so eviction never pulls one from under a
 // caller; the mutex makes one planner usable from several threads.
@@ -138,7 +169,8 @@ SippPlanner::SippPlanner(const map::WarehouseMap& map, const map::MotionModel& m
     : map_(map),
       motion_(motion),
       margin_(DurationToTicksCeil(motion.safety_margin_seconds)),
-      cache_(std::make_unique<DistanceCache>()) {
+      cache_(std::make_unique<DistanceCache>()),
+      scratch_(std::make_unique<ScratchPool>()) {
   arc_ticks_.reserve(static_cast<size_t>(map.num_arcs()));
   for (const map::Arc& arc : map.arcs()) {
     const double speed = std::min(motion.max_speed_mps, arc.speed_limit.value_or(motion.max_speed_mps));
@@ -495,16 +527,22 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     return static_cast<Ticks>(d) + suffix[l.stage];
   };
 
-  std::vector<Label> labels;
-  labels.reserve(4096);
+  // The buffers of an earlier search (given back however this one ends).
+  struct Lease {
+    ScratchPool& pool;
+    std::unique_ptr<ScratchPool::Buffers> buffers;
+    ~Lease() { pool.Give(std::move(buffers)); }
+  } lease{*scratch_, scratch_->Take()};
+  std::vector<Label>& labels = lease.buffers->labels;
+  std::vector<QueueEntry>& open = lease.buffers->open;  // a heap: its top is open.front()
   absl::flat_hash_map<StateKey, int32_t> states;
+  states.reserve(lease.buffers->states);
   auto cmp = [count_turns](const QueueEntry& a, const QueueEntry& b) {
     if (a.f != b.f) return a.f > b.f;
     if (count_turns && a.turns != b.turns) return a.turns > b.turns;
     if (a.t != b.t) return a.t < b.t;  // deeper first
     return a.label > b.label;
   };
-  std::priority_queue<QueueEntry, std::vector<QueueEntry>, decltype(cmp)> open(cmp);
 
   // Adds a label unless a label of the same state dominates it.
   auto push = [&](Label l) {
@@ -530,7 +568,8 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     const auto index = static_cast<int32_t>(labels.size());
     it->second = index;
     labels.push_back(l);
-    open.push({l.f, l.turns, l.t, index});
+    open.push_back({l.f, l.turns, l.t, index});
+    std::push_heap(open.begin(), open.end(), cmp);
   };
 
   {
@@ -547,8 +586,9 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
   int32_t goal = -1;
   int64_t expansions = 0;
   while (!open.empty()) {
-    const QueueEntry top = open.top();
-    open.pop();
+    std::pop_heap(open.begin(), open.end(), cmp);
+    const QueueEntry top = open.back();
+    open.pop_back();
     const Label cur = labels[static_cast<size_t>(top.label)];
     if (cur.dead) continue;
     if (cur.stage == kTerminalStage) {
@@ -649,6 +689,7 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     }
   }
   result.stats = {expansions, static_cast<int64_t>(labels.size())};
+  lease.buffers->states = states.size();
   if (goal < 0) {
     result.outcome = PlanOutcome::kNoRouteInWindow;
     result.reason = absl::StrCat("no conflict-free route to node '", map_.node(last_node).id,

@@ -185,6 +185,7 @@ class SippPlanner {
 
  private:
   struct DistanceCache;
+  struct ScratchPool;
 
   absl::StatusOr<PlanResult> PlanShortest(
       const MissionRequest& request, const Blockages& blockages,
@@ -207,6 +208,10 @@ class SippPlanner {
   std::vector<map::NodeIndex> turn_state_node_;  // by turn state: its node
   Ticks time_step_ = 1;
   std::unique_ptr<DistanceCache> cache_;
+  // The search's buffers, kept between plans (a search of a busy warehouse
+  // fills megabytes of them: allocated afresh each time, their growth and
+  // first touch were a quarter of planning time).
+  std::unique_ptr<ScratchPool> scratch_;
 };
 
 // Heading changes of more than 1 degree along `route`, turns to and from
