@@ -392,6 +392,36 @@ TEST(SippPlannerTest, HeadOnWaitsInPocketWhenBypassIsLonger) {
   EXPECT_THAT(ReserveRoute(result->route, kMe, planner, true, table), IsOk());
 }
 
+// The planner keeps its search buffers from one plan to the next: a search
+// after a larger one (and one that gave up) plans as a fresh planner does.
+TEST(SippPlannerTest, ASearchAfterOthersPlansAsAFreshPlannerDoes) {
+  const map::WarehouseMap m = HeadOnMap(9);
+  ReservationTable table = TableFor(m);
+  {
+    const SippPlanner reserving(m, FreeTurnMotion());
+    PlanAndReserve(reserving, Request(m, "A", {"E"}), kOther, table);
+  }
+  const MissionRequest request = Request(m, "E", {"A"});
+  const SippPlanner fresh(m, FreeTurnMotion());
+  absl::StatusOr<PlanResult> alone = fresh.Plan(request, table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(alone, IsOk());
+  ASSERT_EQ(alone->outcome, PlanOutcome::kFeasible) << alone->reason;
+
+  const SippPlanner used(m, FreeTurnMotion());
+  SearchLimits tight;
+  tight.max_expansions = 2;
+  absl::StatusOr<PlanResult> gave_up = used.Plan(request, table, PlannerMode::kTimeWindowsManeuvers, {}, tight);
+  ASSERT_THAT(gave_up, IsOk());
+  EXPECT_EQ(gave_up->outcome, PlanOutcome::kGaveUp);
+  ASSERT_THAT(used.Plan(Request(m, "A", {"E", "A", "E"}), table, PlannerMode::kTimeWindowsManeuvers), IsOk());
+  absl::StatusOr<PlanResult> after = used.Plan(request, table, PlannerMode::kTimeWindowsManeuvers);
+  ASSERT_THAT(after, IsOk());
+  ASSERT_EQ(after->outcome, PlanOutcome::kFeasible) << after->reason;
+  EXPECT_EQ(TimelineOf(after->route, m), TimelineOf(alone->route, m));
+  EXPECT_EQ(after->stats.expansions, alone->stats.expansions);
+  EXPECT_EQ(after->stats.labels, alone->stats.labels);
+}
+
 TEST(SippPlannerTest, HeadOnTakesBypassWhenShorterThanWaiting) {
   const map::WarehouseMap m = HeadOnMap(5);  // bypass: 5 s
   const SippPlanner planner(m, FreeTurnMotion());
