@@ -42,7 +42,9 @@ ABSL_FLAG(double, time_scale, 1.0, "Warehouse seconds per wall-clock second");
 ABSL_FLAG(double, clock_epoch, 0.0,
           "Unix time at which the warehouse clock read 0 (shared by all processes); 0: now");
 ABSL_FLAG(absl::Duration, dispatch_interval, absl::Milliseconds(250), "Wall time between dispatch rounds");
-ABSL_FLAG(double, dispatch_lead, 2.0, "Warehouse seconds between planning a mission and its start");
+ABSL_FLAG(double, dispatch_lead, 2.0,
+          "Warehouse seconds between asking routing for a mission and its start, at least (more when planning and "
+          "sending take longer: forklane_allocation_dispatch_lead_seconds)");
 ABSL_FLAG(int, dispatch_parallel, 4,
           "Trips of a dispatch round planned and sent at once, 1..64 (1: one after the other; routing plans "
           "one at a time, the others meanwhile wait on the fleet monitor and their order's commit)");
