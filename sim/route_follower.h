@@ -69,9 +69,9 @@ class RouteFollower {
   // The rest of the route happens `ticks` later (a drive that stood still).
   void Delay(Ticks ticks) { lag_ += ticks; }
 
-  // Where the forklift is at time `t` (t must not go backwards between calls
-  // for reached_step to be meaningful).
-  FollowState At(Ticks t) const;
+  // Where the forklift is at time `now` (it must not go backwards between
+  // calls for reached_step to be meaningful).
+  FollowState At(Ticks now) const;
 
   // The arrivals and departures of the route at or before `t` that no
   // earlier call returned, in the order they happened, at their exact times

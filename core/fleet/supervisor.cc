@@ -274,7 +274,7 @@ bool Supervisor::Release(const std::string& id, Ticks time, Out& out, map::NodeI
                                                     " in routing: ", parked.message())));
   }
   ReleaseInRouting(id, out);
-  return stays_at == map::kNoNode;
+  return false;
 }
 
 // --- Wrecks -----------------------------------------------------------------

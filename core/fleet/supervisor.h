@@ -403,9 +403,9 @@ class Supervisor {
   void SignOff(const std::string& id, const std::string& reason, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   // Out of service (its trajectory closed at `time`) and released in task
   // allocation (its orders queued again) and routing; with `stays_at`, its
-  // body stays there: routing parks it at that node for good instead, and
-  // false says it could not (another forklift holds the node then or later:
-  // it is released).
+  // body stays there: routing parks it at that node for good instead, if it
+  // can (not when another forklift holds the node then or later). Returns
+  // whether routing parked it.
   bool Release(const std::string& id, Ticks time, Out& out, map::NodeIndex stays_at = map::kNoNode)
       ABSL_LOCKS_EXCLUDED(mu_);
   void ReleaseInAllocation(const std::string& id, Out& out) ABSL_LOCKS_EXCLUDED(mu_);

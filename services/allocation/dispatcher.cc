@@ -296,8 +296,8 @@ std::string Dispatcher::PlanAndSend(const std::string& forklift, map::NodeIndex 
   const ::forklane::common::v1::Waypoint& first = planned.route().waypoints(0);
   if (planned.route().waypoints_size() > 1 && planned_at + SendGuard() >= SecondsToTicks(first.depart_s())) {
     // Sent now, it would reach the forklift after it should have left.
-    Took(planned_at - asked, std::nullopt);
     if (TakeBack(forklift, map_.node(stands).id)) {
+      Took(planned_at - asked, std::nullopt);
       spdlog::info("planned too late to send forklift={} order={} departs_s={:.3f} now_s={:.3f} lead_s={:.3f}",
                    forklift, order_id, first.depart_s(), TicksToSeconds(planned_at), TicksToSeconds(Lead()));
       return "late";

@@ -25,6 +25,7 @@
 #include "tests/testing/fake_clock.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
+#include "tests/testing/routing_calls.h"
 #include "tests/testing/wait.h"
 
 namespace forklane::services::allocation {
@@ -489,10 +490,7 @@ TEST_F(DispatcherTest, ARouteTheMonitorRefusesIsTakenBackAndTheForkliftParkedWhe
   monitor_->AnswerDispatches(grpc::Status(grpc::StatusCode::FAILED_PRECONDITION, "it stands elsewhere"));
   Round();
   EXPECT_EQ(GetOrder("o-1").state(), v1::ORDER_STATE_QUEUED);
-  routing_v1::ListReservationsRequest list;
-  list.set_forklift_id("F1");
-  routing_v1::ListReservationsResponse held;
-  ASSERT_TRUE(routing_->ListReservations(Ctx().get(), list, &held).ok());
+  const routing_v1::ListReservationsResponse held = forklane::testing::ReservationsOf(*routing_, "F1");
   ASSERT_EQ(held.reservations_size(), 1);  // nothing of the mission
   EXPECT_EQ(held.reservations(0).node(), "D1");
   EXPECT_FALSE(held.reservations(0).has_end());

@@ -28,6 +28,7 @@
 #include "tests/testing/forklift_link.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
+#include "tests/testing/routing_calls.h"
 #include "tests/testing/wait.h"
 
 namespace forklane::services::fleet_monitor {
@@ -664,10 +665,7 @@ TEST_F(FleetMonitorServiceTest, LostLinkIsStatusTwoButAGoodbyeSignsOffQuietly) {
   EXPECT_EQ(faults.faults(0).forklift_id(), "F1");
   // F2's body stays where it signed off: routing keeps D2 for it, with no
   // route, so that nobody is planned into it.
-  routing_v1::ListReservationsRequest list;
-  list.set_forklift_id("F2");
-  routing_v1::ListReservationsResponse held;
-  ASSERT_TRUE(routing_->ListReservations(Ctx().get(), list, &held).ok());
+  const routing_v1::ListReservationsResponse held = forklane::testing::ReservationsOf(*routing_, "F2");
   ASSERT_EQ(held.reservations_size(), 1);
   EXPECT_EQ(held.reservations(0).node(), "D2");
   EXPECT_FALSE(held.reservations(0).has_end());

@@ -28,6 +28,7 @@
 #include "tests/testing/free_port.h"
 #include "tests/testing/metrics_check.h"
 #include "tests/testing/process.h"
+#include "tests/testing/routing_calls.h"
 #include "tests/testing/wait.h"
 #include "tests/testing/wait_serving.h"
 
@@ -365,10 +366,7 @@ TEST_F(RoutingServiceTest, AMissionNeverSentIsTakenBackAndTheForkliftParkedInOne
   ASSERT_TRUE(stub_->GetRoute(Ctx().get(), which, &route).ok());
   EXPECT_EQ(route.route().waypoints_size(), 0);  // parked, in service
   // It holds D1 from 1 s for good, and nothing of the mission.
-  v1::ListReservationsRequest list;
-  list.set_forklift_id("F1");
-  v1::ListReservationsResponse held;
-  ASSERT_TRUE(stub_->ListReservations(Ctx().get(), list, &held).ok());
+  const v1::ListReservationsResponse held = forklane::testing::ReservationsOf(*stub_, "F1");
   ASSERT_EQ(held.reservations_size(), 1);
   EXPECT_EQ(held.reservations(0).node(), "D1");
   EXPECT_EQ(held.reservations(0).from_s(), 1.0);
