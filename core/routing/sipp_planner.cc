@@ -108,6 +108,7 @@ struct SippPlanner::ScratchPool {
   struct Buffers {
     std::vector<Label> labels;
     std::vector<QueueEntry> open;  // a heap
+    std::vector<QueueEntry> deferred;  // SearchLimits::legs_in_turn
     size_t states = 0;             // how many states the last search made
   };
   // Buffers beyond this are given back to the allocator after a plan.
@@ -123,8 +124,10 @@ struct SippPlanner::ScratchPool {
   void Give(std::unique_ptr<Buffers> b) {
     b->labels.clear();
     b->open.clear();
+    b->deferred.clear();
     if (b->labels.capacity() > kKeepLabels) b->labels.shrink_to_fit();
     if (b->open.capacity() > kKeepLabels) b->open.shrink_to_fit();
+    if (b->deferred.capacity() > kKeepLabels) b->deferred.shrink_to_fit();
     absl::MutexLock lock(&mu);
     free.push_back(std::move(b));
   }
@@ -585,16 +588,30 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
 
   int32_t goal = -1;
   int64_t expansions = 0;
-  while (!open.empty()) {
+  // Legs in turn: labels of legs before this one wait in `deferred` and go
+  // back to the queue only when it runs dry.
+  uint8_t min_stage = 0;
+  std::vector<QueueEntry>& deferred = lease.buffers->deferred;
+  while (!open.empty() || !deferred.empty()) {
+    if (open.empty()) {
+      open.swap(deferred);
+      std::make_heap(open.begin(), open.end(), cmp);
+      min_stage = 0;
+    }
     std::pop_heap(open.begin(), open.end(), cmp);
     const QueueEntry top = open.back();
     open.pop_back();
     const Label cur = labels[static_cast<size_t>(top.label)];
     if (cur.dead) continue;
+    if (cur.stage < min_stage) {
+      deferred.push_back(top);
+      continue;
+    }
     if (cur.stage == kTerminalStage) {
       goal = top.label;
       break;
     }
+    if (limits.legs_in_turn) min_stage = cur.stage;
     if (++expansions > limits.max_expansions ||
         ((expansions & 4095) == 0 && absl::Now() > limits.deadline)) {
       result.outcome = PlanOutcome::kGaveUp;

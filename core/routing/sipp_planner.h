@@ -91,6 +91,15 @@ struct SearchLimits {
   Ticks horizon = 24 * 3600 * kTicksPerSecond;  // no arrival later than this
   int64_t max_expansions = 20'000'000;
   absl::Time deadline = absl::InfiniteFuture();
+  // Plan the legs in turn (the paper's sub-routes, Fig. 3): once the search
+  // has served a stop, it expands the labels of earlier legs only when those
+  // from that stop on lead nowhere. So each stop is served at its earliest
+  // (fewest turns among those) rather than when the whole mission ends
+  // earliest, and the search does not widen over every safe interval that
+  // the later legs' delays would let the earlier ones reach: in a busy
+  // warehouse, where the legs wait far beyond the turn-free potential, that
+  // is most of the work. Nothing is lost: the search stays complete.
+  bool legs_in_turn = false;
 };
 
 enum class PlanOutcome {

@@ -33,6 +33,7 @@ using ::forklane::testing::CountTurns;
 using ::forklane::testing::DescribeProblems;
 using ::forklane::testing::FreeTurnMotion;
 using ::forklane::testing::GridMap;
+using ::forklane::testing::GridNodeId;
 using ::forklane::testing::IsOk;
 using ::forklane::testing::MapOrDie;
 using ::forklane::testing::NodeOf;
@@ -981,6 +982,111 @@ TEST(SippPlannerTest, MultiStopMissionPassesTheChecker) {
   EXPECT_EQ(plan.forklifts[0].waypoints[1].station, "load1");
   EXPECT_EQ(plan.forklifts[0].waypoints[3].action, plan::Action::kUnload);
   EXPECT_DOUBLE_EQ(plan.forklifts[0].waypoints[5].arrive, 125.0);
+}
+
+// --- Legs in turn (SearchLimits::legs_in_turn). ---
+
+// A - B - C - D on the x axis, A-B 3 m (3 s), the others 1 m; B is the first
+// stop (1 s of service). Another forklift passes B during [4500, 4999] and
+// a third stands on C until 5999: served at its earliest (arriving 3000,
+// done 4000), the forklift must leave B by 4499 and cannot reach C, so it
+// backs off to A and comes again; served after the pass (arriving 5000), it
+// drives on to D at 8000. `a_to_b_only`: A-B one-way, no backing off.
+map::WarehouseMap StopWithAPassMap(bool a_to_b_only) {
+  return MapOrDie("stop-with-a-pass",
+                  {{"A", 0, 0, map::NodeKind::kAisle},
+                   {"B", 3, 0, map::NodeKind::kAisle},
+                   {"C", 4, 0, map::NodeKind::kAisle},
+                   {"D", 5, 0, map::NodeKind::kAisle}},
+                  {{"A", "B", 3.0, !a_to_b_only, std::nullopt},
+                   {"B", "C", 1.0, true, std::nullopt},
+                   {"C", "D", 1.0, true, std::nullopt}});
+}
+
+ReservationTable StopWithAPassTable(const map::WarehouseMap& m) {
+  ReservationTable table = TableFor(m);
+  EXPECT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "B")), 4500, 4999, kOther), IsOk());
+  EXPECT_THAT(table.Reserve(table.NodeResource(NodeOf(m, "C")), 0, 5999, OwnerId(2)), IsOk());
+  return table;
+}
+
+absl::StatusOr<PlanResult> PlanStopWithAPass(const map::WarehouseMap& m, bool legs_in_turn) {
+  const SippPlanner planner(m, FreeTurnMotion());
+  MissionRequest request = Request(m, "A", {"B", "D"});
+  request.stops[0].service = 1000;
+  SearchLimits limits;
+  limits.legs_in_turn = legs_in_turn;
+  return planner.Plan(request, StopWithAPassTable(m), PlannerMode::kTimeWindowsManeuvers, {}, limits);
+}
+
+TEST(SippPlannerTest, LegsInTurnServeEachStopAtItsEarliest) {
+  const map::WarehouseMap m = StopWithAPassMap(false);
+  absl::StatusOr<PlanResult> joint = PlanStopWithAPass(m, false);
+  absl::StatusOr<PlanResult> in_turn = PlanStopWithAPass(m, true);
+  ASSERT_THAT(joint, IsOk());
+  ASSERT_THAT(in_turn, IsOk());
+  ASSERT_EQ(joint->outcome, PlanOutcome::kFeasible) << joint->reason;
+  ASSERT_EQ(in_turn->outcome, PlanOutcome::kFeasible) << in_turn->reason;
+  // The whole mission at its earliest: B served after the pass.
+  EXPECT_THAT(TimelineOf(joint->route, m),
+              ElementsAre("A[0,2000]", "B[5000,6000]", "C[7000,7000]", "D[8000,8000]"));
+  // In turn: B served at its earliest, then the way on from there.
+  EXPECT_THAT(TimelineOf(in_turn->route, m),
+              ElementsAre("A[0,0]", "B[3000,4000]", "A[7000,7000]", "B[10000,10000]", "C[11000,11000]",
+                          "D[12000,12000]"));
+  EXPECT_THAT(in_turn->route.leg_ends, ElementsAre(1u, 5u));
+  // Both keep clear of the others' holds.
+  for (const PlanResult* r : {&*joint, &*in_turn}) {
+    ReservationTable table = StopWithAPassTable(m);
+    EXPECT_THAT(ReserveRoute(r->route, kMe, SippPlanner(m, FreeTurnMotion()), true, table), IsOk());
+  }
+}
+
+TEST(SippPlannerTest, LegsInTurnGoBackToEarlierServicesWhenTheEarliestLeadsNowhere) {
+  // A-B one-way: served at its earliest, the forklift is stuck on B when the
+  // other comes; the search takes up the later service instead.
+  const map::WarehouseMap m = StopWithAPassMap(true);
+  absl::StatusOr<PlanResult> joint = PlanStopWithAPass(m, false);
+  absl::StatusOr<PlanResult> in_turn = PlanStopWithAPass(m, true);
+  ASSERT_THAT(joint, IsOk());
+  ASSERT_THAT(in_turn, IsOk());
+  ASSERT_EQ(joint->outcome, PlanOutcome::kFeasible) << joint->reason;
+  ASSERT_EQ(in_turn->outcome, PlanOutcome::kFeasible) << in_turn->reason;
+  EXPECT_THAT(TimelineOf(in_turn->route, m),
+              ElementsAre("A[0,2000]", "B[5000,6000]", "C[7000,7000]", "D[8000,8000]"));
+  EXPECT_THAT(TimelineOf(in_turn->route, m), ::testing::ContainerEq(TimelineOf(joint->route, m)));
+}
+
+TEST(SippPlannerTest, LegsInTurnPlanABusyWarehouseWithFewerExpansions) {
+  // The same multi-stop missions, planned one after the other against the
+  // ones before, both ways: every route keeps clear of the others' holds,
+  // and in turn the searches expand fewer states in all.
+  const map::WarehouseMap m = GridMap(12, 12);
+  const SippPlanner planner(m, SlowTurnMotion());
+  int64_t expansions[2] = {0, 0};
+  for (bool in_turn : {false, true}) {
+    ReservationTable table = TableFor(m);
+    for (int k = 0; k < 30; ++k) {
+      MissionRequest request;
+      request.forklift = OwnerId(k);
+      request.start = NodeOf(m, GridNodeId(k % 12, k / 12 * 11 % 12));
+      request.start_time = k * 2000;
+      request.stops = {StopAt(m, GridNodeId((k * 5 + 3) % 12, (k * 7 + 2) % 12)),
+                       StopAt(m, GridNodeId((k * 3 + 7) % 12, (k * 11 + 5) % 12)),
+                       StopAt(m, GridNodeId(k % 12, 11 - k / 12))};
+      request.stops[0].service = 5000;
+      request.stops[1].service = 5000;
+      request.park_at_end = false;
+      SearchLimits limits;
+      limits.legs_in_turn = in_turn;
+      absl::StatusOr<PlanResult> r = planner.Plan(request, table, PlannerMode::kTimeWindowsManeuvers, {}, limits);
+      ASSERT_THAT(r, IsOk());
+      if (r->outcome != PlanOutcome::kFeasible) continue;
+      expansions[in_turn] += r->stats.expansions;
+      ASSERT_THAT(ReserveRoute(r->route, request.forklift, planner, false, table), IsOk()) << "mission " << k;
+    }
+  }
+  EXPECT_LT(expansions[1], expansions[0]) << "joint " << expansions[0] << ", in turn " << expansions[1];
 }
 
 // --- ReserveRoute. ---
