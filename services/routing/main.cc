@@ -30,6 +30,9 @@ ABSL_FLAG(double, margin, 1.0, "Safety margin after each node and arc hold, s");
 ABSL_FLAG(bool, warm_station_tables, true,
           "Make every station's travel-time tables (the search's potential) at the start, beside the first "
           "requests, as many as the cache's 512 MB hold");
+ABSL_FLAG(bool, legs_in_turn, true,
+          "Plan a mission's legs in turn, each stop served at its earliest (much less search in a busy "
+          "warehouse); false: the whole mission at its earliest end");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
@@ -69,7 +72,9 @@ int main(int argc, char** argv) {
 
   forklane::services::Metrics metrics("routing");
   if (absl::Status s = metrics.Expose(absl::GetFlag(FLAGS_metrics_listen)); !s.ok()) return Fail(s);
-  forklane::services::routing::RoutingService service(*warehouse, motion, metrics);
+  forklane::services::routing::PlanningOptions options;
+  options.legs_in_turn = absl::GetFlag(FLAGS_legs_in_turn);
+  forklane::services::routing::RoutingService service(*warehouse, motion, metrics, options);
   absl::StatusOr<std::unique_ptr<forklane::services::ServerRunner>> server =
       forklane::services::ServerRunner::Start({absl::GetFlag(FLAGS_listen), {"forklane.routing.v1.Routing"}},
                                               {&service});

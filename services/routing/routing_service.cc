@@ -27,8 +27,13 @@ absl::StatusOr<Ticks> TimeFromProto(double seconds, absl::string_view field) {
 }  // namespace
 
 RoutingService::RoutingService(const map::WarehouseMap& map, const map::MotionModel& motion,
-                               Metrics& metrics)
-    : map_(map), motion_(motion), metrics_(metrics), fleet_(map, motion), planner_(fleet_.planner()) {
+                               Metrics& metrics, PlanningOptions options)
+    : map_(map),
+      motion_(motion),
+      options_(options),
+      metrics_(metrics),
+      fleet_(map, motion),
+      planner_(fleet_.planner()) {
   prometheus::Registry& r = metrics.registry();
   plans_ = &prometheus::BuildCounter()
                 .Name("forklane_routing_plans_total")
@@ -130,7 +135,9 @@ grpc::Status RoutingService::PlanMission(Ctx*, const routing_v1::PlanMissionRequ
   if (!f.ok()) return rpc.Done(ToGrpcStatus(f.status()));
   (void)fleet_.NoteMissionStart(*start);
   const auto began = std::chrono::steady_clock::now();
-  absl::StatusOr<::forklane::routing::PlanResult> result = fleet_.PlanMission(*f, *stops, *start, *mode);
+  ::forklane::routing::SearchLimits limits;
+  limits.legs_in_turn = options_.legs_in_turn;
+  absl::StatusOr<::forklane::routing::PlanResult> result = fleet_.PlanMission(*f, *stops, *start, *mode, limits);
   plan_seconds_->Observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count());
   if (!result.ok()) {
     // The core says kInvalidArgument when the forklift is busy past the start.

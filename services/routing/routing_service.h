@@ -25,10 +25,20 @@
 
 namespace forklane::services::routing {
 
+// How the service searches (the flags of forklane-routing).
+struct PlanningOptions {
+  // PlanMission plans a mission's legs in turn (SearchLimits::legs_in_turn):
+  // each stop served at its earliest; in a busy warehouse a fraction of the
+  // search time of the joint search (docs/benchmarks.md, "Planning a mission
+  // in a busy warehouse").
+  bool legs_in_turn = true;
+};
+
 class RoutingService final : public ::forklane::routing::v1::Routing::Service {
  public:
   // `map` and `metrics` must outlive the service; `motion` must be valid.
-  RoutingService(const map::WarehouseMap& map, const map::MotionModel& motion, Metrics& metrics);
+  RoutingService(const map::WarehouseMap& map, const map::MotionModel& motion, Metrics& metrics,
+                 PlanningOptions options = {});
 
   using Ctx = grpc::ServerContext;
 
@@ -61,6 +71,7 @@ class RoutingService final : public ::forklane::routing::v1::Routing::Service {
 
   const map::WarehouseMap& map_;
   map::MotionModel motion_;
+  PlanningOptions options_;
   Metrics& metrics_;
   mutable absl::Mutex mu_;
   ::forklane::routing::FleetPlanner fleet_ ABSL_GUARDED_BY(mu_);
