@@ -12,7 +12,7 @@ DEB_PACKAGES := build-essential cmake ninja-build pkgconf ccache git \
   libspdlog-dev prometheus-cpp-dev libcpp-httplib-dev libsqlite3-dev prometheus \
   golang-github-gogo-googleapis-dev libeigen3-dev python3 time hey
 
-.PHONY: all deps build test bench scale-plan run plan plan-modes clean help up down load
+.PHONY: all deps build test bench scale-plan mission-bench run plan plan-modes clean help up down load
 
 all: build
 
@@ -24,6 +24,7 @@ help:
 	@echo "make plan   plan the paper's scenario offline (forklane-plan) and draw it"
 	@echo "make bench   run the planner benchmarks (MovingAI maps in $(MOVINGAI))"
 	@echo "make scale-plan  generate warehouses of $(SCALE_SIZES) forklifts and plan each (about an hour)"
+	@echo "make mission-bench  routing's time per mission in a busy $(MISSION_SIZES)-forklift warehouse (minutes)"
 	@echo "make load    load test: $(FORKLIFTS) virtual forklifts for $(DURATION_S) s (docs/load-test.md)"
 	@echo "make up      the paper's warehouse in containers (docker compose; docs/deployment.md)"
 	@echo "make down    stop and remove those containers (their volumes stay)"
@@ -78,6 +79,17 @@ bench: build
 SCALE_SIZES ?= 10,100,300,1000,2000
 scale-plan: build
 	python3 bench/scale_plan.py --plan $(PLAN) --sizes $(SCALE_SIZES) --out $(BUILD)/scale-plan
+
+# Routing's planning time per mission as the routing service meets it: the
+# generated warehouse of each of MISSION_SIZES forklifts, MISSIONS missions
+# planned one after the other against those on their way, the whole mission
+# at once and its legs in turn; writes $(BUILD)/mission-stream/results.{md,json,svg}
+# (docs/benchmarks.md, "Planning a mission in a busy warehouse").
+MISSION_SIZES ?= 1000
+MISSIONS ?= 1500
+mission-bench: build
+	python3 bench/mission_stream.py --bench $(BUILD)/bin/mission_stream_bench --sizes $(MISSION_SIZES) \
+	  --missions $(MISSIONS) --out $(BUILD)/mission-stream
 
 # The load test (docs/load-test.md): a generated warehouse of FORKLIFTS
 # forklifts, its services (forklane-warehouse --external_forklifts, free

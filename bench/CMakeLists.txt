@@ -12,3 +12,8 @@ target_link_libraries(assignment_microbench PRIVATE fl_allocation fl_warnings be
 # The fleet supervisor's report handling at fleet sizes (docs/benchmarks.md).
 add_executable(fleet_monitor_bench fleet_monitor_bench.cc)
 target_link_libraries(fleet_monitor_bench PRIVATE fl_fleet fl_warnings benchmark::benchmark)
+
+# Routing's planning time per mission in a busy generated warehouse (docs/benchmarks.md).
+add_executable(mission_stream_bench mission_stream_bench.cc)
+target_link_libraries(mission_stream_bench PRIVATE fl_routing fl_plan fl_map fl_cli fl_warnings
+  absl::flags absl::str_format absl::time nlohmann_json::nlohmann_json)

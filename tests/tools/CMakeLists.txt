@@ -19,7 +19,8 @@ if(FL_BUILD_SERVICES)
        forklane-gateway forklane-forklift forklane-warehouse forklane-load)
 endif()
 if(FL_BUILD_BENCH)
-  list(APPEND fl_binaries planner_microbench allocation_microbench assignment_microbench fleet_monitor_bench)
+  list(APPEND fl_binaries planner_microbench allocation_microbench assignment_microbench fleet_monitor_bench
+       mission_stream_bench)
 endif()
 set(fl_binary_files "")
 foreach(b ${fl_binaries})
@@ -28,3 +29,13 @@ endforeach()
 fl_add_test(every_binary_test LABEL integration SOURCES every_binary_test.cc LIBS absl::strings)
 add_dependencies(every_binary_test ${fl_binaries})
 target_compile_definitions(every_binary_test PRIVATE "FL_BINARIES=\"$<JOIN:${fl_binary_files},:>\"")
+
+# mission_stream_bench and bench/mission_stream.py as commands (docs/benchmarks.md).
+if(FL_BUILD_BENCH)
+  find_program(FL_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  fl_add_test(mission_stream_bench_test LABEL integration SOURCES mission_stream_bench_test.cc
+              LIBS nlohmann_json::nlohmann_json absl::strings)
+  add_dependencies(mission_stream_bench_test mission_stream_bench)
+  target_compile_definitions(mission_stream_bench_test PRIVATE
+    FL_PYTHON="${FL_PYTHON3}" FL_BENCH_BINARY="$<TARGET_FILE:mission_stream_bench>")
+endif()
