@@ -612,6 +612,19 @@ std::vector<std::string> VirtualFleet::Killed() const {
   return out;
 }
 
+void CutTrajectoryAt(fleet_v1::Trajectory& t, double end_s) {
+  int keep = t.visits_size();
+  while (keep > 0 && t.visits(keep - 1).arrive_s() > end_s) --keep;
+  t.mutable_visits()->DeleteSubrange(keep, t.visits_size() - keep);
+  if (keep > 0) {
+    fleet_v1::Visit* last = t.mutable_visits(keep - 1);
+    if (last->has_depart() && last->depart_s() > end_s) {
+      last->set_has_depart(false);
+      last->clear_depart_s();
+    }
+  }
+}
+
 fleet_v1::GetTrajectoriesResponse VirtualFleet::Trajectories() {
   fleet_v1::GetTrajectoriesResponse out;
   std::vector<Forklift*> sorted;
@@ -632,6 +645,7 @@ fleet_v1::GetTrajectoriesResponse VirtualFleet::Trajectories() {
     }
     fleet_v1::Trajectory* t = out.add_trajectories();
     *t = f->trajectory;
+    CutTrajectoryAt(*t, TicksToSeconds(end));
     if (f->death_reported) {
       t->set_out_of_service(true);
       if (t->visits_size() > 0 && !t->visits(t->visits_size() - 1).has_depart()) {

@@ -96,6 +96,13 @@ struct RouteArrival {
   Ticks time = 0;
 };
 
+// `t` as it stood at `end_s`: visits that began after it are dropped, and a
+// departure after it is taken back (the forklift was still there then). The
+// trajectories of a fleet are compared at one instant; a forklift whose
+// reporter had driven its body on after that instant would otherwise seem to
+// arrive where another still stands.
+void CutTrajectoryAt(::forklane::fleet::v1::Trajectory& t, double end_s);
+
 class VirtualFleet {
  public:
   // `map` and `clock` must outlive the fleet. `run_start` is the wall instant
@@ -131,7 +138,8 @@ class VirtualFleet {
   // Ids of the forklifts killed (that reported their fault).
   std::vector<std::string> Killed() const;
   // The executed trajectories (as FleetMonitor.GetTrajectories would have
-  // them), from each forklift's own node events.
+  // them), from each forklift's own node events, every one up to the same
+  // instant (CutTrajectoryAt): the clock when it is called.
   ::forklane::fleet::v1::GetTrajectoriesResponse Trajectories();
 
  private:

@@ -11,6 +11,7 @@ fl_add_test(load_test LABEL unit
     ${PROJECT_SOURCE_DIR}/tests/testing/map_fixtures.cc
     stats_test.cc
     virtual_body_test.cc
+    virtual_fleet_test.cc
   LIBS fl_load fl_routing fl_check)
 
 # The /proc look-up of a process by its port, on a loopback socket of its own (service).
