@@ -48,7 +48,8 @@ def row(r, name):
 def svg(runs):
     """Planning time (ms, per mission) against the forklifts on their way."""
     left, right, top, bottom = 70, 690, 40, 360
-    busy_hi = max(max(s[4] for s in r["samples"]) for r, _ in runs) or 1
+    busy_hi = max(max(s[4] for s in r["samples"]) for r, _ in runs)
+    busy_hi = max(100, -(-busy_hi // 100) * 100)  # up to a round hundred
     ms_hi = max(max(s[1] for s in r["samples"]) for r, _ in runs) or 1.0
 
     def x(b):
@@ -76,7 +77,8 @@ def svg(runs):
                'text-anchor="middle">wall ms per mission</text>')
     for i, (r, in_turn) in enumerate(runs):
         color = COLORS[in_turn]
-        for s in r["samples"]:
+        every = max(1, len(r["samples"]) // 750)  # at most about 750 points a run: a small file
+        for s in r["samples"][::every]:
             out.append(f'<circle cx="{x(s[4]):.1f}" cy="{y(s[1]):.1f}" r="1.6" fill="{color}" '
                        'fill-opacity="0.5"/>')
         name = dict((v, n) for n, v in SEARCHES)[in_turn]
