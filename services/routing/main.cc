@@ -31,7 +31,7 @@ ABSL_FLAG(bool, warm_station_tables, true,
           "Make every station's travel-time tables (the search's potential) at the start, beside the first "
           "requests, as many as the cache's 512 MB hold");
 ABSL_FLAG(bool, legs_in_turn, true,
-          "Plan a mission's legs in turn, each stop served at its earliest (much less search in a busy "
+          "Plan a mission's legs in turn (PlanMission and Replan), each stop served at its earliest (much less search in a busy "
           "warehouse); false: the whole mission at its earliest end");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");

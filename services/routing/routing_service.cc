@@ -113,6 +113,12 @@ grpc::Status RoutingService::RegisterForklift(Ctx*, const routing_v1::RegisterFo
   return rpc.Done(ToGrpcStatus(f.status()));
 }
 
+::forklane::routing::SearchLimits RoutingService::Limits() const {
+  ::forklane::routing::SearchLimits limits;
+  limits.legs_in_turn = options_.legs_in_turn;
+  return limits;
+}
+
 grpc::Status RoutingService::PlanMission(Ctx*, const routing_v1::PlanMissionRequest* request,
                                          routing_v1::PlanMissionResponse* response) {
   RpcScope rpc(metrics_, "PlanMission");
@@ -135,9 +141,7 @@ grpc::Status RoutingService::PlanMission(Ctx*, const routing_v1::PlanMissionRequ
   if (!f.ok()) return rpc.Done(ToGrpcStatus(f.status()));
   (void)fleet_.NoteMissionStart(*start);
   const auto began = std::chrono::steady_clock::now();
-  ::forklane::routing::SearchLimits limits;
-  limits.legs_in_turn = options_.legs_in_turn;
-  absl::StatusOr<::forklane::routing::PlanResult> result = fleet_.PlanMission(*f, *stops, *start, *mode, limits);
+  absl::StatusOr<::forklane::routing::PlanResult> result = fleet_.PlanMission(*f, *stops, *start, *mode, Limits());
   plan_seconds_->Observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count());
   if (!result.ok()) {
     // The core says kInvalidArgument when the forklift is busy past the start.
@@ -190,7 +194,7 @@ grpc::Status RoutingService::Replan(Ctx*, const routing_v1::ReplanRequest* reque
   (void)fleet_.AdvanceClock(*now);  // a replan's time is the present (a mission's start may be later)
   const auto began = std::chrono::steady_clock::now();
   absl::StatusOr<::forklane::routing::ReplanReport> report =
-      fleet_.Replan(*f, *node, *now, heading, request->next_stop(), faulty, start);
+      fleet_.Replan(*f, *node, *now, heading, request->next_stop(), faulty, start, Limits());
   plan_seconds_->Observe(std::chrono::duration<double>(std::chrono::steady_clock::now() - began).count());
   if (!report.ok()) return rpc.Done(ToGrpcStatus(report.status()));
   replans_->Add({{"outcome", std::string(OutcomeLabel(report->outcome))}}).Increment();

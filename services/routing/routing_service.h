@@ -27,7 +27,8 @@ namespace forklane::services::routing {
 
 // How the service searches (the flags of forklane-routing).
 struct PlanningOptions {
-  // PlanMission plans a mission's legs in turn (SearchLimits::legs_in_turn):
+  // PlanMission and Replan (the rest of a mission) plan a mission's legs in
+  // turn (SearchLimits::legs_in_turn):
   // each stop served at its earliest; in a busy warehouse a fraction of the
   // search time of the joint search (docs/benchmarks.md, "Planning a mission
   // in a busy warehouse").
@@ -68,6 +69,8 @@ class RoutingService final : public ::forklane::routing::v1::Routing::Service {
   absl::StatusOr<::forklane::routing::OwnerId> Forklift(const std::string& id) const
       ABSL_SHARED_LOCKS_REQUIRED(mu_);
   void UpdateGauges() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
+  // The search limits of every plan (PlanningOptions).
+  ::forklane::routing::SearchLimits Limits() const;
 
   const map::WarehouseMap& map_;
   map::MotionModel motion_;
