@@ -868,6 +868,9 @@ int main(int argc, char** argv) {
   scalars["kill_alerts"] = static_cast<double>(kill_alerts);
   scalars["dropped_streams"] = static_cast<double>(c.dropped_streams);
   scalars["links_ended_by_monitor"] = static_cast<double>(c.links_ended_by_monitor);
+  scalars["ticker_pass_max_ms"] = static_cast<double>(c.ticker_pass_max_us) / 1000.0;
+  scalars["ticker_pass_max_at_s"] = static_cast<double>(c.ticker_pass_max_at_ms) / 1000.0;
+  scalars["ticker_one_max_ms"] = static_cast<double>(c.ticker_one_max_us) / 1000.0;
   scalars["conflicts"] = checked.conflicts();
   scalars["checker_other_problems"] = static_cast<double>(other_problems);
   scalars["orders_submitted"] = static_cast<double>(submitter.ok());
@@ -933,6 +936,7 @@ int main(int argc, char** argv) {
     if (code != "200") extra["submit_errors_by_code"][code] = count;
   }
   if (!list_error.empty()) extra["orders_list_error"] = list_error;
+  extra["ticker_one_max_forklift"] = fleet.IdAt(c.ticker_one_max_index);
   std::vector<ld::ServiceUsage> usage;
   for (const ld::ProcWatch& p : procs) {
     usage.push_back({p.name(), static_cast<int>(p.pid()), p.cpu_cores_peak(), p.cpu_cores_mean(), p.rss_mb_peak(),

@@ -274,6 +274,11 @@ void VirtualFleet::Start() {
   ticker_ = std::thread([this] { Tick(); });
 }
 
+std::string VirtualFleet::IdAt(int64_t index) const {
+  if (index < 0 || static_cast<size_t>(index) >= forklifts_.size()) return "";
+  return forklifts_[static_cast<size_t>(index)]->init.id;
+}
+
 int VirtualFleet::connected() const {
   int n = 0;
   for (const auto& f : forklifts_) {
@@ -289,7 +294,20 @@ void VirtualFleet::Tick() {
     const absl::Time now = absl::Now();
     const double dt_s = absl::ToDoubleSeconds(now - last);
     last = now;
-    for (const auto& f : forklifts_) TickOne(*f, now, dt_s);
+    for (size_t i = 0; i < forklifts_.size(); ++i) {
+      const absl::Time began = absl::Now();
+      TickOne(*forklifts_[i], now, dt_s);
+      const int64_t us = absl::ToInt64Microseconds(absl::Now() - began);
+      if (us > counters_.ticker_one_max_us) {
+        counters_.ticker_one_max_us = us;
+        counters_.ticker_one_max_index = static_cast<int64_t>(i);
+      }
+    }
+    const absl::Time ended = absl::Now();
+    if (const int64_t us = absl::ToInt64Microseconds(ended - now); us > counters_.ticker_pass_max_us) {
+      counters_.ticker_pass_max_us = us;
+      counters_.ticker_pass_max_at_ms = absl::ToInt64Milliseconds(ended - run_start_);
+    }
     absl::SleepFor(absl::Milliseconds(2));
   }
 }

@@ -88,6 +88,15 @@ struct FleetCounters {
   std::atomic<int64_t> slows{0};
   std::atomic<int64_t> killed{0};
   std::atomic<int64_t> blocked_reports{0};
+  // The ticker (one thread that reports for every forklift): its longest pass
+  // over the fleet and when it ended (wall ms since the run began), and the
+  // longest time it spent on one forklift (waiting for its lock, making and
+  // queueing its report) and on whom. A pass longer than the monitor's
+  // silence window makes forklifts that did nothing wrong seem silent.
+  std::atomic<int64_t> ticker_pass_max_us{0};
+  std::atomic<int64_t> ticker_pass_max_at_ms{0};
+  std::atomic<int64_t> ticker_one_max_us{0};
+  std::atomic<int64_t> ticker_one_max_index{-1};  // into the fleet's forklifts, in their order
 };
 
 // A route received: when (wall seconds since the run began, and warehouse ticks).
@@ -123,6 +132,8 @@ class VirtualFleet {
   void Stop(absl::Duration grace);
 
   const FleetCounters& counters() const { return counters_; }
+  // The id of the index-th forklift (FleetCounters::ticker_one_max_index).
+  std::string IdAt(int64_t index) const;
   LatencySeries& report_handling() { return report_handling_; }
 
   // The forklifts (ids) whose route ahead drives arc a-b.
