@@ -1019,24 +1019,33 @@ absl::StatusOr<PlanResult> PlanStopWithAPass(const map::WarehouseMap& m, bool le
   return planner.Plan(request, StopWithAPassTable(m), PlannerMode::kTimeWindowsManeuvers, {}, limits);
 }
 
+// The mission of StopWithAPassMap searched whole and with its legs in turn,
+// both planned.
+void PlanBothWays(const map::WarehouseMap& m, PlanResult* joint, PlanResult* in_turn) {
+  absl::StatusOr<PlanResult> whole = PlanStopWithAPass(m, false);
+  absl::StatusOr<PlanResult> turn = PlanStopWithAPass(m, true);
+  ASSERT_THAT(whole, IsOk());
+  ASSERT_THAT(turn, IsOk());
+  ASSERT_EQ(whole->outcome, PlanOutcome::kFeasible) << whole->reason;
+  ASSERT_EQ(turn->outcome, PlanOutcome::kFeasible) << turn->reason;
+  *joint = *std::move(whole);
+  *in_turn = *std::move(turn);
+}
+
 TEST(SippPlannerTest, LegsInTurnServeEachStopAtItsEarliest) {
   const map::WarehouseMap m = StopWithAPassMap(false);
-  absl::StatusOr<PlanResult> joint = PlanStopWithAPass(m, false);
-  absl::StatusOr<PlanResult> in_turn = PlanStopWithAPass(m, true);
-  ASSERT_THAT(joint, IsOk());
-  ASSERT_THAT(in_turn, IsOk());
-  ASSERT_EQ(joint->outcome, PlanOutcome::kFeasible) << joint->reason;
-  ASSERT_EQ(in_turn->outcome, PlanOutcome::kFeasible) << in_turn->reason;
+  PlanResult joint, in_turn;
+  ASSERT_NO_FATAL_FAILURE(PlanBothWays(m, &joint, &in_turn));
   // The whole mission at its earliest: B served after the pass.
-  EXPECT_THAT(TimelineOf(joint->route, m),
+  EXPECT_THAT(TimelineOf(joint.route, m),
               ElementsAre("A[0,2000]", "B[5000,6000]", "C[7000,7000]", "D[8000,8000]"));
   // In turn: B served at its earliest, then the way on from there.
-  EXPECT_THAT(TimelineOf(in_turn->route, m),
+  EXPECT_THAT(TimelineOf(in_turn.route, m),
               ElementsAre("A[0,0]", "B[3000,4000]", "A[7000,7000]", "B[10000,10000]", "C[11000,11000]",
                           "D[12000,12000]"));
-  EXPECT_THAT(in_turn->route.leg_ends, ElementsAre(1u, 5u));
+  EXPECT_THAT(in_turn.route.leg_ends, ElementsAre(1u, 5u));
   // Both keep clear of the others' holds.
-  for (const PlanResult* r : {&*joint, &*in_turn}) {
+  for (const PlanResult* r : {&joint, &in_turn}) {
     ReservationTable table = StopWithAPassTable(m);
     EXPECT_THAT(ReserveRoute(r->route, kMe, SippPlanner(m, FreeTurnMotion()), true, table), IsOk());
   }
@@ -1046,15 +1055,11 @@ TEST(SippPlannerTest, LegsInTurnGoBackToEarlierServicesWhenTheEarliestLeadsNowhe
   // A-B one-way: served at its earliest, the forklift is stuck on B when the
   // other comes; the search takes up the later service instead.
   const map::WarehouseMap m = StopWithAPassMap(true);
-  absl::StatusOr<PlanResult> joint = PlanStopWithAPass(m, false);
-  absl::StatusOr<PlanResult> in_turn = PlanStopWithAPass(m, true);
-  ASSERT_THAT(joint, IsOk());
-  ASSERT_THAT(in_turn, IsOk());
-  ASSERT_EQ(joint->outcome, PlanOutcome::kFeasible) << joint->reason;
-  ASSERT_EQ(in_turn->outcome, PlanOutcome::kFeasible) << in_turn->reason;
-  EXPECT_THAT(TimelineOf(in_turn->route, m),
+  PlanResult joint, in_turn;
+  ASSERT_NO_FATAL_FAILURE(PlanBothWays(m, &joint, &in_turn));
+  EXPECT_THAT(TimelineOf(in_turn.route, m),
               ElementsAre("A[0,2000]", "B[5000,6000]", "C[7000,7000]", "D[8000,8000]"));
-  EXPECT_THAT(TimelineOf(in_turn->route, m), ::testing::ContainerEq(TimelineOf(joint->route, m)));
+  EXPECT_THAT(TimelineOf(in_turn.route, m), ::testing::ContainerEq(TimelineOf(joint.route, m)));
 }
 
 TEST(SippPlannerTest, LegsInTurnPlanABusyWarehouseWithFewerExpansions) {
