@@ -110,12 +110,14 @@ int Run() {
   routing::FleetPlanner fleet(*warehouse, motion);
   std::vector<routing::OwnerId> forklifts;
   std::vector<routing::Stop> depots;
+  std::vector<map::NodeIndex> starts;  // where each forklift stood at the start
   size_t most_tasks = 0;
   for (const auto& fl : file->forklifts) {
     const map::NodeIndex start = *warehouse->FindNode(fl.start_node);
     absl::StatusOr<routing::OwnerId> f = fleet.AddForklift(fl.id, start, 0, fl.heading_deg);
     if (!f.ok()) return Fail(f.status());
     forklifts.push_back(*f);
+    starts.push_back(start);
     routing::Stop depot;
     depot.node = fl.depot_station ? warehouse->FindStation(*fl.depot_station)->node : start;
     depot.station = fl.depot_station.value_or("");
@@ -171,6 +173,11 @@ int Run() {
         ++busy;
       }
     }
+    // Where forklift i stands (idle: where its last route ended).
+    auto at = [&](size_t i) {
+      const routing::Route& r = fleet.route(forklifts[i]);
+      return r.empty() ? starts[i] : r.steps.back().node;
+    };
     size_t tries = queue.size();
     while (!queue.empty() && !idle.empty() && tries-- > 0 && static_cast<int>(samples.size()) < missions) {
       const Order& order = orders[queue.front()];
@@ -179,13 +186,10 @@ int Run() {
       const auto to_pickup = fleet.planner().TimeToGoal(order.pickup);
       size_t best = 0;
       for (size_t k = 1; k < idle.size(); ++k) {
-        auto at = [&](size_t i) {
-          const routing::Route& r = fleet.route(forklifts[i]);
-          return r.empty() ? *warehouse->FindNode(file->forklifts[i].start_node) : r.steps.back().node;
-        };
         if ((*to_pickup)[at(idle[k])] < (*to_pickup)[at(idle[best])]) best = k;
       }
       const size_t i = idle[best];
+      const map::NodeIndex from = at(i);
       std::vector<routing::Stop> stops = {
           station_stop(order.pickup, order.pickup_id, forklane::plan::Action::kLoad),
           station_stop(order.dropoff, order.dropoff_id, forklane::plan::Action::kUnload), depots[i]};
@@ -194,9 +198,6 @@ int Run() {
       const double wall_ms = absl::ToDoubleMilliseconds(absl::Now() - t0);
       if (!result.ok()) return Fail(result.status());
       const bool planned = result->outcome == routing::PlanOutcome::kFeasible;
-      const map::NodeIndex from = fleet.route(forklifts[i]).empty() || !planned
-                                      ? *warehouse->FindNode(file->forklifts[i].start_node)
-                                      : result->route.steps.front().node;
       Sample sample{forklane::TicksToSeconds(now), wall_ms, result->stats.expansions, result->stats.labels,
                     busy, planned ? forklane::TicksToSeconds(result->route.end_time() - (now + lead)) : -1.0,
                     forklane::TicksToSeconds(fleet.MissionLowerBound(from, stops)), 0.0, {}};
