@@ -157,6 +157,38 @@ TEST_F(WarehouseTest, KilledForkliftsOrderIsDoneByAnotherAndTheOperatorAlerted) 
   ASSERT_TRUE(WaitReportedAt(victim, warehouse_->Now() + 10.0)) << victim << " stopped reporting";
   warehouse_->KillForklift(victim);
 
+  // The monitor takes it out of service, lists its wreck where it stopped
+  // and gives its order back to allocation.
+  std::string wreck;
+  ASSERT_TRUE(WaitUntil([&] {
+    httplib::Result res = http_->Get("/v1/faults");
+    if (!res || res->status != 200) return false;
+    for (const nlohmann::json& f : nlohmann::json::parse(res->body).value("faults", nlohmann::json::array())) {
+      if (f.value("forkliftId", "") == victim && f.contains("position")) wreck = f.value("id", "");
+    }
+    return !wreck.empty();
+  })) << "no wreck listed for " << victim;
+  const auto victim_history = [&] {
+    std::vector<std::string> states;
+    for (const nlohmann::json& o : ListOrders().value("orders", nlohmann::json::array())) {
+      if (o.value("id", "") != victim_order) continue;
+      for (const nlohmann::json& e : o.value("history", nlohmann::json::array())) states.push_back(e.value("state", ""));
+    }
+    return states;
+  };
+  ASSERT_TRUE(WaitUntil([&] { return victim_history().size() >= 4; })) << victim_order << " never given back";
+  // The wreck stands in the way while the others work on, until the victim's
+  // order is assigned again or 60 warehouse seconds have passed. Then the
+  // operator tows it away: where it died decides which orders it cuts off
+  // (on the west aisle south of W-21 it closes the one way out of rack row
+  // D), and those can only be served once it is gone.
+  const double requeued_s = warehouse_->Now();
+  WaitUntil([&] { return victim_history().size() >= 5 || warehouse_->Now() >= requeued_s + 60.0; },
+            kWaitLimit, absl::Milliseconds(100));
+  httplib::Result towed = http_->Post(absl::StrCat("/v1/faults/", wreck, ":clear"), "{}", "application/json");
+  ASSERT_TRUE(towed);
+  EXPECT_EQ(towed->status, 200) << towed->body;
+
   const nlohmann::json list = WaitAllFinal();
   for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
     EXPECT_EQ(o.value("state", ""), "ORDER_STATE_DONE") << o.dump();
