@@ -117,10 +117,12 @@ void ForkliftAgent::Run() {
 
 bool ForkliftAgent::Session() {
   // The services' keepalive, but pinging also while no call is open and with
-  // no limit on pings between data frames.
+  // no limit on pings between data frames; no retry filter, which grows a
+  // long-lived stream's memory with every report (client.h).
   services::ChannelOptions options;
   options.keepalive_permit_without_calls = true;
   options.max_pings_without_data = 0;
+  options.retries = false;
   auto stub = fleet_v1::FleetMonitor::NewStub(services::MakeChannel(config_.fleet_address, options));
   grpc::ClientContext context;  // no deadline: the stream lives as long as the forklift
   {

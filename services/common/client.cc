@@ -60,6 +60,7 @@ grpc::ChannelArguments ChannelArgumentsFor(const ChannelOptions& options) {
     args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, Millis(options.min_connect_timeout));
   }
   if (options.own_connection) args.SetInt(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1);
+  if (!options.retries) args.SetInt(GRPC_ARG_ENABLE_RETRIES, 0);
   return args;
 }
 

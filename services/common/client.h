@@ -55,6 +55,13 @@ struct ChannelOptions {
   // generator playing many forklifts opens one connection per forklift, as
   // one process per forklift would. GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL.
   bool own_connection = false;
+  // gRPC's retry filter (on by default in 1.51). For a long-lived stream it
+  // is a leak: until the server's first message commits the call, each
+  // batch sent leaves its bookkeeping in the call's arena, which is freed
+  // only when the call ends (forklane-load's idle forklifts, never answered,
+  // grew by 6 KB/s each at 10 reports/s). Channels that carry a forklift's
+  // stream turn it off. GRPC_ARG_ENABLE_RETRIES.
+  bool retries = true;
 };
 
 // For a client that waits for servers starting on this machine: no

@@ -24,14 +24,16 @@ constexpr size_t kSentRing = 128;  // reports remembered per forklift, for the r
 std::shared_ptr<grpc::Channel> ForkliftChannel(const std::string& address) {
   // The forklift's own channel options (forklift_agent.cc: the services'
   // keepalive, pinging also without calls, no limit on pings between data
-  // frames), its reconnects 100 ms and then up to 2 s apart, and one TCP
-  // connection per virtual forklift, as one process per forklift would have.
+  // frames, no retry filter), its reconnects 100 ms and then up to 2 s apart,
+  // and one TCP connection per virtual forklift, as one process per forklift
+  // would have.
   services::ChannelOptions options;
   options.keepalive_permit_without_calls = true;
   options.max_pings_without_data = 0;
   options.initial_reconnect_backoff = absl::Milliseconds(100);
   options.max_reconnect_backoff = absl::Seconds(2);
   options.own_connection = true;
+  options.retries = false;
   return services::MakeChannel(address, options);
 }
 

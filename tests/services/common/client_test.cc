@@ -1,5 +1,7 @@
 #include "services/common/client.h"
 
+#include <malloc.h>
+
 #include <chrono>
 #include <future>
 #include <map>
@@ -10,6 +12,10 @@
 #include "absl/time/clock.h"
 #include "gmock/gmock.h"
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "grpcpp/generic/async_generic_service.h"
+#include "grpcpp/generic/generic_stub.h"
+#include "grpcpp/security/server_credentials.h"
+#include "grpcpp/server_builder.h"
 #include "gtest/gtest.h"
 #include "services/common/server_runner.h"
 #include "tests/testing/free_port.h"
@@ -71,6 +77,7 @@ TEST(ChannelOptionsTest, SetsEveryFieldGiven) {
   options.max_reconnect_backoff = absl::Seconds(5);
   options.min_connect_timeout = absl::Milliseconds(300);
   options.own_connection = true;
+  options.retries = false;
   EXPECT_THAT(IntArgs(options), UnorderedElementsAre(Pair(GRPC_ARG_KEEPALIVE_TIME_MS, 20000),
                                                      Pair(GRPC_ARG_KEEPALIVE_TIMEOUT_MS, 2500),
                                                      Pair(GRPC_ARG_KEEPALIVE_PERMIT_WITHOUT_CALLS, 1),
@@ -78,7 +85,8 @@ TEST(ChannelOptionsTest, SetsEveryFieldGiven) {
                                                      Pair(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 200),
                                                      Pair(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 5000),
                                                      Pair(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 300),
-                                                     Pair(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1)));
+                                                     Pair(GRPC_ARG_USE_LOCAL_SUBCHANNEL_POOL, 1),
+                                                     Pair(GRPC_ARG_ENABLE_RETRIES, 0)));
 }
 
 TEST(ChannelOptionsTest, NoKeepaliveTimeMeansNoKeepaliveArguments) {
@@ -198,6 +206,103 @@ TEST_F(ClientTest, WaitUntilServingReturnsOnceTheServerServes) {
   // ... and done soon after it does.
   ASSERT_EQ(waited.wait_for(std::chrono::seconds(30)), std::future_status::ready);
   EXPECT_THAT(waited.get(), IsOk());
+}
+
+
+// --- A long-lived stream --------------------------------------------------
+
+// Takes every message of any bidi stream and never answers: the fleet
+// monitor and an idle forklift's reports.
+class Sink final : public grpc::CallbackGenericService {
+  grpc::ServerGenericBidiReactor* CreateReactor(grpc::GenericCallbackServerContext*) override {
+    class Reactor final : public grpc::ServerGenericBidiReactor {
+     public:
+      Reactor() { StartRead(&in_); }
+      void OnReadDone(bool ok) override {
+        if (ok) {
+          StartRead(&in_);
+        } else {
+          Finish(grpc::Status::OK);
+        }
+      }
+      void OnDone() override { delete this; }
+
+     private:
+      grpc::ByteBuffer in_;
+    };
+    return new Reactor;
+  }
+};
+
+// One client stream whose writes the test makes one at a time.
+class Writer final : public grpc::ClientBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
+ public:
+  Writer(grpc::GenericStub& stub, const std::string& method) {
+    stub.PrepareBidiStreamingCall(&context_, method, grpc::StubOptions(), this);
+    StartRead(&in_);  // as a forklift, always ready for what the monitor sends
+    StartCall();
+  }
+  bool Write(const grpc::ByteBuffer& message) {
+    written_ = std::promise<bool>();
+    std::future<bool> ok = written_.get_future();
+    out_ = message;
+    StartWrite(&out_);
+    return ok.get();
+  }
+  grpc::Status End() {
+    StartWritesDone();
+    return done_.get_future().get();
+  }
+  void OnWriteDone(bool ok) override { written_.set_value(ok); }
+  void OnWritesDoneDone(bool) override {}
+  void OnReadDone(bool ok) override { if (ok) StartRead(&in_); }
+  void OnDone(const grpc::Status& status) override { done_.set_value(status); }
+
+ private:
+  grpc::ClientContext context_;
+  grpc::ByteBuffer out_;
+  grpc::ByteBuffer in_;
+  std::promise<bool> written_;
+  std::promise<grpc::Status> done_;
+};
+
+// The heap this process has in use (every malloc arena).
+size_t HeapInUse() { return mallinfo2().uordblks; }
+
+// A report's worth of bytes, serialized afresh each time as a report is.
+grpc::ByteBuffer Message() {
+  const grpc::Slice bytes(std::string(100, 'r'));
+  return grpc::ByteBuffer(&bytes, 1);
+}
+
+// A forklift's stream lives for months at 10 reports a second. With gRPC's
+// retry filter every message grew the client's heap until the server's
+// first message (heaptrack on forklane-load: 1.3 GB in four minutes at
+// 1,000 forklifts, most of them idle, so never answered). Without it,
+// 20,000 messages leave the heap where it was.
+TEST(LongLivedStreamTest, ManyMessagesDoNotGrowTheClientsHeapWithoutRetries) {
+  Sink sink;
+  int port = 0;
+  grpc::ServerBuilder builder;
+  builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);
+  builder.RegisterCallbackGenericService(&sink);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  ASSERT_NE(server, nullptr);
+  ChannelOptions options;
+  options.retries = false;
+  grpc::GenericStub stub(MakeChannel(absl::StrCat("127.0.0.1:", port), options));
+  auto writer = std::make_unique<Writer>(stub, "/forklane.test.v1.Sink/Take");
+  for (int i = 0; i < 1000; ++i) ASSERT_TRUE(writer->Write(Message()));  // the stream's buffers are made
+  const size_t before = HeapInUse();
+  constexpr int kMessages = 20000;
+  for (int i = 0; i < kMessages; ++i) ASSERT_TRUE(writer->Write(Message())) << i;
+  const size_t after = HeapInUse();
+  // With retries about 1 MB here (50 bytes a message; a fleet monitor that
+  // has not answered yet: no route, nobody near), without about 4 KB. The
+  // allowance is 10 bytes a message.
+  EXPECT_LT(after, before + 10 * kMessages) << "the heap grew by " << (after - before) << " bytes";
+  EXPECT_TRUE(writer->End().ok());
+  server->Shutdown();
 }
 
 }  // namespace
