@@ -719,6 +719,10 @@ void Supervisor::Act(const std::string& id, const Decision& decision, int depth,
         order_id = std::move(r.order_id);
         r.order_id.clear();
         if (!order_id.empty()) r.last_done_order_id = order_id;
+        // Idle now: nothing reads its route any more (ViewOf shows none).
+        // Kept, the routes of every forklift that ever drove would grow
+        // the monitor with the fleet's warm-up (7 to 12 KB each, heaptrack).
+        r.route = DispatchedRoute();
       }
       ReportDone(id, order_id, out);
       absl::ReaderMutexLock lock(&mu_);
