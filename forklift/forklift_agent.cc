@@ -230,8 +230,11 @@ void ForkliftAgent::OnMessage(const fleet_v1::MonitorMessage& message) {
     if (faults_ != nullptr) faults_->Increment();
     const absl::Status s = body_->ApplyFault(message.fault(), config_.id, now);
     if (s.ok()) {
-      spdlog::warn("fault forklift={} fault={} kind={}", config_.id, message.fault().id(),
-                   fleet_v1::FaultKind_Name(message.fault().kind()));
+      // Its own faults warn; those of the world (every forklift is told of
+      // each) are news.
+      const bool own = message.fault().forklift_id() == config_.id;
+      spdlog::log(own ? spdlog::level::warn : spdlog::level::info, "fault forklift={} fault={} kind={}", config_.id,
+                  message.fault().id(), fleet_v1::FaultKind_Name(message.fault().kind()));
     } else {
       spdlog::error("fault not applied forklift={} fault={} error=\"{}\"", config_.id, message.fault().id(),
                     std::string(s.message()));

@@ -172,8 +172,16 @@ class IdealBody final : public ForkliftBody {
       frozen_ = follower_.At(now_).pose;  // an ideal forklift stops dead
       return absl::OkStatus();
     }
-    spdlog::warn("fault {} ({}) has no effect on an ideal forklift (--motion ideal)", f.id(),
-                 fleet_v1::FaultKind_Name(f.kind()));
+    // What the world holds (an obstacle, a closed arc, another's wreck) is
+    // the services' to route around; only a fault meant for this forklift
+    // is worth a warning when it does nothing.
+    if (f.forklift_id() == self) {
+      spdlog::warn("fault {} ({}) has no effect on an ideal forklift (--motion ideal)", f.id(),
+                   fleet_v1::FaultKind_Name(f.kind()));
+    } else {
+      spdlog::debug("fault {} ({}) of the world: an ideal forklift does not sense it", f.id(),
+                    fleet_v1::FaultKind_Name(f.kind()));
+    }
     return absl::OkStatus();
   }
   void ClearFault(absl::string_view, Ticks now) override { Advance(now); }
