@@ -234,13 +234,18 @@ class Sink final : public grpc::CallbackGenericService {
   }
 };
 
-// One client stream whose writes the test makes one at a time.
+// One client stream whose writes the test makes one at a time. However the
+// test ends, the call is over before the reactor goes.
 class Writer final : public grpc::ClientBidiReactor<grpc::ByteBuffer, grpc::ByteBuffer> {
  public:
-  Writer(grpc::GenericStub& stub, const std::string& method) {
+  Writer(grpc::GenericStub& stub, const std::string& method) : finished_(done_.get_future().share()) {
     stub.PrepareBidiStreamingCall(&context_, method, grpc::StubOptions(), this);
     StartRead(&in_);  // as a forklift, always ready for what the monitor sends
     StartCall();
+  }
+  ~Writer() override {
+    context_.TryCancel();  // nothing if it has ended already
+    finished_.wait();
   }
   bool Write(const grpc::ByteBuffer& message) {
     written_ = std::promise<bool>();
@@ -251,11 +256,13 @@ class Writer final : public grpc::ClientBidiReactor<grpc::ByteBuffer, grpc::Byte
   }
   grpc::Status End() {
     StartWritesDone();
-    return done_.get_future().get();
+    return finished_.get();
   }
   void OnWriteDone(bool ok) override { written_.set_value(ok); }
   void OnWritesDoneDone(bool) override {}
-  void OnReadDone(bool ok) override { if (ok) StartRead(&in_); }
+  void OnReadDone(bool ok) override {
+    if (ok) StartRead(&in_);
+  }
   void OnDone(const grpc::Status& status) override { done_.set_value(status); }
 
  private:
@@ -264,6 +271,7 @@ class Writer final : public grpc::ClientBidiReactor<grpc::ByteBuffer, grpc::Byte
   grpc::ByteBuffer in_;
   std::promise<bool> written_;
   std::promise<grpc::Status> done_;
+  std::shared_future<grpc::Status> finished_;
 };
 
 // The heap this process has in use (every malloc arena).
