@@ -43,16 +43,6 @@ class FaultScenarioTest : public WarehouseTest {
     EXPECT_EQ(res->status, 200) << res->body;
     return nlohmann::json::parse(res->body);
   }
-  void Clear(const std::string& id) {
-    httplib::Result res = http_->Post(absl::StrCat("/v1/faults/", id, ":clear"), "{}", "application/json");
-    ASSERT_TRUE(res);
-    EXPECT_EQ(res->status, 200) << res->body;
-  }
-  nlohmann::json Faults() {
-    httplib::Result res = http_->Get("/v1/faults");
-    if (!res || res->status != 200) return nlohmann::json::object();
-    return nlohmann::json::parse(res->body);
-  }
   void SubmitAll() {
     for (size_t i = 0; i < orders_.size(); ++i) ASSERT_FALSE(Submit(i).empty());
   }
@@ -211,15 +201,7 @@ TEST_F(FaultScenarioTest, KilledForkliftLeavesAWreckAndItsOrderIsDoneByAnother) 
   ASSERT_FALSE(victim.empty());
   Inject({{"kind", "FAULT_KIND_KILL_FORKLIFT"}, {"forkliftId", victim}});
   // The monitor takes it out of service and lists its wreck where it stopped.
-  std::string wreck;
-  WaitUntil(
-      [&] {
-        for (const nlohmann::json& f : Faults().value("faults", nlohmann::json::array())) {
-          if (f.value("forkliftId", "") == victim && f.contains("position")) wreck = f.value("id", "");
-        }
-        return !wreck.empty();
-      },
-      kWaitLimit, absl::Milliseconds(50));
+  const std::string wreck = WaitWreckOf(victim);
   ASSERT_FALSE(wreck.empty()) << Faults().dump();
   EXPECT_EQ(Metric("fleet", "forklane_fleet_alerts_total"), 1);
   EXPECT_GE(Metric("routing", "forklane_routing_closed_arcs"), 1);

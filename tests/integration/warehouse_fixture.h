@@ -130,6 +130,38 @@ class WarehouseTest : public ::testing::Test {
     });
   }
 
+  // POST /v1/faults/{id}:clear (the operator ends a fault, tows a wreck).
+  void Clear(const std::string& id) {
+    httplib::Result res = http_->Post(absl::StrCat("/v1/faults/", id, ":clear"), "{}", "application/json");
+    ASSERT_TRUE(res);
+    EXPECT_EQ(res->status, 200) << res->body;
+  }
+  nlohmann::json Faults() {
+    httplib::Result res = http_->Get("/v1/faults");
+    if (!res || res->status != 200) return nlohmann::json::object();
+    return nlohmann::json::parse(res->body);
+  }
+  // Waits until the monitor lists the wreck of forklift `id` where it
+  // stopped; its fault's id, empty if it never does.
+  std::string WaitWreckOf(const std::string& id) {
+    std::string wreck;
+    WaitUntil(
+        [&] {
+          for (const nlohmann::json& f : Faults().value("faults", nlohmann::json::array())) {
+            if (f.value("forkliftId", "") == id && f.contains("position")) wreck = f.value("id", "");
+          }
+          return !wreck.empty();
+        },
+        kWaitLimit, absl::Milliseconds(50));
+    return wreck;
+  }
+  // The states an order went through, oldest first.
+  static std::vector<std::string> StatesOf(const nlohmann::json& order) {
+    std::vector<std::string> states;
+    for (const nlohmann::json& e : order.value("history", nlohmann::json::array())) states.push_back(e.value("state", ""));
+    return states;
+  }
+
   nlohmann::json ListOrders() {
     httplib::Result res = http_->Get("/v1/orders");
     if (!res || res->status != 200) return nlohmann::json::object();

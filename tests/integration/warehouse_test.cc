@@ -50,9 +50,7 @@ TEST_F(WarehouseTest, PaperOrdersAreAllDoneWithoutConflictsAndTheMetricsAgree) {
   for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
     EXPECT_EQ(o.value("state", ""), "ORDER_STATE_DONE") << o.dump();
     EXPECT_TRUE(forklifts.contains(o.value("forkliftId", ""))) << o.dump();
-    std::vector<std::string> states;
-    for (const nlohmann::json& e : o.value("history", nlohmann::json::array())) states.push_back(e.value("state", ""));
-    EXPECT_THAT(states, ::testing::ElementsAre("ORDER_STATE_QUEUED", "ORDER_STATE_ASSIGNED",
+    EXPECT_THAT(StatesOf(o), ::testing::ElementsAre("ORDER_STATE_QUEUED", "ORDER_STATE_ASSIGNED",
                                                "ORDER_STATE_IN_PROGRESS", "ORDER_STATE_DONE"))
         << o.dump();
   }
@@ -159,22 +157,13 @@ TEST_F(WarehouseTest, KilledForkliftsOrderIsDoneByAnotherAndTheOperatorAlerted) 
 
   // The monitor takes it out of service, lists its wreck where it stopped
   // and gives its order back to allocation.
-  std::string wreck;
-  ASSERT_TRUE(WaitUntil([&] {
-    httplib::Result res = http_->Get("/v1/faults");
-    if (!res || res->status != 200) return false;
-    for (const nlohmann::json& f : nlohmann::json::parse(res->body).value("faults", nlohmann::json::array())) {
-      if (f.value("forkliftId", "") == victim && f.contains("position")) wreck = f.value("id", "");
-    }
-    return !wreck.empty();
-  })) << "no wreck listed for " << victim;
+  const std::string wreck = WaitWreckOf(victim);
+  ASSERT_FALSE(wreck.empty()) << "no wreck listed for " << victim << ": " << Faults().dump();
   const auto victim_history = [&] {
-    std::vector<std::string> states;
     for (const nlohmann::json& o : ListOrders().value("orders", nlohmann::json::array())) {
-      if (o.value("id", "") != victim_order) continue;
-      for (const nlohmann::json& e : o.value("history", nlohmann::json::array())) states.push_back(e.value("state", ""));
+      if (o.value("id", "") == victim_order) return StatesOf(o);
     }
-    return states;
+    return std::vector<std::string>();
   };
   ASSERT_TRUE(WaitUntil([&] { return victim_history().size() >= 4; })) << victim_order << " never given back";
   // The wreck stands in the way while the others work on, until the victim's
@@ -185,9 +174,7 @@ TEST_F(WarehouseTest, KilledForkliftsOrderIsDoneByAnotherAndTheOperatorAlerted) 
   const double requeued_s = warehouse_->Now();
   WaitUntil([&] { return victim_history().size() >= 5 || warehouse_->Now() >= requeued_s + 60.0; },
             kWaitLimit, absl::Milliseconds(100));
-  httplib::Result towed = http_->Post(absl::StrCat("/v1/faults/", wreck, ":clear"), "{}", "application/json");
-  ASSERT_TRUE(towed);
-  EXPECT_EQ(towed->status, 200) << towed->body;
+  Clear(wreck);
 
   const nlohmann::json list = WaitAllFinal();
   for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
