@@ -6,7 +6,7 @@
 namespace forklane::load {
 
 VirtualBody::VirtualBody(const map::WarehouseMap& map, map::NodeIndex start, double heading_deg, Ticks now)
-    : map_(map), follower_(map, start, heading_deg), now_(now), tau_(now) {}
+    : map_(map), follower_(map, start, heading_deg), now_(now), tau_(now), last_node_(start) {}
 
 void VirtualBody::SetRoute(routing::Route route, Ticks now) {
   if (dead_) return;
@@ -15,6 +15,7 @@ void VirtualBody::SetRoute(routing::Route route, Ticks now) {
   // (driven late when it came after its first departure).
   follower_.Delay(now_ - tau_);
   tau_ = now_;
+  last_node_ = node();
   follower_.SetRoute(std::move(route), tau_);
   reported_block_step_ = -1;
   blocked_ahead_.reset();
@@ -120,6 +121,11 @@ void VirtualBody::Drive(Ticks span, double rate) {
 sim::Pose VirtualBody::pose() const { return frozen_ ? *frozen_ : follower_.At(tau_).pose; }
 
 int VirtualBody::reached_step() const { return follower_.At(tau_).reached_step; }
+
+map::NodeIndex VirtualBody::node() const {
+  const int k = reached_step();
+  return k >= 0 ? follower_.route().steps[static_cast<size_t>(k)].node : last_node_;
+}
 
 bool VirtualBody::route_done() const { return !dead_ && follower_.At(tau_).done; }
 

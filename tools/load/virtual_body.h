@@ -70,6 +70,9 @@ class VirtualBody {
   sim::Pose pose() const;
   // The step of the route last reached (-1: none yet).
   int reached_step() const;
+  // The node it last reached, on this route or before it (its start at
+  // first): what its Hello names, also after a Stop, which drops the route.
+  map::NodeIndex node() const;
   bool route_done() const;
   bool dead() const { return dead_; }
   // The drive as its software knows it (Progress.speed_factor, stalled_until_s).
@@ -96,6 +99,7 @@ class VirtualBody {
   sim::RouteFollower follower_;
   Ticks now_ = 0;
   Ticks tau_ = 0;  // the route clock
+  map::NodeIndex last_node_;  // reached before the current route
   Ticks stalled_until_ = 0;
   Ticks slow_until_ = 0;
   double slow_factor_ = 1.0;

@@ -246,10 +246,7 @@ void VirtualFleet::Connect(Forklift& f) {
   fleet_v1::ForkliftMessage hello;
   const sim::Pose pose = f.body->pose();
   hello.mutable_hello()->set_forklift_id(f.init.id);
-  hello.mutable_hello()->set_node(map_.node(f.body->reached_step() >= 0
-                                                ? f.body->route().steps[static_cast<size_t>(f.body->reached_step())].node
-                                                : f.init.node)
-                                      .id);
+  hello.mutable_hello()->set_node(map_.node(f.body->node()).id);
   hello.mutable_hello()->mutable_pose()->set_x(pose.x);
   hello.mutable_hello()->mutable_pose()->set_y(pose.y);
   hello.mutable_hello()->mutable_pose()->set_heading_deg(pose.heading_deg);

@@ -37,6 +37,30 @@ TEST(VirtualBodyTest, FollowsItsRouteOnTimeWithoutDelays) {
   EXPECT_EQ(body.lag(), 0);
 }
 
+// The conflicts of a 300-forklift run with blocked arcs (2026-12-25): a
+// forklift taken out was stopped (its route dropped) and, when its link was
+// ended, said Hello from its depot, where it had started, not from where it
+// stood; routing registered it there.
+TEST(VirtualBodyTest, ItsNodeIsTheLastOneReachedAlsoAfterAStopOrANewRoute) {
+  const map::WarehouseMap map = testing::CorridorMap({"A", "B", "C"});
+  VirtualBody body(map, testing::NodeOf(map, "A"), 0.0, 0);
+  EXPECT_EQ(body.node(), testing::NodeOf(map, "A"));
+  body.SetRoute(Abc(map), 0);
+  body.Advance(2500);
+  EXPECT_EQ(body.node(), testing::NodeOf(map, "B"));
+  body.Stop(2500);
+  EXPECT_EQ(body.reached_step(), -1);
+  EXPECT_EQ(body.node(), testing::NodeOf(map, "B"));
+  // A new route that reaches its first node only later: still B until then.
+  routing::Route later;
+  later.steps = {{testing::NodeOf(map, "C"), 6000, 6000}};
+  body.SetRoute(later, 3000);
+  body.Advance(4000);
+  EXPECT_EQ(body.node(), testing::NodeOf(map, "B"));
+  body.Advance(7000);
+  EXPECT_EQ(body.node(), testing::NodeOf(map, "C"));
+}
+
 TEST(VirtualBodyTest, AStallShiftsEveryLaterEventByItsLength) {
   const map::WarehouseMap map = testing::CorridorMap({"A", "B", "C"});
   VirtualBody body(map, testing::NodeOf(map, "A"), 0.0, 0);
