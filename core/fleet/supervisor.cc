@@ -4,6 +4,7 @@
 #include <cmath>
 #include <utility>
 
+#include "absl/cleanup/cleanup.h"
 #include "absl/strings/str_cat.h"
 #include "absl/strings/str_format.h"
 #include "absl/time/clock.h"
@@ -16,8 +17,12 @@ namespace {
 // A forklift whose pose is this close to a node stands at it.
 constexpr double kAtNodeM = 1.0;
 // Forklifts rerouted because another one's new route (or its standing still)
-// crosses theirs, and so on: at most this deep; a forklift routing cannot
-// move at the last level is taken out of service.
+// crosses theirs, and so on: at most this deep on the stack; the crossing
+// forklifts of one told to wait at the last level are queued and rerouted in
+// rounds by the caller's thread for them (RerouteDeferred) or at the next
+// Tick: a chain through the one-way aisles of a large warehouse can be long,
+// and each of its forklifts is sound: none is taken out for it (nor is one
+// report's handling held up by the whole chain).
 constexpr int kMaxRerouteDepth = 3;
 // A forklift is on its way along an arc when its pose is within this of the
 // arc's segment and farther than kLeftNodeM from the node behind it.
@@ -312,7 +317,38 @@ void Supervisor::LeaveWreck(const std::string& id, Out& out) {
   // Routing first: a forklift told of the wreck may report it at once, and
   // its replan must avoid it.
   SetArcsInRouting(to_close, /*open=*/false, wreck.id, out);
+  {
+    // Those whose route ahead drives a closed arc go round the wreck (from
+    // the queue, RerouteDeferred), not when they get there.
+    absl::MutexLock lock(&mu_);
+    for (std::string& other : RoutesAhead(to_close, id)) {
+      deferred_reroutes_.push_back({std::move(other), absl::StrCat("its route passes the wreck of ", id)});
+    }
+  }
   out.push_back(SendFault{std::move(others), std::move(wreck), /*targeted=*/false});
+}
+
+std::vector<std::string> Supervisor::RoutesAhead(const std::vector<map::ArcIndex>& arcs,
+                                                 absl::string_view except) const {
+  std::vector<std::string> found;
+  if (arcs.empty()) return found;
+  const absl::flat_hash_set<map::ArcIndex> wanted(arcs.begin(), arcs.end());
+  for (const auto& [id, r] : records_) {
+    const std::vector<routing::RouteStep>& steps = r.route.route.steps;
+    if (id == except || !r.connected || r.out_of_service || steps.size() < 2) continue;
+    const std::optional<ForkliftSnapshot> snap = monitor_.SnapshotOf(id);
+    if (!snap || snap->next_step < 1) continue;
+    // From the arc it is on (or leaves on next) to its route's end.
+    for (size_t k = static_cast<size_t>(snap->next_step) - 1; k + 1 < steps.size(); ++k) {
+      const std::optional<map::ArcIndex> arc = map_.FindArc(steps[k].node, steps[k + 1].node);
+      if (arc && wanted.contains(*arc)) {
+        found.push_back(id);
+        break;
+      }
+    }
+  }
+  std::sort(found.begin(), found.end());
+  return found;
 }
 
 void Supervisor::TowWreckOf(const std::string& id, absl::string_view why, Out& out) {
@@ -561,11 +597,25 @@ absl::StatusOr<ReplanResult> Supervisor::PlanRest(const std::string& id, const D
 
 void Supervisor::RerouteCrossing(const std::string& id, const std::vector<std::string>& crossing,
                                  const std::string& reason, int depth, Out& out) {
+  if (depth >= kMaxRerouteDepth) {
+    absl::MutexLock lock(&mu_);
+    for (const std::string& other : crossing) {
+      if (other != id) deferred_reroutes_.push_back({other, reason});
+    }
+    return;
+  }
   for (const std::string& other : crossing) {
     if (other == id) continue;
     absl::StatusOr<Decision> d;
     {
       absl::MutexLock lock(&mu_);
+      if (rerouting_.contains(other)) {
+        // Another thread is rerouting it now (the queue's, say, for another
+        // chain): a second replan from what the monitor knew before that one's
+        // answer would ask routing for stops it no longer has. Again later.
+        deferred_reroutes_.push_back({other, reason});
+        continue;
+      }
       // One without a mission (waiting where it stands, or done) has nothing
       // to replan: routing keeps it parked.
       const auto r = records_.find(other);
@@ -582,6 +632,14 @@ void Supervisor::RerouteCrossing(const std::string& id, const std::vector<std::s
 }
 
 void Supervisor::Reroute(const std::string& id, const Decision& decision, int depth, FleetEvent& event, Out& out) {
+  {
+    absl::MutexLock lock(&mu_);
+    ++rerouting_[id];
+  }
+  absl::Cleanup done = [this, &id] {
+    absl::MutexLock lock(&mu_);
+    if (--rerouting_[id] == 0) rerouting_.erase(id);
+  };
   absl::StatusOr<ReplanResult> result = Replan(id, decision, out);
   if (depth == 0 && result.ok() && result->outcome != routing::PlanOutcome::kFeasible && result->route.empty() &&
       !result->crossing_forklifts.empty()) {
@@ -633,10 +691,13 @@ void Supervisor::Reroute(const std::string& id, const Decision& decision, int de
                                        "): ", decision.reason);
   // Routing could not move it, but it is sound and routing parks it where it
   // stands: it waits there in service, and its orders go to other forklifts
-  // (the dispatcher gives it work again as soon as a way is open). Only at
-  // the end of a chain of forklifts in each other's way, or without an
-  // answer from routing, is it status 2: the operator must.
-  if (result.ok() && result->node != map::kNoNode && depth < kMaxRerouteDepth) {
+  // (the dispatcher gives it work again as soon as a way is open). Only
+  // without an answer from routing is it status 2: the operator must.
+  if (result.ok() && result->node != map::kNoNode) {
+    // Away from home, it goes home if it can: standing for good where its
+    // goal became unreachable (a lane every mission drives, say) would hem
+    // in every forklift planned through there, and those behind them.
+    if (GoHome(id, *result, why, event, out)) return;
     WaitInPlace(id, *result, why, depth, event, out);
     return;
   }
@@ -653,6 +714,44 @@ void Supervisor::Reroute(const std::string& id, const Decision& decision, int de
   event.alert = absl::StrCat("forklift ", id, " ", why);
   absl::MutexLock lock(&mu_);
   Count(stats_.alerts);
+}
+
+bool Supervisor::GoHome(const std::string& id, const ReplanResult& stuck, const std::string& why, FleetEvent& event,
+                        Out& out) {
+  MissionQuery home;
+  home.forklift = id;
+  {
+    absl::ReaderMutexLock lock(&mu_);
+    const auto r = records_.find(id);
+    if (r == records_.end() || !r->second.connected || r->second.home_node == map::kNoNode ||
+        r->second.home_node == stuck.node) {
+      return false;
+    }
+    home.stops.push_back({"", r->second.home_node});
+    home.start = std::max({Now() + RoutingLead(), stuck.start, SecondsToTicks(r->second.stalled_until_s)});
+  }
+  out.Flush();
+  const Ticks asked = Now();
+  absl::StatusOr<MissionResult> planned = routing_->PlanMission(home);
+  RoutingTook(Now() - asked);
+  if (!planned.ok() || planned->outcome != routing::PlanOutcome::kFeasible || planned->route.empty()) return false;
+  const std::string home_id = map_.node(home.stops[0].node).id;
+  {
+    absl::MutexLock lock(&mu_);
+    Count(stats_.sent_home);
+    Record& r = records_[id];
+    r.order_id.clear();
+    r.order_done_step = -1;
+    (void)monitor_.AssignRoute(id, planned->route.route);
+    SendRouteTo(id, std::move(planned->route), out);
+  }
+  ReleaseInAllocation(id, out);
+  event.note = absl::StrCat("goes home to ", home_id, ", its order back in the queue: ", why);
+  out.push_back(Log(LogLevel::kInfo, absl::StrCat("forklift goes home forklift=", id, " node=", home_id, " reason=\"",
+                                                  why, "\"")));
+  absl::ReaderMutexLock lock(&mu_);
+  event.status = ViewOf(id);
+  return true;
 }
 
 void Supervisor::WaitInPlace(const std::string& id, const ReplanResult& stuck, const std::string& why, int depth,
@@ -742,7 +841,26 @@ void Supervisor::Act(const std::string& id, const Decision& decision, int depth,
         Count(stats_.alerts);
         break;
       }
+      // The first report of a blocked arc: every other forklift whose route
+      // ahead drives it goes round it now, not when it gets there.
+      bool newly_blocked = false;
+      if (decision.faulty_arc) {
+        absl::MutexLock lock(&mu_);
+        newly_blocked = !closed_arcs_.contains(*decision.faulty_arc);
+      }
       Reroute(id, decision, depth, event, out);
+      if (newly_blocked) {
+        std::vector<std::string> through;
+        {
+          absl::MutexLock lock(&mu_);
+          through = RoutesAhead({*decision.faulty_arc}, id);
+        }
+        const map::Arc& arc = map_.arc(*decision.faulty_arc);
+        RerouteCrossing(id, through,
+                        absl::StrCat("its route drives arc ", map_.node(arc.from).id, " - ", map_.node(arc.to).id,
+                                     ", which ", id, " found blocked"),
+                        depth + 1, out);
+      }
       break;
     }
     case TaskStatus::kOperator:
@@ -1024,6 +1142,46 @@ void Supervisor::Tick(CommandSink& sink, absl::flat_hash_set<std::string> waitin
   for (const Fault& f : stalls_over) {
     out.push_back(Log(LogLevel::kInfo, absl::StrCat("fault over fault=", f.id, " kind=", FaultKindName(f.kind),
                                                     " forklift=", f.forklift_id)));
+  }
+  RerouteDeferred(out);  // those a wreck left above crosses
+}
+
+bool Supervisor::RerouteDeferred(CommandSink& sink, absl::Duration wait) {
+  {
+    absl::MutexLock lock(&mu_);
+    auto queued = [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return !deferred_reroutes_.empty() || stopping_; };
+    if (!mu_.AwaitWithTimeout(absl::Condition(&queued), wait) || stopping_) return false;
+  }
+  Out out(sink);
+  RerouteDeferred(out);
+  return true;
+}
+
+void Supervisor::RerouteDeferred(Out& out) {
+  // Each round's reroutes may leave more for the next (a chain through
+  // one-way aisles); it ends, for every forklift told to wait has no mission
+  // left and is never rerouted as a crossing one.
+  for (;;) {
+    std::vector<DeferredReroute> deferred;
+    {
+      absl::MutexLock lock(&mu_);
+      deferred.swap(deferred_reroutes_);
+    }
+    if (deferred.empty()) return;
+    absl::flat_hash_set<std::string> rerouted;
+    for (const DeferredReroute& d : deferred) {
+      if (rerouted.insert(d.forklift).second) RerouteCrossing(/*id=*/"", {d.forklift}, d.reason, /*depth=*/1, out);
+    }
+    bool busy_only;  // all queued again, being rerouted by others: let those finish
+    {
+      absl::MutexLock lock(&mu_);
+      busy_only = deferred_reroutes_.size() >= rerouted.size() &&
+                  std::all_of(deferred_reroutes_.begin(), deferred_reroutes_.end(),
+                              [this](const DeferredReroute& d) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
+                                return rerouting_.contains(d.forklift);
+                              });
+    }
+    if (busy_only) absl::SleepFor(absl::Milliseconds(5));
   }
 }
 

@@ -161,6 +161,7 @@ struct SupervisorStats {
   int64_t reroutes = 0;      // status 1 decisions acted on
   int64_t alerts = 0;        // operator alerts raised
   int64_t waits = 0;         // forklifts routing could not move, told to wait in service
+  int64_t sent_home = 0;     // forklifts routing could not move on their mission, sent home instead
   int64_t orders_done = 0;   // orders task allocation recorded as done
   std::array<int64_t, kNumFaultKinds> faults_injected{};  // by FaultKind, wrecks included
   std::array<int, 4> forklifts{};  // by ForkliftState
@@ -319,6 +320,14 @@ class Supervisor {
   // not handed over yet (it waits for a thread): they are not silent.
   void Tick(CommandSink& sink, absl::flat_hash_set<std::string> waiting = {});
 
+  // Waits up to `wait` for forklifts queued for a reroute (those crossing one
+  // told to wait at the end of a chain of reroutes, those whose route passes
+  // a new wreck) and reroutes them, round after round, until none is left;
+  // false when none came (or the supervisor stops). Tick does it too; a
+  // service calls this in a loop on a thread of its own, so that they are
+  // rerouted at once without holding up the report that queued them.
+  bool RerouteDeferred(CommandSink& sink, absl::Duration wait);
+
   // Injects a fault into the simulated world (NormalizeFault first): a world
   // fault goes to every connected forklift, a forklift's fault to it alone.
   // Errors: NormalizeFault's; kNotFound for a forklift that is not
@@ -384,7 +393,8 @@ class Supervisor {
   void Act(const std::string& id, const Decision& decision, int depth, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   void Reroute(const std::string& id, const Decision& decision, int depth, FleetEvent& event, Out& out)
       ABSL_LOCKS_EXCLUDED(mu_);
-  // Reroutes the forklifts `crossing` (routing's answer for `id`) at `depth`.
+  // Reroutes the forklifts `crossing` (routing's answer for `id`) at `depth`;
+  // at kMaxRerouteDepth, queues them for RerouteDeferred instead.
   void RerouteCrossing(const std::string& id, const std::vector<std::string>& crossing, const std::string& reason,
                        int depth, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   // Routing could not move `id`, a sound forklift: it waits where routing
@@ -393,6 +403,14 @@ class Supervisor {
   // (at `depth` + 1).
   void WaitInPlace(const std::string& id, const ReplanResult& stuck, const std::string& why, int depth,
                    FleetEvent& event, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  // Reroutes the queued forklifts (deferred_reroutes_), round after round,
+  // until none is left.
+  void RerouteDeferred(Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  // Before it waits: routing could not move `id` on its mission; when it is
+  // away from home and routing finds a way there, it drives home (its orders
+  // back in the queue). Returns whether it does.
+  bool GoHome(const std::string& id, const ReplanResult& stuck, const std::string& why, FleetEvent& event, Out& out)
+      ABSL_LOCKS_EXCLUDED(mu_);
   absl::StatusOr<ReplanResult> Replan(const std::string& id, const Decision& decision, Out& out)
       ABSL_LOCKS_EXCLUDED(mu_);
   // The stuck forklift's remaining stops planned afresh from where it stands.
@@ -419,6 +437,11 @@ class Supervisor {
   // The route as the last one sent to `id` (and a command), if connected.
   void SendRouteTo(const std::string& id, DispatchedRoute route, Out& out) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   std::vector<std::string> ConnectedBut(absl::string_view except) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
+  // In id order, the connected forklifts in service but `except` whose last
+  // route sent drives one of `arcs` (in either direction) from the arc it is
+  // on now to its end.
+  std::vector<std::string> RoutesAhead(const std::vector<map::ArcIndex>& arcs, absl::string_view except) const
+      ABSL_SHARED_LOCKS_REQUIRED(mu_);
   void RelayBody(const std::string& id, const ForkliftReport& report, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   // Puts `id` in bodies_ where it is now, or takes it out (not connected, no position).
   void PlaceBody(const std::string& id, Record& r) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
@@ -468,6 +491,16 @@ class Supervisor {
   // wreck stands in them; reopened when the fault behind them is cleared.
   absl::flat_hash_set<map::ArcIndex> closed_arcs_ ABSL_GUARDED_BY(mu_);
   SupervisorStats stats_ ABSL_GUARDED_BY(mu_);
+  // Forklifts to reroute from a queue (RerouteDeferred, Tick):
+  // they cross one told to wait at the last level of a chain
+  // (kMaxRerouteDepth in supervisor.cc), or their route passes a new wreck.
+  struct DeferredReroute {
+    std::string forklift;
+    std::string reason;
+  };
+  std::vector<DeferredReroute> deferred_reroutes_ ABSL_GUARDED_BY(mu_);
+  // Forklifts being rerouted now (Reroute, on some thread): how many times.
+  absl::flat_hash_map<std::string, int> rerouting_ ABSL_GUARDED_BY(mu_);
 };
 
 // "debug", "info", "warn", "error".

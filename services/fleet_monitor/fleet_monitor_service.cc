@@ -68,6 +68,12 @@ FleetMonitorService::StatsExporter::StatsExporter(prometheus::Registry& r) {
                       "orders back in the queue.")
                 .Register(r)
                 .Add({});
+  sent_home_ = &prometheus::BuildCounter()
+                    .Name("forklane_fleet_sent_home_total")
+                    .Help("Forklifts that routing could not move on their mission, sent home instead (away from "
+                          "home, with a way there), their orders back in the queue.")
+                    .Register(r)
+                    .Add({});
   reports_ = &prometheus::BuildCounter()
                   .Name("forklane_fleet_progress_reports_total")
                   .Help("Progress reports received from forklifts.")
@@ -108,6 +114,7 @@ void FleetMonitorService::StatsExporter::StatsChanged(const fleet::SupervisorSta
   add(reroutes_, now.reroutes, was.reroutes);
   add(alerts_, now.alerts, was.alerts);
   add(waits_, now.waits, was.waits);
+  add(sent_home_, now.sent_home, was.sent_home);
   add(orders_done_, now.orders_done, was.orders_done);
   for (int k = 1; k < fleet::kNumFaultKinds; ++k) {
     const size_t i = static_cast<size_t>(k);
@@ -489,6 +496,11 @@ grpc::Status FleetMonitorService::GetTrajectories(grpc::ServerContext*, const fl
   }
   response->set_kept_since_s(TicksToSeconds(supervisor_.TrajectoriesKeptSince()));
   return rpc.Done(grpc::Status::OK);
+}
+
+bool FleetMonitorService::RerouteQueued(absl::Duration wait) {
+  Executor executor(*this);
+  return supervisor_.RerouteDeferred(executor, wait);
 }
 
 void FleetMonitorService::CheckSilence() {

@@ -10,6 +10,7 @@
 //
 // Metrics: forklane_fleet_forklifts{state} (gauge),
 // forklane_fleet_reroutes_total, forklane_fleet_alerts_total, forklane_fleet_waits_total,
+// forklane_fleet_sent_home_total,
 // forklane_fleet_progress_reports_total, forklane_fleet_orders_done_total,
 // forklane_fleet_faults_injected_total{kind}, forklane_fleet_faults_active
 // (gauge), forklane_fleet_closed_arcs (gauge: arcs closed in routing for
@@ -99,6 +100,9 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::WithCallbackMet
   // whose time is over; call it periodically. A forklift whose message has
   // been read and waits for a worker is not silent.
   void CheckSilence();
+  // Waits up to `wait` for forklifts queued for a reroute and reroutes them
+  // (Supervisor::RerouteDeferred); call it in a loop on a thread of its own.
+  bool RerouteQueued(absl::Duration wait);
   // Ends every stream (Connect and WatchFleet) so that a shutdown can drain;
   // the forklifts stay as they are.
   void Stop();
@@ -120,6 +124,7 @@ class FleetMonitorService final : public fleet_v1::FleetMonitor::WithCallbackMet
     prometheus::Counter* reroutes_;
     prometheus::Counter* alerts_;
     prometheus::Counter* waits_;
+    prometheus::Counter* sent_home_;
     prometheus::Counter* reports_;
     prometheus::Counter* orders_done_;
     prometheus::Family<prometheus::Counter>* faults_injected_;

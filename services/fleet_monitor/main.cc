@@ -11,6 +11,7 @@
 
 #include "absl/flags/flag.h"
 #include "absl/strings/str_cat.h"
+#include "absl/time/time.h"
 #include "core/common/cli.h"
 #include "core/fleet/clock.h"
 #include "core/map/map_json.h"
@@ -116,10 +117,16 @@ int main(int argc, char** argv) {
       std::this_thread::sleep_for(std::chrono::milliseconds(200));
     }
   });
+  // The forklifts queued for a reroute (a long chain of forklifts in each
+  // other's way, the routes past a new wreck), at once, on their own thread.
+  std::thread reroutes([&] {
+    while (running.load()) service.RerouteQueued(absl::Milliseconds(200));
+  });
   const int signal = svc::WaitForTerminationSignal();
   spdlog::info("shutting down signal={}", signal);
   running = false;
   silence.join();
+  reroutes.join();
   (*server)->SetServing(false);
   service.Stop();
   (*server)->Shutdown(absl::Seconds(absl::GetFlag(FLAGS_drain_seconds)));

@@ -460,6 +460,82 @@ TEST_F(SupervisorTest, BlockedArcIsClosedWithTheReplan) {
   EXPECT_EQ(All<SendRoute>(c).size(), 1u);
 }
 
+// Before 2026-12-25 the others planned through a blocked arc were rerouted
+// only when each got there and found it blocked in turn (fault to new route
+// p99 27 s at 300 forklifts).
+TEST_F(SupervisorTest, TheFirstReportOfABlockedArcReroutesEveryForkliftWhoseRouteAheadDrivesIt) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Connect("F3", "D3");
+  Dispatch("F1", Mission());
+  Dispatch("F2", Route({{"D2", 0, 0}, {"F", 10, 10}, {"E", 20, 20}, {"B", 30, 30}, {"A", 40, 40}, {"D1", 50, 50, 0}}));
+  Dispatch("F3", Route({{"D3", 0, 0}, {"G", 10, 10}, {"C", 20, 20, 0}}));  // not through A-B
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    return Replanned(Name(q.node).c_str(), TicksToSeconds(q.time));
+  };
+  ForkliftReport r = At(10, "A");
+  r.problem = Problem::kBlockedArc;
+  r.arc_from = N("A");
+  r.arc_to = N("B");
+  const Commands c = Report("F1", r, 10).commands;
+  ASSERT_EQ(routing_.replans.size(), 2u);
+  EXPECT_EQ(routing_.replans[0].forklift, "F1");
+  EXPECT_EQ(routing_.replans[1].forklift, "F2");
+  EXPECT_FALSE(routing_.replans[1].faulty_arc.has_value());  // closed once, with F1's
+  std::vector<std::string> routed;
+  for (const SendRoute& s : All<SendRoute>(c)) routed.push_back(s.forklift);
+  EXPECT_THAT(routed, ::testing::UnorderedElementsAre("F1", "F2"));
+  std::vector<std::string> notes;
+  for (const PublishEvent& e : All<PublishEvent>(c)) notes.push_back(e.event.forklift + ": " + e.event.note);
+  EXPECT_THAT(notes, Contains(HasSubstr("F2: its route drives arc A - B, which F1 found blocked")));
+  // F2 reports the same arc later (it drove its old route meanwhile, say):
+  // only it is replanned.
+  ForkliftReport again = At(30, "B");
+  again.problem = Problem::kBlockedArc;
+  again.arc_from = N("B");
+  again.arc_to = N("A");
+  Dispatch("F2", Route({{"B", 30, 30}, {"A", 40, 40}, {"D1", 50, 50, 0}}));
+  routing_.replans.clear();
+  ASSERT_THAT(Report("F2", again, 30).status, IsOk());
+  ASSERT_EQ(routing_.replans.size(), 1u);
+  EXPECT_EQ(routing_.replans[0].forklift, "F2");
+}
+
+// A wreck closes the arcs round it: the forklifts whose route ahead drives
+// one of them are queued for a reroute (RerouteDeferred, which the service
+// calls on a thread of its own), not rerouted only when they meet the wreck.
+TEST_F(SupervisorTest, AWreckQueuesForARerouteTheForkliftsWhoseRouteAheadPassesIt) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Connect("F3", "D3");
+  Dispatch("F1", Mission());
+  Dispatch("F2", Route({{"D2", 0, 0}, {"F", 10, 10}, {"E", 20, 20}, {"B", 30, 30}, {"A", 40, 40}, {"D1", 50, 50, 0}}));
+  Dispatch("F3", Route({{"D3", 0, 0}, {"G", 10, 10}, {"C", 20, 20, 0}}));
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    return Replanned(Name(q.node).c_str(), TicksToSeconds(q.time));
+  };
+  ASSERT_THAT(Report("F1", At(10, "A"), 10).status, IsOk());
+  ForkliftReport dead = At(11, "A", false);
+  dead.problem = Problem::kFault;
+  ASSERT_THAT(Report("F1", dead, 11).status, IsOk());
+  ASSERT_GE(supervisor_->stats().closed_arcs, 1);
+  EXPECT_THAT(routing_.replans, IsEmpty());
+  recorder_ = Recorder();
+  EXPECT_TRUE(supervisor_->RerouteDeferred(recorder_, absl::Seconds(10)));
+  const Commands c = recorder_.got;
+  ASSERT_EQ(routing_.replans.size(), 1u);
+  EXPECT_EQ(routing_.replans[0].forklift, "F2");
+  std::vector<std::string> notes;
+  for (const PublishEvent& e : All<PublishEvent>(c)) notes.push_back(e.event.forklift + ": " + e.event.note);
+  EXPECT_THAT(notes, ElementsAre(HasSubstr("F2: its route passes the wreck of F1")));
+  ASSERT_EQ(All<SendRoute>(c).size(), 1u);
+  EXPECT_EQ(All<SendRoute>(c)[0].forklift, "F2");
+  // Nothing queued now: it waits, and says so.
+  recorder_ = Recorder();
+  EXPECT_FALSE(supervisor_->RerouteDeferred(recorder_, absl::Milliseconds(20)));
+  EXPECT_THAT(recorder_.got, IsEmpty());
+}
+
 TEST_F(SupervisorTest, ObstacleClosesTheArcBeingDrivenAndReplansFromTheNodeBehind) {
   Connect("F1", "D1");
   Dispatch("F1", Mission());
@@ -700,6 +776,68 @@ TEST_F(SupervisorTest, StuckForkliftWithNoWayLeftWaitsInServiceWhereItStandsAndI
   EXPECT_THAT(allocation_.calls, Not(Contains(HasSubstr("done"))));
 }
 
+// Away from home, a forklift that routing cannot move on its mission drives
+// home when there is a way: standing for good on a lane that every mission
+// drives (the dock lane of a generated warehouse) hemmed in the forklifts
+// planned through it, and those behind them (300 forklifts, 2026-12-25).
+TEST_F(SupervisorTest, StuckForkliftAwayFromHomeGoesHomeWhenItCanAndItsOrderGoesBack) {
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Dispatch("F1", Mission(), "o-1");
+  Dispatch("F2", Errand(), "o-2");
+  allocation_.held["F1"] = {"o-1"};
+  ASSERT_THAT(Report("F2", At(10, "F"), 10).status, IsOk());
+  ASSERT_THAT(Report("F1", At(20, "B"), 20).status, IsOk());
+  routing_.on_replan = [&](const ReplanQuery&) -> absl::StatusOr<ReplanResult> {
+    ReplanResult stuck;
+    stuck.outcome = routing::PlanOutcome::kUnreachable;
+    stuck.reason = "node 'C' cannot be reached";
+    stuck.start = 31 * kS;
+    return stuck;
+  };
+  std::vector<MissionQuery> asked;
+  routing_.on_mission = [&](const MissionQuery& q) -> absl::StatusOr<MissionResult> {
+    asked.push_back(q);
+    MissionResult m;
+    m.route = Route({{"B", 32, 32}, {"A", 42, 42}, {"D1", 52, 52, 0}});
+    return m;
+  };
+  const Commands c = Report("F1", At(40, "B", false), 40).commands;
+  ASSERT_EQ(asked.size(), 1u);
+  ASSERT_EQ(asked[0].stops.size(), 1u);
+  EXPECT_EQ(Name(asked[0].stops[0].node), "D1");
+  EXPECT_GE(asked[0].start, 31 * kS);
+  const std::vector<SendRoute> routes = All<SendRoute>(c);
+  ASSERT_EQ(routes.size(), 1u);
+  EXPECT_EQ(Name(routes[0].route.route.steps.back().node), "D1");
+  const std::vector<PublishEvent> events = All<PublishEvent>(c);
+  ASSERT_EQ(events.size(), 1u);
+  EXPECT_THAT(events[0].event.note, HasSubstr("goes home to D1, its order back in the queue: cannot be rerouted"));
+  EXPECT_THAT(Alerts(c), IsEmpty());
+  EXPECT_THAT(allocation_.calls, Contains("release F1").Times(2));  // at its Hello, and now
+  EXPECT_EQ(View("F1")->order_id, "");
+  EXPECT_EQ(supervisor_->stats().sent_home, 1);
+  EXPECT_EQ(supervisor_->stats().waits, 0);
+  // No way home either: it waits where it stands.
+  asked.clear();
+  routing_.on_mission = [&](const MissionQuery& q) -> absl::StatusOr<MissionResult> {
+    asked.push_back(q);
+    MissionResult m;
+    m.outcome = routing::PlanOutcome::kUnreachable;
+    m.reason = "no way home";
+    return m;
+  };
+  const Commands c2 = Report("F2", At(45, "F", false), 45).commands;
+  ASSERT_EQ(asked.size(), 1u);
+  EXPECT_EQ(Name(asked[0].stops[0].node), "D2");
+  const std::vector<SendRoute> waits = All<SendRoute>(c2);
+  ASSERT_EQ(waits.size(), 1u);
+  ASSERT_EQ(waits[0].route.route.steps.size(), 1u);
+  EXPECT_EQ(Name(waits[0].route.route.steps[0].node), "F");
+  EXPECT_EQ(supervisor_->stats().waits, 1);
+  EXPECT_EQ(supervisor_->stats().sent_home, 1);
+}
+
 // The CI failure of 2026-12-24: F2 stuck at a dead end behind a blocked arc,
 // F1 driving in to where F2 stands. Routing can move neither; before, F1 was
 // taken out as a wreck that closed the only way out for F2, which was then
@@ -750,23 +888,33 @@ TEST_F(SupervisorTest, TwoForkliftsInEachOthersWayBothWaitInServiceAndNoArcIsClo
 }
 
 // Each forklift that waits has those planned through its node rerouted in
-// turn; at the end of a chain three deep, one that still cannot move is
-// taken out of service (status 2) and comes back when a fault clears.
-TEST_F(SupervisorTest, AChainOfForkliftsInTheWayWaitsUntilItsEndWhereTheLastIsTakenOut) {
+// turn, three deep on the stack and deeper from a queue (the service's thread
+// for it, or the next Tick): every sound forklift of the chain waits in service. Until
+// 2026-12-25 the one still stuck at the third level was taken out, and its
+// wreck closed the arcs round it (at 300 forklifts with blocked arcs, 85 taken
+// out in 150 s). Only a forklift routing gives no answer for is taken out,
+// and it comes back when a fault clears.
+TEST_F(SupervisorTest, AChainOfForkliftsInTheWayAllWaitInServiceHoweverLong) {
+  MonitorConfig quiet = Config();
+  quiet.silence_timeout = 1000 * kS;  // the others do not report: no silence here
+  Reset(&routing_, quiet);
   Connect("F1", "D1");
   Connect("F2", "D2");
   Connect("F3", "D3");
   Connect("F4", "G");
+  Connect("F5", "E");
   Dispatch("F1", Mission());
   Dispatch("F2", Route({{"D2", 0, 0}, {"F", 1000, 1000, 0}}));
   Dispatch("F3", Route({{"D3", 0, 0}, {"G", 1000, 1000, 0}}));
   Dispatch("F4", Route({{"G", 0, 0}, {"C", 1000, 1000, 0}}));
+  Dispatch("F5", Route({{"E", 0, 0}, {"F", 1000, 1000, 0}}));
   routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    if (q.forklift == "F5") return absl::UnavailableError("routing is down");
     ReplanResult stuck;
     stuck.outcome = routing::PlanOutcome::kNoRouteInWindow;
     stuck.reason = "boxed in";
     stuck.start = 30 * kS;
-    if (q.forklift != "F4") stuck.crossing_forklifts = {absl::StrCat("F", q.forklift[1] - '0' + 1)};
+    stuck.crossing_forklifts = {absl::StrCat("F", q.forklift[1] - '0' + 1)};
     return stuck;
   };
   routing_.on_mission = [&](const MissionQuery&) -> absl::StatusOr<MissionResult> {
@@ -776,25 +924,85 @@ TEST_F(SupervisorTest, AChainOfForkliftsInTheWayWaitsUntilItsEndWhereTheLastIsTa
     return m;
   };
   const Commands c = Report("F1", At(30, "D1", false), 30).commands;
-  EXPECT_THAT(routing_.calls, ::testing::IsSupersetOf({"replan F1 from D1", "replan F2 from D2", "replan F3 from D3",
-                                                       "replan F4 from G"}));
-  ASSERT_THAT(Alerts(c), ElementsAre(HasSubstr("forklift F4 out of service: cannot be rerouted (boxed in)")));
-  EXPECT_EQ(View("F4")->state, ForkliftState::kOutOfService);
-  for (const char* id : {"F1", "F2", "F3"}) EXPECT_NE(View(id)->state, ForkliftState::kOutOfService) << id;
+  EXPECT_THAT(routing_.calls, ::testing::IsSupersetOf({"replan F1 from D1", "replan F2 from D2", "replan F3 from D3"}));
+  EXPECT_THAT(routing_.calls, Not(Contains("replan F4 from G")));  // the fourth level: queued
+  EXPECT_THAT(Alerts(c), IsEmpty());
   EXPECT_EQ(supervisor_->stats().waits, 3);
+
+  const Commands tick = Tick();
+  EXPECT_THAT(routing_.calls, Contains("replan F4 from G").Times(1));
+  EXPECT_THAT(routing_.calls, Contains("replan F5 from E").Times(1));
+  // F4 waits like the others; F5, with no answer from routing, is taken out.
+  ASSERT_THAT(Alerts(tick), ElementsAre(HasSubstr("forklift F5 out of service: cannot be rerouted (routing is down)")));
+  for (const char* id : {"F1", "F2", "F3", "F4"}) EXPECT_NE(View(id)->state, ForkliftState::kOutOfService) << id;
+  EXPECT_EQ(View("F5")->state, ForkliftState::kOutOfService);
+  EXPECT_EQ(supervisor_->stats().waits, 4);
+  EXPECT_EQ(supervisor_->stats().alerts, 1);
+  EXPECT_THAT(Alerts(Tick()), IsEmpty());  // nothing left in the queue
 
   // An operator clears a fault: the one taken out is tried again.
   Fault block;
   block.kind = FaultKind::kBlockArc;
-  block.arc_from = "E";
-  block.arc_to = "F";
+  block.arc_from = "A";
+  block.arc_to = "B";
   absl::StatusOr<FaultOutcome> injected = Inject(block);
   ASSERT_THAT(injected.status(), IsOk());
   absl::StatusOr<FaultOutcome> cleared = Clear(injected->fault.id);
   ASSERT_THAT(cleared.status(), IsOk());
   const std::vector<EndLink> ended = All<EndLink>(cleared->commands);
   ASSERT_EQ(ended.size(), 1u);
-  EXPECT_EQ(ended[0].forklift, "F4");  // it comes back through a new Hello
+  EXPECT_EQ(ended[0].forklift, "F5");  // it comes back through a new Hello
+}
+
+// Two chains cross the same forklift at once (the queue's thread and a
+// report): F2 is replanned one at a time, the second after the first's answer.
+// Before, the second replan asked routing from what the monitor knew before
+// the first's answer, for stops routing no longer had ("has no stop #1 left
+// in its mission"), and F2 was taken out (14 alerts at 300 forklifts).
+TEST_F(SupervisorTest, AForkliftBeingReroutedIsQueuedNotReplannedTwiceAtOnce) {
+  MonitorConfig quiet = Config();
+  quiet.silence_timeout = 1000 * kS;
+  Reset(&routing_, quiet);
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Connect("F3", "D3");
+  Dispatch("F1", Mission());
+  Dispatch("F2", Route({{"D2", 0, 0}, {"F", 1000, 1000, 0}}));
+  Dispatch("F3", Route({{"D3", 0, 0}, {"G", 10, 10, 0}}));  // late at 30 s
+  int inside = 0, most_inside = 0, f2_replans = 0;
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    if (q.forklift == "F2") {
+      ++inside;
+      most_inside = std::max(most_inside, inside);
+      if (++f2_replans == 1) {
+        // Meanwhile F3 reports: it is stuck too, and F2 crosses it.
+        Recorder meanwhile;
+        EXPECT_THAT(supervisor_->Report("F3", At(30, "D3", false), meanwhile), IsOk());
+      }
+      --inside;
+      return Replanned(Name(q.node).c_str(), TicksToSeconds(q.time));
+    }
+    ReplanResult stuck;
+    stuck.outcome = routing::PlanOutcome::kNoRouteInWindow;
+    stuck.reason = "boxed in";
+    stuck.start = 31 * kS;
+    stuck.crossing_forklifts = {"F2"};
+    return stuck;
+  };
+  routing_.on_mission = [&](const MissionQuery&) -> absl::StatusOr<MissionResult> {
+    MissionResult m;
+    m.outcome = routing::PlanOutcome::kNoRouteInWindow;
+    m.reason = "still boxed in";
+    return m;
+  };
+  ASSERT_THAT(Report("F1", At(30, "D1", false), 30).status, IsOk());
+  EXPECT_EQ(f2_replans, 1);  // F3's reroute of F2 is queued
+  recorder_ = Recorder();
+  EXPECT_TRUE(supervisor_->RerouteDeferred(recorder_, absl::Seconds(10)));
+  EXPECT_EQ(f2_replans, 2);
+  EXPECT_EQ(most_inside, 1);
+  EXPECT_THAT(Alerts(recorder_.got), IsEmpty());
+  EXPECT_EQ(supervisor_->stats().alerts, 0);
 }
 
 TEST_F(SupervisorTest, WithoutRoutingALateForkliftIsAnAlert) {
