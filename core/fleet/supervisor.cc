@@ -548,6 +548,13 @@ absl::StatusOr<ReplanResult> Supervisor::Replan(const std::string& id, const Dec
   return result;
 }
 
+Ticks Supervisor::LeaveAfterStuck(const Record* r, const ReplanResult& stuck) const {
+  // Not before it is at the node, not while it is stalled, and not before
+  // the route can reach it.
+  const Ticks stalled = r == nullptr ? 0 : SecondsToTicks(r->stalled_until_s);
+  return std::max({Now() + RoutingLead(), stuck.start, stalled});
+}
+
 absl::StatusOr<ReplanResult> Supervisor::PlanRest(const std::string& id, const Decision& decision,
                                                   const ReplanResult& stuck, Out& out) {
   MissionQuery rest;
@@ -556,14 +563,8 @@ absl::StatusOr<ReplanResult> Supervisor::PlanRest(const std::string& id, const D
   {
     absl::ReaderMutexLock lock(&mu_);
     const auto r = records_.find(id);
-    if (r != records_.end()) {
-      if (r->second.connected) old = r->second.route;
-      // Not before it is at the node, not while it is stalled, and not
-      // before the route can reach it.
-      rest.start = std::max({Now() + RoutingLead(), stuck.start, SecondsToTicks(r->second.stalled_until_s)});
-    } else {
-      rest.start = std::max(Now() + RoutingLead(), stuck.start);
-    }
+    if (r != records_.end() && r->second.connected) old = r->second.route;
+    rest.start = LeaveAfterStuck(r == records_.end() ? nullptr : &r->second, stuck);
   }
   const routing::Route& was = old.route;
   for (size_t i = 0; i < was.leg_ends.size(); ++i) {
@@ -728,7 +729,7 @@ bool Supervisor::GoHome(const std::string& id, const ReplanResult& stuck, const 
       return false;
     }
     home.stops.push_back({"", r->second.home_node});
-    home.start = std::max({Now() + RoutingLead(), stuck.start, SecondsToTicks(r->second.stalled_until_s)});
+    home.start = LeaveAfterStuck(&r->second, stuck);
   }
   out.Flush();
   const Ticks asked = Now();

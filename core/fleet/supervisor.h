@@ -413,6 +413,9 @@ class Supervisor {
       ABSL_LOCKS_EXCLUDED(mu_);
   absl::StatusOr<ReplanResult> Replan(const std::string& id, const Decision& decision, Out& out)
       ABSL_LOCKS_EXCLUDED(mu_);
+  // When a forklift routing could not move (`stuck`) may leave on a new
+  // mission: at its node, not stalled (`r`, if known), and its route there.
+  Ticks LeaveAfterStuck(const Record* r, const ReplanResult& stuck) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
   // The stuck forklift's remaining stops planned afresh from where it stands.
   absl::StatusOr<ReplanResult> PlanRest(const std::string& id, const Decision& decision,
                                         const ReplanResult& stuck, Out& out) ABSL_LOCKS_EXCLUDED(mu_);

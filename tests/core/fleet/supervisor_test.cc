@@ -142,6 +142,31 @@ class SupervisorTest : public ::testing::Test {
     supervisor_ = std::make_unique<Supervisor>(map_, clock_, config, routing, &allocation_);
   }
 
+  // A fresh supervisor whose forklifts are never silent: for tests where
+  // only some of them report and a Tick must not take the others out.
+  void ResetQuiet() {
+    MonitorConfig quiet = Config();
+    quiet.silence_timeout = 1000 * kS;
+    Reset(&routing_, quiet);
+  }
+  // Routing's answer for a forklift it cannot move: kNoRouteInWindow,
+  // standing from `start_s`, with the forklifts planned through its node.
+  static ReplanResult Stuck(std::string reason, double start_s, std::vector<std::string> crossing = {}) {
+    ReplanResult stuck;
+    stuck.outcome = routing::PlanOutcome::kNoRouteInWindow;
+    stuck.reason = std::move(reason);
+    stuck.start = SecondsToTicks(start_s);
+    stuck.crossing_forklifts = std::move(crossing);
+    return stuck;
+  }
+  // Routing's answer to a mission it finds no route for.
+  static MissionResult NoMission(routing::PlanOutcome outcome, std::string reason) {
+    MissionResult m;
+    m.outcome = outcome;
+    m.reason = std::move(reason);
+    return m;
+  }
+
   map::NodeIndex N(absl::string_view id) const { return testing::NodeOf(map_, id); }
   std::string Name(map::NodeIndex n) const { return map_.node(n).id; }
 
@@ -822,10 +847,7 @@ TEST_F(SupervisorTest, StuckForkliftAwayFromHomeGoesHomeWhenItCanAndItsOrderGoes
   asked.clear();
   routing_.on_mission = [&](const MissionQuery& q) -> absl::StatusOr<MissionResult> {
     asked.push_back(q);
-    MissionResult m;
-    m.outcome = routing::PlanOutcome::kUnreachable;
-    m.reason = "no way home";
-    return m;
+    return NoMission(routing::PlanOutcome::kUnreachable, "no way home");
   };
   const Commands c2 = Report("F2", At(45, "F", false), 45).commands;
   ASSERT_EQ(asked.size(), 1u);
@@ -895,9 +917,7 @@ TEST_F(SupervisorTest, TwoForkliftsInEachOthersWayBothWaitInServiceAndNoArcIsClo
 // out in 150 s). Only a forklift routing gives no answer for is taken out,
 // and it comes back when a fault clears.
 TEST_F(SupervisorTest, AChainOfForkliftsInTheWayAllWaitInServiceHoweverLong) {
-  MonitorConfig quiet = Config();
-  quiet.silence_timeout = 1000 * kS;  // the others do not report: no silence here
-  Reset(&routing_, quiet);
+  ResetQuiet();
   Connect("F1", "D1");
   Connect("F2", "D2");
   Connect("F3", "D3");
@@ -910,18 +930,10 @@ TEST_F(SupervisorTest, AChainOfForkliftsInTheWayAllWaitInServiceHoweverLong) {
   Dispatch("F5", Route({{"E", 0, 0}, {"F", 1000, 1000, 0}}));
   routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
     if (q.forklift == "F5") return absl::UnavailableError("routing is down");
-    ReplanResult stuck;
-    stuck.outcome = routing::PlanOutcome::kNoRouteInWindow;
-    stuck.reason = "boxed in";
-    stuck.start = 30 * kS;
-    stuck.crossing_forklifts = {absl::StrCat("F", q.forklift[1] - '0' + 1)};
-    return stuck;
+    return Stuck("boxed in", 30, {absl::StrCat("F", q.forklift[1] - '0' + 1)});
   };
   routing_.on_mission = [&](const MissionQuery&) -> absl::StatusOr<MissionResult> {
-    MissionResult m;
-    m.outcome = routing::PlanOutcome::kNoRouteInWindow;
-    m.reason = "still boxed in";
-    return m;
+    return NoMission(routing::PlanOutcome::kNoRouteInWindow, "still boxed in");
   };
   const Commands c = Report("F1", At(30, "D1", false), 30).commands;
   EXPECT_THAT(routing_.calls, ::testing::IsSupersetOf({"replan F1 from D1", "replan F2 from D2", "replan F3 from D3"}));
@@ -960,9 +972,7 @@ TEST_F(SupervisorTest, AChainOfForkliftsInTheWayAllWaitInServiceHoweverLong) {
 // the first's answer, for stops routing no longer had ("has no stop #1 left
 // in its mission"), and F2 was taken out (14 alerts at 300 forklifts).
 TEST_F(SupervisorTest, AForkliftBeingReroutedIsQueuedNotReplannedTwiceAtOnce) {
-  MonitorConfig quiet = Config();
-  quiet.silence_timeout = 1000 * kS;
-  Reset(&routing_, quiet);
+  ResetQuiet();
   Connect("F1", "D1");
   Connect("F2", "D2");
   Connect("F3", "D3");
@@ -982,18 +992,10 @@ TEST_F(SupervisorTest, AForkliftBeingReroutedIsQueuedNotReplannedTwiceAtOnce) {
       --inside;
       return Replanned(Name(q.node).c_str(), TicksToSeconds(q.time));
     }
-    ReplanResult stuck;
-    stuck.outcome = routing::PlanOutcome::kNoRouteInWindow;
-    stuck.reason = "boxed in";
-    stuck.start = 31 * kS;
-    stuck.crossing_forklifts = {"F2"};
-    return stuck;
+    return Stuck("boxed in", 31, {"F2"});
   };
   routing_.on_mission = [&](const MissionQuery&) -> absl::StatusOr<MissionResult> {
-    MissionResult m;
-    m.outcome = routing::PlanOutcome::kNoRouteInWindow;
-    m.reason = "still boxed in";
-    return m;
+    return NoMission(routing::PlanOutcome::kNoRouteInWindow, "still boxed in");
   };
   ASSERT_THAT(Report("F1", At(30, "D1", false), 30).status, IsOk());
   EXPECT_EQ(f2_replans, 1);  // F3's reroute of F2 is queued
