@@ -330,8 +330,8 @@ void Supervisor::LeaveWreck(const std::string& id, Out& out) {
 
 std::vector<std::string> Supervisor::RoutesAhead(const std::vector<map::ArcIndex>& arcs,
                                                  absl::string_view except) const {
-  std::vector<std::string> found;
-  if (arcs.empty()) return found;
+  std::vector<std::pair<Ticks, std::string>> found;  // when it leaves onto the first of them, who
+  if (arcs.empty()) return {};
   const absl::flat_hash_set<map::ArcIndex> wanted(arcs.begin(), arcs.end());
   for (const auto& [id, r] : records_) {
     const std::vector<routing::RouteStep>& steps = r.route.route.steps;
@@ -342,13 +342,17 @@ std::vector<std::string> Supervisor::RoutesAhead(const std::vector<map::ArcIndex
     for (size_t k = static_cast<size_t>(snap->next_step) - 1; k + 1 < steps.size(); ++k) {
       const std::optional<map::ArcIndex> arc = map_.FindArc(steps[k].node, steps[k + 1].node);
       if (arc && wanted.contains(*arc)) {
-        found.push_back(id);
+        found.emplace_back(steps[k].depart, id);
         break;
       }
     }
   }
+  // The one that gets there first is rerouted first.
   std::sort(found.begin(), found.end());
-  return found;
+  std::vector<std::string> ids;
+  ids.reserve(found.size());
+  for (auto& [when, id] : found) ids.push_back(std::move(id));
+  return ids;
 }
 
 void Supervisor::TowWreckOf(const std::string& id, absl::string_view why, Out& out) {
@@ -844,24 +848,35 @@ void Supervisor::Act(const std::string& id, const Decision& decision, int depth,
       }
       // The first report of a blocked arc: every other forklift whose route
       // ahead drives it goes round it now, not when it gets there.
-      bool newly_blocked = false;
+      std::vector<std::string> through;
       if (decision.faulty_arc) {
         absl::MutexLock lock(&mu_);
-        newly_blocked = !closed_arcs_.contains(*decision.faulty_arc);
+        if (closed_arcs_.insert(*decision.faulty_arc).second) {
+          UpdateFaultGauges();
+          through = RoutesAhead({*decision.faulty_arc}, id);
+          if (!through.empty()) ++fan_outs_;
+        }
+      }
+      if (!through.empty()) {
+        // Closed in routing first, and then those through it are rerouted,
+        // soonest there first, before the reporter: it stands at the arc,
+        // they drive on towards it. The chains their replans start (forklifts
+        // crossing one told to wait) come after them all, from the queue,
+        // which waits for the fan-out to end.
+        SetArcsInRouting({*decision.faulty_arc}, /*open=*/false, "", out);
+        {
+          absl::Cleanup fanned_out = [this] {
+            absl::MutexLock lock(&mu_);
+            --fan_outs_;
+          };
+          const map::Arc& arc = map_.arc(*decision.faulty_arc);
+          RerouteCrossing(id, through,
+                          absl::StrCat("its route drives arc ", map_.node(arc.from).id, " - ", map_.node(arc.to).id,
+                                       ", which ", id, " found blocked"),
+                          std::max(depth + 1, kMaxRerouteDepth - 1), out);
+        }
       }
       Reroute(id, decision, depth, event, out);
-      if (newly_blocked) {
-        std::vector<std::string> through;
-        {
-          absl::MutexLock lock(&mu_);
-          through = RoutesAhead({*decision.faulty_arc}, id);
-        }
-        const map::Arc& arc = map_.arc(*decision.faulty_arc);
-        RerouteCrossing(id, through,
-                        absl::StrCat("its route drives arc ", map_.node(arc.from).id, " - ", map_.node(arc.to).id,
-                                     ", which ", id, " found blocked"),
-                        depth + 1, out);
-      }
       break;
     }
     case TaskStatus::kOperator:
@@ -1150,7 +1165,9 @@ void Supervisor::Tick(CommandSink& sink, absl::flat_hash_set<std::string> waitin
 bool Supervisor::RerouteDeferred(CommandSink& sink, absl::Duration wait) {
   {
     absl::MutexLock lock(&mu_);
-    auto queued = [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) { return !deferred_reroutes_.empty() || stopping_; };
+    auto queued = [this]() ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_) {
+      return (!deferred_reroutes_.empty() && fan_outs_ == 0) || stopping_;
+    };
     if (!mu_.AwaitWithTimeout(absl::Condition(&queued), wait) || stopping_) return false;
   }
   Out out(sink);
@@ -1166,6 +1183,7 @@ void Supervisor::RerouteDeferred(Out& out) {
     std::vector<DeferredReroute> deferred;
     {
       absl::MutexLock lock(&mu_);
+      if (fan_outs_ > 0) return;  // after it (RerouteDeferred's wait, the next Tick)
       deferred.swap(deferred_reroutes_);
     }
     if (deferred.empty()) return;

@@ -440,9 +440,9 @@ class Supervisor {
   // The route as the last one sent to `id` (and a command), if connected.
   void SendRouteTo(const std::string& id, DispatchedRoute route, Out& out) ABSL_EXCLUSIVE_LOCKS_REQUIRED(mu_);
   std::vector<std::string> ConnectedBut(absl::string_view except) const ABSL_SHARED_LOCKS_REQUIRED(mu_);
-  // In id order, the connected forklifts in service but `except` whose last
-  // route sent drives one of `arcs` (in either direction) from the arc it is
-  // on now to its end.
+  // The connected forklifts in service but `except` whose last route sent
+  // drives one of `arcs` (in either direction) from the arc it is on now to
+  // its end, the one planned onto the first of them soonest first (then by id).
   std::vector<std::string> RoutesAhead(const std::vector<map::ArcIndex>& arcs, absl::string_view except) const
       ABSL_SHARED_LOCKS_REQUIRED(mu_);
   void RelayBody(const std::string& id, const ForkliftReport& report, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
@@ -502,6 +502,9 @@ class Supervisor {
     std::string reason;
   };
   std::vector<DeferredReroute> deferred_reroutes_ ABSL_GUARDED_BY(mu_);
+  // Fan-outs under way: the forklifts whose route drives a newly blocked arc
+  // being rerouted (Act); the queue waits for them.
+  int fan_outs_ ABSL_GUARDED_BY(mu_) = 0;
   // Forklifts being rerouted now (Reroute, on some thread): how many times.
   absl::flat_hash_map<std::string, int> rerouting_ ABSL_GUARDED_BY(mu_);
 };

@@ -503,10 +503,14 @@ TEST_F(SupervisorTest, TheFirstReportOfABlockedArcReroutesEveryForkliftWhoseRout
   r.arc_from = N("A");
   r.arc_to = N("B");
   const Commands c = Report("F1", r, 10).commands;
+  // The arc closed in routing, F2 rerouted round it, and then F1, which
+  // stands at it.
   ASSERT_EQ(routing_.replans.size(), 2u);
-  EXPECT_EQ(routing_.replans[0].forklift, "F1");
-  EXPECT_EQ(routing_.replans[1].forklift, "F2");
-  EXPECT_FALSE(routing_.replans[1].faulty_arc.has_value());  // closed once, with F1's
+  EXPECT_EQ(routing_.replans[0].forklift, "F2");
+  EXPECT_FALSE(routing_.replans[0].faulty_arc.has_value());
+  EXPECT_EQ(routing_.replans[1].forklift, "F1");
+  EXPECT_THAT(routing_.calls, Contains("close A-B "));
+  EXPECT_EQ(supervisor_->stats().closed_arcs, 1);
   std::vector<std::string> routed;
   for (const SendRoute& s : All<SendRoute>(c)) routed.push_back(s.forklift);
   EXPECT_THAT(routed, ::testing::UnorderedElementsAre("F1", "F2"));
@@ -524,6 +528,56 @@ TEST_F(SupervisorTest, TheFirstReportOfABlockedArcReroutesEveryForkliftWhoseRout
   ASSERT_THAT(Report("F2", again, 30).status, IsOk());
   ASSERT_EQ(routing_.replans.size(), 1u);
   EXPECT_EQ(routing_.replans[0].forklift, "F2");
+}
+
+// The fan-out of a blocked arc goes soonest-there first, before the
+// reporter's own reroute, and the chains its replans start (the forklifts
+// crossing one told to wait) go to the queue, after all of it. Before, it
+// went in id order with each chain inside it, after the reporter's (and the
+// chain of a reporter routing could not move): the last of 35 forklifts
+// through the arc had its route 1.6 s after the first report at 300
+// forklifts, up to 3.4 s (the target: 200 ms).
+TEST_F(SupervisorTest, ABlockedArcReroutesThoseThroughItSoonestThereFirstAndTheirChainsAfterThem) {
+  ResetQuiet();
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Connect("F3", "D3");
+  Connect("F4", "G");
+  Dispatch("F1", Mission());
+  // Both drive B - A: F2 from 60 s, F3 from 30 s.
+  Dispatch("F2", Route({{"D2", 0, 0}, {"F", 10, 10}, {"E", 20, 20}, {"B", 60, 60}, {"A", 70, 70}, {"D1", 80, 80, 0}}));
+  Dispatch("F3", Route({{"D3", 0, 0}, {"G", 10, 10}, {"C", 20, 20}, {"B", 30, 30}, {"A", 40, 40}, {"D1", 50, 50, 0}}));
+  Dispatch("F4", Route({{"G", 0, 0}, {"C", 1000, 1000, 0}}));
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    if (q.forklift == "F3") return Stuck("boxed in", 10, {"F4"});  // it waits, and F4 is planned through it
+    return Replanned(Name(q.node).c_str(), TicksToSeconds(q.time));
+  };
+  routing_.on_mission = [&](const MissionQuery&) -> absl::StatusOr<MissionResult> {
+    return NoMission(routing::PlanOutcome::kUnreachable, "no way home");
+  };
+  auto replanned = [&] {
+    std::vector<std::string> ids;
+    for (const ReplanQuery& q : routing_.replans) ids.push_back(q.forklift);
+    return ids;
+  };
+  ForkliftReport r = At(10, "A");
+  r.problem = Problem::kBlockedArc;
+  r.arc_from = N("A");
+  r.arc_to = N("B");
+  const Commands c = Report("F1", r, 10).commands;
+  // F1 stands at the arc it found blocked: it is rerouted after them.
+  EXPECT_THAT(replanned(), ElementsAre("F3", "F2", "F1"));
+  EXPECT_EQ(supervisor_->stats().waits, 1);
+  std::vector<std::string> routed;
+  for (const SendRoute& s : All<SendRoute>(c)) routed.push_back(s.forklift);
+  EXPECT_THAT(routed, ElementsAre("F3", "F2", "F1"));  // F3's is where it waits
+
+  recorder_ = Recorder();
+  EXPECT_TRUE(supervisor_->RerouteDeferred(recorder_, absl::Seconds(10)));
+  EXPECT_THAT(replanned(), ElementsAre("F3", "F2", "F1", "F4"));
+  std::vector<std::string> notes;
+  for (const PublishEvent& e : All<PublishEvent>(recorder_.got)) notes.push_back(e.event.forklift + ": " + e.event.note);
+  EXPECT_THAT(notes, ElementsAre(HasSubstr("F4: its route crosses F3, which waits")));
 }
 
 // A wreck closes the arcs round it: the forklifts whose route ahead drives
