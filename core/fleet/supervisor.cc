@@ -854,9 +854,21 @@ void Supervisor::Act(const std::string& id, const Decision& decision, int depth,
         if (closed_arcs_.insert(*decision.faulty_arc).second) {
           UpdateFaultGauges();
           through = RoutesAhead({*decision.faulty_arc}, id);
-          if (!through.empty()) ++fan_outs_;
+          if (!through.empty()) {
+            ++fan_outs_;
+            // Its own reroute, from this decision, comes after the fan-out:
+            // until then another chain that crosses it queues it, rather
+            // than replan it first (its mission would then not be the one
+            // this decision names: "has no stop #2 left").
+            ++rerouting_[id];
+          }
         }
       }
+      absl::Cleanup reporter_done = [this, &id, fanned = !through.empty()] {
+        if (!fanned) return;
+        absl::MutexLock lock(&mu_);
+        if (--rerouting_[id] == 0) rerouting_.erase(id);
+      };
       if (!through.empty()) {
         // Closed in routing first, and then those through it are rerouted,
         // soonest there first, before the reporter: it stands at the arc,

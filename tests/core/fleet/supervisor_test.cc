@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -578,6 +579,53 @@ TEST_F(SupervisorTest, ABlockedArcReroutesThoseThroughItSoonestThereFirstAndThei
   std::vector<std::string> notes;
   for (const PublishEvent& e : All<PublishEvent>(recorder_.got)) notes.push_back(e.event.forklift + ": " + e.event.note);
   EXPECT_THAT(notes, ElementsAre(HasSubstr("F4: its route crosses F3, which waits")));
+}
+
+// While the fan-out runs, the reporter is being rerouted: another chain that
+// crosses it (here F3's, late on a thread of its own) queues it. Before, that
+// chain replanned it first, and its own reroute after the fan-out asked
+// routing for a stop its new mission no longer had: taken out ("has no stop
+// #2 left in its mission", a false alert at 300 forklifts).
+TEST_F(SupervisorTest, TheReporterOfABlockedArcIsNotReplannedByAnotherChainDuringItsFanOut) {
+  ResetQuiet();
+  Connect("F1", "D1");
+  Connect("F2", "D2");
+  Connect("F3", "D3");
+  Dispatch("F1", Mission());
+  Dispatch("F2", Route({{"D2", 0, 0}, {"F", 10, 10}, {"E", 20, 20}, {"B", 60, 60}, {"A", 70, 70}, {"D1", 80, 80, 0}}));
+  Dispatch("F3", Route({{"D3", 0, 0}, {"G", 2, 2}, {"C", 1000, 1000, 0}}));
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    if (q.forklift == "F2") {
+      std::thread late([&] {
+        Recorder other;
+        EXPECT_THAT(supervisor_->Report("F3", At(10, "D3", /*reached=*/false), other), IsOk());
+      });
+      late.join();
+    }
+    if (q.forklift == "F3") return Stuck("boxed in", 10, {"F1"});
+    return Replanned(Name(q.node).c_str(), TicksToSeconds(q.time));
+  };
+  routing_.on_mission = [&](const MissionQuery&) -> absl::StatusOr<MissionResult> {
+    return NoMission(routing::PlanOutcome::kUnreachable, "no way home");
+  };
+  ForkliftReport r = At(10, "A");
+  r.problem = Problem::kBlockedArc;
+  r.arc_from = N("A");
+  r.arc_to = N("B");
+  ASSERT_THAT(Report("F1", r, 10).status, IsOk());
+  std::vector<const ReplanQuery*> f1;
+  for (const ReplanQuery& q : routing_.replans) {
+    if (q.forklift == "F1") f1.push_back(&q);
+  }
+  ASSERT_EQ(f1.size(), 1u);  // its own, from its report
+  EXPECT_TRUE(f1[0]->faulty_arc.has_value());
+  EXPECT_THAT(Alerts(recorder_.got), IsEmpty());
+
+  recorder_ = Recorder();
+  EXPECT_TRUE(supervisor_->RerouteDeferred(recorder_, absl::Seconds(10)));
+  std::vector<std::string> notes;
+  for (const PublishEvent& e : All<PublishEvent>(recorder_.got)) notes.push_back(e.event.forklift + ": " + e.event.note);
+  EXPECT_THAT(notes, ElementsAre(HasSubstr("F1: its route crosses F3, which is stuck")));
 }
 
 // A wreck closes the arcs round it: the forklifts whose route ahead drives
