@@ -337,6 +337,7 @@ struct InjectedFault {
   double at_s = 0;  // wall, since the run began
   std::string forklift;                   // KILL
   std::vector<std::string> affected;      // BLOCK_ARC: the forklifts whose route ahead drove the arc
+  int watch = -1;                         // BLOCK_ARC: VirtualFleet::WatchArc's number for it
   double clear_at_s = -1;                 // BLOCK_ARC
   bool cleared = false;
 };
@@ -601,6 +602,7 @@ int main(int argc, char** argv) {
           InjectedFault f;
           f.kind = "BLOCK_ARC";
           f.at_s = t;
+          f.watch = fleet.WatchArc(arc->first, arc->second);
           f.affected = fleet.RoutesThrough(arc->first, arc->second);
           absl::StatusOr<std::string> reply = PostJson(faults_client, "/v1/faults", body);
           if (reply.ok()) {
@@ -762,28 +764,34 @@ int main(int argc, char** argv) {
   measures.push_back({"route_delivery", "route delivery (assignment -> route at the forklift)", ld::Summarize(delivery_ms),
                       delivery_samples});
   // Fault to route: from the first report of a blocked arc to the next route
-  // of every forklift whose route ahead drove it when it was blocked.
+  // of every forklift whose route ahead drove it then: the ones that drove it
+  // when it was blocked and got no other route before the report, and those
+  // whose route received in between drove it (planned through it before
+  // routing knew). One rerouted off it before the report needs no new route
+  // (fault_routes_not_needed).
   std::vector<float> fault_ms;
   std::vector<ld::LatencySample> fault_samples;
-  int64_t fault_routes_missing = 0, blocks_reported = 0;
+  int64_t fault_routes_missing = 0, fault_routes_not_needed = 0, blocks_reported = 0;
+  std::vector<std::string> ids;
+  for (int i = 0; i < fleet.size(); ++i) ids.push_back(fleet.IdAt(i));
   for (const InjectedFault& f : faults) {
     if (f.kind != "BLOCK_ARC") continue;
     const std::optional<double> t0 = fleet.FirstBlockReport(f.id);
     if (!t0) continue;
     ++blocks_reported;
-    for (const std::string& id : f.affected) {
-      bool found = false;
-      for (const ld::RouteArrival& r : fleet.Routes(id)) {
-        if (r.wall_s <= *t0) continue;
-        if (r.wall_s - *t0 <= 30.0) {
-          fault_ms.push_back(static_cast<float>((r.wall_s - *t0) * 1000.0));
-          fault_samples.push_back({static_cast<float>(r.wall_s), fault_ms.back()});
-          found = true;
-        }
-        break;
-      }
-      if (!found) ++fault_routes_missing;
+    ld::BlockedArcRun run;
+    run.blocked_s = f.at_s;
+    run.first_report_s = *t0;
+    run.watch = f.watch;
+    run.drove_at_block = f.affected;
+    const ld::FaultRouteFigures got =
+        ld::FaultRoutes(run, ids, [&fleet](const std::string& id) { return fleet.Routes(id); });
+    for (const ld::LatencySample& sample : got.samples) {
+      fault_ms.push_back(sample.ms);
+      fault_samples.push_back(sample);
     }
+    fault_routes_missing += got.missing;
+    fault_routes_not_needed += got.not_needed;
   }
   measures.push_back({"fault_to_route", "fault to route (blocked arc reported -> new route)", ld::Summarize(fault_ms),
                       fault_samples});
@@ -900,6 +908,7 @@ int main(int argc, char** argv) {
   scalars["faults_injected"] = static_cast<double>(faults.size());
   scalars["blocked_arcs_reported"] = static_cast<double>(blocks_reported);
   scalars["fault_routes_missing"] = static_cast<double>(fault_routes_missing);
+  scalars["fault_routes_not_needed"] = static_cast<double>(fault_routes_not_needed);
   scalars["interrupted"] = interrupted ? 1 : 0;
   // The services' own counters over the run (after - before), to compare.
   auto delta = [&](const std::string& service, const std::string& name,

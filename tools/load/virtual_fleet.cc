@@ -5,6 +5,7 @@
 #include <cmath>
 #include <deque>
 #include <limits>
+#include <set>
 
 #include "absl/strings/match.h"
 #include "absl/strings/str_cat.h"
@@ -485,8 +486,17 @@ void VirtualFleet::OnMessage(Forklift& f, const fleet_v1::MonitorMessage& messag
       return;
     }
     counters_.routes++;
-    f.routes.push_back({wall_s, now});
     body.SetRoute(*std::move(route), now);
+    RouteArrival arrival{wall_s, now, {}};
+    {
+      absl::MutexLock watch_lock(&faults_mu_);
+      for (size_t w = 0; w < watched_arcs_.size(); ++w) {
+        if (body.RouteAhead(watched_arcs_[w].first, watched_arcs_[w].second)) {
+          arrival.drives_watched.push_back(static_cast<int>(w));
+        }
+      }
+    }
+    f.routes.push_back(std::move(arrival));
     f.reported_step = -1;
     f.done_reported = false;
   } else if (message.has_stop()) {
@@ -604,6 +614,46 @@ std::optional<std::pair<map::NodeIndex, map::NodeIndex>> VirtualFleet::BusiestAr
     }
   }
   return best;
+}
+
+FaultRouteFigures FaultRoutes(const BlockedArcRun& arc, const std::vector<std::string>& ids,
+                              const std::function<std::vector<RouteArrival>(const std::string&)>& routes) {
+  FaultRouteFigures out;
+  const std::set<std::string> at_block(arc.drove_at_block.begin(), arc.drove_at_block.end());
+  auto drives = [&arc](const RouteArrival& r) {
+    return std::find(r.drives_watched.begin(), r.drives_watched.end(), arc.watch) != r.drives_watched.end();
+  };
+  for (const std::string& id : ids) {
+    const std::vector<RouteArrival> got = routes(id);
+    const RouteArrival* driven = nullptr;  // the route it drove at the report
+    for (const RouteArrival& r : got) {
+      if (r.wall_s <= arc.first_report_s) driven = &r;
+    }
+    const bool needs =
+        driven == nullptr || driven->wall_s <= arc.blocked_s ? at_block.contains(id) : drives(*driven);
+    if (!needs) {
+      if (at_block.contains(id)) ++out.not_needed;
+      continue;
+    }
+    bool found = false;
+    for (const RouteArrival& r : got) {
+      if (r.wall_s <= arc.first_report_s) continue;
+      if (r.wall_s - arc.first_report_s <= 30.0) {
+        out.samples.push_back(
+            {static_cast<float>(r.wall_s), static_cast<float>((r.wall_s - arc.first_report_s) * 1000.0)});
+        found = true;
+      }
+      break;
+    }
+    if (!found) ++out.missing;
+  }
+  return out;
+}
+
+int VirtualFleet::WatchArc(map::NodeIndex a, map::NodeIndex b) {
+  absl::MutexLock lock(&faults_mu_);
+  watched_arcs_.emplace_back(a, b);
+  return static_cast<int>(watched_arcs_.size()) - 1;
 }
 
 std::optional<double> VirtualFleet::FirstBlockReport(const std::string& fault_id) const {

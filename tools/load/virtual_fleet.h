@@ -31,6 +31,7 @@
 #define FORKLANE_TOOLS_LOAD_VIRTUAL_FLEET_H_
 
 #include <atomic>
+#include <functional>
 #include <map>
 #include <memory>
 #include <optional>
@@ -103,7 +104,30 @@ struct FleetCounters {
 struct RouteArrival {
   double wall_s = 0;
   Ticks time = 0;
+  // The arcs watched when it came (VirtualFleet::WatchArc) that it drives
+  // ahead of where the forklift then was: their watch numbers.
+  std::vector<int> drives_watched;
 };
+
+// A blocked arc as the tool injected it (FaultRoutes).
+struct BlockedArcRun {
+  double blocked_s = 0;       // wall s when the tool blocked it
+  double first_report_s = 0;  // when a forklift first reported it
+  int watch = -1;             // VirtualFleet::WatchArc's number for it
+  std::vector<std::string> drove_at_block;  // whose route ahead drove it then
+};
+struct FaultRouteFigures {
+  std::vector<LatencySample> samples;  // the first report to each new route, wall ms
+  int64_t missing = 0;                 // needed one, none within 30 s
+  int64_t not_needed = 0;              // rerouted off it before the report
+};
+// Fault to route for one blocked arc: from its first report to the next route
+// of every forklift whose route ahead drove it at that report: one that drove
+// it when it was blocked and had no other route since, or whose last route
+// before the report (given in between, routing not knowing yet) drove it.
+// `ids`: every forklift; `routes`: the routes each received, in order.
+FaultRouteFigures FaultRoutes(const BlockedArcRun& arc, const std::vector<std::string>& ids,
+                              const std::function<std::vector<RouteArrival>(const std::string&)>& routes);
 
 // `t` as it stood at `end_s`: visits that began after it are dropped, and a
 // departure after it is taken back (the forklift was still there then). The
@@ -142,6 +166,10 @@ class VirtualFleet {
   std::string RandomMovingForklift(std::mt19937_64& rng);
   // The arc (pair of nodes) most routes ahead drive now, if any.
   std::optional<std::pair<map::NodeIndex, map::NodeIndex>> BusiestArc();
+  // From now on, each route received notes whether it drives arc a-b ahead
+  // (RouteArrival::drives_watched, by the number returned): a route planned
+  // through a blocked arc before routing knew it is one more that must change.
+  int WatchArc(map::NodeIndex a, map::NodeIndex b);
   // When the first report of a blocked arc under `fault_id` was written
   // (wall seconds since the run began).
   std::optional<double> FirstBlockReport(const std::string& fault_id) const;
@@ -180,6 +208,7 @@ class VirtualFleet {
   std::thread ticker_;
   mutable absl::Mutex faults_mu_;
   std::map<std::string, double> first_block_report_ ABSL_GUARDED_BY(faults_mu_);
+  std::vector<std::pair<map::NodeIndex, map::NodeIndex>> watched_arcs_ ABSL_GUARDED_BY(faults_mu_);
   mutable absl::Mutex random_mu_;
   std::mt19937_64 rng_ ABSL_GUARDED_BY(random_mu_);
 };

@@ -1,9 +1,12 @@
 // The trajectories forklane-load hands to the conflict checker: every one as
-// it stood at one instant (CutTrajectoryAt).
+// it stood at one instant (CutTrajectoryAt); and who counts for fault to
+// route (FaultRoutes).
 #include "tools/load/virtual_fleet.h"
 
+#include <map>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "gmock/gmock.h"
 #include "gtest/gtest.h"
@@ -53,6 +56,33 @@ TEST(CutTrajectoryAtTest, ATrajectoryWithinTheInstantIsKeptWhole) {
   EXPECT_FALSE(t.visits(1).has_depart());
   CutTrajectoryAt(t, 0.5);
   EXPECT_EQ(t.visits_size(), 0);
+}
+
+// Blocked at 10 s (watch 0), first reported at 20 s. F1 drove it then and
+// got no route since: its next route counts. F2 drove it then, but was
+// rerouted off it at 15 s: it needs none (before 2026-12-25 its next route,
+// at 40 s for another reason, counted as 20 s). F3 did not drive it then but
+// was given a route through it at 12 s (routing did not know yet): it counts.
+// F4 drove it and got nothing within 30 s: missing. F5 never drove it.
+TEST(FaultRoutesTest, CountsThoseWhoseRouteDroveTheArcAtItsFirstReport) {
+  std::map<std::string, std::vector<RouteArrival>> routes;
+  routes["F1"] = {{5, 0, {}}, {20.1, 0, {}}};
+  routes["F2"] = {{5, 0, {}}, {15, 0, {}}, {40, 0, {}}};
+  routes["F3"] = {{12, 0, {0}}, {20.3, 0, {}}};
+  routes["F4"] = {{5, 0, {}}, {55, 0, {}}};
+  routes["F5"] = {{12, 0, {1}}, {21, 0, {}}};
+  BlockedArcRun arc;
+  arc.blocked_s = 10;
+  arc.first_report_s = 20;
+  arc.watch = 0;
+  arc.drove_at_block = {"F1", "F2", "F4"};
+  const FaultRouteFigures got = FaultRoutes(arc, {"F1", "F2", "F3", "F4", "F5"},
+                                            [&](const std::string& id) { return routes[id]; });
+  std::vector<float> ms;
+  for (const LatencySample& s : got.samples) ms.push_back(s.ms);
+  EXPECT_THAT(ms, ::testing::ElementsAre(::testing::FloatNear(100, 0.01), ::testing::FloatNear(300, 0.01)));
+  EXPECT_EQ(got.not_needed, 1);
+  EXPECT_EQ(got.missing, 1);
 }
 
 }  // namespace
