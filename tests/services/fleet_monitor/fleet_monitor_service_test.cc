@@ -85,6 +85,22 @@ class FleetMonitorServiceTest : public ::testing::Test {
   Link Connect(const std::string& id, const std::string& node) {
     return forklane::testing::ConnectForklift(*stub_, id, node);
   }
+  // Connects `id` again after the monitor ended its link, as a forklift
+  // does: a Hello that comes while the monitor is still settling the old
+  // link (its client already saw the cancel) is refused, "already
+  // connected", and the forklift tries again. Back in service, it is idle.
+  // (One Connect, on a busy machine, was refused and waited 60 s.)
+  Link Reconnect(const std::string& id, const std::string& node) {
+    for (int attempt = 1;; ++attempt) {
+      Link link = Connect(id, node);
+      const absl::Duration wait = attempt < 10 ? absl::Seconds(2) : forklane::testing::kWaitLimit;
+      if (forklane::testing::WaitUntil([&] { return StateOf(id) == fleet_v1::FORKLIFT_STATE_IDLE; }, wait) ||
+          attempt >= 10) {
+        return link;
+      }
+      (void)Close(link);
+    }
+  }
   // Waits until the monitor lists `id` and routing knows it (the monitor
   // registers a connecting forklift with routing).
   bool WaitListed(const std::string& id) {
@@ -576,7 +592,7 @@ TEST_F(FleetMonitorServiceTest, DeadForkliftLeavesAWreckThatClosesItsArcsUntilCl
   // back through a new Hello.
   EXPECT_EQ(Close(f1).error_code(), grpc::StatusCode::CANCELLED);
   EXPECT_TRUE(Close(f2).ok());
-  Link again = Connect("F1", "D1");
+  Link again = Reconnect("F1", "D1");
   ASSERT_TRUE(WaitListed("F1"));
   EXPECT_EQ(StateOf("F1"), fleet_v1::FORKLIFT_STATE_IDLE);
   EXPECT_TRUE(Close(again).ok());
@@ -618,7 +634,7 @@ TEST_F(FleetMonitorServiceTest, SilentForkliftIsStoppedAndComesBackWhenItConnect
   routing_v1::GetRouteResponse route;
   EXPECT_EQ(routing_->GetRoute(Ctx().get(), get, &route).error_code(), grpc::StatusCode::NOT_FOUND);
 
-  Link back = Connect("F1", "D1");
+  Link back = Reconnect("F1", "D1");
   ASSERT_TRUE(WaitListed("F1"));  // also in routing again
   ASSERT_TRUE(ReadSkippingBodies(f2, &m));
   EXPECT_EQ(m.fault_cleared(), wreck);
