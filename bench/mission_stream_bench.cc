@@ -40,6 +40,8 @@ ABSL_FLAG(double, margin, 5.0, "Safety margin after each node and arc hold, s (m
 ABSL_FLAG(std::string, mode, "time-windows+maneuvers", "Planner: time-windows | time-windows+maneuvers");
 ABSL_FLAG(bool, legs_in_turn, true,
           "Plan the legs in turn, as routing does (SearchLimits::legs_in_turn); false: the whole mission at once");
+ABSL_FLAG(double, heuristic_weight, 1.0,
+          "Weighted A* (SearchLimits::heuristic_weight), 1 to 1000; 1: exact");
 ABSL_FLAG(std::string, out, "", "Write the figures as JSON to this file");
 ABSL_FLAG(bool, progress, true, "Show progress on a terminal (stderr)");
 
@@ -150,6 +152,7 @@ int Run() {
   const Ticks lead = forklane::DurationToTicksCeil(absl::GetFlag(FLAGS_lead));
   routing::SearchLimits limits;
   limits.legs_in_turn = absl::GetFlag(FLAGS_legs_in_turn);
+  limits.heuristic_weight = absl::GetFlag(FLAGS_heuristic_weight);
   const Ticks step = forklane::kTicksPerSecond;
   std::vector<Sample> samples;
   std::deque<size_t> queue;  // orders waiting for a forklift
@@ -248,6 +251,7 @@ int Run() {
       {"mode", std::string(routing::PlannerModeName(*mode))},
       {"orders_per_s", rate},
       {"legs_in_turn", limits.legs_in_turn},
+      {"heuristic_weight", limits.heuristic_weight},
       {"warehouse_s", samples.empty() ? 0.0 : samples.back().warehouse_s},
       {"busy_max", max_busy},
       {"plan_ms_p50", Percentile(ms, 0.5)},

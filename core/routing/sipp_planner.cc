@@ -388,6 +388,10 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] start time ", request.start_time,
                                                    " ms is outside [0, horizon)"));
   }
+  if (!(limits.heuristic_weight >= 1.0 && limits.heuristic_weight <= kMaxHeuristicWeight)) {
+    return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] heuristic weight ", limits.heuristic_weight,
+                                                   " is not in [1, ", kMaxHeuristicWeight, "]"));
+  }
   if (!(request.speed_factor > 0.0 && request.speed_factor <= 1.0)) {
     return absl::InvalidArgumentError(absl::StrCat("[SippPlanner] speed factor ", request.speed_factor,
                                                    " is not in (0, 1]"));
@@ -547,10 +551,12 @@ absl::StatusOr<PlanResult> SippPlanner::Plan(const MissionRequest& request,
     return a.label > b.label;
   };
 
+  const bool weighted = limits.heuristic_weight != 1.0;
   // Adds a label unless a label of the same state dominates it.
   auto push = [&](Label l) {
-    l.f = l.t + estimate(l);
-    if (l.f >= kForever || l.t > limits.horizon) return;
+    const Ticks h = estimate(l);
+    if (h >= kForever || l.t > limits.horizon) return;
+    l.f = l.t + (weighted ? static_cast<Ticks>(limits.heuristic_weight * static_cast<double>(h)) : h);
     const StateKey key = MakeStateKey(l.stage, l.heading, l.node, l.gap);
     auto [it, inserted] = states.try_emplace(key, -1);
     // Walk the state's labels, unlinking the dead ones as we go.

@@ -87,6 +87,10 @@ struct Blockages {
   bool empty() const { return arcs.empty() && nodes.empty(); }
 };
 
+// The largest SearchLimits::heuristic_weight (beyond it the search is
+// greedy in all but name).
+inline constexpr double kMaxHeuristicWeight = 1000.0;
+
 struct SearchLimits {
   Ticks horizon = 24 * 3600 * kTicksPerSecond;  // no arrival later than this
   int64_t max_expansions = 20'000'000;
@@ -100,6 +104,17 @@ struct SearchLimits {
   // warehouse, where the legs wait far beyond the turn-free potential, that
   // is most of the work. Nothing is lost: the search stays complete.
   bool legs_in_turn = false;
+  // Weighted A* (Pohl 1970): the queue orders labels by t + w * potential,
+  // w >= 1. At 1 (the default) the search is exact as described above; above
+  // 1 it dives towards the stops and returns the first route it completes,
+  // whose end is at most w times the earliest one (bounded suboptimal); it
+  // stays complete, and every route still fits the time windows. In a busy
+  // warehouse, where the legs wait far beyond the potential, the exact search
+  // expands nearly every safe interval below the mission's end; w = 8 plans a
+  // mission against 1,000 moving forklifts about 9 times faster at p50, and
+  // the fleet's missions there come out no longer (docs/benchmarks.md,
+  // "Planning a mission in a busy warehouse").
+  double heuristic_weight = 1.0;
 };
 
 enum class PlanOutcome {

@@ -33,6 +33,9 @@ ABSL_FLAG(bool, warm_station_tables, true,
 ABSL_FLAG(bool, legs_in_turn, true,
           "Plan a mission's legs in turn (PlanMission and Replan), each stop served at its earliest (much less search in a busy "
           "warehouse); false: the whole mission at its earliest end");
+ABSL_FLAG(double, heuristic_weight, 1.0,
+          "Weighted A* for PlanMission and Replan (SearchLimits::heuristic_weight), 1 to 1000: each route ends at "
+          "most this many times later than the earliest; 1: exact (docs/planner.md)");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
@@ -74,6 +77,12 @@ int main(int argc, char** argv) {
   if (absl::Status s = metrics.Expose(absl::GetFlag(FLAGS_metrics_listen)); !s.ok()) return Fail(s);
   forklane::services::routing::PlanningOptions options;
   options.legs_in_turn = absl::GetFlag(FLAGS_legs_in_turn);
+  options.heuristic_weight = absl::GetFlag(FLAGS_heuristic_weight);
+  if (!(options.heuristic_weight >= 1.0 && options.heuristic_weight <= forklane::routing::kMaxHeuristicWeight)) {
+    return Fail(absl::InvalidArgumentError(absl::StrCat("--heuristic_weight must be a number in [1, ",
+                                                        forklane::routing::kMaxHeuristicWeight, "], got ",
+                                                        options.heuristic_weight)));
+  }
   forklane::services::routing::RoutingService service(*warehouse, motion, metrics, options);
   absl::StatusOr<std::unique_ptr<forklane::services::ServerRunner>> server =
       forklane::services::ServerRunner::Start({absl::GetFlag(FLAGS_listen), {"forklane.routing.v1.Routing"}},

@@ -116,6 +116,7 @@ grpc::Status RoutingService::RegisterForklift(Ctx*, const routing_v1::RegisterFo
 ::forklane::routing::SearchLimits RoutingService::Limits() const {
   ::forklane::routing::SearchLimits limits;
   limits.legs_in_turn = options_.legs_in_turn;
+  limits.heuristic_weight = options_.heuristic_weight;
   return limits;
 }
 

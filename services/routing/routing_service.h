@@ -33,6 +33,8 @@ struct PlanningOptions {
   // search time of the joint search (docs/benchmarks.md, "Planning a mission
   // in a busy warehouse").
   bool legs_in_turn = true;
+  // SearchLimits::heuristic_weight of PlanMission and Replan.
+  double heuristic_weight = 1.0;
 };
 
 class RoutingService final : public ::forklane::routing::v1::Routing::Service {

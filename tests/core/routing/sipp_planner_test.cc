@@ -6,6 +6,7 @@
 #include "core/routing/sipp_planner.h"
 
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -1092,6 +1093,68 @@ TEST(SippPlannerTest, LegsInTurnPlanABusyWarehouseWithFewerExpansions) {
     }
   }
   EXPECT_LT(expansions[1], expansions[0]) << "joint " << expansions[0] << ", in turn " << expansions[1];
+}
+
+// Weighted A* (SearchLimits::heuristic_weight): the same busy warehouse,
+// planned exactly and with w = 8. Every weighted route keeps clear of the
+// holds and ends at most w times later than the exact one from the same
+// table, and the weighted searches expand fewer states in all.
+TEST(SippPlannerTest, WeightedSearchEndsWithinItsBoundWithFewerExpansions) {
+  const map::WarehouseMap m = GridMap(12, 12);
+  const SippPlanner planner(m, SlowTurnMotion());
+  ReservationTable table = TableFor(m);
+  int64_t expansions[2] = {0, 0};
+  int planned = 0;
+  for (int k = 0; k < 30; ++k) {
+    MissionRequest request;
+    request.forklift = OwnerId(k);
+    request.start = NodeOf(m, GridNodeId(k % 12, k / 12 * 11 % 12));
+    request.start_time = k * 2000;
+    request.stops = {StopAt(m, GridNodeId((k * 5 + 3) % 12, (k * 7 + 2) % 12)),
+                     StopAt(m, GridNodeId((k * 3 + 7) % 12, (k * 11 + 5) % 12)),
+                     StopAt(m, GridNodeId(k % 12, 11 - k / 12))};
+    request.stops[0].service = 5000;
+    request.stops[1].service = 5000;
+    request.park_at_end = false;
+    SearchLimits exact, weighted;
+    exact.legs_in_turn = weighted.legs_in_turn = true;
+    weighted.heuristic_weight = 8.0;
+    absl::StatusOr<PlanResult> e = planner.Plan(request, table, PlannerMode::kTimeWindowsManeuvers, {}, exact);
+    absl::StatusOr<PlanResult> w = planner.Plan(request, table, PlannerMode::kTimeWindowsManeuvers, {}, weighted);
+    ASSERT_THAT(e, IsOk());
+    ASSERT_THAT(w, IsOk());
+    ASSERT_EQ(w->outcome, e->outcome) << "mission " << k;  // complete both ways
+    if (w->outcome != PlanOutcome::kFeasible) continue;
+    ++planned;
+    expansions[0] += e->stats.expansions;
+    expansions[1] += w->stats.expansions;
+    const Ticks took_exact = e->route.end_time() - request.start_time;
+    const Ticks took_weighted = w->route.end_time() - request.start_time;
+    EXPECT_GE(took_weighted, took_exact) << "mission " << k;  // the exact one is the earliest
+    EXPECT_LE(took_weighted, 8 * took_exact) << "mission " << k;
+    ASSERT_THAT(ReserveRoute(w->route, request.forklift, planner, false, table), IsOk()) << "mission " << k;
+  }
+  EXPECT_GT(planned, 20);
+  EXPECT_LT(expansions[1], expansions[0]) << "exact " << expansions[0] << ", weighted " << expansions[1];
+}
+
+TEST(SippPlannerTest, RejectsHeuristicWeightOutOfRange) {
+  const map::WarehouseMap m = CorridorMap({"A", "B", "C"});
+  const SippPlanner planner(m, FreeTurnMotion());
+  for (double w : {0.0, 0.99, -1.0, 1001.0, std::numeric_limits<double>::infinity(),
+                   std::numeric_limits<double>::quiet_NaN()}) {
+    SearchLimits limits;
+    limits.heuristic_weight = w;
+    EXPECT_THAT(planner.Plan(Request(m, "A", {"C"}, 0), TableFor(m), PlannerMode::kTimeWindowsManeuvers, {}, limits),
+                StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("heuristic weight")))
+        << w;
+  }
+  SearchLimits greedy;
+  greedy.heuristic_weight = kMaxHeuristicWeight;
+  absl::StatusOr<PlanResult> r =
+      planner.Plan(Request(m, "A", {"C"}, 0), TableFor(m), PlannerMode::kTimeWindowsManeuvers, {}, greedy);
+  ASSERT_THAT(r, IsOk());
+  EXPECT_EQ(r->outcome, PlanOutcome::kFeasible);
 }
 
 // --- ReserveRoute. ---
