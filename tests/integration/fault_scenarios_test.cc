@@ -6,6 +6,8 @@
 // independent checker, no two forklift bodies ever touched (their true
 // traces), and the reroutes, alerts, reassignments and charger trips that the
 // fault must cause show in the metrics.
+#include <map>
+#include <set>
 #include <string>
 #include <thread>
 #include <vector>
@@ -48,12 +50,28 @@ class FaultScenarioTest : public WarehouseTest {
   }
   // The first order seen in progress and its forklift, once it has driven a
   // few (10) warehouse seconds: it has reported that long since.
-  std::pair<std::string, std::string> WaitInProgress() {
+  // With `left_depot`, only one that has left its depot (reached another
+  // node): one still at its depot may stand in a planned wait there, long
+  // enough to hide a delay.
+  std::pair<std::string, std::string> WaitInProgress(bool left_depot = false) {
     std::pair<std::string, std::string> found;
     WaitUntil(
         [&] {
+          std::set<std::string> away;
+          if (left_depot) {
+            std::map<std::string, std::string> depot;
+            for (const plan::ForkliftTasks& f : warehouse_->scenario().forklifts) depot[f.id] = f.start_node;
+            httplib::Result res = http_->Get("/v1/fleet?view=FORKLIFT_STATUS_VIEW_BASIC");
+            if (!res || res->status != 200) return false;
+            const nlohmann::json fleet = nlohmann::json::parse(res->body, nullptr, false);
+            for (const nlohmann::json& f : fleet.value("forklifts", nlohmann::json::array())) {
+              const std::string id = f.value("id", "");
+              if (!f.value("lastNode", "").empty() && f.value("lastNode", "") != depot[id]) away.insert(id);
+            }
+          }
           for (const nlohmann::json& o : ListOrders().value("orders", nlohmann::json::array())) {
-            if (o.value("state", "") == "ORDER_STATE_IN_PROGRESS") {
+            if (o.value("state", "") == "ORDER_STATE_IN_PROGRESS" &&
+                (!left_depot || away.contains(o.value("forkliftId", "")))) {
               found = {o.value("forkliftId", ""), o.value("id", "")};
               return true;
             }
@@ -247,20 +265,28 @@ TEST_F(FaultScenarioTest, DrainedForkliftChargesAndWorksAgain) {
 // A forklift stalls on its way for 60 s. Its drive says until when; routing
 // keeps it (and the arc it may stand on) there until then, shifts its
 // mission, and reroutes those planned through its place. It is neither taken
-// out of service nor replanned over and over while it stands.
+// out of service nor replanned over and over while it stands. (It is one
+// that has left its depot: one stalled in a planned wait at its depot was
+// not late at all, and the test failed now and then.)
 TEST_F(FaultScenarioTest, StalledForkliftIsWaitedForAndFinishesItsOrder) {
   SubmitAll();
-  const auto [victim, order] = WaitInProgress();
+  const auto [victim, order] = WaitInProgress(/*left_depot=*/true);
   ASSERT_FALSE(victim.empty());
   Inject({{"kind", "FAULT_KIND_STALL_FORKLIFT"}, {"forkliftId", victim}, {"durationS", 60}});
   const nlohmann::json list = ExpectAllDoneSafely();
   for (const nlohmann::json& o : list.value("orders", nlohmann::json::array())) {
     if (o.value("id", "") == order) {
+      // It keeps its order throughout: never queued again.
       EXPECT_EQ(o.value("forkliftId", ""), victim) << o.dump();
+      EXPECT_THAT(StatesOf(o), ::testing::ElementsAre("ORDER_STATE_QUEUED", "ORDER_STATE_ASSIGNED",
+                                                      "ORDER_STATE_IN_PROGRESS", "ORDER_STATE_DONE"))
+          << o.dump();
     }
   }
   EXPECT_EQ(Metric("fleet", "forklane_fleet_alerts_total"), 0);
-  EXPECT_EQ(Metric("allocation", "forklane_allocation_reassignments_total"), 0);
+  // (A forklift planned through its place may have its own order queued
+  // again when routing cannot get it on its mission round it in time: the
+  // allocation's reassignments count those, not the stalled one's.)
   const double late = Metric("forklift-" + victim,
                              "forklane_forklift_problems_total{problem=\"PROBLEM_EXCEEDED_TIME\"}");
   EXPECT_GE(late, 1);  // it said so
