@@ -70,6 +70,11 @@ int main(int argc, char** argv) {
   motion.unload_seconds = absl::GetFlag(FLAGS_unload_time);
   motion.safety_margin_seconds = absl::GetFlag(FLAGS_margin);
   if (absl::Status s = motion.Validate(); !s.ok()) return Fail(s);
+  const double weight = absl::GetFlag(FLAGS_heuristic_weight);
+  if (!(weight >= 1.0 && weight <= forklane::routing::kMaxHeuristicWeight)) {
+    return Fail(absl::InvalidArgumentError(absl::StrCat("--heuristic_weight must be a number in [1, ",
+                                                        forklane::routing::kMaxHeuristicWeight, "], got ", weight)));
+  }
   absl::StatusOr<forklane::map::WarehouseMap> warehouse = forklane::map::LoadMapFile(absl::GetFlag(FLAGS_map));
   if (!warehouse.ok()) return Fail(warehouse.status());
 
@@ -78,11 +83,6 @@ int main(int argc, char** argv) {
   forklane::services::routing::PlanningOptions options;
   options.legs_in_turn = absl::GetFlag(FLAGS_legs_in_turn);
   options.heuristic_weight = absl::GetFlag(FLAGS_heuristic_weight);
-  if (!(options.heuristic_weight >= 1.0 && options.heuristic_weight <= forklane::routing::kMaxHeuristicWeight)) {
-    return Fail(absl::InvalidArgumentError(absl::StrCat("--heuristic_weight must be a number in [1, ",
-                                                        forklane::routing::kMaxHeuristicWeight, "], got ",
-                                                        options.heuristic_weight)));
-  }
   forklane::services::routing::RoutingService service(*warehouse, motion, metrics, options);
   absl::StatusOr<std::unique_ptr<forklane::services::ServerRunner>> server =
       forklane::services::ServerRunner::Start({absl::GetFlag(FLAGS_listen), {"forklane.routing.v1.Routing"}},

@@ -495,5 +495,18 @@ TEST(RoutingBinaryTest, MissingMapIsAnError) {
   EXPECT_THAT(run.output, HasSubstr("--map is required"));
 }
 
+// A weight out of [1, 1000] is refused before anything starts (the metrics
+// server, whose threads kept the first version alive after its error, with
+// SIGTERM blocked: hence the kill after 30 s).
+TEST(RoutingBinaryTest, HeuristicWeightOutOfRangeIsAnError) {
+  for (const char* bad : {"0.5", "1001", "nan", "-inf"}) {
+    const forklane::testing::CommandResult run = forklane::testing::RunCommand(
+        absl::StrCat("timeout -s KILL 30 ", FL_ROUTING_BINARY, " --listen 127.0.0.1:0 --metrics_listen 127.0.0.1:0 --map ",
+                     FL_SOURCE_DIR, "/sim/scenarios/paper-warehouse.json --heuristic_weight=", bad));
+    EXPECT_EQ(run.exit_code, 1) << bad << ": " << run.output;
+    EXPECT_THAT(run.output, HasSubstr("--heuristic_weight must be a number in [1, 1000]")) << bad;
+  }
+}
+
 }  // namespace
 }  // namespace forklane::services::routing
