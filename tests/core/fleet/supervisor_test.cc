@@ -267,6 +267,14 @@ class SupervisorTest : public ::testing::Test {
     if (reached) r.reached_node = N(at);
     return r;
   }
+  // At `at` at t_s, reporting arc from -> to blocked.
+  ForkliftReport BlockedAt(double t_s, absl::string_view at, absl::string_view from, absl::string_view to) const {
+    ForkliftReport r = At(t_s, at);
+    r.problem = Problem::kBlockedArc;
+    r.arc_from = N(from);
+    r.arc_to = N(to);
+    return r;
+  }
   ForkliftReport AtXY(double t_s, double x, double y, double heading_deg = 0.0) const {
     ForkliftReport r;
     r.time = SecondsToTicks(t_s);
@@ -470,10 +478,7 @@ TEST_F(SupervisorTest, BlockedArcIsClosedWithTheReplan) {
   routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
     return Replanned("A", TicksToSeconds(q.time));
   };
-  ForkliftReport r = At(10, "A");
-  r.problem = Problem::kBlockedArc;
-  r.arc_from = N("A");
-  r.arc_to = N("B");
+  const ForkliftReport r = BlockedAt(10, "A", "A", "B");
   const Commands c = Report("F1", r, 10).commands;
   ASSERT_EQ(routing_.replans.size(), 1u);
   EXPECT_EQ(Name(routing_.replans[0].node), "A");
@@ -499,10 +504,7 @@ TEST_F(SupervisorTest, TheFirstReportOfABlockedArcReroutesEveryForkliftWhoseRout
   routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
     return Replanned(Name(q.node).c_str(), TicksToSeconds(q.time));
   };
-  ForkliftReport r = At(10, "A");
-  r.problem = Problem::kBlockedArc;
-  r.arc_from = N("A");
-  r.arc_to = N("B");
+  const ForkliftReport r = BlockedAt(10, "A", "A", "B");
   const Commands c = Report("F1", r, 10).commands;
   // The arc closed in routing, F2 rerouted round it, and then F1, which
   // stands at it.
@@ -520,10 +522,7 @@ TEST_F(SupervisorTest, TheFirstReportOfABlockedArcReroutesEveryForkliftWhoseRout
   EXPECT_THAT(notes, Contains(HasSubstr("F2: its route drives arc A - B, which F1 found blocked")));
   // F2 reports the same arc later (it drove its old route meanwhile, say):
   // only it is replanned.
-  ForkliftReport again = At(30, "B");
-  again.problem = Problem::kBlockedArc;
-  again.arc_from = N("B");
-  again.arc_to = N("A");
+  const ForkliftReport again = BlockedAt(30, "B", "B", "A");
   Dispatch("F2", Route({{"B", 30, 30}, {"A", 40, 40}, {"D1", 50, 50, 0}}));
   routing_.replans.clear();
   ASSERT_THAT(Report("F2", again, 30).status, IsOk());
@@ -561,10 +560,7 @@ TEST_F(SupervisorTest, ABlockedArcReroutesThoseThroughItSoonestThereFirstAndThei
     for (const ReplanQuery& q : routing_.replans) ids.push_back(q.forklift);
     return ids;
   };
-  ForkliftReport r = At(10, "A");
-  r.problem = Problem::kBlockedArc;
-  r.arc_from = N("A");
-  r.arc_to = N("B");
+  const ForkliftReport r = BlockedAt(10, "A", "A", "B");
   const Commands c = Report("F1", r, 10).commands;
   // F1 stands at the arc it found blocked: it is rerouted after them.
   EXPECT_THAT(replanned(), ElementsAre("F3", "F2", "F1"));
@@ -608,10 +604,7 @@ TEST_F(SupervisorTest, TheReporterOfABlockedArcIsNotReplannedByAnotherChainDurin
   routing_.on_mission = [&](const MissionQuery&) -> absl::StatusOr<MissionResult> {
     return NoMission(routing::PlanOutcome::kUnreachable, "no way home");
   };
-  ForkliftReport r = At(10, "A");
-  r.problem = Problem::kBlockedArc;
-  r.arc_from = N("A");
-  r.arc_to = N("B");
+  const ForkliftReport r = BlockedAt(10, "A", "A", "B");
   ASSERT_THAT(Report("F1", r, 10).status, IsOk());
   std::vector<const ReplanQuery*> f1;
   for (const ReplanQuery& q : routing_.replans) {

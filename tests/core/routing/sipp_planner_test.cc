@@ -1063,6 +1063,22 @@ TEST(SippPlannerTest, LegsInTurnGoBackToEarlierServicesWhenTheEarliestLeadsNowhe
   EXPECT_THAT(TimelineOf(in_turn.route, m), ::testing::ContainerEq(TimelineOf(joint.route, m)));
 }
 
+// The k-th of the busy 12 x 12 grid's three-stop missions, each 2 s after
+// the one before.
+MissionRequest BusyGridMission(const map::WarehouseMap& m, int k) {
+  MissionRequest request;
+  request.forklift = OwnerId(k);
+  request.start = NodeOf(m, GridNodeId(k % 12, k / 12 * 11 % 12));
+  request.start_time = k * 2000;
+  request.stops = {StopAt(m, GridNodeId((k * 5 + 3) % 12, (k * 7 + 2) % 12)),
+                   StopAt(m, GridNodeId((k * 3 + 7) % 12, (k * 11 + 5) % 12)),
+                   StopAt(m, GridNodeId(k % 12, 11 - k / 12))};
+  request.stops[0].service = 5000;
+  request.stops[1].service = 5000;
+  request.park_at_end = false;
+  return request;
+}
+
 TEST(SippPlannerTest, LegsInTurnPlanABusyWarehouseWithFewerExpansions) {
   // The same multi-stop missions, planned one after the other against the
   // ones before, both ways: every route keeps clear of the others' holds,
@@ -1073,16 +1089,7 @@ TEST(SippPlannerTest, LegsInTurnPlanABusyWarehouseWithFewerExpansions) {
   for (bool in_turn : {false, true}) {
     ReservationTable table = TableFor(m);
     for (int k = 0; k < 30; ++k) {
-      MissionRequest request;
-      request.forklift = OwnerId(k);
-      request.start = NodeOf(m, GridNodeId(k % 12, k / 12 * 11 % 12));
-      request.start_time = k * 2000;
-      request.stops = {StopAt(m, GridNodeId((k * 5 + 3) % 12, (k * 7 + 2) % 12)),
-                       StopAt(m, GridNodeId((k * 3 + 7) % 12, (k * 11 + 5) % 12)),
-                       StopAt(m, GridNodeId(k % 12, 11 - k / 12))};
-      request.stops[0].service = 5000;
-      request.stops[1].service = 5000;
-      request.park_at_end = false;
+      const MissionRequest request = BusyGridMission(m, k);
       SearchLimits limits;
       limits.legs_in_turn = in_turn;
       absl::StatusOr<PlanResult> r = planner.Plan(request, table, PlannerMode::kTimeWindowsManeuvers, {}, limits);
@@ -1106,16 +1113,7 @@ TEST(SippPlannerTest, WeightedSearchEndsWithinItsBoundWithFewerExpansions) {
   int64_t expansions[2] = {0, 0};
   int planned = 0;
   for (int k = 0; k < 30; ++k) {
-    MissionRequest request;
-    request.forklift = OwnerId(k);
-    request.start = NodeOf(m, GridNodeId(k % 12, k / 12 * 11 % 12));
-    request.start_time = k * 2000;
-    request.stops = {StopAt(m, GridNodeId((k * 5 + 3) % 12, (k * 7 + 2) % 12)),
-                     StopAt(m, GridNodeId((k * 3 + 7) % 12, (k * 11 + 5) % 12)),
-                     StopAt(m, GridNodeId(k % 12, 11 - k / 12))};
-    request.stops[0].service = 5000;
-    request.stops[1].service = 5000;
-    request.park_at_end = false;
+    const MissionRequest request = BusyGridMission(m, k);
     SearchLimits exact, weighted;
     exact.legs_in_turn = weighted.legs_in_turn = true;
     weighted.heuristic_weight = 8.0;
