@@ -108,7 +108,6 @@ void Run(benchmark::State& state, const Fleet& f, bool moving) {
       fleet::DispatchedRoute route;
       route.route.steps.push_back({hello.node, 0, 1000 * 3600 * kTicksPerSecond, 0});
       route.route.leg_ends.push_back(0);
-      route.actions.push_back({});
       if (!supervisor.Dispatch(ids.back(), std::move(route), "", sink).ok()) state.SkipWithError("dispatch failed");
     }
   }

@@ -31,20 +31,25 @@
 
 namespace forklane::fleet {
 
-// What a route's step serves: a load or an unload at a station, or nothing.
+// What a route's step serves: a load or an unload at a station.
 struct StepAction {
+  size_t step = 0;  // its index in the route's steps
   plan::Action action = plan::Action::kNone;
-  std::string station;  // the station's id, for kLoad and kUnload
+  std::string station;  // the station's id
 };
 
 // A timed route as routing planned it and the monitor sends it down: the
-// routing core's Route and, per step, what is served there. Invariant:
-// actions.size() == route.steps.size().
+// routing core's Route and the steps that serve something, the only ones
+// with an action (a mission has a few among hundreds of steps; the monitor
+// keeps every forklift's route). Invariant: `served` is in increasing step
+// order, each step < route.steps.size(), none with kNone.
 struct DispatchedRoute {
   routing::Route route;
-  std::vector<StepAction> actions;
+  std::vector<StepAction> served;
 
   bool empty() const { return route.empty(); }
+  // What step `k` serves, nullptr for nothing.
+  const StepAction* ServedAt(size_t k) const;
   // The index of the last step that unloads, -1 if none.
   int LastUnloadStep() const;
 };

@@ -78,12 +78,17 @@ absl::string_view LogLevelName(LogLevel level) {
   return "info";
 }
 
+const StepAction* DispatchedRoute::ServedAt(size_t k) const {
+  const auto it = std::lower_bound(served.begin(), served.end(), k,
+                                   [](const StepAction& a, size_t step) { return a.step < step; });
+  return it != served.end() && it->step == k ? &*it : nullptr;
+}
+
 int DispatchedRoute::LastUnloadStep() const {
-  int step = -1;
-  for (size_t k = 0; k < actions.size(); ++k) {
-    if (actions[k].action == plan::Action::kUnload) step = static_cast<int>(k);
+  for (auto it = served.rbegin(); it != served.rend(); ++it) {
+    if (it->action == plan::Action::kUnload) return static_cast<int>(it->step);
   }
-  return step;
+  return -1;
 }
 
 Supervisor::Supervisor(const map::WarehouseMap& map, const Clock& clock, MonitorConfig config, RoutingPort* routing,
@@ -575,8 +580,8 @@ absl::StatusOr<ReplanResult> Supervisor::PlanRest(const std::string& id, const D
     const size_t end = was.leg_ends[i];
     if (was.first_stop + static_cast<int>(i) < decision.next_stop || end >= was.steps.size()) continue;
     MissionStop stop;
-    if (end < old.actions.size() && !old.actions[end].station.empty()) {
-      stop.station = old.actions[end].station;
+    if (const StepAction* served = old.ServedAt(end); served != nullptr && !served->station.empty()) {
+      stop.station = served->station;
     } else {
       stop.node = was.steps[end].node;
     }
@@ -766,7 +771,6 @@ void Supervisor::WaitInPlace(const std::string& id, const ReplanResult& stuck, c
   DispatchedRoute hold;
   const Ticks from = std::max(stuck.start, Now());
   hold.route.steps.push_back({stuck.node, from, from, -1});
-  hold.actions.resize(1);
   {
     absl::MutexLock lock(&mu_);
     Count(stats_.waits);
@@ -1128,9 +1132,14 @@ absl::Status Supervisor::Dispatch(const std::string& id, DispatchedRoute route, 
   if (r == records_.end() || !r->second.connected) {
     return absl::NotFoundError(absl::StrCat("forklift '", id, "' is not connected"));
   }
-  if (route.actions.size() != route.route.steps.size()) {
-    return absl::InvalidArgumentError(absl::StrCat("route of forklift '", id, "': ", route.actions.size(),
-                                                   " step actions for ", route.route.steps.size(), " steps"));
+  for (size_t i = 0; i < route.served.size(); ++i) {
+    const StepAction& a = route.served[i];
+    if (a.step >= route.route.steps.size() || (i > 0 && a.step <= route.served[i - 1].step) ||
+        a.action == plan::Action::kNone) {
+      return absl::InvalidArgumentError(absl::StrCat("route of forklift '", id, "': its served step #", i, " (step ",
+                                                     a.step, " of ", route.route.steps.size(),
+                                                     ") is out of order, past the end or serves nothing"));
+    }
   }
   // A forklift standing somewhere else would have to jump to the route's
   // start: routing planned it from where it thinks the forklift is.

@@ -77,11 +77,10 @@ absl::StatusOr<fleet::DispatchedRoute> RouteFromWire(const map::WarehouseMap& ma
   if (!core.ok()) return core.status();
   fleet::DispatchedRoute out;
   out.route = *std::move(core);
-  out.actions.reserve(static_cast<size_t>(route.waypoints_size()));
-  for (const common_v1::Waypoint& w : route.waypoints()) {
-    fleet::StepAction& a = out.actions.emplace_back();
-    a.action = ActionFromProto(w.action());
-    if (a.action != plan::Action::kNone) a.station = w.station();
+  for (int k = 0; k < route.waypoints_size(); ++k) {
+    const common_v1::Waypoint& w = route.waypoints(k);
+    const plan::Action action = ActionFromProto(w.action());
+    if (action != plan::Action::kNone) out.served.push_back({static_cast<size_t>(k), action, w.station()});
   }
   return out;
 }
@@ -89,8 +88,9 @@ absl::StatusOr<fleet::DispatchedRoute> RouteFromWire(const map::WarehouseMap& ma
 void RouteToWire(const map::WarehouseMap& map, const fleet::DispatchedRoute& route, const std::string& forklift_id,
                  common_v1::Route* out) {
   RouteToProto(map, route.route, forklift_id, [&](size_t k) {
-    if (k >= route.actions.size()) return StepService();
-    return StepService{route.actions[k].action, route.actions[k].station};
+    const fleet::StepAction* served = route.ServedAt(k);
+    if (served == nullptr) return StepService();
+    return StepService{served->action, served->station};
   }, out);
 }
 

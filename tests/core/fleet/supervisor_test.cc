@@ -215,7 +215,7 @@ class SupervisorTest : public ::testing::Test {
     for (size_t k = 0; k < wps.size(); ++k) {
       const Wp& w = wps[k];
       r.route.steps.push_back({N(w.node), SecondsToTicks(w.arrive_s), SecondsToTicks(w.depart_s), w.stop});
-      r.actions.push_back({w.action, w.station});
+      if (w.action != plan::Action::kNone) r.served.push_back({k, w.action, w.station});
       if (w.stop >= 0) r.route.leg_ends.push_back(k);
     }
     return r;
@@ -358,6 +358,16 @@ TEST_F(SupervisorTest, DispatchSendsTheRouteToAConnectedForkliftOnly) {
   Connect("F1", "D1");
   EXPECT_THAT(DispatchCall("F1", DispatchedRoute(), "o-1").status(),
               StatusIs(absl::StatusCode::kInvalidArgument));
+  // What a step serves must be a step of the route, in order.
+  DispatchedRoute past_the_end = Mission();
+  past_the_end.served.push_back({past_the_end.route.steps.size(), plan::Action::kUnload, "E"});
+  EXPECT_THAT(DispatchCall("F1", past_the_end, "o-1").status(),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("past the end")));
+  DispatchedRoute out_of_order = Mission();
+  ASSERT_GE(out_of_order.served.size(), 2u);
+  std::swap(out_of_order.served[0], out_of_order.served[1]);
+  EXPECT_THAT(DispatchCall("F1", out_of_order, "o-1").status(), StatusIs(absl::StatusCode::kInvalidArgument));
+  EXPECT_EQ(View("F1")->state, ForkliftState::kIdle);  // nothing applied
   absl::StatusOr<Commands> sent = DispatchCall("F1", Mission(), "o-1");
   ASSERT_THAT(sent.status(), IsOk());
   const std::vector<SendRoute> routes = All<SendRoute>(*sent);

@@ -120,7 +120,10 @@ TEST_F(ConvertTest, RouteComesBackAsItWent) {
   absl::StatusOr<fleet::DispatchedRoute> domain = RouteFromWire(*map_, route);
   ASSERT_THAT(domain.status(), IsOk());
   EXPECT_EQ(domain->LastUnloadStep(), -1);
-  EXPECT_EQ(domain->actions[2].station, "A-01");
+  ASSERT_EQ(domain->served.size(), 1u);  // only the load serves something
+  EXPECT_EQ(domain->served[0].step, 2u);
+  EXPECT_EQ(domain->served[0].station, "A-01");
+  EXPECT_EQ(domain->ServedAt(1), nullptr);
   common_v1::Route back;
   RouteToWire(*map_, *domain, "F1", &back);
   std::string diff;
