@@ -71,6 +71,11 @@ struct MonitorConfig {
   // ones come, so that what it holds does not grow with the warehouse's
   // time. 0 keeps every visit (a run checked whole at its end).
   Ticks trajectory_retention = 0;
+  // A route the supervisor has planned again (a reroute, a way home) leaves
+  // no sooner than this after it asked routing (more once routing is seen to
+  // take longer): the route must reach the forklift first, or it drives the
+  // route late by the delivery and holds each node past its reservation.
+  Ticks min_routing_lead = 0;
 };
 
 // What the forklift's local navigation found (Table II, "Problems in route

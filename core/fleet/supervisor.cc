@@ -484,7 +484,7 @@ void Supervisor::RelayBody(const std::string& id, const ForkliftReport& report, 
 Ticks Supervisor::RoutingLead() const {
   absl::MutexLock lock(&lead_mu_);
   const Ticks longest = routing_took_.Max();
-  return longest + longest / 2;
+  return std::max(config_.min_routing_lead, longest + longest / 2);
 }
 
 void Supervisor::RoutingTook(Ticks took) {

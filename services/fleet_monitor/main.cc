@@ -43,6 +43,9 @@ ABSL_FLAG(int, workers, forklane::services::fleet_monitor::FleetMonitorService::
 ABSL_FLAG(double, trajectory_retention_s, 600.0,
           "Warehouse seconds a visit of an executed trajectory is kept after it ended, for GetTrajectories "
           "(0: every visit, for a run checked whole at its end)");
+ABSL_FLAG(double, reroute_lead, 0.5,
+          "Warehouse seconds from asking routing for a new route (a reroute, a way home) to the route's first "
+          "departure, at least (more when routing takes longer): the time the route needs to reach the forklift");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
@@ -87,6 +90,12 @@ int main(int argc, char** argv) {
         absl::StrCat("--trajectory_retention_s must be a number >= 0 (0 keeps every visit), got ", retention_s)));
   }
   config.trajectory_retention = forklane::DurationToTicksCeil(retention_s);
+  const double lead_s = absl::GetFlag(FLAGS_reroute_lead);
+  if (!(lead_s >= 0 && lead_s <= 3600)) {
+    return Fail(absl::InvalidArgumentError(
+        absl::StrCat("--reroute_lead must be a number of warehouse seconds in [0, 3600], got ", lead_s)));
+  }
+  config.min_routing_lead = forklane::DurationToTicksCeil(lead_s);
 
   std::shared_ptr<forklane::routing::v1::Routing::StubInterface> routing;
   if (!absl::GetFlag(FLAGS_routing).empty()) {

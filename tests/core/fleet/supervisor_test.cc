@@ -471,6 +471,22 @@ TEST_F(SupervisorTest, AReplannedRouteLeavesNoSoonerThanRoutingTakesToAnswer) {
   EXPECT_THAT(routing_.replans[1].ready, Optional(46 * kS));
 }
 
+// Before routing was ever seen to take long, a replanned route still leaves
+// no sooner than the least lead: it has to reach the forklift first (a
+// fresh-clone run: a reroute sent at once drove 23 ms late at 20x, into the
+// margin of the forklift planned to come next).
+TEST_F(SupervisorTest, AReplannedRouteLeavesNoSoonerThanTheLeastLead) {
+  MonitorConfig config = Config();
+  config.min_routing_lead = 2 * kS;
+  Reset(&routing_, config);
+  Connect("F1", "D1");
+  Dispatch("F1", Mission(), "o-1");
+  ASSERT_THAT(Report("F1", At(30, "D1", /*reached=*/false), 30).status, IsOk());
+  ASSERT_EQ(routing_.replans.size(), 1u);
+  EXPECT_EQ(routing_.replans[0].time, 30 * kS);
+  EXPECT_THAT(routing_.replans[0].ready, Optional(32 * kS));
+}
+
 TEST_F(SupervisorTest, LateForkliftThatDetoursIsToldSo) {
   Connect("F1", "D1");
   Dispatch("F1", Mission());

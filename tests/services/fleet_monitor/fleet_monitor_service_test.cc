@@ -1001,5 +1001,15 @@ TEST(FleetMonitorBinaryTest, NegativeTrajectoryRetentionIsAnError) {
   }
 }
 
+TEST(FleetMonitorBinaryTest, RerouteLeadOutOfRangeIsAnError) {
+  for (const char* bad : {"-0.5", "nan", "inf", "3601"}) {
+    const forklane::testing::CommandResult run = forklane::testing::RunCommand(
+        absl::StrCat(FL_FLEET_MONITOR_BINARY, " --listen 127.0.0.1:0 --metrics_listen 127.0.0.1:0 --map ",
+                     FL_SOURCE_DIR, "/sim/scenarios/paper-warehouse.json --reroute_lead=", bad));
+    EXPECT_EQ(run.exit_code, 1) << bad;
+    EXPECT_THAT(run.output, HasSubstr("--reroute_lead must be a number of warehouse seconds in [0, 3600]")) << bad;
+  }
+}
+
 }  // namespace
 }  // namespace forklane::services::fleet_monitor
