@@ -4,6 +4,8 @@
 #include <cmath>
 #include <thread>
 
+#include "absl/strings/str_format.h"
+#include "core/common/time.h"
 #include "services/common/client.h"
 #include "services/common/route_proto.h"
 #include "spdlog/spdlog.h"
@@ -223,6 +225,14 @@ void ForkliftAgent::OnMessage(const fleet_v1::MonitorMessage& message) {
     reported_step_ = -1;
     done_reported_ = false;
     spdlog::info("route forklift={} waypoints={}", config_.id, route->steps.size());
+    if (spdlog::should_log(spdlog::level::debug)) {
+      std::string steps;
+      for (const routing::RouteStep& step : route->steps) {
+        absl::StrAppendFormat(&steps, " %s@%.3f-%.3f", map_.node(step.node).id, TicksToSeconds(step.arrive),
+                              TicksToSeconds(step.depart));
+      }
+      spdlog::debug("route forklift={} now={:.3f} steps:{}", config_.id, TicksToSeconds(now), steps);
+    }
   } else if (message.has_stop()) {
     body_->SetRoute(routing::Route{}, now);
     done_reported_ = true;

@@ -8,6 +8,7 @@
 #define FORKLANE_TESTS_INTEGRATION_WAREHOUSE_FIXTURE_H_
 
 #include <chrono>
+#include <fstream>
 #include <iostream>
 #include <map>
 #include <memory>
@@ -18,6 +19,7 @@
 
 #include "absl/strings/str_cat.h"
 #include "core/check/conflict_checker.h"
+#include "core/plan/plan_json.h"
 #include "forklane/fleet/v1/fleet_monitor_service.grpc.pb.h"
 #include "forklane/gateway/v1/gateway_service.grpc.pb.h"
 #include "gmock/gmock.h"
@@ -215,6 +217,8 @@ class WarehouseTest : public ::testing::Test {
     map::MotionModel motion;
     motion.safety_margin_seconds = warehouse_->options().margin_s;  // routing's --margin
     if (plan_out != nullptr) *plan_out = executed.plan;
+    // Beside the services' logs, for a look at what a failed check found.
+    std::ofstream(absl::StrCat(warehouse_->options().log_dir, "/executed-plan.json")) << plan::PlanToJson(executed.plan);
     return warehouse::CheckExecutedPlan(warehouse_->map(),
                                         warehouse::ExecutedCheckMotion(motion, warehouse_->options().physical),
                                         executed);
