@@ -76,6 +76,9 @@ ABSL_FLAG(int, forklifts, 0, "Virtual forklifts: the first N of the scenario (0:
 ABSL_FLAG(double, duration_s, 60.0, "Wall seconds of load (orders, faults, delays), 1..7200");
 ABSL_FLAG(double, drain_s, 0.0,
           "Then up to this many wall seconds more, driving on without new orders, until every submitted order is final");
+ABSL_FLAG(double, memory_mark_s, 600.0,
+          "Warehouse time (s) from which each process's memory growth is measured: services.<name>."
+          "rss_growth_after_mark_pct, the peak RSS after it over the RSS then (the first ten minutes are the warm-up)");
 ABSL_FLAG(double, connect_timeout_s, 120.0, "Wall seconds every forklift may take to connect");
 ABSL_FLAG(double, report_hz, 0.0,
           "Progress reports per wall second of each forklift (0: as forklane-warehouse gives its forklifts, "
@@ -449,6 +452,10 @@ int main(int argc, char** argv) {
   const double duration_s = absl::GetFlag(FLAGS_duration_s);
   if (!(duration_s >= 1 && duration_s <= 7200)) return Fail("--duration_s must be in [1, 7200]");
   if (!(absl::GetFlag(FLAGS_drain_s) >= 0 && absl::GetFlag(FLAGS_drain_s) <= 3600)) return Fail("--drain_s must be in [0, 3600]");
+  const double memory_mark_s = absl::GetFlag(FLAGS_memory_mark_s);
+  if (!(memory_mark_s >= 0 && std::isfinite(memory_mark_s))) {
+    return Fail("--memory_mark_s must be a warehouse time >= 0");
+  }
   if (!(absl::GetFlag(FLAGS_orders_per_s) >= 0 && absl::GetFlag(FLAGS_orders_per_s) <= 10000)) {
     return Fail("--orders_per_s must be in [0, 10000]");
   }
@@ -644,7 +651,8 @@ int main(int argc, char** argv) {
       }
     }
     if (now >= next_sample) {
-      for (ld::ProcWatch& p : procs) p.Sample(absl::ToDoubleSeconds(now - absl::UnixEpoch()));
+      const bool after_mark = forklane::TicksToSeconds(clock->Now()) >= memory_mark_s;
+      for (ld::ProcWatch& p : procs) p.Sample(absl::ToDoubleSeconds(now - absl::UnixEpoch()), after_mark);
       next_sample = now + absl::Seconds(1);
     }
     if (now >= next_scrape && alloc_metrics != target->metrics.end()) {
@@ -692,7 +700,10 @@ int main(int argc, char** argv) {
   // forklift for those).
   absl::StatusOr<std::vector<json>> listed = ListOrders(target->gateway);
   fleet.Stop(absl::Seconds(10));
-  for (ld::ProcWatch& p : procs) p.Sample(absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()));
+  for (ld::ProcWatch& p : procs) {
+    p.Sample(absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()),
+             forklane::TicksToSeconds(clock->Now()) >= memory_mark_s);
+  }
   absl::SleepFor(absl::Milliseconds(500));  // the monitor counts the last reports
   alerts.Stop();
   std::map<std::string, std::vector<ld::MetricSample>> after;
@@ -869,6 +880,7 @@ int main(int argc, char** argv) {
   scalars["duration_s"] = run_s;
   scalars["warehouse_duration_s"] = run_s * target->time_scale;
   scalars["warehouse_end_s"] = warehouse_end_s;
+  scalars["memory_mark_s"] = memory_mark_s;
   scalars["time_scale"] = target->time_scale;
   scalars["report_hz"] = report_hz;
   scalars["connect_s"] = connect_s;
@@ -949,7 +961,8 @@ int main(int argc, char** argv) {
   std::vector<ld::ServiceUsage> usage;
   for (const ld::ProcWatch& p : procs) {
     usage.push_back({p.name(), static_cast<int>(p.pid()), p.cpu_cores_peak(), p.cpu_cores_mean(), p.rss_mb_peak(),
-                     p.rss_mb_first(), p.rss_mb_last(), p.cpu_series()});
+                     p.rss_mb_first(), p.rss_mb_last(), p.rss_mb_at_mark(), p.rss_growth_after_mark_pct(),
+                     p.cpu_series()});
   }
   const std::string report_path = absl::GetFlag(FLAGS_report);
   std::filesystem::path svg_path(report_path);

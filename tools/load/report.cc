@@ -29,6 +29,8 @@ std::string ReportJson(const std::map<std::string, double>& scalars, const std::
                  {"rss_mb_peak", u.rss_mb_peak},
                  {"rss_mb_first", u.rss_mb_first},
                  {"rss_mb_last", u.rss_mb_last}};
+    if (u.rss_mb_at_mark) s[u.name]["rss_mb_at_mark"] = *u.rss_mb_at_mark;
+    if (u.rss_growth_after_mark_pct) s[u.name]["rss_growth_after_mark_pct"] = *u.rss_growth_after_mark_pct;
   }
   j["services"] = s;
   if (!extra_json.empty()) {

@@ -32,6 +32,10 @@ struct ServiceUsage {
   double rss_mb_peak = 0;
   double rss_mb_first = 0;
   double rss_mb_last = 0;
+  // From the first sample after the memory mark (ProcWatch); absent from the
+  // report when the run ended before it.
+  std::optional<double> rss_mb_at_mark;
+  std::optional<double> rss_growth_after_mark_pct;
   std::vector<std::pair<double, double>> cpu_series;
 };
 

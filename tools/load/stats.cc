@@ -198,7 +198,7 @@ absl::StatusOr<ProcSample> ReadProc(pid_t pid) {
   return s;
 }
 
-void ProcWatch::Sample(double wall_s) {
+void ProcWatch::Sample(double wall_s, bool after_mark) {
   if (!alive_) return;
   const absl::StatusOr<ProcSample> s = ReadProc(pid_);
   if (!s.ok()) {
@@ -221,6 +221,15 @@ void ProcWatch::Sample(double wall_s) {
   }
   rss_peak_ = std::max(rss_peak_, s->rss_mb);
   rss_last_ = s->rss_mb;
+  if (after_mark) {
+    if (!rss_mark_) rss_mark_ = s->rss_mb;
+    rss_peak_after_mark_ = std::max(rss_peak_after_mark_, s->rss_mb);
+  }
+}
+
+std::optional<double> ProcWatch::rss_growth_after_mark_pct() const {
+  if (!rss_mark_ || *rss_mark_ <= 0) return std::nullopt;
+  return 100.0 * (rss_peak_after_mark_ - *rss_mark_) / *rss_mark_;
 }
 
 double ProcWatch::cpu_cores_mean() const {

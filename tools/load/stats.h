@@ -89,12 +89,13 @@ struct ProcSample {
 absl::StatusOr<ProcSample> ReadProc(pid_t pid);
 
 // Peak CPU (cores, over sampling intervals of about a second) and peak RSS
-// of one process.
+// of one process, and how much its RSS grew after a mark (the end of a
+// warm-up: the first sample with `after_mark` is the base).
 class ProcWatch {
  public:
   ProcWatch(std::string name, pid_t pid) : name_(std::move(name)), pid_(pid) {}
   // Reads /proc; `wall_s` is a monotonic wall time in seconds.
-  void Sample(double wall_s);
+  void Sample(double wall_s, bool after_mark = false);
   const std::string& name() const { return name_; }
   pid_t pid() const { return pid_; }
   double cpu_cores_peak() const { return cpu_peak_; }
@@ -102,6 +103,10 @@ class ProcWatch {
   double rss_mb_peak() const { return rss_peak_; }
   double rss_mb_first() const { return rss_first_; }
   double rss_mb_last() const { return rss_last_; }
+  // The RSS of the first sample after the mark, and the peak after it over
+  // that, in percent; nullopt before the mark.
+  std::optional<double> rss_mb_at_mark() const { return rss_mark_; }
+  std::optional<double> rss_growth_after_mark_pct() const;
   bool alive() const { return alive_; }
   // (wall_s, cores) and (wall_s, rss) over the run, for the picture.
   const std::vector<std::pair<double, double>>& cpu_series() const { return cpu_series_; }
@@ -116,6 +121,8 @@ class ProcWatch {
   double last_wall_ = 0;
   double cpu_peak_ = 0;
   double rss_peak_ = 0, rss_first_ = 0, rss_last_ = 0;
+  std::optional<double> rss_mark_;
+  double rss_peak_after_mark_ = 0;
   std::vector<std::pair<double, double>> cpu_series_;
 };
 

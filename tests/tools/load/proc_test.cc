@@ -2,6 +2,9 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <cstring>
+#include <memory>
+
 #include "gtest/gtest.h"
 #include "tools/load/stats.h"
 
@@ -27,6 +30,27 @@ TEST(ProcTest, FindsThisProcessByItsListeningPort) {
   const absl::StatusOr<ProcSample> self = ReadProc(getpid());
   ASSERT_TRUE(self.ok());
   EXPECT_GT(self->rss_mb, 0.0);
+}
+
+// The growth after the mark is the peak after it over the RSS at its first
+// sample: 64 MiB touched after the mark show, what came before does not.
+TEST(ProcTest, MemoryGrowthCountsFromTheFirstSampleAfterTheMark) {
+  ProcWatch watch("self", getpid());
+  watch.Sample(1.0);
+  EXPECT_FALSE(watch.rss_mb_at_mark().has_value());
+  EXPECT_FALSE(watch.rss_growth_after_mark_pct().has_value());
+  watch.Sample(2.0, /*after_mark=*/true);
+  ASSERT_TRUE(watch.rss_mb_at_mark().has_value());
+  const double base = *watch.rss_mb_at_mark();
+  EXPECT_GT(base, 0.0);
+  constexpr size_t kBytes = 64u << 20;
+  std::unique_ptr<char[]> block(new char[kBytes]);
+  std::memset(block.get(), 1, kBytes);  // resident, not only reserved
+  watch.Sample(3.0, /*after_mark=*/true);
+  EXPECT_EQ(*watch.rss_mb_at_mark(), base);
+  ASSERT_TRUE(watch.rss_growth_after_mark_pct().has_value());
+  EXPECT_GE(*watch.rss_growth_after_mark_pct(), 100.0 * 60.0 / base) << "base " << base << " MiB";
+  EXPECT_GT(block[kBytes - 1], 0);
 }
 
 }  // namespace
