@@ -33,7 +33,7 @@ ABSL_FLAG(bool, warm_station_tables, true,
 ABSL_FLAG(bool, legs_in_turn, true,
           "Plan a mission's legs in turn (PlanMission and Replan), each stop served at its earliest (much less search in a busy "
           "warehouse); false: the whole mission at its earliest end");
-ABSL_FLAG(double, heuristic_weight, 1.0,
+ABSL_FLAG(double, heuristic_weight, 8.0,
           "Weighted A* for PlanMission and Replan (SearchLimits::heuristic_weight), 1 to 1000: each route ends at "
           "most this many times later than the earliest; 1: exact (docs/planner.md)");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
