@@ -76,6 +76,11 @@ struct MonitorConfig {
   // take longer): the route must reach the forklift first, or it drives the
   // route late by the delivery and holds each node past its reservation.
   Ticks min_routing_lead = 0;
+  // The forklifts through a newly blocked arc are rerouted on this many
+  // threads at once, each taking the next one due at the arc soonest: routing
+  // plans one at a time, but the round trips (a few ms each on a busy
+  // machine, more than the search) overlap. 1: one after the other.
+  int fan_out_parallel = 1;
 };
 
 // What the forklift's local navigation found (Table II, "Problems in route

@@ -1,8 +1,11 @@
 #include "core/fleet/supervisor.h"
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <thread>
 #include <utility>
+#include <vector>
 
 #include "absl/cleanup/cleanup.h"
 #include "absl/strings/str_cat.h"
@@ -641,6 +644,44 @@ void Supervisor::RerouteCrossing(const std::string& id, const std::vector<std::s
   }
 }
 
+void Supervisor::FanOut(const std::string& id, const std::vector<std::string>& through, const std::string& reason,
+                        int depth, Out& out) {
+  const size_t threads = std::min(through.size(), static_cast<size_t>(std::max(1, config_.fan_out_parallel)));
+  if (threads <= 1) {
+    RerouteCrossing(id, through, reason, depth, out);
+    return;
+  }
+  // The sink of one call is not made for several threads (the service's
+  // keeps the first route it could not write): one batch at a time.
+  class OneAtATime final : public CommandSink {
+   public:
+    explicit OneAtATime(CommandSink& sink) : sink_(sink) {}
+    void Execute(const Commands& commands) override {
+      absl::MutexLock lock(&mu_);
+      sink_.Execute(commands);
+    }
+
+   private:
+    CommandSink& sink_;
+    absl::Mutex mu_;
+  };
+  out.Flush();
+  OneAtATime sink(out.sink());
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    Out mine(sink);
+    for (size_t i = next.fetch_add(1); i < through.size(); i = next.fetch_add(1)) {
+      RerouteCrossing(id, {through[i]}, reason, depth, mine);
+      mine.Flush();
+    }
+  };
+  std::vector<std::thread> helpers;
+  helpers.reserve(threads - 1);
+  for (size_t t = 1; t < threads; ++t) helpers.emplace_back(work);
+  work();
+  for (std::thread& h : helpers) h.join();
+}
+
 void Supervisor::Reroute(const std::string& id, const Decision& decision, int depth, FleetEvent& event, Out& out) {
   {
     absl::MutexLock lock(&mu_);
@@ -886,10 +927,10 @@ void Supervisor::Act(const std::string& id, const Decision& decision, int depth,
             --fan_outs_;
           };
           const map::Arc& arc = map_.arc(*decision.faulty_arc);
-          RerouteCrossing(id, through,
-                          absl::StrCat("its route drives arc ", map_.node(arc.from).id, " - ", map_.node(arc.to).id,
-                                       ", which ", id, " found blocked"),
-                          std::max(depth + 1, kMaxRerouteDepth - 1), out);
+          FanOut(id, through,
+                 absl::StrCat("its route drives arc ", map_.node(arc.from).id, " - ", map_.node(arc.to).id,
+                              ", which ", id, " found blocked"),
+                 std::max(depth + 1, kMaxRerouteDepth - 1), out);
         }
       }
       Reroute(id, decision, depth, event, out);

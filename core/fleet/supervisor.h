@@ -261,6 +261,7 @@ class Outbox {
   Outbox& operator=(const Outbox&) = delete;
 
   void push_back(Command command) { pending_.push_back(std::move(command)); }
+  CommandSink& sink() const { return sink_; }
   void Flush() {
     if (pending_.empty()) return;
     Commands batch;
@@ -397,6 +398,12 @@ class Supervisor {
   // at kMaxRerouteDepth, queues them for RerouteDeferred instead.
   void RerouteCrossing(const std::string& id, const std::vector<std::string>& crossing, const std::string& reason,
                        int depth, Out& out) ABSL_LOCKS_EXCLUDED(mu_);
+  // RerouteCrossing of `through` (in that order, soonest at the arc first)
+  // on MonitorConfig::fan_out_parallel threads, this one among them, each
+  // taking the next forklift; their commands go to `out`'s sink, one batch
+  // at a time.
+  void FanOut(const std::string& id, const std::vector<std::string>& through, const std::string& reason, int depth,
+              Out& out) ABSL_LOCKS_EXCLUDED(mu_);
   // Routing could not move `id`, a sound forklift: it waits where routing
   // now parks it (`stuck`'s node, from its start), in service, its orders
   // back in the queue, and those planned through that node go round it

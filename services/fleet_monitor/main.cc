@@ -46,6 +46,9 @@ ABSL_FLAG(double, trajectory_retention_s, 600.0,
 ABSL_FLAG(double, reroute_lead, 0.5,
           "Warehouse seconds from asking routing for a new route (a reroute, a way home) to the route's first "
           "departure, at least (more when routing takes longer): the time the route needs to reach the forklift");
+ABSL_FLAG(int, fan_out_parallel, 3,
+          "Forklifts through a newly blocked arc rerouted at once, 1 to 16 (routing plans one at a time; their round "
+          "trips overlap); 1: one after the other");
 ABSL_FLAG(double, drain_seconds, 5.0, "On SIGTERM, time given to running calls, s");
 ABSL_FLAG(std::string, log_level, "info", "trace, debug, info, warn, error, critical or off");
 
@@ -96,6 +99,11 @@ int main(int argc, char** argv) {
         absl::StrCat("--reroute_lead must be a number of warehouse seconds in [0, 3600], got ", lead_s)));
   }
   config.min_routing_lead = forklane::DurationToTicksCeil(lead_s);
+  config.fan_out_parallel = absl::GetFlag(FLAGS_fan_out_parallel);
+  if (config.fan_out_parallel < 1 || config.fan_out_parallel > 16) {
+    return Fail(absl::InvalidArgumentError(
+        absl::StrCat("--fan_out_parallel must be between 1 and 16, got ", config.fan_out_parallel)));
+  }
 
   std::shared_ptr<forklane::routing::v1::Routing::StubInterface> routing;
   if (!absl::GetFlag(FLAGS_routing).empty()) {

@@ -1,8 +1,10 @@
 // In-memory routing and allocation ports (core/fleet/ports.h) for tests of
 // the fleet supervisor: each records its calls, in order, as short lines
 // ("replan F1 from D1", "close D1-A fault-1", "release F1") and answers as
-// the test scripts it. Single-threaded use (a call may re-enter the
-// supervisor from a script).
+// the test scripts it. A replan may come from several threads at once (a
+// parallel fan-out): its records are kept under a lock, its script is called
+// outside it (a call may re-enter the supervisor from a script); the other
+// calls are single-threaded.
 #ifndef FORKLANE_TESTS_TESTING_FLEET_PORTS_H_
 #define FORKLANE_TESTS_TESTING_FLEET_PORTS_H_
 
@@ -14,6 +16,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "absl/strings/str_cat.h"
+#include "absl/synchronization/mutex.h"
 #include "core/fleet/ports.h"
 #include "core/map/warehouse_map.h"
 
@@ -43,8 +46,11 @@ class FakeRoutingPort final : public fleet::RoutingPort {
     return absl::OkStatus();
   }
   absl::StatusOr<fleet::ReplanResult> Replan(const fleet::ReplanQuery& query) override {
-    calls.push_back(absl::StrCat("replan ", query.forklift, " from ", map_.node(query.node).id));
-    replans.push_back(query);
+    {
+      absl::MutexLock lock(&mu_);
+      calls.push_back(absl::StrCat("replan ", query.forklift, " from ", map_.node(query.node).id));
+      replans.push_back(query);
+    }
     return on_replan(query);
   }
   absl::StatusOr<fleet::MissionResult> PlanMission(const fleet::MissionQuery& query) override {
@@ -77,6 +83,7 @@ class FakeRoutingPort final : public fleet::RoutingPort {
 
  private:
   const map::WarehouseMap& map_;
+  absl::Mutex mu_;
 };
 
 class FakeAllocationPort final : public fleet::AllocationPort {

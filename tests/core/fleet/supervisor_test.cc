@@ -12,6 +12,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <set>
 #include <thread>
 #include <utility>
 #include <vector>
@@ -601,6 +602,61 @@ TEST_F(SupervisorTest, ABlockedArcReroutesThoseThroughItSoonestThereFirstAndThei
   std::vector<std::string> notes;
   for (const PublishEvent& e : All<PublishEvent>(recorder_.got)) notes.push_back(e.event.forklift + ": " + e.event.note);
   EXPECT_THAT(notes, ElementsAre(HasSubstr("F4: its route crosses F3, which waits")));
+}
+
+// With fan_out_parallel, the forklifts through a newly blocked arc are
+// rerouted on that many threads at once (routing is asked again before its
+// last answer is back), every one of them once, each route sent; the
+// reporter after them all.
+TEST_F(SupervisorTest, ABlockedArcsFanOutAsksRoutingForSeveralAtOnce) {
+  MonitorConfig config = Config();
+  config.silence_timeout = 1000 * kS;
+  config.fan_out_parallel = 3;
+  Reset(&routing_, config);
+  Connect("F1", "D1");
+  Dispatch("F1", Mission());
+  const std::vector<std::pair<std::string, std::vector<Wp>>> through = {
+      {"F2", {{"D2", 0, 0}, {"F", 10, 10}, {"E", 20, 20}, {"B", 30, 30}, {"A", 40, 40}, {"D1", 50, 50, 0}}},
+      {"F3", {{"D3", 0, 0}, {"G", 10, 10}, {"C", 20, 20}, {"B", 40, 40}, {"A", 50, 50}, {"D1", 60, 60, 0}}},
+      {"F4", {{"G", 0, 0}, {"C", 10, 10}, {"B", 50, 50}, {"A", 60, 60}, {"D1", 70, 70, 0}}},
+      {"F5", {{"F", 0, 0}, {"E", 10, 10}, {"B", 60, 60}, {"A", 70, 70}, {"D1", 80, 80, 0}}},
+      {"F6", {{"E", 0, 0}, {"B", 70, 70}, {"A", 80, 80}, {"D1", 90, 90, 0}}},
+  };
+  for (const auto& [id, wps] : through) {
+    Connect(id, wps.front().node);
+    Dispatch(id, Route(wps));
+  }
+  absl::Mutex mu;
+  struct Asked {
+    int in_flight = 0;
+    int through = 0;  // of the five
+  } asked;
+  int most = 0;
+  routing_.on_replan = [&](const ReplanQuery& q) -> absl::StatusOr<ReplanResult> {
+    absl::MutexLock lock(&mu);
+    ++asked.in_flight;
+    most = std::max(most, asked.in_flight);
+    // Answer once another question came meanwhile, or the last was asked
+    // (one after the other, none ever comes: then after a long while).
+    if (q.forklift != "F1") {
+      ++asked.through;
+      mu.AwaitWithTimeout(
+          absl::Condition(+[](Asked* a) { return a->in_flight >= 2 || a->through == 5; }, &asked), absl::Seconds(5));
+    }
+    --asked.in_flight;
+    return Replanned(Name(q.node).c_str(), TicksToSeconds(q.time));
+  };
+  const Commands c = Report("F1", BlockedAt(10, "A", "A", "B"), 10).commands;
+  EXPECT_GE(most, 2);
+  EXPECT_LE(most, 3);
+  std::multiset<std::string> replanned;
+  for (const ReplanQuery& q : routing_.replans) replanned.insert(q.forklift);
+  EXPECT_THAT(replanned, ElementsAre("F1", "F2", "F3", "F4", "F5", "F6"));
+  EXPECT_EQ(routing_.replans.back().forklift, "F1");  // the reporter last
+  std::multiset<std::string> routed;
+  for (const SendRoute& s : All<SendRoute>(c)) routed.insert(s.forklift);
+  EXPECT_THAT(routed, ElementsAre("F1", "F2", "F3", "F4", "F5", "F6"));
+  EXPECT_THAT(Alerts(c), IsEmpty());
 }
 
 // While the fan-out runs, the reporter is being rerouted: another chain that

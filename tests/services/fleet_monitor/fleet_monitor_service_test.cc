@@ -1001,6 +1001,16 @@ TEST(FleetMonitorBinaryTest, NegativeTrajectoryRetentionIsAnError) {
   }
 }
 
+TEST(FleetMonitorBinaryTest, FanOutParallelOutOfRangeIsAnError) {
+  for (const char* bad : {"0", "17", "-3"}) {
+    const forklane::testing::CommandResult run = forklane::testing::RunCommand(
+        absl::StrCat(FL_FLEET_MONITOR_BINARY, " --listen 127.0.0.1:0 --metrics_listen 127.0.0.1:0 --map ",
+                     FL_SOURCE_DIR, "/sim/scenarios/paper-warehouse.json --fan_out_parallel=", bad));
+    EXPECT_EQ(run.exit_code, 1) << bad;
+    EXPECT_THAT(run.output, HasSubstr("--fan_out_parallel must be between 1 and 16")) << bad;
+  }
+}
+
 TEST(FleetMonitorBinaryTest, RerouteLeadOutOfRangeIsAnError) {
   for (const char* bad : {"-0.5", "nan", "inf", "3601"}) {
     const forklane::testing::CommandResult run = forklane::testing::RunCommand(
