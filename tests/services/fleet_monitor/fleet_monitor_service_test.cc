@@ -10,6 +10,7 @@
 #include <memory>
 #include <thread>
 #include <vector>
+#include <initializer_list>
 #include <string>
 
 #include "absl/strings/match.h"
@@ -991,34 +992,28 @@ TEST(FleetMonitorBinaryTest, MissingMapIsAnError) {
   EXPECT_THAT(run.output, HasSubstr("--map is required"));
 }
 
-TEST(FleetMonitorBinaryTest, NegativeTrajectoryRetentionIsAnError) {
-  for (const char* bad : {"-1", "nan", "inf"}) {
+// The binary with `--<flag>=<bad>` for each of `bads`: exit 1 with `message`.
+void ExpectFlagRefused(const std::string& flag, std::initializer_list<const char*> bads, const std::string& message) {
+  for (const char* bad : bads) {
     const forklane::testing::CommandResult run = forklane::testing::RunCommand(
         absl::StrCat(FL_FLEET_MONITOR_BINARY, " --listen 127.0.0.1:0 --metrics_listen 127.0.0.1:0 --map ",
-                     FL_SOURCE_DIR, "/sim/scenarios/paper-warehouse.json --trajectory_retention_s=", bad));
-    EXPECT_EQ(run.exit_code, 1) << bad;
-    EXPECT_THAT(run.output, HasSubstr("--trajectory_retention_s must be a number >= 0")) << bad;
+                     FL_SOURCE_DIR, "/sim/scenarios/paper-warehouse.json --", flag, "=", bad));
+    EXPECT_EQ(run.exit_code, 1) << flag << "=" << bad;
+    EXPECT_THAT(run.output, HasSubstr(message)) << flag << "=" << bad;
   }
+}
+
+TEST(FleetMonitorBinaryTest, NegativeTrajectoryRetentionIsAnError) {
+  ExpectFlagRefused("trajectory_retention_s", {"-1", "nan", "inf"}, "--trajectory_retention_s must be a number >= 0");
 }
 
 TEST(FleetMonitorBinaryTest, FanOutParallelOutOfRangeIsAnError) {
-  for (const char* bad : {"0", "17", "-3"}) {
-    const forklane::testing::CommandResult run = forklane::testing::RunCommand(
-        absl::StrCat(FL_FLEET_MONITOR_BINARY, " --listen 127.0.0.1:0 --metrics_listen 127.0.0.1:0 --map ",
-                     FL_SOURCE_DIR, "/sim/scenarios/paper-warehouse.json --fan_out_parallel=", bad));
-    EXPECT_EQ(run.exit_code, 1) << bad;
-    EXPECT_THAT(run.output, HasSubstr("--fan_out_parallel must be between 1 and 16")) << bad;
-  }
+  ExpectFlagRefused("fan_out_parallel", {"0", "17", "-3"}, "--fan_out_parallel must be between 1 and 16");
 }
 
 TEST(FleetMonitorBinaryTest, RerouteLeadOutOfRangeIsAnError) {
-  for (const char* bad : {"-0.5", "nan", "inf", "3601"}) {
-    const forklane::testing::CommandResult run = forklane::testing::RunCommand(
-        absl::StrCat(FL_FLEET_MONITOR_BINARY, " --listen 127.0.0.1:0 --metrics_listen 127.0.0.1:0 --map ",
-                     FL_SOURCE_DIR, "/sim/scenarios/paper-warehouse.json --reroute_lead=", bad));
-    EXPECT_EQ(run.exit_code, 1) << bad;
-    EXPECT_THAT(run.output, HasSubstr("--reroute_lead must be a number of warehouse seconds in [0, 3600]")) << bad;
-  }
+  ExpectFlagRefused("reroute_lead", {"-0.5", "nan", "inf", "3601"},
+                    "--reroute_lead must be a number of warehouse seconds in [0, 3600]");
 }
 
 }  // namespace
