@@ -82,7 +82,7 @@ int main(int argc, char** argv) {
   if (absl::Status s = metrics.Expose(absl::GetFlag(FLAGS_metrics_listen)); !s.ok()) return Fail(s);
   forklane::services::routing::PlanningOptions options;
   options.legs_in_turn = absl::GetFlag(FLAGS_legs_in_turn);
-  options.heuristic_weight = absl::GetFlag(FLAGS_heuristic_weight);
+  options.heuristic_weight = weight;
   forklane::services::routing::RoutingService service(*warehouse, motion, metrics, options);
   absl::StatusOr<std::unique_ptr<forklane::services::ServerRunner>> server =
       forklane::services::ServerRunner::Start({absl::GetFlag(FLAGS_listen), {"forklane.routing.v1.Routing"}},

@@ -518,6 +518,12 @@ int main(int argc, char** argv) {
     }
   }
   procs.emplace_back("forklane-load", getpid());
+  // Every process's CPU and memory now; the memory's growth counts from the
+  // warehouse time --memory_mark_s on.
+  auto sample_procs = [&](absl::Time now) {
+    const bool after_mark = forklane::TicksToSeconds(clock->Now()) >= memory_mark_s;
+    for (ld::ProcWatch& p : procs) p.Sample(absl::ToDoubleSeconds(now - absl::UnixEpoch()), after_mark);
+  };
   std::map<std::string, std::vector<ld::MetricSample>> before;
   for (const auto& [name, at] : target->metrics) before[name] = Scrape(at);
 
@@ -651,8 +657,7 @@ int main(int argc, char** argv) {
       }
     }
     if (now >= next_sample) {
-      const bool after_mark = forklane::TicksToSeconds(clock->Now()) >= memory_mark_s;
-      for (ld::ProcWatch& p : procs) p.Sample(absl::ToDoubleSeconds(now - absl::UnixEpoch()), after_mark);
+      sample_procs(now);
       next_sample = now + absl::Seconds(1);
     }
     if (now >= next_scrape && alloc_metrics != target->metrics.end()) {
@@ -700,10 +705,7 @@ int main(int argc, char** argv) {
   // forklift for those).
   absl::StatusOr<std::vector<json>> listed = ListOrders(target->gateway);
   fleet.Stop(absl::Seconds(10));
-  for (ld::ProcWatch& p : procs) {
-    p.Sample(absl::ToDoubleSeconds(absl::Now() - absl::UnixEpoch()),
-             forklane::TicksToSeconds(clock->Now()) >= memory_mark_s);
-  }
+  sample_procs(absl::Now());
   absl::SleepFor(absl::Milliseconds(500));  // the monitor counts the last reports
   alerts.Stop();
   std::map<std::string, std::vector<ld::MetricSample>> after;
